@@ -1,0 +1,513 @@
+//! `hexaslide evaluate` / `POST /v1/evaluate`: inverse kinematics and dynamics of given
+//! platform samples. The request and response types here are the JSON contract.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::error::ApiError;
+use super::model_file::BodyFile;
+use super::robots::{RobotRef, Robots};
+use crate::checks::{self, Violation};
+use crate::dynamics::{
+    Contributions, Dynamics, DynamicsError, DynamicsOptions, FRICTION_MAX_ITERATIONS, FRICTION_TOLERANCE,
+    Wrench, force_contributions, inverse_dynamics,
+};
+use crate::kinematics::forward::singularity_from;
+use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState, Singularity, inverse_kinematics};
+use crate::model::{LEGS, Robot};
+
+/// Default cap on the number of samples of one request.
+pub const DEFAULT_MAX_SAMPLES: usize = 1_000_000;
+
+fn yes() -> bool {
+    true
+}
+
+/// `link_model` on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinkModelDto {
+    /// Eq. 19 (default).
+    #[default]
+    Slender,
+    /// Universal-joint frame, spin included.
+    Exact,
+}
+
+impl From<LinkModelDto> for LinkModel {
+    fn from(m: LinkModelDto) -> Self {
+        match m {
+            LinkModelDto::Slender => LinkModel::Slender,
+            LinkModelDto::Exact => LinkModel::Exact,
+        }
+    }
+}
+
+/// An external wrench on the platform, base frame; the force acts at the tool point C.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WrenchDto {
+    /// Force (N). Default zero.
+    #[serde(default)]
+    pub force: [f64; 3],
+    /// Moment (N·m). Default zero.
+    #[serde(default)]
+    pub moment: [f64; 3],
+}
+
+impl WrenchDto {
+    /// Checks finiteness (naming `field`) and converts.
+    pub fn to_core(&self, field: &str) -> Result<Wrench, ApiError> {
+        finite3(&format!("{field}.force"), &self.force)?;
+        finite3(&format!("{field}.moment"), &self.moment)?;
+        Ok(Wrench { force: Vector3::from(self.force), moment: Vector3::from(self.moment) })
+    }
+}
+
+fn finite3(field: &str, v: &[f64; 3]) -> Result<(), ApiError> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(ApiError::invalid(
+                format!("{field}[{i}]"),
+                format!("must be a finite number, got {x}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Options shared by evaluate and plan: which robot, which model, what to include.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluateRequest {
+    /// A robot name or an inline robot. Default "paper".
+    #[serde(default)]
+    pub robot: RobotRef,
+    /// "slender" (default) or "exact".
+    #[serde(default)]
+    pub link_model: LinkModelDto,
+    /// Joint friction. Default true.
+    #[serde(default = "yes")]
+    pub friction: bool,
+    /// Link inertia. Default true.
+    #[serde(default = "yes")]
+    pub link_inertia: bool,
+    /// External wrench on the platform, for every sample that does not give its own.
+    #[serde(default)]
+    pub wrench: Option<WrenchDto>,
+    /// Tool or workpiece added to the platform for this request.
+    #[serde(default)]
+    pub payload: Option<BodyFile>,
+    /// Include the split of the forces by source. Default true.
+    #[serde(default = "yes")]
+    pub contributions: bool,
+    /// Tolerance of the friction fixed point (N). Default 1e-10.
+    #[serde(default)]
+    pub friction_tolerance: Option<f64>,
+    /// The instants to evaluate.
+    pub samples: Vec<SampleIn>,
+}
+
+/// One instant of platform motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleIn {
+    /// Time (s), echoed back. Default 0.
+    #[serde(default)]
+    pub t: f64,
+    /// [x, y, z, psi, theta, phi] (m, rad).
+    pub pose: [f64; 6],
+    /// Time derivative of `pose` (Euler-angle rates). Default zero.
+    #[serde(default)]
+    pub velocity: [f64; 6],
+    /// Second time derivative of `pose`. Default zero.
+    #[serde(default)]
+    pub acceleration: [f64; 6],
+    /// Wrench for this sample, replacing the request's.
+    #[serde(default)]
+    pub wrench: Option<WrenchDto>,
+}
+
+/// Joint reactions of one sample (N, N·m; base frame; one 3-vector per leg).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReactionsOut {
+    /// F_A: slider on link, at the universal joint.
+    pub f_a: [[f64; 3]; LEGS],
+    /// F_B: platform on link, at the spherical joint.
+    pub f_b: [[f64; 3]; LEGS],
+    /// N: linear guide on slider.
+    pub normal: [[f64; 3]; LEGS],
+    /// Constraint moment of the universal joint on the link.
+    pub u_moment: [[f64; 3]; LEGS],
+}
+
+/// Friction at the fixed point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrictionOut {
+    /// f_s, along +a (N).
+    pub slider: [f64; LEGS],
+    /// f_u on the link (N·m).
+    pub u_joint: [[f64; 3]; LEGS],
+    /// f_p on the link (N·m).
+    pub s_joint: [[f64; 3]; LEGS],
+    /// Fixed-point iterations.
+    pub iterations: u32,
+    /// Last change of the fixed point (N).
+    pub change: f64,
+}
+
+/// The force split by source (N); the parts add up to `force`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContributionsOut {
+    /// m_s lambdaddot.
+    pub slider_inertia: [f64; LEGS],
+    /// Link inertia.
+    pub link_inertia: [f64; LEGS],
+    /// Platform (and payload) inertia.
+    pub platform: [f64; LEGS],
+    /// Weight of every moving body.
+    pub gravity: [f64; LEGS],
+    /// External wrench.
+    pub wrench: [f64; LEGS],
+    /// Slider friction.
+    pub slider_friction: [f64; LEGS],
+    /// Universal-joint friction.
+    pub u_friction: [f64; LEGS],
+    /// Spherical-joint friction.
+    pub s_friction: [f64; LEGS],
+}
+
+impl From<&Contributions> for ContributionsOut {
+    fn from(c: &Contributions) -> Self {
+        Self {
+            slider_inertia: c.slider_inertia,
+            link_inertia: c.link_inertia,
+            platform: c.platform,
+            gravity: c.gravity,
+            wrench: c.wrench,
+            slider_friction: c.slider_friction,
+            u_friction: c.u_friction,
+            s_friction: c.s_friction,
+        }
+    }
+}
+
+/// Link motion (base frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LinksOut {
+    /// Unit vectors n from A to B.
+    pub direction: [[f64; 3]; LEGS],
+    /// Angular velocities (rad/s).
+    pub angular_velocity: [[f64; 3]; LEGS],
+    /// Angular accelerations (rad/s²).
+    pub angular_acceleration: [[f64; 3]; LEGS],
+}
+
+/// Singularity measures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SingularityOut {
+    /// Condition number of T1 (null if T1 is exactly singular).
+    pub t1_condition: Option<f64>,
+    /// Smallest |n_i·a_i|.
+    pub min_transmission: f64,
+    /// Its leg (0-based).
+    pub min_transmission_leg: usize,
+}
+
+impl From<&Singularity> for SingularityOut {
+    fn from(s: &Singularity) -> Self {
+        Self {
+            t1_condition: s.t1_condition.is_finite().then_some(s.t1_condition),
+            min_transmission: s.min_transmission,
+            min_transmission_leg: s.min_transmission_leg,
+        }
+    }
+}
+
+/// A broken limit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViolationOut {
+    /// "stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint" or
+    /// "singularity".
+    pub kind: String,
+    /// Leg, 0-based (absent for "singularity").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg: Option<usize>,
+    /// The offending value.
+    pub value: Option<f64>,
+    /// The limit.
+    pub limit: f64,
+}
+
+impl From<&Violation> for ViolationOut {
+    fn from(v: &Violation) -> Self {
+        Self {
+            kind: v.kind.as_str().to_string(),
+            leg: v.leg,
+            value: v.value.is_finite().then_some(v.value),
+            limit: v.limit,
+        }
+    }
+}
+
+/// One evaluated sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleOut {
+    /// Time (s), as sent.
+    pub t: f64,
+    /// lambda (m).
+    pub slider_position: [f64; LEGS],
+    /// lambdadot (m/s).
+    pub slider_velocity: [f64; LEGS],
+    /// lambdaddot (m/s²).
+    pub slider_acceleration: [f64; LEGS],
+    /// Actuator forces tau (N).
+    pub force: [f64; LEGS],
+    /// Joint reactions.
+    pub reactions: ReactionsOut,
+    /// Friction (absent when friction is off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionOut>,
+    /// Force contributions (absent when not requested).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contributions: Option<ContributionsOut>,
+    /// Link motion.
+    pub links: LinksOut,
+    /// Universal-joint deflections (rad).
+    pub u_angle: [f64; LEGS],
+    /// Spherical-joint deflections (rad).
+    pub s_angle: [f64; LEGS],
+    /// Distance to the nearer end of the allowed stroke (m), negative outside.
+    pub stroke_margin: [f64; LEGS],
+    /// Singularity measures.
+    pub singularity: SingularityOut,
+    /// Limits broken at this sample.
+    pub violations: Vec<ViolationOut>,
+}
+
+/// The answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvaluateResponse {
+    /// Robot name.
+    pub robot: String,
+    /// Link model used.
+    pub link_model: LinkModelDto,
+    /// Whether friction was included.
+    pub friction: bool,
+    /// Whether link inertia was included.
+    pub link_inertia: bool,
+    /// True when no sample broke a limit.
+    pub ok: bool,
+    /// Number of limit violations over all samples.
+    pub violation_count: usize,
+    /// The samples, in request order.
+    pub samples: Vec<SampleOut>,
+}
+
+/// Everything decided once per request.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// The robot, payload included.
+    pub robot: std::sync::Arc<Robot>,
+    /// Link model.
+    pub link_model: LinkModel,
+    /// Dynamics options (wrench = the request's default wrench).
+    pub options: DynamicsOptions,
+}
+
+/// The request options shared by evaluate and plan.
+#[derive(Debug, Clone, Copy)]
+pub struct CommonOptions<'a> {
+    /// `robot`.
+    pub robot: &'a RobotRef,
+    /// `link_model`.
+    pub link_model: LinkModelDto,
+    /// `friction`.
+    pub friction: bool,
+    /// `link_inertia`.
+    pub link_inertia: bool,
+    /// `wrench`.
+    pub wrench: Option<&'a WrenchDto>,
+    /// `payload`.
+    pub payload: Option<&'a BodyFile>,
+    /// `friction_tolerance`.
+    pub friction_tolerance: Option<f64>,
+}
+
+/// Resolves the robot, payload, wrench and options shared by evaluate and plan.
+pub fn prepare(robots: &Robots, o: &CommonOptions<'_>) -> Result<Prepared, ApiError> {
+    let CommonOptions { robot, link_model, friction, link_inertia, wrench, payload, friction_tolerance } = *o;
+    let mut robot = robots.resolve(robot)?;
+    if let Some(p) = payload {
+        robot = std::sync::Arc::new(robot.with_payload(&p.to_core()).map_err(ApiError::from)?);
+    }
+    let wrench = match wrench {
+        Some(w) => w.to_core("wrench")?,
+        None => Wrench::default(),
+    };
+    let tol = friction_tolerance.unwrap_or(FRICTION_TOLERANCE);
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(ApiError::invalid(
+            "friction_tolerance",
+            format!("must be a finite number > 0, got {tol}"),
+        ));
+    }
+    Ok(Prepared {
+        robot,
+        link_model: link_model.into(),
+        options: DynamicsOptions {
+            friction,
+            link_inertia,
+            wrench,
+            friction_tolerance: tol,
+            friction_max_iterations: FRICTION_MAX_ITERATIONS,
+        },
+    })
+}
+
+/// The kinematics of one sample, with errors naming `field` (e.g. `samples[3]`).
+pub fn sample_kinematics(p: &Prepared, state: &PoseState, field: &str) -> Result<Kinematics, ApiError> {
+    inverse_kinematics(&p.robot, state, p.link_model).map_err(|e| match e {
+        IkError::NotFinite { field: f, index, value } => ApiError::invalid(
+            format!("{field}.{f}[{index}]"),
+            format!("must be a finite number, got {value}"),
+        ),
+        other => ApiError::infeasible(format!("{field}.pose"), other.to_string()),
+    })
+}
+
+/// The dynamics of one sample, with errors naming `field`.
+pub fn sample_dynamics(
+    p: &Prepared,
+    kin: &Kinematics,
+    options: &DynamicsOptions,
+    field: &str,
+) -> Result<Dynamics, ApiError> {
+    let d = inverse_dynamics(&p.robot, kin, options).map_err(|e| match e {
+        DynamicsError::NotFinite { field: f } => ApiError::invalid(format!("{field}.{f}"), e.to_string()),
+        other => ApiError::infeasible(format!("{field}.pose"), other.to_string()),
+    })?;
+    let finite = d.force.iter().all(|x| x.is_finite())
+        && d.f_a.iter().chain(&d.f_b).chain(&d.normal).all(|v| v.iter().all(|x| x.is_finite()));
+    if !finite {
+        return Err(ApiError::infeasible(
+            format!("{field}.pose"),
+            "the forces are not finite: the pose is at (or numerically at) a singularity",
+        ));
+    }
+    Ok(d)
+}
+
+fn v3s(v: &[Vector3<f64>; LEGS]) -> [[f64; 3]; LEGS] {
+    v.map(Into::into)
+}
+
+/// Builds a [`SampleOut`] from the core results.
+pub fn sample_out(
+    p: &Prepared,
+    t: f64,
+    kin: &Kinematics,
+    dynamics: &Dynamics,
+    contributions: Option<&Contributions>,
+) -> SampleOut {
+    let robot = &p.robot;
+    let gb = std::array::from_fn(|i| kin.legs[i].b.pos - kin.g.pos);
+    let sing = singularity_from(robot, &kin.legs.map(|l| l.n), &gb);
+    let violations = checks::violations(robot, kin, Some(&dynamics.force), Some(&sing));
+    SampleOut {
+        t,
+        slider_position: kin.lambda(),
+        slider_velocity: kin.lambda_dot(),
+        slider_acceleration: kin.lambda_ddot(),
+        force: dynamics.force,
+        reactions: ReactionsOut {
+            f_a: v3s(&dynamics.f_a),
+            f_b: v3s(&dynamics.f_b),
+            normal: v3s(&dynamics.normal),
+            u_moment: v3s(&dynamics.u_moment),
+        },
+        friction: p.options.friction.then(|| FrictionOut {
+            slider: dynamics.friction.slider,
+            u_joint: v3s(&dynamics.friction.u_joint),
+            s_joint: v3s(&dynamics.friction.s_joint),
+            iterations: dynamics.friction.iterations,
+            change: dynamics.friction.change,
+        }),
+        contributions: contributions.map(Into::into),
+        links: LinksOut {
+            direction: v3s(&kin.legs.map(|l| l.n)),
+            angular_velocity: v3s(&kin.legs.map(|l| l.omega)),
+            angular_acceleration: v3s(&kin.legs.map(|l| l.omega_dot)),
+        },
+        u_angle: kin.u_angles(robot),
+        s_angle: kin.s_angles(robot),
+        stroke_margin: checks::stroke_margins(robot, kin),
+        singularity: (&sing).into(),
+        violations: violations.iter().map(Into::into).collect(),
+    }
+}
+
+/// Runs an evaluate request.
+pub fn evaluate(
+    robots: &Robots,
+    req: &EvaluateRequest,
+    max_samples: usize,
+) -> Result<EvaluateResponse, ApiError> {
+    if req.samples.is_empty() {
+        return Err(ApiError::invalid("samples", "must hold at least one sample"));
+    }
+    if req.samples.len() > max_samples {
+        return Err(ApiError::invalid(
+            "samples",
+            format!("{} samples exceed the limit of {max_samples} per request", req.samples.len()),
+        ));
+    }
+    let p = prepare(
+        robots,
+        &CommonOptions {
+            robot: &req.robot,
+            link_model: req.link_model,
+            friction: req.friction,
+            link_inertia: req.link_inertia,
+            wrench: req.wrench.as_ref(),
+            payload: req.payload.as_ref(),
+            friction_tolerance: req.friction_tolerance,
+        },
+    )?;
+    let mut samples = Vec::with_capacity(req.samples.len());
+    for (i, s) in req.samples.iter().enumerate() {
+        let field = format!("samples[{i}]");
+        if !s.t.is_finite() {
+            return Err(ApiError::invalid(
+                format!("{field}.t"),
+                format!("must be a finite number, got {}", s.t),
+            ));
+        }
+        let mut options = p.options;
+        if let Some(w) = &s.wrench {
+            options.wrench = w.to_core(&format!("{field}.wrench"))?;
+        }
+        let state = PoseState { pose: s.pose, velocity: s.velocity, acceleration: s.acceleration };
+        let kin = sample_kinematics(&p, &state, &field)?;
+        let dynamics = sample_dynamics(&p, &kin, &options, &field)?;
+        let contributions = if req.contributions {
+            Some(
+                force_contributions(&p.robot, &kin, &options, &dynamics)
+                    .map_err(|e| ApiError::infeasible(format!("{field}.pose"), e.to_string()))?,
+            )
+        } else {
+            None
+        };
+        samples.push(sample_out(&p, s.t, &kin, &dynamics, contributions.as_ref()));
+    }
+    let violation_count = samples.iter().map(|s| s.violations.len()).sum();
+    Ok(EvaluateResponse {
+        robot: p.robot.name().to_string(),
+        link_model: req.link_model,
+        friction: req.friction,
+        link_inertia: req.link_inertia,
+        ok: violation_count == 0,
+        violation_count,
+        samples,
+    })
+}

@@ -1,0 +1,13 @@
+//! The wire layer: JSON and TOML data-transfer types, and their conversion to and from the
+//! core. Field names here are the public contract of `hexaslide evaluate`, `POST /v1/evaluate`
+//! and the robot files.
+
+pub mod error;
+pub mod evaluate;
+pub mod model_file;
+pub mod robots;
+
+pub use error::{ApiError, ErrorKind, from_json, from_toml};
+pub use evaluate::{EvaluateRequest, EvaluateResponse, evaluate};
+pub use model_file::RobotFile;
+pub use robots::{DEFAULT_ROBOT, RobotRef, Robots};

@@ -1,0 +1,312 @@
+//! The robot file format (TOML or JSON, same fields) and its conversion to and from
+//! [`RobotSpec`]. The only place where serde meets the machine model.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::error::{ApiError, from_json, from_toml};
+use crate::model::{
+    FrictionSpec, LegSpec, LimitsSpec, LinkSpec, MassProperties, Robot, RobotSpec, paper_spec,
+};
+
+/// An inertia matrix: either its diagonal `[Ixx, Iyy, Izz]` or the full 3x3 rows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum InertiaFile {
+    /// Principal moments on the diagonal (kg·m²).
+    Diagonal([f64; 3]),
+    /// Full matrix, rows (kg·m²).
+    Full([[f64; 3]; 3]),
+}
+
+impl InertiaFile {
+    /// As a matrix.
+    pub fn matrix(&self) -> Matrix3<f64> {
+        match self {
+            Self::Diagonal(d) => Matrix3::from_diagonal(&Vector3::from(*d)),
+            Self::Full(r) => Matrix3::from_fn(|i, j| r[i][j]),
+        }
+    }
+
+    /// The shortest faithful form of `m`.
+    pub fn from_matrix(m: &Matrix3<f64>) -> Self {
+        let off_diagonal_zero = (0..3).all(|i| (0..3).all(|j| i == j || m[(i, j)] == 0.0));
+        if off_diagonal_zero {
+            Self::Diagonal([m[(0, 0)], m[(1, 1)], m[(2, 2)]])
+        } else {
+            Self::Full(std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])))
+        }
+    }
+}
+
+/// One leg.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegFile {
+    /// A0, base frame (m).
+    pub rail_start: [f64; 3],
+    /// A1, base frame (m).
+    pub rail_end: [f64; 3],
+    /// CB', platform frame (m).
+    pub platform_joint: [f64; 3],
+    /// Universal joint's fixed axis (base frame); default unit(a x n) at the home pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_axis: Option<[f64; 3]>,
+}
+
+/// The links.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkFile {
+    /// Joint-to-joint length (m).
+    pub length: f64,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Inertia about the link centre, link frame (kg·m²).
+    pub inertia: InertiaFile,
+}
+
+/// The sliders.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SliderFile {
+    /// Equivalent moving mass (kg).
+    pub mass: f64,
+}
+
+/// A rigid body: platform or payload.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyFile {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of gravity in the platform frame, from C (m).
+    pub cg: [f64; 3],
+    /// Inertia about the centre of gravity, platform frame (kg·m²).
+    pub inertia: InertiaFile,
+}
+
+impl BodyFile {
+    /// As core mass properties (not validated).
+    pub fn to_core(&self) -> MassProperties {
+        MassProperties { mass: self.mass, cg: Vector3::from(self.cg), inertia: self.inertia.matrix() }
+    }
+
+    fn from_core(m: &MassProperties) -> Self {
+        Self { mass: m.mass, cg: m.cg.into(), inertia: InertiaFile::from_matrix(&m.inertia) }
+    }
+}
+
+/// Friction; every field defaults to 0 (no friction) except `screw_lead` (0.01 m/rev).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionFile {
+    /// c_s (N·s/m).
+    pub slider_viscous: f64,
+    /// mu_s (1).
+    pub slider_coulomb: f64,
+    /// tau_b (N·m).
+    pub screw_torque: f64,
+    /// Ball-screw lead (m/rev).
+    pub screw_lead: f64,
+    /// c_u (N·m·s/rad).
+    pub u_viscous: f64,
+    /// k_u (m).
+    pub u_coulomb: f64,
+    /// c_p (N·m·s/rad).
+    pub s_viscous: f64,
+    /// k_p (m).
+    pub s_coulomb: f64,
+}
+
+impl Default for FrictionFile {
+    fn default() -> Self {
+        Self {
+            slider_viscous: 0.0,
+            slider_coulomb: 0.0,
+            screw_torque: 0.0,
+            screw_lead: 0.01,
+            u_viscous: 0.0,
+            u_coulomb: 0.0,
+            s_viscous: 0.0,
+            s_coulomb: 0.0,
+        }
+    }
+}
+
+/// Limits; every field defaults to the built-in machine's value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimitsFile {
+    /// m.
+    pub stroke_margin: f64,
+    /// m/s.
+    pub slider_speed: f64,
+    /// m/s².
+    pub slider_acceleration: f64,
+    /// m/s³.
+    pub slider_jerk: f64,
+    /// N.
+    pub force: f64,
+    /// rad.
+    pub u_angle: f64,
+    /// rad.
+    pub s_angle: f64,
+    /// Largest accepted condition number of T1.
+    pub max_condition: f64,
+}
+
+impl Default for LimitsFile {
+    fn default() -> Self {
+        Self::from_core(&paper_spec().limits)
+    }
+}
+
+impl LimitsFile {
+    /// From core limits.
+    pub fn from_core(l: &LimitsSpec) -> Self {
+        Self {
+            stroke_margin: l.stroke_margin,
+            slider_speed: l.slider_speed,
+            slider_acceleration: l.slider_acceleration,
+            slider_jerk: l.slider_jerk,
+            force: l.force,
+            u_angle: l.u_angle,
+            s_angle: l.s_angle,
+            max_condition: l.max_condition,
+        }
+    }
+
+    /// To core limits (not validated).
+    pub fn to_core(&self) -> LimitsSpec {
+        LimitsSpec {
+            stroke_margin: self.stroke_margin,
+            slider_speed: self.slider_speed,
+            slider_acceleration: self.slider_acceleration,
+            slider_jerk: self.slider_jerk,
+            force: self.force,
+            u_angle: self.u_angle,
+            s_angle: self.s_angle,
+            max_condition: self.max_condition,
+        }
+    }
+}
+
+/// A robot file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Name.
+    pub name: String,
+    /// Exactly six legs.
+    pub legs: Vec<LegFile>,
+    /// Links.
+    pub link: LinkFile,
+    /// Sliders.
+    pub slider: SliderFile,
+    /// Platform.
+    pub platform: BodyFile,
+    /// Gravity, base frame (m/s²).
+    pub gravity: [f64; 3],
+    /// Home pose [x, y, z, psi, theta, phi].
+    pub home: [f64; 6],
+    /// Friction (none if absent).
+    #[serde(default)]
+    pub friction: FrictionFile,
+    /// Limits (the built-in defaults if absent).
+    #[serde(default)]
+    pub limits: LimitsFile,
+}
+
+impl RobotFile {
+    /// Parses a TOML robot file.
+    pub fn from_toml_str(text: &str) -> Result<Self, ApiError> {
+        from_toml(text)
+    }
+
+    /// Parses a JSON robot file.
+    pub fn from_json_str(text: &str) -> Result<Self, ApiError> {
+        from_json(text)
+    }
+
+    /// The file form of a spec.
+    pub fn from_spec(s: &RobotSpec) -> Self {
+        let f = &s.friction;
+        Self {
+            name: s.name.clone(),
+            legs: s
+                .legs
+                .iter()
+                .map(|l| LegFile {
+                    rail_start: l.rail_start.into(),
+                    rail_end: l.rail_end.into(),
+                    platform_joint: l.platform_joint.into(),
+                    u_axis: l.u_axis.map(Into::into),
+                })
+                .collect(),
+            link: LinkFile {
+                length: s.link.length,
+                mass: s.link.mass,
+                inertia: InertiaFile::from_matrix(&s.link.inertia),
+            },
+            slider: SliderFile { mass: s.slider_mass },
+            platform: BodyFile::from_core(&s.platform),
+            gravity: s.gravity.into(),
+            home: s.home,
+            friction: FrictionFile {
+                slider_viscous: f.slider_viscous,
+                slider_coulomb: f.slider_coulomb,
+                screw_torque: f.screw_torque,
+                screw_lead: f.screw_lead,
+                u_viscous: f.u_viscous,
+                u_coulomb: f.u_coulomb,
+                s_viscous: f.s_viscous,
+                s_coulomb: f.s_coulomb,
+            },
+            limits: LimitsFile::from_core(&s.limits),
+        }
+    }
+
+    /// Converts and validates.
+    pub fn to_robot(&self) -> Result<Robot, ApiError> {
+        let legs: [LegFile; 6] = self.legs.clone().try_into().map_err(|v: Vec<LegFile>| {
+            ApiError::invalid("legs", format!("a HexaSlide has exactly 6 legs, got {}", v.len()))
+        })?;
+        let f = &self.friction;
+        let spec = RobotSpec {
+            name: self.name.clone(),
+            legs: legs.map(|l| LegSpec {
+                rail_start: l.rail_start.into(),
+                rail_end: l.rail_end.into(),
+                platform_joint: l.platform_joint.into(),
+                u_axis: l.u_axis.map(Into::into),
+            }),
+            link: LinkSpec {
+                length: self.link.length,
+                mass: self.link.mass,
+                inertia: self.link.inertia.matrix(),
+            },
+            slider_mass: self.slider.mass,
+            platform: self.platform.to_core(),
+            gravity: self.gravity.into(),
+            friction: FrictionSpec {
+                slider_viscous: f.slider_viscous,
+                slider_coulomb: f.slider_coulomb,
+                screw_torque: f.screw_torque,
+                screw_lead: f.screw_lead,
+                u_viscous: f.u_viscous,
+                u_coulomb: f.u_coulomb,
+                s_viscous: f.s_viscous,
+                s_coulomb: f.s_coulomb,
+            },
+            limits: self.limits.to_core(),
+            home: self.home,
+        };
+        Robot::new(spec).map_err(|e| {
+            let e = ApiError::from(e);
+            // Core paths name the spec's fields; the file spells two of them differently.
+            let field = e.field.replace("slider_mass", "slider.mass");
+            ApiError { field, ..e }
+        })
+    }
+}

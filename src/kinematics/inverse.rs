@@ -1,0 +1,287 @@
+//! Inverse kinematics, per leg: the slider coordinate and its derivatives (Eqs. 6-11), the link
+//! direction and centre of mass (Eq. 12), and the link's angular motion, slender (Eq. 19) or
+//! exact (from the universal-joint frame of Eq. 13).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::platform::{PlatformMotion, PointMotion, PoseState};
+use crate::model::{LEGS, Leg, Pose, Robot};
+
+/// Smallest discriminant k (m²) treated as reachable. At k = 0 the link is perpendicular to the
+/// rail (a serial singularity: lambdadot = .../sqrt(k) is unbounded); below this the pose is
+/// reported unreachable rather than returning enormous or infinite rates.
+pub const MIN_DISCRIMINANT: f64 = 1e-12;
+
+/// Smallest |n x alpha| for which the universal-joint frame of Eq. 13 is defined.
+pub const MIN_U_JOINT_SINE: f64 = 1e-9;
+
+/// How the link's angular velocity is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinkModel {
+    /// The paper's Eq. 19: omega_l = n x ndot, no spin about the link axis.
+    #[default]
+    Slender,
+    /// From the universal-joint frame (omega_l^x = Rdot_l R_lᵀ): includes the spin about n that
+    /// the joint imposes.
+    Exact,
+}
+
+/// A leg whose pose is out of reach: the discriminant of Eq. 8 is negative (or zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnreachableLeg {
+    /// Leg index, 0-based.
+    pub leg: usize,
+    /// k = (a·d)² - d·d + l² (m²).
+    pub discriminant: f64,
+}
+
+/// Why inverse kinematics has no answer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IkError {
+    /// An input number is NaN or infinite.
+    #[error("{field}[{index}] must be a finite number, got {value}")]
+    NotFinite {
+        /// "pose", "velocity" or "acceleration".
+        field: &'static str,
+        /// Index 0..6.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// The links of these legs cannot reach their platform joints.
+    #[error("pose unreachable for {}", describe(.legs))]
+    Unreachable {
+        /// Every leg that cannot reach, in order.
+        legs: Vec<UnreachableLeg>,
+    },
+    /// The link of this leg lies along the universal joint's fixed axis: the joint is locked.
+    #[error("leg {leg}: the link is parallel to its universal joint's fixed axis (joint locked)")]
+    UJointLocked {
+        /// Leg index, 0-based.
+        leg: usize,
+    },
+}
+
+fn describe(legs: &[UnreachableLeg]) -> String {
+    legs.iter()
+        .map(|u| format!("leg {} (discriminant {:.6e} m² < 0)", u.leg, u.discriminant))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The motion of one leg.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegMotion {
+    /// lambda: slider position along the rail from A0 (m).
+    pub lambda: f64,
+    /// dlambda/dt (m/s), Eq. 9.
+    pub lambda_dot: f64,
+    /// d²lambda/dt² (m/s²), Eq. 10.
+    pub lambda_ddot: f64,
+    /// Discriminant k of Eq. 8 (m²); sqrt(k) = l (n·a), the transmission of the leg.
+    pub discriminant: f64,
+    /// Universal-joint centre A = A0 + lambda a (Eq. 11).
+    pub a: Vector3<f64>,
+    /// Spherical-joint centre B and its motion (Eq. 4).
+    pub b: PointMotion,
+    /// Unit link vector n = (B - A)/l.
+    pub n: Vector3<f64>,
+    /// dn/dt.
+    pub n_dot: Vector3<f64>,
+    /// d²n/dt².
+    pub n_ddot: Vector3<f64>,
+    /// Acceleration of the link's centre of mass P (Eq. 12).
+    pub p_ddot: Vector3<f64>,
+    /// Link orientation R_l = [x y n] of Eq. 13.
+    pub link_frame: Matrix3<f64>,
+    /// Link angular velocity (rad/s), per the chosen [`LinkModel`].
+    pub omega: Vector3<f64>,
+    /// Link angular acceleration (rad/s²).
+    pub omega_dot: Vector3<f64>,
+}
+
+/// The whole machine's motion at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    /// The platform.
+    pub platform: PlatformMotion,
+    /// The platform's centre of gravity G (Eq. 5).
+    pub g: PointMotion,
+    /// The six legs.
+    pub legs: [LegMotion; LEGS],
+    /// The link model used for the links' angular motion.
+    pub link_model: LinkModel,
+}
+
+impl Kinematics {
+    /// Slider positions lambda_i (m).
+    pub fn lambda(&self) -> [f64; LEGS] {
+        self.legs.map(|l| l.lambda)
+    }
+
+    /// Slider velocities (m/s).
+    pub fn lambda_dot(&self) -> [f64; LEGS] {
+        self.legs.map(|l| l.lambda_dot)
+    }
+
+    /// Slider accelerations (m/s²).
+    pub fn lambda_ddot(&self) -> [f64; LEGS] {
+        self.legs.map(|l| l.lambda_ddot)
+    }
+
+    /// Universal-joint deflection of each leg: the angle between the link and its home
+    /// direction, seen from the slider (which only translates, so in the base frame) (rad).
+    pub fn u_angles(&self, robot: &Robot) -> [f64; LEGS] {
+        std::array::from_fn(|i| angle_between(&self.legs[i].n, &robot.legs()[i].home_dir))
+    }
+
+    /// Spherical-joint deflection of each leg: the angle between the link and its home
+    /// direction, both seen in the platform frame (rad).
+    pub fn s_angles(&self, robot: &Robot) -> [f64; LEGS] {
+        let rt = self.platform.r.transpose();
+        std::array::from_fn(|i| angle_between(&(rt * self.legs[i].n), &robot.legs()[i].home_dir_platform))
+    }
+}
+
+/// Angle between two vectors, accurate near 0 and pi.
+pub fn angle_between(u: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
+    u.cross(v).norm().atan2(u.dot(v))
+}
+
+fn check_finite(s: &PoseState) -> Result<(), IkError> {
+    for (field, v) in [("pose", &s.pose), ("velocity", &s.velocity), ("acceleration", &s.acceleration)] {
+        for (index, &value) in v.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(IkError::NotFinite { field, index, value });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Slider positions only (Eq. 8), with the link directions. For forward kinematics.
+pub fn inverse_kinematics_position(
+    robot: &Robot,
+    pose: &Pose,
+) -> Result<([f64; LEGS], [Vector3<f64>; LEGS]), IkError> {
+    check_finite(&PoseState::at_rest(*pose))?;
+    let pm = PlatformMotion::new(&PoseState::at_rest(*pose));
+    let mut lambda = [0.0; LEGS];
+    let mut n = [Vector3::zeros(); LEGS];
+    let mut bad = Vec::new();
+    for (i, leg) in robot.legs().iter().enumerate() {
+        let b = pm.c + pm.r * leg.platform_joint;
+        let d = b - leg.rail_start;
+        let ad = leg.rail_axis.dot(&d);
+        let k = ad * ad - d.dot(&d) + leg.link_length * leg.link_length;
+        if !(k > MIN_DISCRIMINANT) {
+            bad.push(UnreachableLeg { leg: i, discriminant: k });
+            continue;
+        }
+        lambda[i] = ad - k.sqrt();
+        n[i] = (d - lambda[i] * leg.rail_axis) / leg.link_length;
+    }
+    if bad.is_empty() { Ok((lambda, n)) } else { Err(IkError::Unreachable { legs: bad }) }
+}
+
+/// Inverse kinematics of the whole machine at one instant (Eqs. 1-19).
+pub fn inverse_kinematics(
+    robot: &Robot,
+    state: &PoseState,
+    link_model: LinkModel,
+) -> Result<Kinematics, IkError> {
+    check_finite(state)?;
+    let platform = PlatformMotion::new(state);
+    let g = platform.point(&robot.platform().cg);
+    let mut legs = [None; LEGS];
+    let mut bad = Vec::new();
+    for (i, leg) in robot.legs().iter().enumerate() {
+        match leg_motion(leg, &platform, link_model) {
+            Ok(m) => legs[i] = Some(m),
+            Err(LegFailure::Unreachable(k)) => bad.push(UnreachableLeg { leg: i, discriminant: k }),
+            Err(LegFailure::Locked) => return Err(IkError::UJointLocked { leg: i }),
+        }
+    }
+    if !bad.is_empty() {
+        return Err(IkError::Unreachable { legs: bad });
+    }
+    Ok(Kinematics { platform, g, legs: legs.map(|l| l.expect("every leg solved")), link_model })
+}
+
+enum LegFailure {
+    Unreachable(f64),
+    Locked,
+}
+
+#[inline]
+fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel) -> Result<LegMotion, LegFailure> {
+    let a = &leg.rail_axis;
+    let l = leg.link_length;
+    let b = pm.point(&leg.platform_joint);
+    // Eqs. 6-10 with d = B - A0 (the rail start is fixed, so ddot = Bdot and dddot = Bddot).
+    let d = b.pos - leg.rail_start;
+    let (dd, ddd) = (b.vel, b.acc);
+    let ad = a.dot(&d);
+    let k = ad * ad - d.dot(&d) + l * l;
+    if !(k > MIN_DISCRIMINANT) {
+        return Err(LegFailure::Unreachable(k));
+    }
+    let sk = k.sqrt();
+    let a_dd = a.dot(&dd);
+    let a_ddd = a.dot(&ddd);
+    let k_dot = 2.0 * ad * a_dd - 2.0 * d.dot(&dd);
+    let k_ddot = 2.0 * a_dd * a_dd + 2.0 * ad * a_ddd - 2.0 * dd.dot(&dd) - 2.0 * d.dot(&ddd);
+    let lambda = ad - sk;
+    let lambda_dot = a_dd - k_dot / (2.0 * sk);
+    let lambda_ddot = a_ddd - (2.0 * k_ddot * k - k_dot * k_dot) / (4.0 * k * sk);
+    // Link direction and its derivatives: l n = d - lambda a.
+    let inv_l = 1.0 / l;
+    let n = (d - lambda * a) * inv_l;
+    let n_dot = (dd - lambda_dot * a) * inv_l;
+    let n_ddot = (ddd - lambda_ddot * a) * inv_l;
+    // Eq. 12.
+    let p_ddot = lambda_ddot * a + (0.5 * l) * n_ddot;
+    // Eq. 13: y = unit(n x alpha), x = y x n, z = n.
+    let u = n.cross(&leg.u_axis);
+    let s2 = u.norm_squared();
+    if !(s2 > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE) {
+        return Err(LegFailure::Locked);
+    }
+    let inv_s = 1.0 / s2.sqrt();
+    let y = u * inv_s;
+    let x = y.cross(&n);
+    let link_frame = Matrix3::from_columns(&[x, y, n]);
+    // Eq. 19: the part of omega_l normal to the link.
+    let mut omega = n.cross(&n_dot);
+    let mut omega_dot = n.cross(&n_ddot);
+    if model == LinkModel::Exact {
+        // Spin about n imposed by the universal joint. With p = n·alpha, u = n x alpha,
+        // w = u·ndot: sigma = x·ydot... = -p w / |u|², and its derivative follows from
+        // pdot = ndot·alpha, wdot = u·nddot (because (ndot x alpha)·ndot = 0), d|u|²/dt = -2 p pdot.
+        let p = n.dot(&leg.u_axis);
+        let p_dot = n_dot.dot(&leg.u_axis);
+        let w = u.dot(&n_dot);
+        let w_dot = u.dot(&n_ddot);
+        let inv_s2 = inv_s * inv_s;
+        let sigma = -p * w * inv_s2;
+        let sigma_dot = -(p_dot * w + p * w_dot) * inv_s2 - 2.0 * p * p * p_dot * w * inv_s2 * inv_s2;
+        omega += sigma * n;
+        omega_dot += sigma_dot * n + sigma * n_dot;
+    }
+    Ok(LegMotion {
+        lambda,
+        lambda_dot,
+        lambda_ddot,
+        discriminant: k,
+        a: leg.rail_start + lambda * a,
+        b,
+        n,
+        n_dot,
+        n_ddot,
+        p_ddot,
+        link_frame,
+        omega,
+        omega_dot,
+    })
+}

@@ -1,0 +1,125 @@
+//! Small dense linear algebra for the hot path: a 6x6 LU factorisation with partial pivoting.
+//!
+//! nalgebra's generic `Matrix6::lu()` is correct but costs about as much as the rest of a
+//! sample's inverse dynamics; this fixed-size version keeps everything in registers and on the
+//! stack, and is factored once per sample and reused for every right-hand side (the total
+//! forces, the friction fixed point and the force contributions all solve with the same T1).
+
+#![allow(clippy::needless_range_loop)] // index arithmetic is the clearest form here
+
+/// Relative size under which a pivot is treated as zero: the matrix is then reported singular
+/// instead of producing infinities. Relative to the largest entry of the matrix.
+pub const PIVOT_EPS: f64 = 1e-12;
+
+/// LU factors of a 6x6 matrix, `P A = L U`, stored in place (unit lower triangle implied).
+#[derive(Debug, Clone, Copy)]
+pub struct Lu6 {
+    lu: [[f64; 6]; 6],
+    perm: [usize; 6],
+}
+
+/// The matrix handed to [`Lu6::factor`] is singular to working precision.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Singular {
+    /// Smallest pivot met, relative to the largest entry of the matrix.
+    pub relative_pivot: f64,
+}
+
+impl Lu6 {
+    /// Factors `a` (row-major, `a[row][col]`).
+    pub fn factor(a: [[f64; 6]; 6]) -> Result<Self, Singular> {
+        let mut lu = a;
+        let mut perm = [0, 1, 2, 3, 4, 5];
+        let scale = a.iter().flat_map(|r| r.iter()).fold(0.0_f64, |m, x| m.max(x.abs()));
+        if !(scale > 0.0 && scale.is_finite()) {
+            return Err(Singular { relative_pivot: 0.0 });
+        }
+        for k in 0..6 {
+            let mut p = k;
+            let mut best = lu[k][k].abs();
+            for (r, row) in lu.iter().enumerate().skip(k + 1) {
+                let v = row[k].abs();
+                if v > best {
+                    best = v;
+                    p = r;
+                }
+            }
+            if best <= PIVOT_EPS * scale {
+                return Err(Singular { relative_pivot: best / scale });
+            }
+            if p != k {
+                lu.swap(p, k);
+                perm.swap(p, k);
+            }
+            let inv = 1.0 / lu[k][k];
+            for r in k + 1..6 {
+                let f = lu[r][k] * inv;
+                lu[r][k] = f;
+                for c in k + 1..6 {
+                    lu[r][c] -= f * lu[k][c];
+                }
+            }
+        }
+        Ok(Self { lu, perm })
+    }
+
+    /// Solves `A x = b`.
+    pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+        let mut x = [0.0; 6];
+        for i in 0..6 {
+            let mut s = b[self.perm[i]];
+            for j in 0..i {
+                s -= self.lu[i][j] * x[j];
+            }
+            x[i] = s;
+        }
+        for i in (0..6).rev() {
+            let mut s = x[i];
+            for j in i + 1..6 {
+                s -= self.lu[i][j] * x[j];
+            }
+            x[i] = s / self.lu[i][i];
+        }
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn matmul(a: &[[f64; 6]; 6], x: &[f64; 6]) -> [f64; 6] {
+        let mut y = [0.0; 6];
+        for i in 0..6 {
+            y[i] = (0..6).map(|j| a[i][j] * x[j]).sum();
+        }
+        y
+    }
+
+    #[test]
+    fn solves_against_multiplication() {
+        // A fixed, non-symmetric, well-conditioned matrix that needs pivoting (zero a[0][0]).
+        let mut a = [[0.0; 6]; 6];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 9.0 } else { 0.0 };
+            }
+        }
+        a[0][0] = 0.0;
+        let x = [1.0, -2.0, 0.5, 3.0, -1.5, 2.25];
+        let lu = Lu6::factor(a).unwrap();
+        let b = matmul(&a, &x);
+        let got = lu.solve(&b);
+        for i in 0..6 {
+            assert!((got[i] - x[i]).abs() < 1e-12, "{got:?}");
+        }
+    }
+
+    #[test]
+    fn singular_matrix_is_an_error() {
+        let mut a = [[1.0; 6]; 6];
+        a[0][1] = 2.0;
+        assert!(Lu6::factor(a).is_err());
+        assert!(Lu6::factor([[f64::NAN; 6]; 6]).is_err());
+    }
+}

@@ -1,0 +1,235 @@
+//! The `hexaslide` command. Thin: parse arguments, read input, call the library, print.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use hexaslide::api::{self, ApiError, ErrorKind, EvaluateRequest, RobotFile, Robots};
+use hexaslide::kinematics::LinkModel;
+use hexaslide::study::{STUDY_RPMS, circle_study};
+
+#[derive(Parser)]
+#[command(
+    name = "hexaslide",
+    version,
+    about = "Kinematics, dynamics and motion planning for 6-DOF PUS HexaSlide machines"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inverse kinematics and dynamics of platform samples: JSON request in, JSON answer out.
+    Evaluate {
+        /// Request file, or `-` for standard input.
+        #[arg(long, short)]
+        input: PathBuf,
+        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Indent the JSON output.
+        #[arg(long)]
+        pretty: bool,
+    },
+    /// Print a robot's description (the built-in "paper" by default) as a robot file.
+    Robot {
+        /// Robot name.
+        #[arg(default_value = api::DEFAULT_ROBOT)]
+        name: String,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Toml)]
+        format: Format,
+    },
+    /// Reproduce the paper's Section 4 study: forces on the 100 mm circle at 20, 40 and 60 rpm
+    /// with their link-inertia and friction parts; prints a summary, writes CSV files.
+    Study {
+        /// Directory for the CSV files (one per speed).
+        #[arg(long, default_value = "study")]
+        out: PathBuf,
+        /// Speeds (rpm).
+        #[arg(long, value_delimiter = ',', default_values_t = STUDY_RPMS)]
+        rpm: Vec<f64>,
+        /// Link model.
+        #[arg(long, value_enum, default_value_t = Model::Slender)]
+        link_model: Model,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Format {
+    Toml,
+    Json,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Model {
+    Slender,
+    Exact,
+}
+
+/// Exit codes: 0 success, 2 invalid input (or unknown robot), 3 infeasible request, 1 other.
+fn exit_code(e: &ApiError) -> ExitCode {
+    match e.kind {
+        ErrorKind::Infeasible => ExitCode::from(3),
+        _ => ExitCode::from(2),
+    }
+}
+
+fn read_input(path: &Path) -> anyhow::Result<String> {
+    let mut s = String::new();
+    if path == Path::new("-") {
+        std::io::stdin().read_to_string(&mut s).context("reading standard input")?;
+    } else {
+        s = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    }
+    Ok(s)
+}
+
+/// Reads a robot file, TOML unless it ends in `.json`.
+fn read_robot_file(path: &Path) -> anyhow::Result<Result<hexaslide::model::Robot, ApiError>> {
+    let text = read_input(path)?;
+    let file = if path.extension().is_some_and(|e| e == "json") {
+        RobotFile::from_json_str(&text)
+    } else {
+        RobotFile::from_toml_str(&text)
+    };
+    Ok(file.and_then(|f| f.to_robot()))
+}
+
+fn fail(context: &str, e: &ApiError) -> ExitCode {
+    let field = if e.field.is_empty() { String::new() } else { format!("{}: ", e.field) };
+    eprintln!("error: {context}{field}{}", e.message);
+    exit_code(e)
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Evaluate { input, robot_files, pretty } => {
+            let mut robots = Robots::builtin();
+            for f in &robot_files {
+                match read_robot_file(f)? {
+                    Ok(r) => robots.insert(r),
+                    Err(e) => return Ok(fail(&format!("{}: ", f.display()), &e)),
+                }
+            }
+            let text = read_input(&input)?;
+            let req: EvaluateRequest = match api::from_json(&text) {
+                Ok(r) => r,
+                Err(e) => return Ok(fail("", &e)),
+            };
+            match api::evaluate(&robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES) {
+                Ok(resp) => {
+                    let mut out = std::io::stdout().lock();
+                    if pretty {
+                        serde_json::to_writer_pretty(&mut out, &resp)?;
+                    } else {
+                        serde_json::to_writer(&mut out, &resp)?;
+                    }
+                    writeln!(out)?;
+                    Ok(ExitCode::SUCCESS)
+                }
+                Err(e) => Ok(fail("", &e)),
+            }
+        }
+        Command::Robot { name, format } => {
+            let robots = Robots::builtin();
+            let Some(robot) = robots.get(&name) else {
+                return Ok(fail("", &ApiError::not_found("robot", format!("no robot named {name:?}"))));
+            };
+            let file = RobotFile::from_spec(robot.spec());
+            let text = match format {
+                Format::Toml => toml::to_string(&file)?,
+                Format::Json => serde_json::to_string_pretty(&file)? + "\n",
+            };
+            print!("{text}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Study { out, rpm, link_model } => {
+            let robot = hexaslide::model::Robot::paper();
+            let model = match link_model {
+                Model::Slender => LinkModel::Slender,
+                Model::Exact => LinkModel::Exact,
+            };
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            println!(
+                "Section 4 study: 100 mm circle, 3 s at 5 ms, friction and link inertia on; peak |force| per leg (N)"
+            );
+            println!(
+                "{:>6}  {:<16} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+                "rpm", "part", "leg 1", "leg 2", "leg 3", "leg 4", "leg 5", "leg 6"
+            );
+            for &speed in &rpm {
+                if !(speed.is_finite() && speed >= 0.0) {
+                    return Ok(fail(
+                        "",
+                        &ApiError::invalid("--rpm", format!("must be a finite number >= 0, got {speed}")),
+                    ));
+                }
+                let rows = circle_study(&robot, speed, model).map_err(|e| anyhow::anyhow!("{e}"))?;
+                let path = out.join(format!("circle_{speed}rpm.csv"));
+                let mut csv = String::from("t");
+                for part in ["total", "link_inertia", "slider_friction", "u_friction", "s_friction"] {
+                    for leg in 1..=6 {
+                        csv.push_str(&format!(",{part}_{leg}"));
+                    }
+                }
+                csv.push('\n');
+                let mut peaks = [[0.0_f64; 6]; 5];
+                for r in &rows {
+                    csv.push_str(&format!("{}", r.t));
+                    let parts = [
+                        r.total,
+                        r.parts.link_inertia,
+                        r.parts.slider_friction,
+                        r.parts.u_friction,
+                        r.parts.s_friction,
+                    ];
+                    for (p, vals) in parts.iter().enumerate() {
+                        for (leg, v) in vals.iter().enumerate() {
+                            csv.push_str(&format!(",{v}"));
+                            peaks[p][leg] = peaks[p][leg].max(v.abs());
+                        }
+                    }
+                    csv.push('\n');
+                }
+                std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
+                for (name, p) in
+                    ["total", "link inertia", "slider friction", "U friction", "S friction"].iter().zip(peaks)
+                {
+                    println!(
+                        "{speed:>6}  {name:<16} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
+                        p[0], p[1], p[2], p[3], p[4], p[5]
+                    );
+                }
+                println!("        -> {}", path.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        // A closed pipe (`hexaslide evaluate ... | head`) is not an error.
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            || c.downcast_ref::<serde_json::Error>()
+                .and_then(|j| j.io_error_kind())
+                .is_some_and(|k| k == std::io::ErrorKind::BrokenPipe)
+    })
+}
