@@ -11,63 +11,76 @@
 /// instead of producing infinities. Relative to the largest entry of the matrix.
 pub const PIVOT_EPS: f64 = 1e-12;
 
-/// LU factors of a 6x6 matrix, `P A = L U`, stored in place (unit lower triangle implied).
+/// LU factors of a 6x6 matrix, `P A = L U`, stored in place (unit lower triangle implied),
+/// with the row interchanges in LAPACK's `ipiv` form.
 #[derive(Debug, Clone, Copy)]
 pub struct Lu6 {
     lu: [[f64; 6]; 6],
-    perm: [usize; 6],
+    piv: [u8; 6],
 }
 
 /// The matrix handed to [`Lu6::factor`] is singular to working precision.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Singular {
-    /// Smallest pivot met, relative to the largest entry of the matrix.
+    /// Smallest pivot met, relative to the largest entry of the matrix (0 for a matrix with a
+    /// non-finite entry).
     pub relative_pivot: f64,
 }
 
 impl Lu6 {
-    /// Factors `a` (row-major, `a[row][col]`).
-    pub fn factor(a: [[f64; 6]; 6]) -> Result<Self, Singular> {
-        let mut lu = a;
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        let scale = a.iter().flat_map(|r| r.iter()).fold(0.0_f64, |m, x| m.max(x.abs()));
-        if !(scale > 0.0 && scale.is_finite()) {
+    /// Factors `a` (row-major, `a[row][col]`) by Gaussian elimination with partial pivoting.
+    pub fn factor(mut a: [[f64; 6]; 6]) -> Result<Self, Singular> {
+        let mut scale = 0.0_f64;
+        let mut sum = 0.0;
+        for row in &a {
+            for &x in row {
+                scale = scale.max(x.abs());
+                sum += x;
+            }
+        }
+        // A NaN or infinite entry makes the sum non-finite (f64::max would skip a NaN).
+        if !(scale > 0.0 && sum.is_finite()) {
             return Err(Singular { relative_pivot: 0.0 });
         }
+        let tiny = PIVOT_EPS * scale;
+        let mut piv = [0u8; 6];
         for k in 0..6 {
             let mut p = k;
-            let mut best = lu[k][k].abs();
-            for (r, row) in lu.iter().enumerate().skip(k + 1) {
-                let v = row[k].abs();
+            let mut best = a[k][k].abs();
+            for r in k + 1..6 {
+                let v = a[r][k].abs();
                 if v > best {
                     best = v;
                     p = r;
                 }
             }
-            if best <= PIVOT_EPS * scale {
+            if !(best > tiny) {
                 return Err(Singular { relative_pivot: best / scale });
             }
-            if p != k {
-                lu.swap(p, k);
-                perm.swap(p, k);
-            }
-            let inv = 1.0 / lu[k][k];
-            for r in k + 1..6 {
-                let f = lu[r][k] * inv;
-                lu[r][k] = f;
+            piv[k] = p as u8;
+            a.swap(p, k);
+            let (top, bottom) = a.split_at_mut(k + 1);
+            let pivot = &top[k];
+            let inv = 1.0 / pivot[k];
+            for row in bottom.iter_mut() {
+                let f = row[k] * inv;
+                row[k] = f;
                 for c in k + 1..6 {
-                    lu[r][c] -= f * lu[k][c];
+                    row[c] -= f * pivot[c];
                 }
             }
         }
-        Ok(Self { lu, perm })
+        Ok(Self { lu: a, piv })
     }
 
     /// Solves `A x = b`.
     pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
-        let mut x = [0.0; 6];
-        for i in 0..6 {
-            let mut s = b[self.perm[i]];
+        let mut x = *b;
+        for k in 0..6 {
+            x.swap(k, self.piv[k] as usize);
+        }
+        for i in 1..6 {
+            let mut s = x[i];
             for j in 0..i {
                 s -= self.lu[i][j] * x[j];
             }

@@ -146,7 +146,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Format::Toml => toml::to_string(&file)?,
                 Format::Json => serde_json::to_string_pretty(&file)? + "\n",
             };
-            print!("{text}");
+            std::io::stdout().lock().write_all(text.as_bytes())?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Study { out, rpm, link_model } => {
@@ -156,13 +156,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Model::Exact => LinkModel::Exact,
             };
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-            println!(
+            let mut stdout = std::io::stdout().lock();
+            writeln!(
+                stdout,
                 "Section 4 study: 100 mm circle, 3 s at 5 ms, friction and link inertia on; peak |force| per leg (N)"
-            );
-            println!(
+            )?;
+            writeln!(
+                stdout,
                 "{:>6}  {:<16} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
                 "rpm", "part", "leg 1", "leg 2", "leg 3", "leg 4", "leg 5", "leg 6"
-            );
+            )?;
             for &speed in &rpm {
                 if !(speed.is_finite() && speed >= 0.0) {
                     return Ok(fail(
@@ -201,12 +204,13 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 for (name, p) in
                     ["total", "link inertia", "slider friction", "U friction", "S friction"].iter().zip(peaks)
                 {
-                    println!(
+                    writeln!(
+                        stdout,
                         "{speed:>6}  {name:<16} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
                         p[0], p[1], p[2], p[3], p[4], p[5]
-                    );
+                    )?;
                 }
-                println!("        -> {}", path.display());
+                writeln!(stdout, "        -> {}", path.display())?;
             }
             Ok(ExitCode::SUCCESS)
         }

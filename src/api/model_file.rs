@@ -11,7 +11,7 @@ use crate::model::{
 
 /// An inertia matrix: either its diagonal `[Ixx, Iyy, Izz]` or the full 3x3 rows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "an inertia in kg·m²: [Ixx, Iyy, Izz] or three rows of three numbers")]
 pub enum InertiaFile {
     /// Principal moments on the diagonal (kg·m²).
     Diagonal([f64; 3]),

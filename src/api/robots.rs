@@ -13,13 +13,35 @@ use crate::model::Robot;
 pub const DEFAULT_ROBOT: &str = "paper";
 
 /// A request's `robot` field: a name, or a whole robot inline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum RobotRef {
     /// A robot the process knows ("paper" is built in).
     Name(String),
     /// A robot file's contents, for this request only.
     Inline(Box<RobotFile>),
+}
+
+// By hand rather than `#[serde(untagged)]`, so that an error inside an inline robot keeps its
+// message and field path (`robot.legs[2].rail_end: invalid length 2, ...`).
+impl<'de> Deserialize<'de> for RobotRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = RobotRef;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a robot name or an inline robot object")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RobotRef, E> {
+                Ok(RobotRef::Name(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RobotRef, A::Error> {
+                let file = RobotFile::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(RobotRef::Inline(Box::new(file)))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl Default for RobotRef {

@@ -30,11 +30,11 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
-use crate::kinematics::{Kinematics, LinkModel};
+use crate::kinematics::{Kinematics, LegMotion, LinkModel};
 use crate::linalg::Lu6;
-use crate::model::{LEGS, Robot};
+use crate::model::{LEGS, Leg, Robot};
 
 /// Speeds (m/s or rad/s) at or below which sign() and unit() are zero: no Coulomb friction at
 /// rest, and nothing divides by zero.
@@ -123,7 +123,7 @@ pub struct FrictionTerms {
     /// f_p: friction moment of each spherical joint on its link (N·m, base frame); the platform
     /// receives -f_p.
     pub s_joint: [Vector3<f64>; LEGS],
-    /// Fixed-point iterations taken (0 without Coulomb friction).
+    /// Friction evaluations of the fixed point (1 when no term depends on the reactions).
     pub iterations: u32,
     /// Last change of the iteration (N).
     pub change: f64,
@@ -275,93 +275,118 @@ fn unit(v: &Vector3<f64>) -> Vector3<f64> {
 }
 
 /// The link's angular-momentum rate about its centre, H = I_l omegadot + omega x (I_l omega),
-/// with I_l = R_l I'_l R_lᵀ (Eq. 14), computed in the link frame.
+/// with I_l = R_l I'_l R_lᵀ (Eq. 14). For an axisymmetric link, I_l = a 1 + (c - a) n nᵀ and
+/// H = a omegadot + (c - a) ((n·omegadot) n + (n·omega) omega x n), with no frame needed;
+/// otherwise it is computed in the link frame.
 #[inline]
-fn link_momentum_rate(
-    kin_leg: &crate::kinematics::LegMotion,
-    inertia: &nalgebra::Matrix3<f64>,
-) -> Vector3<f64> {
-    let rl = &kin_leg.link_frame;
-    let w = rl.tr_mul(&kin_leg.omega);
-    let wd = rl.tr_mul(&kin_leg.omega_dot);
-    let iw = inertia * w;
-    rl * (inertia * wd + w.cross(&iw))
+fn link_momentum_rate(leg: &Leg, k: &LegMotion) -> Vector3<f64> {
+    match leg.link_inertia_axisymmetric {
+        Some((a, c)) => {
+            let (n, w, wd) = (&k.n, &k.omega, &k.omega_dot);
+            a * wd + (c - a) * (n.dot(wd) * n + n.dot(w) * w.cross(n))
+        }
+        None => link_momentum_rate_general(&leg.link_inertia, k),
+    }
 }
 
-/// The source terms that do not depend on friction, split into groups in the order of
-/// [`Contributions`]' fields (slider inertia, link inertia, platform, gravity, wrench).
-fn motion_sources(robot: &Robot, kin: &Kinematics, opts: &DynamicsOptions) -> [Sources; 5] {
+/// [`link_momentum_rate`] for any inertia, in the link frame of Eq. 13.
+#[inline]
+fn link_momentum_rate_general(inertia: &Matrix3<f64>, k: &LegMotion) -> Vector3<f64> {
+    let rl = &k.link_frame;
+    let w = rl.tr_mul(&k.omega);
+    let wd = rl.tr_mul(&k.omega_dot);
+    rl * (inertia * wd + w.cross(&(inertia * w)))
+}
+
+/// Source groups, one bit each, in the order of [`Contributions`]' fields.
+const SLIDER_INERTIA: u8 = 1;
+const LINK_INERTIA: u8 = 2;
+const PLATFORM: u8 = 4;
+const GRAVITY: u8 = 8;
+const WRENCH: u8 = 16;
+const SLIDER_FRICTION: u8 = 32;
+const U_FRICTION: u8 = 64;
+const S_FRICTION: u8 = 128;
+const MOTION: u8 = SLIDER_INERTIA | LINK_INERTIA | PLATFORM | GRAVITY | WRENCH;
+const FRICTION: u8 = SLIDER_FRICTION | U_FRICTION | S_FRICTION;
+
+/// The friction-free source terms of the groups in `parts`.
+fn motion_sources(robot: &Robot, kin: &Kinematics, opts: &DynamicsOptions, parts: u8) -> Sources {
     let g = robot.gravity();
     let plat = robot.platform();
-    let mut groups = [Sources::default(); 5];
-    let [slider, link, platform, gravity, wrench] = &mut groups;
+    let mut src = Sources::default();
+    let link_inertia = opts.link_inertia && parts & LINK_INERTIA != 0;
     for (i, leg) in robot.legs().iter().enumerate() {
         let k = &kin.legs[i];
-        slider.s[i] = leg.slider_mass * k.lambda_ddot;
-        if opts.link_inertia {
-            link.q[i] = leg.link_mass * k.p_ddot;
-            link.h[i] = link_momentum_rate(k, &leg.link_inertia);
+        if parts & SLIDER_INERTIA != 0 {
+            src.s[i] += leg.slider_mass * k.lambda_ddot;
         }
-        gravity.s[i] = -leg.slider_mass * leg.rail_axis.dot(g);
-        gravity.q[i] = -leg.link_mass * g;
+        if link_inertia {
+            src.q[i] += leg.link_mass * k.p_ddot;
+            src.h[i] += link_momentum_rate(leg, k);
+        }
+        if parts & GRAVITY != 0 {
+            src.s[i] -= leg.slider_mass * leg.rail_axis.dot(g);
+            src.q[i] -= leg.link_mass * g;
+        }
     }
-    let r = &kin.platform.r;
-    let w = &kin.platform.omega;
-    let i_world = r * plat.inertia * r.transpose();
-    platform.tf = -plat.mass * kin.g.acc;
-    platform.tm = -(i_world * kin.platform.omega_dot + w.cross(&(i_world * w)));
-    gravity.tf = plat.mass * g;
-    // GC = C - G = -R CG'.
-    let gc = -kin.g.rel;
-    wrench.tf = opts.wrench.force;
-    wrench.tm = opts.wrench.moment + gc.cross(&opts.wrench.force);
-    groups
+    if parts & PLATFORM != 0 {
+        let r = &kin.platform.r;
+        let w = &kin.platform.omega;
+        let i_world = r * plat.inertia * r.transpose();
+        src.tf -= plat.mass * kin.g.acc;
+        src.tm -= i_world * kin.platform.omega_dot + w.cross(&(i_world * w));
+    }
+    if parts & GRAVITY != 0 {
+        src.tf += plat.mass * g;
+    }
+    if parts & WRENCH != 0 {
+        // GC = C - G = -R CG'.
+        let gc = -kin.g.rel;
+        src.tf += opts.wrench.force;
+        src.tm += opts.wrench.moment + gc.cross(&opts.wrench.force);
+    }
+    src
 }
 
-fn sum_sources(groups: &[Sources]) -> Sources {
-    let mut t = Sources::default();
-    for g in groups {
-        for i in 0..LEGS {
-            t.q[i] += g.q[i];
-            t.h[i] += g.h[i];
-            t.fp[i] += g.fp[i];
-            t.s[i] += g.s[i];
-        }
-        t.tf += g.tf;
-        t.tm += g.tm;
-    }
-    t
-}
-
-/// Friction sources of the three groups (slider, universal, spherical) for given reaction
-/// magnitudes.
-fn friction_sources(
-    robot: &Robot,
-    kin: &Kinematics,
-    mag_a: &[f64; LEGS],
-    mag_b: &[f64; LEGS],
-    mag_n: &[f64; LEGS],
-) -> (FrictionTerms, [Sources; 3]) {
+/// Friction forces and moments (Eqs. 30-31) for given reaction magnitudes |F_A|, |F_B|, |N|.
+fn friction_terms(robot: &Robot, kin: &Kinematics, mags: &[[f64; LEGS]; 3]) -> FrictionTerms {
     let fr = robot.friction();
     let screw = 2.0 * PI * fr.screw_torque / fr.screw_lead;
     let mut terms = FrictionTerms::default();
-    let mut groups = [Sources::default(); 3];
     for i in 0..LEGS {
         let k = &kin.legs[i];
-        let fs =
-            -fr.slider_viscous * k.lambda_dot - (fr.slider_coulomb * mag_n[i] + screw) * sign(k.lambda_dot);
         let rel = k.omega - kin.platform.omega;
-        let fu = -fr.u_viscous * k.omega - fr.u_coulomb * mag_a[i] * unit(&k.omega);
-        let fp = -fr.s_viscous * rel - fr.s_coulomb * mag_b[i] * unit(&rel);
-        terms.slider[i] = fs;
-        terms.u_joint[i] = fu;
-        terms.s_joint[i] = fp;
-        groups[0].s[i] = -fs;
-        groups[1].h[i] = -fu;
-        groups[2].h[i] = -fp;
-        groups[2].fp[i] = fp;
+        terms.slider[i] =
+            -fr.slider_viscous * k.lambda_dot - (fr.slider_coulomb * mags[2][i] + screw) * sign(k.lambda_dot);
+        terms.u_joint[i] = -fr.u_viscous * k.omega - fr.u_coulomb * mags[0][i] * unit(&k.omega);
+        terms.s_joint[i] = -fr.s_viscous * rel - fr.s_coulomb * mags[1][i] * unit(&rel);
     }
-    (terms, groups)
+    terms
+}
+
+/// The source terms of the friction groups in `parts`.
+fn friction_sources(terms: &FrictionTerms, parts: u8) -> Sources {
+    let mut src = Sources::default();
+    for i in 0..LEGS {
+        if parts & SLIDER_FRICTION != 0 {
+            src.s[i] = -terms.slider[i];
+        }
+        if parts & U_FRICTION != 0 {
+            src.h[i] -= terms.u_joint[i];
+        }
+        if parts & S_FRICTION != 0 {
+            src.h[i] -= terms.s_joint[i];
+            src.fp[i] = terms.s_joint[i];
+        }
+    }
+    src
+}
+
+/// |F_A|, |F_B| and |N| of each leg.
+fn magnitudes(robot: &Robot, r: &Response) -> [[f64; LEGS]; 3] {
+    let normal = normal_force(robot, &r.f_a);
+    [r.f_a.map(|v| v.norm()), r.f_b.map(|v| v.norm()), normal.map(|v| v.norm())]
 }
 
 fn normal_force(robot: &Robot, f_a: &[Vector3<f64>; LEGS]) -> [Vector3<f64>; LEGS] {
@@ -372,12 +397,25 @@ fn normal_force(robot: &Robot, f_a: &[Vector3<f64>; LEGS]) -> [Vector3<f64>; LEG
     })
 }
 
-fn add_response(a: &mut Response, b: &Response) {
-    for i in 0..LEGS {
-        a.force[i] += b.force[i];
-        a.f_a[i] += b.f_a[i];
-        a.f_b[i] += b.f_b[i];
-        a.u_moment[i] += b.u_moment[i];
+impl Response {
+    fn add(&mut self, b: &Response) {
+        for i in 0..LEGS {
+            self.force[i] += b.force[i];
+            self.f_a[i] += b.f_a[i];
+            self.f_b[i] += b.f_b[i];
+            self.u_moment[i] += b.u_moment[i];
+        }
+    }
+
+    fn into_dynamics(self, robot: &Robot, friction: FrictionTerms) -> Dynamics {
+        Dynamics {
+            force: self.force,
+            f_a: self.f_a,
+            f_b: self.f_b,
+            normal: normal_force(robot, &self.f_a),
+            u_moment: self.u_moment,
+            friction,
+        }
     }
 }
 
@@ -394,56 +432,41 @@ pub fn inverse_dynamics(
         }
     }
     let geo = Geometry::new(robot, kin)?;
-    let base = geo.respond(robot, &sum_sources(&motion_sources(robot, kin, opts)));
-    if !opts.friction {
-        let normal = normal_force(robot, &base.f_a);
-        return Ok(Dynamics {
-            force: base.force,
-            f_a: base.f_a,
-            f_b: base.f_b,
-            normal,
-            u_moment: base.u_moment,
-            friction: FrictionTerms::default(),
-        });
-    }
-    // Fixed point on the reaction magnitudes the Coulomb terms depend on: evaluate the friction
-    // for the current magnitudes, solve, and repeat until the magnitudes settle. The forces
-    // returned are exactly the response to the friction returned; their magnitudes differ from
-    // the ones the friction was evaluated with by at most the tolerance. (The slider's friction
-    // acts along its rail and so does not feed back; |N| is iterated so that f_s uses the final N.)
+    let base = geo.respond(robot, &motion_sources(robot, kin, opts, MOTION));
     let fr = robot.friction();
     let coulomb = fr.u_coulomb > 0.0 || fr.s_coulomb > 0.0 || fr.slider_coulomb > 0.0;
-    let mut mags = [[0.0; LEGS]; 3];
+    if !opts.friction {
+        return Ok(base.into_dynamics(robot, FrictionTerms::default()));
+    }
+    // Fixed point on the reaction magnitudes the Coulomb terms depend on, starting from the
+    // friction-free answer: evaluate the friction for the current magnitudes, solve, repeat
+    // until the magnitudes settle. The forces returned are exactly the response to the friction
+    // returned; their magnitudes differ from the ones that friction was evaluated with by at
+    // most the tolerance. (The slider's friction acts along its rail and does not feed back;
+    // |N| is iterated so that f_s uses the final N.)
+    let tolerance = opts.friction_tolerance;
+    let mut mags = magnitudes(robot, &base);
     let mut iterations = 0;
     loop {
         iterations += 1;
-        let (terms, groups) = friction_sources(robot, kin, &mags[0], &mags[1], &mags[2]);
-        let mut total = geo.respond(robot, &sum_sources(&groups));
-        add_response(&mut total, &base);
-        let normal = normal_force(robot, &total.f_a);
+        let mut terms = friction_terms(robot, kin, &mags);
+        let mut total = geo.respond(robot, &friction_sources(&terms, FRICTION));
+        total.add(&base);
+        let now = magnitudes(robot, &total);
         let mut change = 0.0_f64;
-        for i in 0..LEGS {
-            let now = [total.f_a[i].norm(), total.f_b[i].norm(), normal[i].norm()];
-            for (m, v) in mags.iter_mut().zip(now) {
-                change = change.max((v - m[i]).abs());
-                m[i] = v;
-            }
+        for (m, v) in mags.iter().flatten().zip(now.iter().flatten()) {
+            change = change.max((v - m).abs());
         }
-        let tolerance = opts.friction_tolerance;
+        mags = now;
         if !change.is_finite()
             || (coulomb && change > tolerance && iterations >= opts.friction_max_iterations)
         {
             return Err(DynamicsError::FrictionNotConverged { iterations, change, tolerance });
         }
         if !coulomb || change <= tolerance {
-            return Ok(Dynamics {
-                force: total.force,
-                f_a: total.f_a,
-                f_b: total.f_b,
-                normal,
-                u_moment: total.u_moment,
-                friction: FrictionTerms { iterations, change: if coulomb { change } else { 0.0 }, ..terms },
-            });
+            terms.iterations = iterations;
+            terms.change = if coulomb { change } else { 0.0 };
+            return Ok(total.into_dynamics(robot, terms));
         }
     }
 }
@@ -458,25 +481,17 @@ pub fn force_contributions(
     dynamics: &Dynamics,
 ) -> Result<Contributions, DynamicsError> {
     let geo = Geometry::new(robot, kin)?;
-    let motion = motion_sources(robot, kin, opts);
-    let f = &dynamics.friction;
-    let mut fric = [Sources::default(); 3];
-    for i in 0..LEGS {
-        fric[0].s[i] = -f.slider[i];
-        fric[1].h[i] = -f.u_joint[i];
-        fric[2].h[i] = -f.s_joint[i];
-        fric[2].fp[i] = f.s_joint[i];
-    }
-    let part = |s: &Sources| geo.respond(robot, s).force;
+    let motion = |parts| geo.respond(robot, &motion_sources(robot, kin, opts, parts)).force;
+    let friction = |parts| geo.respond(robot, &friction_sources(&dynamics.friction, parts)).force;
     Ok(Contributions {
-        slider_inertia: part(&motion[0]),
-        link_inertia: part(&motion[1]),
-        platform: part(&motion[2]),
-        gravity: part(&motion[3]),
-        wrench: part(&motion[4]),
-        slider_friction: part(&fric[0]),
-        u_friction: part(&fric[1]),
-        s_friction: part(&fric[2]),
+        slider_inertia: motion(SLIDER_INERTIA),
+        link_inertia: motion(LINK_INERTIA),
+        platform: motion(PLATFORM),
+        gravity: motion(GRAVITY),
+        wrench: motion(WRENCH),
+        slider_friction: friction(SLIDER_FRICTION),
+        u_friction: friction(U_FRICTION),
+        s_friction: friction(S_FRICTION),
     })
 }
 
@@ -493,5 +508,32 @@ impl Contributions {
                 + self.u_friction[i]
                 + self.s_friction[i]
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{PoseState, inverse_kinematics};
+
+    /// The axisymmetric shortcut and the link-frame computation agree (the paper's link is
+    /// axisymmetric, so the integration tests only ever take the shortcut).
+    #[test]
+    fn axisymmetric_momentum_rate_matches_link_frame_form() {
+        let robot = Robot::paper();
+        let state = PoseState {
+            pose: [0.03, -0.02, robot.home()[2] + 0.01, 0.05, -0.04, 0.1],
+            velocity: [0.3, -0.2, 0.1, 0.8, -0.5, 1.1],
+            acceleration: [-2.0, 1.5, 0.7, 3.0, -4.0, 2.5],
+        };
+        for model in [LinkModel::Slender, LinkModel::Exact] {
+            let kin = inverse_kinematics(&robot, &state, model).unwrap();
+            for (leg, k) in robot.legs().iter().zip(&kin.legs) {
+                assert!(leg.link_inertia_axisymmetric.is_some());
+                let fast = link_momentum_rate(leg, k);
+                let general = link_momentum_rate_general(&leg.link_inertia, k);
+                assert!((fast - general).norm() <= 1e-12 * (1.0 + general.norm()), "{fast} vs {general}");
+            }
+        }
     }
 }

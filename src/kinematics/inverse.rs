@@ -193,29 +193,54 @@ pub fn inverse_kinematics(
 ) -> Result<Kinematics, IkError> {
     check_finite(state)?;
     let platform = PlatformMotion::new(state);
-    let g = platform.point(&robot.platform().cg);
-    let mut legs = [None; LEGS];
-    let mut bad = Vec::new();
-    for (i, leg) in robot.legs().iter().enumerate() {
-        match leg_motion(leg, &platform, link_model) {
-            Ok(m) => legs[i] = Some(m),
-            Err(LegFailure::Unreachable(k)) => bad.push(UnreachableLeg { leg: i, discriminant: k }),
-            Err(LegFailure::Locked) => return Err(IkError::UJointLocked { leg: i }),
-        }
-    }
-    if !bad.is_empty() {
-        return Err(IkError::Unreachable { legs: bad });
-    }
-    Ok(Kinematics { platform, g, legs: legs.map(|l| l.expect("every leg solved")), link_model })
+    let mut status = [LegStatus::Ok; LEGS];
+    let legs = std::array::from_fn(|i| leg_motion(&robot.legs()[i], &platform, link_model, &mut status[i]));
+    check_legs(&status, &legs)?;
+    Ok(Kinematics { platform, g: platform.point(&robot.platform().cg), legs, link_model })
 }
 
-enum LegFailure {
-    Unreachable(f64),
+impl Kinematics {
+    /// [`inverse_kinematics`] in place, for loops over many samples: the ~2 KB answer is
+    /// written where it lives instead of being moved. On error the contents are unspecified.
+    pub fn update(&mut self, robot: &Robot, state: &PoseState, link_model: LinkModel) -> Result<(), IkError> {
+        check_finite(state)?;
+        self.platform = PlatformMotion::new(state);
+        self.g = self.platform.point(&robot.platform().cg);
+        self.link_model = link_model;
+        let mut status = [LegStatus::Ok; LEGS];
+        for (i, leg) in robot.legs().iter().enumerate() {
+            self.legs[i] = leg_motion(leg, &self.platform, link_model, &mut status[i]);
+        }
+        check_legs(&status, &self.legs)
+    }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum LegStatus {
+    Ok,
+    Unreachable,
     Locked,
 }
 
+fn check_legs(status: &[LegStatus; LEGS], legs: &[LegMotion; LEGS]) -> Result<(), IkError> {
+    if status.iter().all(|s| *s == LegStatus::Ok) {
+        return Ok(());
+    }
+    let bad: Vec<_> = (0..LEGS)
+        .filter(|&i| status[i] == LegStatus::Unreachable)
+        .map(|i| UnreachableLeg { leg: i, discriminant: legs[i].discriminant })
+        .collect();
+    if !bad.is_empty() {
+        return Err(IkError::Unreachable { legs: bad });
+    }
+    let leg = status.iter().position(|s| *s == LegStatus::Locked).unwrap_or(0);
+    Err(IkError::UJointLocked { leg })
+}
+
 #[inline]
-fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel) -> Result<LegMotion, LegFailure> {
+/// One leg's motion. Always returns numbers (clamped where the leg fails) and sets `status`;
+/// the caller turns a failed status into an error, so the clamped numbers never escape.
+fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel, status: &mut LegStatus) -> LegMotion {
     let a = &leg.rail_axis;
     let l = leg.link_length;
     let b = pm.point(&leg.platform_joint);
@@ -225,16 +250,20 @@ fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel) -> Result<LegMot
     let ad = a.dot(&d);
     let k = ad * ad - d.dot(&d) + l * l;
     if !(k > MIN_DISCRIMINANT) {
-        return Err(LegFailure::Unreachable(k));
+        *status = LegStatus::Unreachable;
     }
-    let sk = k.sqrt();
+    let kc = k.max(MIN_DISCRIMINANT);
+    let sk = kc.sqrt();
     let a_dd = a.dot(&dd);
     let a_ddd = a.dot(&ddd);
     let k_dot = 2.0 * ad * a_dd - 2.0 * d.dot(&dd);
     let k_ddot = 2.0 * a_dd * a_dd + 2.0 * ad * a_ddd - 2.0 * dd.dot(&dd) - 2.0 * d.dot(&ddd);
     let lambda = ad - sk;
-    let lambda_dot = a_dd - k_dot / (2.0 * sk);
-    let lambda_ddot = a_ddd - (2.0 * k_ddot * k - k_dot * k_dot) / (4.0 * k * sk);
+    // Eq. 10 as corrected, lambdaddot = a·dddot - (2 kddot k - kdot²) / (4 k sqrt(k)), written
+    // with one division.
+    let inv_sk = 1.0 / sk;
+    let lambda_dot = a_dd - 0.5 * k_dot * inv_sk;
+    let lambda_ddot = a_ddd - 0.5 * k_ddot * inv_sk + 0.25 * k_dot * k_dot * inv_sk * inv_sk * inv_sk;
     // Link direction and its derivatives: l n = d - lambda a.
     let inv_l = 1.0 / l;
     let n = (d - lambda * a) * inv_l;
@@ -245,9 +274,10 @@ fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel) -> Result<LegMot
     // Eq. 13: y = unit(n x alpha), x = y x n, z = n.
     let u = n.cross(&leg.u_axis);
     let s2 = u.norm_squared();
-    if !(s2 > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE) {
-        return Err(LegFailure::Locked);
+    if !(s2 > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE) && *status == LegStatus::Ok {
+        *status = LegStatus::Locked;
     }
+    let s2 = s2.max(MIN_U_JOINT_SINE * MIN_U_JOINT_SINE);
     let inv_s = 1.0 / s2.sqrt();
     let y = u * inv_s;
     let x = y.cross(&n);
@@ -269,7 +299,7 @@ fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel) -> Result<LegMot
         omega += sigma * n;
         omega_dot += sigma_dot * n + sigma * n_dot;
     }
-    Ok(LegMotion {
+    LegMotion {
         lambda,
         lambda_dot,
         lambda_ddot,
@@ -283,5 +313,5 @@ fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel) -> Result<LegMot
         link_frame,
         omega,
         omega_dot,
-    })
+    }
 }

@@ -163,6 +163,10 @@ pub struct Leg {
     pub link_mass: f64,
     /// Link inertia about its centre, link frame (kg·m²).
     pub link_inertia: Matrix3<f64>,
+    /// `Some((I_xx, I_zz))` when the link inertia is axisymmetric about the link axis
+    /// (diagonal with I_xx = I_yy): the inertia in the base frame is then
+    /// I_xx 1 + (I_zz - I_xx) n nᵀ whatever the frame's x and y axes, which the dynamics uses.
+    pub link_inertia_axisymmetric: Option<(f64, f64)>,
     /// Slider mass (kg).
     pub slider_mass: f64,
     /// Link direction n at the home pose, base frame.
@@ -285,6 +289,12 @@ pub(crate) fn inertia(field: &str, m: &Matrix3<f64>) -> Result<(), ModelError> {
         return Err(ModelError::NotPositiveSemiDefinite { field: field.into(), min_eigenvalue });
     }
     Ok(())
+}
+
+/// `Some((I_xx, I_zz))` for a diagonal inertia with I_xx = I_yy.
+fn axisymmetric(m: &Matrix3<f64>) -> Option<(f64, f64)> {
+    let diagonal = (0..3).all(|i| (0..3).all(|j| i == j || m[(i, j)] == 0.0));
+    (diagonal && m[(0, 0)] == m[(1, 1)]).then_some((m[(0, 0)], m[(2, 2)]))
 }
 
 impl MassProperties {
@@ -436,6 +446,7 @@ impl Robot {
                 u_axis: alpha,
                 link_mass: spec.link.mass,
                 link_inertia: spec.link.inertia,
+                link_inertia_axisymmetric: axisymmetric(&spec.link.inertia),
                 slider_mass: spec.slider_mass,
                 home_dir: n,
                 home_dir_platform: r_home.transpose() * n,

@@ -47,9 +47,10 @@
 //!
 //! Constructors never panic. Non-finite or non-positive limits, non-finite
 //! distances and impossible durations are reported as [`ProfileError`]. If a
-//! combination of finite inputs overflows `f64` (limits around `1e150` and
-//! beyond), [`ProfileError::Overflow`] is returned rather than a profile
-//! containing NaN or infinity. Queries never return NaN: a NaN time is treated
+//! combination of finite inputs leaves the range of `f64` (magnitudes or
+//! ratios of limits, distance and duration beyond about `1e150`),
+//! [`ProfileError::Overflow`] is returned rather than a profile containing NaN
+//! or infinity. Queries never return NaN: a NaN time is treated
 //! as `t = 0`.
 
 #![warn(missing_docs)]
@@ -57,7 +58,7 @@
 use core::f64::consts::PI;
 use core::fmt;
 
-/// Relative tolerance [dimensionless, fraction of the minimum duration] for
+/// Relative tolerance (dimensionless, fraction of the minimum duration) for
 /// stretch requests.
 ///
 /// A requested duration `T` with `T_min · (1 − STRETCH_REL_TOL) ≤ T < T_min`
@@ -76,13 +77,13 @@ const MACHINE_AXES: usize = 6;
 /// Kinematic state of a one-dimensional profile at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct State {
-    /// Position relative to the start of the profile [u].
+    /// Position relative to the start of the profile (u).
     pub p: f64,
-    /// Velocity [u/s].
+    /// Velocity (u/s).
     pub v: f64,
-    /// Acceleration [u/s²].
+    /// Acceleration (u/s²).
     pub a: f64,
-    /// Jerk [u/s³].
+    /// Jerk (u/s³).
     pub j: f64,
 }
 
@@ -97,11 +98,11 @@ impl State {
 /// Names one kinematic limit, for error reporting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Limit {
-    /// Maximum velocity `v_max` [u/s].
+    /// Maximum velocity `v_max` (u/s).
     Velocity,
-    /// Maximum acceleration `a_max` [u/s²].
+    /// Maximum acceleration `a_max` (u/s²).
     Acceleration,
-    /// Maximum jerk `j_max` [u/s³].
+    /// Maximum jerk `j_max` (u/s³).
     Jerk,
 }
 
@@ -130,22 +131,22 @@ pub enum ProfileError {
     /// The distance is NaN or infinite.
     #[error("distance must be finite, got {value}")]
     NonFiniteDistance {
-        /// The offending value [u].
+        /// The offending value (u).
         value: f64,
     },
     /// The requested duration is NaN, infinite or negative.
     #[error("requested duration must be finite and >= 0, got {value} s")]
     InvalidDuration {
-        /// The offending value [s].
+        /// The offending value (s).
         value: f64,
     },
     /// The requested duration is shorter than the time-optimal one, so the
     /// profile cannot be stretched to it.
     #[error("requested duration {requested} s is shorter than the minimum {minimum} s")]
     DurationTooShort {
-        /// The requested duration [s].
+        /// The requested duration (s).
         requested: f64,
-        /// The minimum (time-optimal) duration [s].
+        /// The minimum (time-optimal) duration (s).
         minimum: f64,
     },
     /// The inputs are finite but their combination overflows `f64` (or
@@ -163,9 +164,14 @@ pub enum ProfileError {
     },
 }
 
+#[cold]
+fn axis_error(axis: usize, e: ProfileError) -> ProfileError {
+    ProfileError::Axis { axis, source: Box::new(e) }
+}
+
 #[inline]
 fn check_limit(limit: Limit, value: f64) -> Result<f64, ProfileError> {
-    if value.is_finite() && value > 0.0 {
+    if value > 0.0 && value < f64::INFINITY {
         Ok(value)
     } else {
         Err(ProfileError::InvalidLimit { limit, value })
@@ -174,14 +180,14 @@ fn check_limit(limit: Limit, value: f64) -> Result<f64, ProfileError> {
 
 #[inline]
 fn check_distance(value: f64) -> Result<f64, ProfileError> {
-    if value.is_finite() { Ok(value) } else { Err(ProfileError::NonFiniteDistance { value }) }
+    if finite(value) { Ok(value) } else { Err(ProfileError::NonFiniteDistance { value }) }
 }
 
 /// Validates a requested duration against the minimum one. Returns `None`
 /// when the time-optimal profile should be used (within [`STRETCH_REL_TOL`]).
 #[inline]
 fn check_stretch(requested: f64, minimum: f64) -> Result<Option<f64>, ProfileError> {
-    if !(requested.is_finite() && requested >= 0.0) {
+    if !(requested >= 0.0 && requested < f64::INFINITY) {
         return Err(ProfileError::InvalidDuration { value: requested });
     }
     if requested > minimum {
@@ -199,26 +205,32 @@ fn sign_of(d: f64) -> f64 {
     if d < 0.0 { -1.0 } else { 1.0 }
 }
 
+/// `true` if a profile over `distance` with these (non-negative) values is
+/// representable: all finite, and a non-zero distance does not collapse to
+/// zero time or zero speed through underflow. A sum of non-negative numbers
+/// is finite iff every term is (NaN propagates), so one test covers all.
+#[inline]
+fn representable(distance: f64, duration: f64, v_peak: f64, others: f64) -> bool {
+    finite(duration + v_peak + others) && (distance == 0.0 || (duration > 0.0 && v_peak > 0.0))
+}
+
 /// Clamps a query time to `[0, duration]`, mapping NaN to 0.
 #[inline]
 fn clamp_time(t: f64, duration: f64) -> f64 {
     if t > 0.0 { if t < duration { t } else { duration } } else { 0.0 }
 }
 
+/// `true` if `x` is finite (NaN gives `false`); two float comparisons.
 #[inline]
-fn all_finite<const K: usize>(values: [f64; K]) -> bool {
-    values.iter().all(|x| x.is_finite())
+fn finite(x: f64) -> bool {
+    x.abs() < f64::INFINITY
 }
 
-/// `true` if a profile over `distance` with this `duration` and peak speed
-/// is representable: everything finite, and a non-zero distance does not
-/// collapse to zero time or zero speed through underflow.
+/// `true` if `q` is a normal positive number, i.e. a product or quotient
+/// that neither underflowed nor overflowed.
 #[inline]
-fn representable<const K: usize>(distance: f64, duration: f64, v_peak: f64, rest: [f64; K]) -> bool {
-    duration.is_finite()
-        && v_peak.is_finite()
-        && all_finite(rest)
-        && (distance == 0.0 || (duration > 0.0 && v_peak > 0.0))
+fn normal_positive(q: f64) -> bool {
+    q >= f64::MIN_POSITIVE && q < f64::INFINITY
 }
 
 /// `√(x / y)` for `x ≥ 0`, `y > 0`, without spurious underflow or overflow
@@ -226,7 +238,27 @@ fn representable<const K: usize>(distance: f64, duration: f64, v_peak: f64, rest
 #[inline]
 fn sqrt_ratio(x: f64, y: f64) -> f64 {
     let q = x / y;
-    if (f64::MIN_POSITIVE..f64::INFINITY).contains(&q) || x == 0.0 { q.sqrt() } else { x.sqrt() / y.sqrt() }
+    if normal_positive(q) || x == 0.0 { q.sqrt() } else { sqrt_ratio_split(x, y) }
+}
+
+#[cold]
+#[inline(never)]
+fn sqrt_ratio_split(x: f64, y: f64) -> f64 {
+    x.sqrt() / y.sqrt()
+}
+
+/// `√(x · y)` for `x, y ≥ 0`, without spurious underflow or overflow of the
+/// product.
+#[inline]
+fn sqrt_product(x: f64, y: f64) -> f64 {
+    let q = x * y;
+    if normal_positive(q) || x == 0.0 { q.sqrt() } else { sqrt_product_split(x, y) }
+}
+
+#[cold]
+#[inline(never)]
+fn sqrt_product_split(x: f64, y: f64) -> f64 {
+    x.sqrt() * y.sqrt()
 }
 
 /// `∛(x / y)` for `x ≥ 0`, `y > 0`, without spurious underflow or overflow
@@ -234,7 +266,13 @@ fn sqrt_ratio(x: f64, y: f64) -> f64 {
 #[inline]
 fn cbrt_ratio(x: f64, y: f64) -> f64 {
     let q = x / y;
-    if (f64::MIN_POSITIVE..f64::INFINITY).contains(&q) || x == 0.0 { q.cbrt() } else { x.cbrt() / y.cbrt() }
+    if normal_positive(q) || x == 0.0 { q.cbrt() } else { cbrt_ratio_split(x, y) }
+}
+
+#[cold]
+#[inline(never)]
+fn cbrt_ratio_split(x: f64, y: f64) -> f64 {
+    x.cbrt() / y.cbrt()
 }
 
 /// Acceleration part of a rest-to-rest double S reaching peak speed `v`:
@@ -258,24 +296,24 @@ fn accel_phase(v: f64, a: f64, j: f64) -> (f64, f64, f64) {
 
 /// Query interface shared by every rest-to-rest profile.
 pub trait MotionProfile {
-    /// State at time `t` [s] after the start. `t` is clamped to
+    /// State at time `t` (s) after the start. `t` is clamped to
     /// `[0, duration()]`; NaN is treated as 0. Before the start and after the
     /// end the profile is at rest (`v = a = j = 0`).
     fn at(&self, t: f64) -> State;
 
-    /// Total duration `T` [s].
+    /// Total duration `T` (s).
     fn duration(&self) -> f64;
 
-    /// Signed distance `d` [u] travelled from start to end.
+    /// Signed distance `d` (u) travelled from start to end.
     fn distance(&self) -> f64;
 
-    /// Position `p(t)` [u] relative to the start; see [`MotionProfile::at`].
+    /// Position `p(t)` (u) relative to the start; see [`MotionProfile::at`].
     #[inline]
     fn position(&self, t: f64) -> f64 {
         self.at(t).p
     }
 
-    /// Velocity `v(t)` [u/s]; see [`MotionProfile::at`].
+    /// Velocity `v(t)` (u/s); see [`MotionProfile::at`].
     #[inline]
     fn velocity(&self, t: f64) -> f64 {
         self.at(t).v
@@ -309,67 +347,72 @@ pub trait MotionProfile {
 /// and the acceleration is reported as 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Trapezoid {
-    /// Signed distance [u].
+    /// Signed distance (u).
     distance: f64,
-    /// `±1`, sign of the distance.
-    sign: f64,
-    /// Acceleration magnitude used in the ramps [u/s²].
+    /// Acceleration magnitude used in the ramps (u/s²).
     accel: f64,
-    /// Duration of each ramp [s].
+    /// Duration of each ramp (s).
     t_acc: f64,
-    /// Total duration [s].
+    /// Total duration (s).
     duration: f64,
-    /// Peak (cruise) speed, magnitude [u/s].
+    /// Peak (cruise) speed, magnitude (u/s).
     v_peak: f64,
 }
 
 impl Trapezoid {
     /// The zero-length, zero-duration profile.
-    const STILL: Self = Self { distance: 0.0, sign: 1.0, accel: 0.0, t_acc: 0.0, duration: 0.0, v_peak: 0.0 };
+    const STILL: Self = Self { distance: 0.0, accel: 0.0, t_acc: 0.0, duration: 0.0, v_peak: 0.0 };
 
-    /// Time-optimal rest-to-rest profile over the signed distance `d` [u]
-    /// with limits `v_max` [u/s] and `a_max` [u/s²], both finite and `> 0`.
+    /// Time-optimal rest-to-rest profile over the signed distance `d` (u)
+    /// with limits `v_max` (u/s) and `a_max` (u/s²), both finite and `> 0`.
     ///
     /// Duration: `T = |d|/v_max + v_max/a_max` if `|d| ≥ v_max²/a_max`,
     /// otherwise `T = 2 √(|d|/a_max)` (triangle).
+    #[inline]
     pub fn new(d: f64, v_max: f64, a_max: f64) -> Result<Self, ProfileError> {
         let (v, a) = Self::check(v_max, a_max)?;
         let d = check_distance(d)?;
-        Self::optimal_unchecked(d, v, a).finite()
+        let inv_a = 1.0 / a;
+        let t_min = Self::min_duration_unchecked(d.abs(), v, inv_a);
+        Self::optimal_unchecked(d, v, a, inv_a, t_min).finite()
     }
 
-    /// Minimum (time-optimal) duration [s] for distance `d` with the given
+    /// Minimum (time-optimal) duration (s) for distance `d` with the given
     /// limits, without building the profile.
+    #[inline]
     pub fn min_duration(d: f64, v_max: f64, a_max: f64) -> Result<f64, ProfileError> {
         let (v, a) = Self::check(v_max, a_max)?;
         let d = check_distance(d)?;
-        let t = Self::min_duration_unchecked(d.abs(), v, a);
-        if t.is_finite() { Ok(t) } else { Err(ProfileError::Overflow) }
+        let t = Self::min_duration_unchecked(d.abs(), v, 1.0 / a);
+        if finite(t) { Ok(t) } else { Err(ProfileError::Overflow) }
     }
 
-    /// Rest-to-rest profile over `d` stretched to the given `duration` [s]
+    /// Rest-to-rest profile over `d` stretched to the given `duration` (s)
     /// (for synchronising axes).
     ///
     /// Family: the ramps keep `a = a_max` and the cruise velocity is lowered to
     /// the smaller root of `v² − a T v + a |d| = 0`,
     /// `v = (a T − √(a² T² − 4 a |d|)) / 2`, evaluated in the cancellation-free
-    /// form `v = 2|d| / (T + √(T² − 4|d|/a))`. The cruise lasts `T − 2 v/a`.
+    /// form `v = 2 q / (1 + √(1 − 4 q / (a T)))` with the mean speed
+    /// `q = |d| / T`. The cruise lasts `T − 2 v/a`.
     ///
     /// Errors: [`ProfileError::InvalidDuration`] for a NaN, infinite or
     /// negative `duration`; [`ProfileError::DurationTooShort`] if `duration`
     /// is below the minimum by more than [`STRETCH_REL_TOL`] (inside that band
     /// the time-optimal profile is returned). A zero distance gives a profile
     /// that stays still for `duration`.
+    #[inline]
     pub fn with_duration(d: f64, v_max: f64, a_max: f64, duration: f64) -> Result<Self, ProfileError> {
         let (v, a) = Self::check(v_max, a_max)?;
         let d = check_distance(d)?;
-        let t_min = Self::min_duration_unchecked(d.abs(), v, a);
-        if !t_min.is_finite() {
+        let inv_a = 1.0 / a;
+        let t_min = Self::min_duration_unchecked(d.abs(), v, inv_a);
+        if !finite(t_min) {
             return Err(ProfileError::Overflow);
         }
         match check_stretch(duration, t_min)? {
-            Some(t) => Self::stretch_unchecked(d, v, a, t),
-            None => Self::optimal_unchecked(d, v, a),
+            Some(t) => Self::stretch_unchecked(d, v, a, inv_a, t, 1.0 / t),
+            None => Self::optimal_unchecked(d, v, a, inv_a, t_min),
         }
         .finite()
     }
@@ -380,49 +423,58 @@ impl Trapezoid {
     }
 
     #[inline]
+    fn is_representable(&self) -> bool {
+        representable(self.distance, self.duration, self.v_peak, self.t_acc + self.accel)
+    }
+
+    #[inline]
     fn finite(self) -> Result<Self, ProfileError> {
-        if representable(self.distance, self.duration, self.v_peak, [self.t_acc, self.accel]) {
-            Ok(self)
-        } else {
-            Err(ProfileError::Overflow)
-        }
+        if self.is_representable() { Ok(self) } else { Err(ProfileError::Overflow) }
     }
 
-    /// `dist` is `|d|`.
+    /// `true` if the time-optimal profile over `dist = |d|` cruises at `v`
+    /// (`|d| ≥ v²/a`, written to avoid overflow of `v²`).
     #[inline]
-    fn min_duration_unchecked(dist: f64, v: f64, a: f64) -> f64 {
-        if dist >= v * (v / a) { dist / v + v / a } else { 2.0 * sqrt_ratio(dist, a) }
+    fn cruises(dist: f64, v: f64, inv_a: f64) -> bool {
+        dist >= v * (v * inv_a)
     }
 
+    /// Minimum duration for `dist = |d|`; `inv_a = 1/a`.
     #[inline]
-    fn optimal_unchecked(d: f64, v: f64, a: f64) -> Self {
+    fn min_duration_unchecked(dist: f64, v: f64, inv_a: f64) -> f64 {
+        if Self::cruises(dist, v, inv_a) { dist / v + v * inv_a } else { 2.0 * sqrt_product(dist, inv_a) }
+    }
+
+    /// Time-optimal profile; `t_min` from [`Self::min_duration_unchecked`].
+    #[inline]
+    fn optimal_unchecked(d: f64, v: f64, a: f64, inv_a: f64, t_min: f64) -> Self {
         let dist = d.abs();
         if dist == 0.0 {
             return Self { distance: d, ..Self::STILL };
         }
-        let (t_acc, duration, v_peak) = if dist >= v * (v / a) {
-            let t_acc = v / a;
-            (t_acc, dist / v + t_acc, v)
+        let (t_acc, v_peak) = if Self::cruises(dist, v, inv_a) {
+            (v * inv_a, v)
         } else {
-            let t_acc = sqrt_ratio(dist, a);
-            (t_acc, 2.0 * t_acc, a * t_acc)
+            let t_acc = 0.5 * t_min;
+            (t_acc, (a * t_acc).min(v))
         };
-        Self { distance: d, sign: sign_of(d), accel: a, t_acc, duration, v_peak }
+        Self { distance: d, accel: a, t_acc, duration: t_min, v_peak }
     }
 
-    /// Requires `t` finite and `t > T_min`.
+    /// Stretched profile; requires `t` finite, `t > T_min` and `inv_t = 1/t`.
     #[inline]
-    fn stretch_unchecked(d: f64, v: f64, a: f64, t: f64) -> Self {
+    fn stretch_unchecked(d: f64, v: f64, a: f64, inv_a: f64, t: f64, inv_t: f64) -> Self {
         let dist = d.abs();
         if dist == 0.0 {
             return Self { distance: d, duration: t, ..Self::STILL };
         }
-        // 4|d|/(a T²), computed without forming T² (overflow).
-        let r = 4.0 * dist / (a * t) / t;
-        let root = t * (1.0 - r).max(0.0).sqrt();
-        let v_c = (2.0 * dist / (t + root)).min(v);
-        let t_acc = (v_c / a).min(0.5 * t);
-        Self { distance: d, sign: sign_of(d), accel: a, t_acc, duration: t, v_peak: v_c }
+        // q = |d|/T (mean speed), r = 4|d|/(a T²); v = 2q / (1 + √(1 − r)).
+        // Factors are ordered so that no intermediate overflows.
+        let q = dist * inv_t;
+        let r = 4.0 * q * (inv_a * inv_t);
+        let v_c = (2.0 * q / (1.0 + (1.0 - r).max(0.0).sqrt())).min(v);
+        let t_acc = (v_c * inv_a).min(0.5 * t);
+        Self { distance: d, accel: a, t_acc, duration: t, v_peak: v_c }
     }
 
     /// Unsigned state `(p, v, a)` of the first half at time `tau ≤ T/2`.
@@ -435,7 +487,7 @@ impl Trapezoid {
         }
     }
 
-    /// Durations [s] of the three phases: acceleration, cruise, deceleration.
+    /// Durations (s) of the three phases: acceleration, cruise, deceleration.
     /// The cruise is 0 for a triangular profile.
     #[inline]
     pub fn phase_durations(&self) -> [f64; 3] {
@@ -443,7 +495,7 @@ impl Trapezoid {
         [self.t_acc, cruise, self.t_acc]
     }
 
-    /// Times [s] of the phase boundaries: `[0, t₁, t₂, T]` (start,
+    /// Times (s) of the phase boundaries: `[0, t₁, t₂, T]` (start,
     /// end of acceleration, end of cruise, end).
     #[inline]
     pub fn phase_boundaries(&self) -> [f64; 4] {
@@ -451,18 +503,18 @@ impl Trapezoid {
         [0.0, t1, self.duration - t1, self.duration]
     }
 
-    /// Peak (cruise) velocity [u/s], signed like the distance; its magnitude
+    /// Peak (cruise) velocity (u/s), signed like the distance; its magnitude
     /// is at most `v_max`.
     #[inline]
     pub fn peak_velocity(&self) -> f64 {
-        self.sign * self.v_peak
+        sign_of(self.distance) * self.v_peak
     }
 
-    /// Acceleration [u/s²] during the first ramp, signed like the distance
+    /// Acceleration (u/s²) during the first ramp, signed like the distance
     /// (the deceleration ramp has the opposite sign); 0 for a zero distance.
     #[inline]
     pub fn peak_acceleration(&self) -> f64 {
-        if self.t_acc > 0.0 { self.sign * self.accel } else { 0.0 }
+        if self.t_acc > 0.0 { sign_of(self.distance) * self.accel } else { 0.0 }
     }
 
     /// `true` if the profile has a cruise phase of positive length.
@@ -483,7 +535,7 @@ impl MotionProfile for Trapezoid {
         if t >= big_t {
             return State::rest(self.distance);
         }
-        let s = self.sign;
+        let s = sign_of(self.distance);
         if t <= 0.5 * big_t {
             let (p, v, a) = self.half(t);
             State { p: s * p, v: s * v, a: s * a, j: 0.0 }
@@ -527,35 +579,27 @@ impl MotionProfile for Trapezoid {
 /// 3. Neither reached: `T_j = ∛(D/(2J))`, `T = 4 T_j`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JerkLimited {
-    /// Signed distance [u].
+    /// Signed distance (u).
     distance: f64,
-    /// `±1`, sign of the distance.
-    sign: f64,
-    /// Jerk magnitude [u/s³].
+    /// Jerk magnitude (u/s³).
     jerk: f64,
-    /// Duration of each jerk phase [s].
+    /// Duration of each jerk phase (s).
     t_j: f64,
-    /// Duration of each constant-acceleration phase [s].
+    /// Duration of each constant-acceleration phase (s).
     t_c: f64,
-    /// Duration of the whole acceleration part, `2 t_j + t_c` [s].
-    t_a: f64,
-    /// Total duration [s].
+    /// Total duration (s).
     duration: f64,
-    /// Peak acceleration magnitude [u/s²].
+    /// Peak acceleration magnitude (u/s²).
     a_peak: f64,
-    /// Peak (cruise) speed magnitude [u/s].
+    /// Peak (cruise) speed magnitude (u/s).
     v_peak: f64,
-    /// Unsigned position and velocity at the end of phase 1.
-    p1: f64,
-    v1: f64,
-    /// Unsigned position at the end of phase 3 (start of the cruise).
-    p3: f64,
 }
 
 impl JerkLimited {
-    /// Time-optimal rest-to-rest profile over the signed distance `d` [u]
-    /// with limits `v_max` [u/s], `a_max` [u/s²] and `j_max` [u/s³], all
+    /// Time-optimal rest-to-rest profile over the signed distance `d` (u)
+    /// with limits `v_max` (u/s), `a_max` (u/s²) and `j_max` (u/s³), all
     /// finite and `> 0`. See the type docs for the closed forms.
+    #[inline]
     pub fn new(d: f64, v_max: f64, a_max: f64, j_max: f64) -> Result<Self, ProfileError> {
         let (v, a, j) = Self::check(v_max, a_max, j_max)?;
         let d = check_distance(d)?;
@@ -563,16 +607,17 @@ impl JerkLimited {
         Self::build(d, a, j, v_opt, t_min).finite()
     }
 
-    /// Minimum (time-optimal) duration [s] for distance `d` with the given
+    /// Minimum (time-optimal) duration (s) for distance `d` with the given
     /// limits, without building the profile.
+    #[inline]
     pub fn min_duration(d: f64, v_max: f64, a_max: f64, j_max: f64) -> Result<f64, ProfileError> {
         let (v, a, j) = Self::check(v_max, a_max, j_max)?;
         let d = check_distance(d)?;
         let (v_opt, t) = Self::optimal_peak(d.abs(), v, a, j);
-        if t.is_finite() && v_opt.is_finite() { Ok(t) } else { Err(ProfileError::Overflow) }
+        if finite(t + v_opt) { Ok(t) } else { Err(ProfileError::Overflow) }
     }
 
-    /// Rest-to-rest profile over `d` stretched to the given `duration` [s].
+    /// Rest-to-rest profile over `d` stretched to the given `duration` (s).
     ///
     /// Family: same `a_max` and `j_max`, lower peak (cruise) velocity `v`.
     /// The duration `T(v) = D/v + T_a(v)` is strictly decreasing in `v` on the
@@ -587,6 +632,7 @@ impl JerkLimited {
     ///   `sin(θ/2) = √(27 D / (J T³))`.
     ///
     /// Errors as for [`Trapezoid::with_duration`].
+    #[inline]
     pub fn with_duration(
         d: f64,
         v_max: f64,
@@ -598,11 +644,11 @@ impl JerkLimited {
         let d = check_distance(d)?;
         let dist = d.abs();
         let (v_opt, t_min) = Self::optimal_peak(dist, v, a, j);
-        if !(t_min.is_finite() && v_opt.is_finite()) {
+        if !finite(t_min + v_opt) {
             return Err(ProfileError::Overflow);
         }
         match check_stretch(duration, t_min)? {
-            Some(t) => Self::stretch_unchecked(d, a, j, v_opt, t)?,
+            Some(t) => Self::build(d, a, j, Self::stretch_peak(dist, a, j, v_opt, t)?, t),
             None => Self::build(d, a, j, v_opt, t_min),
         }
         .finite()
@@ -618,17 +664,13 @@ impl JerkLimited {
     }
 
     #[inline]
+    fn is_representable(&self) -> bool {
+        representable(self.distance, self.duration, self.v_peak, self.t_j + self.t_c + self.a_peak)
+    }
+
+    #[inline]
     fn finite(self) -> Result<Self, ProfileError> {
-        if representable(
-            self.distance,
-            self.duration,
-            self.v_peak,
-            [self.t_j, self.t_c, self.t_a, self.a_peak, self.p1, self.v1, self.p3],
-        ) {
-            Ok(self)
-        } else {
-            Err(ProfileError::Overflow)
-        }
+        if self.is_representable() { Ok(self) } else { Err(ProfileError::Overflow) }
     }
 
     /// Time-optimal peak speed and duration for `dist = |d|`.
@@ -651,7 +693,7 @@ impl JerkLimited {
             // and x = 4AD/b² as 2q / (1 + √(1 + x)) (no overflow of b², AD).
             let q = dist / a_j;
             let x = 4.0 * q / (a * a_j);
-            if x.is_finite() {
+            if finite(x) {
                 2.0 * q / (1.0 + (1.0 + x).sqrt())
             } else {
                 a.sqrt() * dist.sqrt() // limit b → 0
@@ -667,12 +709,12 @@ impl JerkLimited {
         (v_p, 2.0 * (2.0 * t_j + t_c))
     }
 
-    /// Requires finite `t > T_min` and `v_opt` the optimal peak speed.
+    /// Peak speed of the profile stretched to `t`; requires finite
+    /// `t > T_min`, `dist = |d|` and `v_opt` the optimal peak speed.
     #[inline]
-    fn stretch_unchecked(d: f64, a: f64, j: f64, v_opt: f64, t: f64) -> Result<Self, ProfileError> {
-        let dist = d.abs();
+    fn stretch_peak(dist: f64, a: f64, j: f64, v_opt: f64, t: f64) -> Result<f64, ProfileError> {
         if dist == 0.0 {
-            return Ok(Self::build(d, a, j, 0.0, t));
+            return Ok(0.0);
         }
         let a_j = a / j;
         // The acceleration limit is still reached iff v ≥ A²/J, i.e. iff
@@ -689,15 +731,14 @@ impl JerkLimited {
         } else {
             // Smallest positive root of 2u³/√J − T u² + D = 0, u = √v:
             // sin(θ/2) = √(27 D / (J T³)), u = (2T√J/3) sin(θ/6) sin(2π/3 − θ/6).
-            let s = (27.0_f64.sqrt() * dist.sqrt() / (j.sqrt() * t) / t.sqrt()).min(1.0);
+            let sqrt_j = j.sqrt();
+            let s = (27.0_f64.sqrt() * dist.sqrt() / (sqrt_j * t) / t.sqrt()).min(1.0);
             let sixth = s.asin() / 3.0;
-            let u = (2.0 / 3.0) * (t * sixth.sin()) * j.sqrt() * (2.0 * PI / 3.0 - sixth).sin();
+            let u = (2.0 / 3.0) * (t * sixth.sin()) * sqrt_j * (2.0 * PI / 3.0 - sixth).sin();
             u * u
         };
-        if !v.is_finite() {
-            return Err(ProfileError::Overflow);
-        }
-        Ok(Self::build(d, a, j, v.min(v_opt), t))
+        // v can only be non-finite or zero through overflow/underflow.
+        if v > 0.0 && v < f64::INFINITY { Ok(v.min(v_opt)) } else { Err(ProfileError::Overflow) }
     }
 
     /// Builds the profile from the peak speed `v` and the total duration `t`
@@ -705,83 +746,85 @@ impl JerkLimited {
     #[inline]
     fn build(d: f64, a: f64, j: f64, v: f64, t: f64) -> Self {
         let (t_j, t_c, a_peak) = accel_phase(v, a, j);
-        let t_a = 2.0 * t_j + t_c;
-        let v1 = 0.5 * j * t_j * t_j;
-        let p1 = v1 * t_j / 3.0;
-        Self {
-            distance: d,
-            sign: sign_of(d),
-            jerk: j,
-            t_j,
-            t_c,
-            t_a,
-            duration: t,
-            a_peak,
-            v_peak: v,
-            p1,
-            v1,
-            p3: 0.5 * v * t_a,
-        }
+        Self { distance: d, jerk: j, t_j, t_c, duration: t, a_peak, v_peak: v }
+    }
+
+    /// Duration of the whole acceleration part, `2 t_j + t_c` (s).
+    #[inline]
+    fn t_a(&self) -> f64 {
+        2.0 * self.t_j + self.t_c
     }
 
     /// Unsigned state `(p, v, a, j)` of the first half at time `tau ≤ T/2`.
     #[inline]
     fn half(&self, tau: f64) -> (f64, f64, f64, f64) {
-        let j = self.jerk;
-        if tau < self.t_j {
-            (j * tau * tau * tau / 6.0, 0.5 * j * tau * tau, j * tau, j)
-        } else if tau < self.t_j + self.t_c {
-            let u = tau - self.t_j;
-            (self.p1 + self.v1 * u + 0.5 * self.a_peak * u * u, self.v1 + self.a_peak * u, self.a_peak, 0.0)
-        } else if tau < self.t_a {
-            // Phase 3, written backwards from its end.
-            let w = self.t_a - tau;
-            (self.p3 - self.v_peak * w + j * w * w * w / 6.0, self.v_peak - 0.5 * j * w * w, j * w, -j)
+        let (j, t_j, a_peak, v_peak) = (self.jerk, self.t_j, self.a_peak, self.v_peak);
+        let t_a = self.t_a();
+        // The accelerations `j·τ` and `j·w` are clamped to `a_peak`: when the
+        // jerk phases are short compared with the duration, the rounding of
+        // `τ` (one ulp of `T`) could otherwise push them past `a_max`.
+        if tau < t_j {
+            (j * tau * tau * tau / 6.0, 0.5 * j * tau * tau, (j * tau).min(a_peak), j)
+        } else if tau < t_j + self.t_c {
+            // State at the end of phase 1: v1 = j t_j²/2, p1 = v1 t_j/3.
+            let v1 = 0.5 * j * t_j * t_j;
+            let p1 = v1 * t_j / 3.0;
+            let u = tau - t_j;
+            (p1 + v1 * u + 0.5 * a_peak * u * u, v1 + a_peak * u, a_peak, 0.0)
         } else {
-            (self.p3 + self.v_peak * (tau - self.t_a), self.v_peak, 0.0, 0.0)
+            // Position at the start of the cruise, by symmetry of the
+            // acceleration part: p3 = v_peak t_a / 2.
+            let p3 = 0.5 * v_peak * t_a;
+            if tau < t_a {
+                // Phase 3, written backwards from its end.
+                let w = (t_a - tau).min(t_j);
+                (p3 - v_peak * w + j * w * w * w / 6.0, v_peak - 0.5 * j * w * w, (j * w).min(a_peak), -j)
+            } else {
+                (p3 + v_peak * (tau - t_a), v_peak, 0.0, 0.0)
+            }
         }
     }
 
-    /// Durations [s] of the seven phases (jerk `+j, 0, −j, 0, −j, 0, +j` for a
+    /// Durations (s) of the seven phases (jerk `+j, 0, −j, 0, −j, 0, +j` for a
     /// positive distance). Phases that do not occur have duration 0.
     #[inline]
     pub fn phase_durations(&self) -> [f64; 7] {
-        let cruise = (self.duration - 2.0 * self.t_a).max(0.0);
+        let cruise = (self.duration - 2.0 * self.t_a()).max(0.0);
         let (tj, tc) = (self.t_j, self.t_c);
         [tj, tc, tj, cruise, tj, tc, tj]
     }
 
-    /// Times [s] of the eight phase boundaries, from `0` to `T`.
+    /// Times (s) of the eight phase boundaries, from `0` to `T`.
     #[inline]
     pub fn phase_boundaries(&self) -> [f64; 8] {
         let big_t = self.duration;
-        let t_a = self.t_a.min(0.5 * big_t);
+        let t_a = self.t_a().min(0.5 * big_t);
         let t1 = self.t_j.min(t_a);
         let t2 = (self.t_j + self.t_c).min(t_a);
         [0.0, t1, t2, t_a, big_t - t_a, big_t - t2, big_t - t1, big_t]
     }
 
-    /// Jerk [u/s³] of each of the seven phases, signed for this distance.
+    /// Jerk (u/s³) of each of the seven phases, signed for this distance.
     #[inline]
     pub fn phase_jerks(&self) -> [f64; 7] {
-        let j = self.sign * self.jerk;
+        let j = sign_of(self.distance) * self.jerk;
         [j, 0.0, -j, 0.0, -j, 0.0, j]
     }
 
-    /// Peak (cruise) velocity [u/s], signed like the distance.
+    /// Peak (cruise) velocity (u/s), signed like the distance.
     #[inline]
     pub fn peak_velocity(&self) -> f64 {
-        self.sign * self.v_peak
+        sign_of(self.distance) * self.v_peak
     }
 
-    /// Peak acceleration [u/s²] of the acceleration part, signed like the
+    /// Peak acceleration (u/s²) of the acceleration part, signed like the
     /// distance; its magnitude is at most `a_max`.
     #[inline]
     pub fn peak_acceleration(&self) -> f64 {
-        self.sign * self.a_peak
+        sign_of(self.distance) * self.a_peak
     }
 
-    /// Jerk magnitude [u/s³] used by the jerk phases (`j_max`).
+    /// Jerk magnitude (u/s³) used by the jerk phases (`j_max`).
     #[inline]
     pub fn jerk(&self) -> f64 {
         self.jerk
@@ -799,7 +842,7 @@ impl MotionProfile for JerkLimited {
         if t >= big_t {
             return State::rest(self.distance);
         }
-        let s = self.sign;
+        let s = sign_of(self.distance);
         if t <= 0.5 * big_t {
             let (p, v, a, j) = self.half(t);
             State { p: s * p, v: s * v, a: s * a, j: s * j }
@@ -819,7 +862,6 @@ impl MotionProfile for JerkLimited {
         self.distance
     }
 }
-
 // ---------------------------------------------------------------------------
 // Per-axis calculator and synchronisation
 // ---------------------------------------------------------------------------
@@ -827,11 +869,11 @@ impl MotionProfile for JerkLimited {
 /// Kinematic limits of one axis (or of a path parameter).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisLimits {
-    /// Maximum velocity [u/s], finite and `> 0`.
+    /// Maximum velocity (u/s), finite and `> 0`.
     pub v_max: f64,
-    /// Maximum acceleration [u/s²], finite and `> 0`.
+    /// Maximum acceleration (u/s²), finite and `> 0`.
     pub a_max: f64,
-    /// Maximum jerk [u/s³], finite and `> 0`; `None` selects the
+    /// Maximum jerk (u/s³), finite and `> 0`; `None` selects the
     /// [`Trapezoid`] profile, `Some` the [`JerkLimited`] one.
     pub j_max: Option<f64>,
 }
@@ -860,7 +902,8 @@ pub enum AxisProfile {
 }
 
 impl AxisProfile {
-    /// Time-optimal profile over `d` [u] for the given limits.
+    /// Time-optimal profile over `d` (u) for the given limits.
+    #[inline]
     pub fn new(d: f64, limits: &AxisLimits) -> Result<Self, ProfileError> {
         match limits.j_max {
             None => Trapezoid::new(d, limits.v_max, limits.a_max).map(Self::Trapezoid),
@@ -868,8 +911,9 @@ impl AxisProfile {
         }
     }
 
-    /// Profile over `d` [u] stretched to `duration` [s]; see
+    /// Profile over `d` (u) stretched to `duration` (s); see
     /// [`Trapezoid::with_duration`] and [`JerkLimited::with_duration`].
+    #[inline]
     pub fn with_duration(d: f64, limits: &AxisLimits, duration: f64) -> Result<Self, ProfileError> {
         match limits.j_max {
             None => Trapezoid::with_duration(d, limits.v_max, limits.a_max, duration).map(Self::Trapezoid),
@@ -879,7 +923,8 @@ impl AxisProfile {
         }
     }
 
-    /// Minimum (time-optimal) duration [s] over `d` for the given limits.
+    /// Minimum (time-optimal) duration (s) over `d` for the given limits.
+    #[inline]
     pub fn min_duration(d: f64, limits: &AxisLimits) -> Result<f64, ProfileError> {
         match limits.j_max {
             None => Trapezoid::min_duration(d, limits.v_max, limits.a_max),
@@ -887,7 +932,7 @@ impl AxisProfile {
         }
     }
 
-    /// Peak velocity [u/s], signed like the distance.
+    /// Peak velocity (u/s), signed like the distance.
     #[inline]
     pub fn peak_velocity(&self) -> f64 {
         match self {
@@ -941,97 +986,103 @@ pub struct Synchronized<const N: usize> {
 /// Synchronised move of the six machine axes.
 pub type Synchronized6 = Synchronized<MACHINE_AXES>;
 
-/// Per-axis minimum duration and the data needed to stretch it.
-#[derive(Clone, Copy)]
-enum Planned {
-    Trapezoid { d: f64, v: f64, a: f64 },
-    Jerk { d: f64, a: f64, j: f64, v_opt: f64 },
-}
-
 impl<const N: usize> Synchronized<N> {
-    /// Synchronises `N` axes with signed distances `distances` [u] and limits
+    /// Synchronises `N` axes with signed distances `distances` (u) and limits
     /// `limits`. Errors are wrapped in [`ProfileError::Axis`] with the index
     /// of the first failing axis.
+    ///
+    /// Cost: closed forms only, no allocation on success, no iteration.
+    #[inline]
     pub fn new(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
-        let axis_err = |axis: usize| move |e: ProfileError| ProfileError::Axis { axis, source: Box::new(e) };
-        let mut planned = [Planned::Trapezoid { d: 0.0, v: 0.0, a: 0.0 }; N];
+        // Pass 1: validate, minimum durations, and one auxiliary value per
+        // axis (1/a_max for a trapezoid, the optimal peak speed for a double S).
         let mut min_durations = [0.0; N];
+        let mut aux = [0.0; N];
+        for i in 0..N {
+            match Self::plan(distances[i], &limits[i]) {
+                Ok((t, x)) => (min_durations[i], aux[i]) = (t, x),
+                Err(e) => return Err(axis_error(i, e)),
+            }
+        }
         let mut duration = 0.0_f64;
         let mut limiting_axis = None;
-        for i in 0..N {
-            let lim = &limits[i];
-            let (plan, t_min) = Self::plan(distances[i], lim).map_err(axis_err(i))?;
-            planned[i] = plan;
-            min_durations[i] = t_min;
-            if t_min > duration {
-                duration = t_min;
+        for (i, &t) in min_durations.iter().enumerate() {
+            if t > duration {
+                duration = t;
                 limiting_axis = Some(i);
             }
         }
+        // Pass 2: build every profile with the common duration (inputs
+        // already validated). The limiting axis keeps its optimal profile.
+        let inv_t = 1.0 / duration;
         let mut profiles = [AxisProfile::Trapezoid(Trapezoid::STILL); N];
         for i in 0..N {
-            let stretch = duration > min_durations[i];
-            profiles[i] = match planned[i] {
-                Planned::Trapezoid { d, v, a } => AxisProfile::Trapezoid(
-                    if stretch {
-                        Trapezoid::stretch_unchecked(d, v, a, duration)
+            let (d, lim, t_min, x) = (distances[i], &limits[i], min_durations[i], aux[i]);
+            let stretch = duration > t_min;
+            let (profile, ok) = match lim.j_max {
+                None => {
+                    let p = if stretch {
+                        Trapezoid::stretch_unchecked(d, lim.v_max, lim.a_max, x, duration, inv_t)
                     } else {
-                        Trapezoid::optimal_unchecked(d, v, a)
-                    }
-                    .finite()
-                    .map_err(axis_err(i))?,
-                ),
-                Planned::Jerk { d, a, j, v_opt } => AxisProfile::JerkLimited(
-                    if stretch {
-                        JerkLimited::stretch_unchecked(d, a, j, v_opt, duration).map_err(axis_err(i))?
+                        Trapezoid::optimal_unchecked(d, lim.v_max, lim.a_max, x, t_min)
+                    };
+                    (AxisProfile::Trapezoid(p), p.is_representable())
+                }
+                Some(j) => {
+                    let (v, t) = if stretch {
+                        match JerkLimited::stretch_peak(d.abs(), lim.a_max, j, x, duration) {
+                            Ok(v) => (v, duration),
+                            Err(e) => return Err(axis_error(i, e)),
+                        }
                     } else {
-                        JerkLimited::build(d, a, j, v_opt, min_durations[i])
-                    }
-                    .finite()
-                    .map_err(axis_err(i))?,
-                ),
+                        (x, t_min)
+                    };
+                    let p = JerkLimited::build(d, lim.a_max, j, v, t);
+                    (AxisProfile::JerkLimited(p), p.is_representable())
+                }
             };
+            if !ok {
+                return Err(axis_error(i, ProfileError::Overflow));
+            }
+            profiles[i] = profile;
         }
         Ok(Self { profiles, min_durations, duration, limiting_axis })
     }
 
+    /// Validates one axis; returns its minimum duration and the auxiliary
+    /// value used by pass 2.
     #[inline]
-    fn plan(d: f64, lim: &AxisLimits) -> Result<(Planned, f64), ProfileError> {
-        match lim.j_max {
+    fn plan(d: f64, lim: &AxisLimits) -> Result<(f64, f64), ProfileError> {
+        let (t, aux) = match lim.j_max {
             None => {
                 let (v, a) = Trapezoid::check(lim.v_max, lim.a_max)?;
                 let d = check_distance(d)?;
-                let t = Trapezoid::min_duration_unchecked(d.abs(), v, a);
-                if !t.is_finite() {
-                    return Err(ProfileError::Overflow);
-                }
-                Ok((Planned::Trapezoid { d, v, a }, t))
+                let inv_a = 1.0 / a;
+                (Trapezoid::min_duration_unchecked(d.abs(), v, inv_a), inv_a)
             }
             Some(j) => {
                 let (v, a, j) = JerkLimited::check(lim.v_max, lim.a_max, j)?;
                 let d = check_distance(d)?;
                 let (v_opt, t) = JerkLimited::optimal_peak(d.abs(), v, a, j);
-                if !(t.is_finite() && v_opt.is_finite()) {
-                    return Err(ProfileError::Overflow);
-                }
-                Ok((Planned::Jerk { d, a, j, v_opt }, t))
+                (t, v_opt)
             }
-        }
+        };
+        if finite(t + aux) { Ok((t, aux)) } else { Err(ProfileError::Overflow) }
     }
 
-    /// States of all axes at time `t` [s] (clamped to `[0, T]`).
+    /// States of all axes at time `t` (s) (clamped to `[0, T]`).
     #[inline]
     pub fn at(&self, t: f64) -> [State; N] {
         core::array::from_fn(|i| self.profiles[i].at(t))
     }
 
-    /// Common duration `T` [s] = maximum of the per-axis minimum durations.
+    /// Common duration `T` (s) = maximum of the per-axis minimum durations.
     #[inline]
     pub fn duration(&self) -> f64 {
         self.duration
     }
 
-    /// Per-axis minimum (time-optimal) durations [s].
+    /// Per-axis minimum (time-optimal) durations (s).
     #[inline]
     pub fn min_durations(&self) -> &[f64; N] {
         &self.min_durations

@@ -1,2 +1,10 @@
 //! The one integration-test binary (one link step on 2 cores). Each module is one concern.
+//! Expected values come from independent computations (closed forms, finite differences,
+//! energy balance, a second formulation), never from the code under test.
+
+mod architecture;
+mod cli;
+mod dynamics;
+mod kinematics;
+mod model;
 mod profile;

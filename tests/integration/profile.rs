@@ -55,15 +55,7 @@ fn rel_close(x: f64, y: f64, rel: f64) -> bool {
 }
 
 fn config(cases: u32, seed: u64) -> Config {
-    Config {
-        cases,
-        failure_persistence: None,
-        rng_seed: {
-            let _ = seed;
-            RngSeed::Random
-        },
-        ..Config::default()
-    }
+    Config { cases, failure_persistence: None, rng_seed: RngSeed::Fixed(seed), ..Config::default() }
 }
 
 // ---------------------------------------------------------------------------
@@ -468,7 +460,7 @@ fn stretch_shorter_than_minimum_is_an_error() {
 }
 
 proptest! {
-    #![proptest_config(config(200, 0x5eed_0001))]
+    #![proptest_config(config(1000, 0x5eed_0001))]
 
     /// Optimal and stretched trapezoids: limits, boundary conditions,
     /// continuity, derivatives, closed-form durations.
@@ -501,7 +493,8 @@ proptest! {
                 let vc = (a * big_t - disc.max(0.0).sqrt()) / 2.0;
                 let vc_alt = 2.0 * a * d.abs() / (a * big_t + disc.max(0.0).sqrt());
                 prop_assert!(rel_close(p.peak_velocity().abs(), vc_alt, 1e-9));
-                prop_assert!((p.peak_velocity().abs() - vc).abs() <= 1e-7 * vc_alt + 1e-300);
+                // (the naive formula cancels: allow its rounding, ~ulp(a T))
+                prop_assert!((p.peak_velocity().abs() - vc).abs() <= 1e-9 * vc_alt + 1e-14 * a * big_t);
             }
         }
         for prof in [opt, p] {
@@ -560,8 +553,10 @@ proptest! {
     /// type: jerk phases at j_max, constant-acceleration phases at a_max,
     /// cruise at v_max; which phases exist follows the B&M case conditions.
     #[test]
-    fn jerk_limited_saturates_limits(d in distance(), (v, a, j) in limits3()) {
-        prop_assume!(d != 0.0);
+    fn jerk_limited_saturates_limits(
+        d in distance().prop_map(|d| if d == 0.0 { 1.0 } else { d }),
+        (v, a, j) in limits3(),
+    ) {
         let dist = d.abs();
         let p = JerkLimited::new(d, v, a, j).unwrap();
         let ph = p.phase_durations();
@@ -665,7 +660,7 @@ fn synchronisation_generic_axis_count() {
 }
 
 proptest! {
-    #![proptest_config(config(150, 0x5eed_0002))]
+    #![proptest_config(config(500, 0x5eed_0002))]
 
     /// All axes finish together at T = max of the individual minimum times,
     /// each stays within its limits and reaches its distance.
@@ -756,6 +751,10 @@ proptest! {
                     Ok(q) => for k in 0..=20 {
                         prop_assert!(check(q.at(q.duration() * k as f64 / 20.0)));
                     },
+                    Err(e) if !(p.duration() * stretch).is_finite() => {
+                        let is_invalid = matches!(e, ProfileError::InvalidDuration { .. });
+                        prop_assert!(is_invalid);
+                    }
                     Err(e) => prop_assert_eq!(e, ProfileError::Overflow),
                 }
             }
@@ -772,6 +771,10 @@ proptest! {
                     Ok(q) => for k in 0..=20 {
                         prop_assert!(check(q.at(q.duration() * k as f64 / 20.0)));
                     },
+                    Err(e) if !(p.duration() * stretch).is_finite() => {
+                        let is_invalid = matches!(e, ProfileError::InvalidDuration { .. });
+                        prop_assert!(is_invalid);
+                    }
                     Err(e) => prop_assert_eq!(e, ProfileError::Overflow),
                 }
             }
