@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 
-use hexaslide::api::{self, ApiError, ErrorKind, EvaluateRequest, RobotFile, Robots};
+use hexaslide::api::{self, ApiError, ErrorKind, EvaluateRequest, FkRequest, RobotFile, Robots};
 use hexaslide::kinematics::LinkModel;
 use hexaslide::study::{STUDY_RPMS, circle_study};
 
@@ -30,6 +30,18 @@ enum Command {
         #[arg(long, short)]
         input: PathBuf,
         /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Indent the JSON output.
+        #[arg(long)]
+        pretty: bool,
+    },
+    /// Forward kinematics: slider positions -> platform pose. JSON request in, JSON answer out.
+    Fk {
+        /// Request file, or `-` for standard input.
+        #[arg(long, short)]
+        input: PathBuf,
+        /// Extra robot files (TOML or JSON) to make known by name.
         #[arg(long = "robot-file", value_name = "FILE")]
         robot_files: Vec<PathBuf>,
         /// Indent the JSON output.
@@ -107,34 +119,54 @@ fn fail(context: &str, e: &ApiError) -> ExitCode {
     exit_code(e)
 }
 
+/// Reads a JSON request, runs it against the built-in robots plus `robot_files`, prints the
+/// JSON answer.
+fn json_command<Req, Resp>(
+    input: &Path,
+    robot_files: &[PathBuf],
+    pretty: bool,
+    f: impl FnOnce(&Robots, Req) -> Result<Resp, ApiError>,
+) -> anyhow::Result<ExitCode>
+where
+    Req: serde::de::DeserializeOwned,
+    Resp: serde::Serialize,
+{
+    let mut robots = Robots::builtin();
+    for file in robot_files {
+        match read_robot_file(file)? {
+            Ok(r) => robots.insert(r),
+            Err(e) => return Ok(fail(&format!("{}: ", file.display()), &e)),
+        }
+    }
+    let text = read_input(input)?;
+    let req: Req = match api::from_json(&text) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    match f(&robots, req) {
+        Ok(resp) => {
+            let mut out = std::io::stdout().lock();
+            if pretty {
+                serde_json::to_writer_pretty(&mut out, &resp)?;
+            } else {
+                serde_json::to_writer(&mut out, &resp)?;
+            }
+            writeln!(out)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => Ok(fail("", &e)),
+    }
+}
+
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Evaluate { input, robot_files, pretty } => {
-            let mut robots = Robots::builtin();
-            for f in &robot_files {
-                match read_robot_file(f)? {
-                    Ok(r) => robots.insert(r),
-                    Err(e) => return Ok(fail(&format!("{}: ", f.display()), &e)),
-                }
-            }
-            let text = read_input(&input)?;
-            let req: EvaluateRequest = match api::from_json(&text) {
-                Ok(r) => r,
-                Err(e) => return Ok(fail("", &e)),
-            };
-            match api::evaluate(&robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES) {
-                Ok(resp) => {
-                    let mut out = std::io::stdout().lock();
-                    if pretty {
-                        serde_json::to_writer_pretty(&mut out, &resp)?;
-                    } else {
-                        serde_json::to_writer(&mut out, &resp)?;
-                    }
-                    writeln!(out)?;
-                    Ok(ExitCode::SUCCESS)
-                }
-                Err(e) => Ok(fail("", &e)),
-            }
+            json_command(&input, &robot_files, pretty, |robots, req: EvaluateRequest| {
+                api::evaluate(robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
+            })
+        }
+        Command::Fk { input, robot_files, pretty } => {
+            json_command(&input, &robot_files, pretty, |robots, req: FkRequest| api::forward(robots, &req))
         }
         Command::Robot { name, format } => {
             let robots = Robots::builtin();

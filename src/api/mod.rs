@@ -4,10 +4,12 @@
 
 pub mod error;
 pub mod evaluate;
+pub mod fk;
 pub mod model_file;
 pub mod robots;
 
 pub use error::{ApiError, ErrorKind, from_json, from_toml};
 pub use evaluate::{EvaluateRequest, EvaluateResponse, evaluate};
+pub use fk::{FkRequest, FkResponse, forward};
 pub use model_file::RobotFile;
 pub use robots::{DEFAULT_ROBOT, RobotRef, Robots};

@@ -354,8 +354,7 @@ fn friction_terms(robot: &Robot, kin: &Kinematics, mags: &[[f64; LEGS]; 3]) -> F
     let fr = robot.friction();
     let screw = 2.0 * PI * fr.screw_torque / fr.screw_lead;
     let mut terms = FrictionTerms::default();
-    for i in 0..LEGS {
-        let k = &kin.legs[i];
+    for (i, k) in kin.legs.iter().enumerate() {
         let rel = k.omega - kin.platform.omega;
         terms.slider[i] =
             -fr.slider_viscous * k.lambda_dot - (fr.slider_coulomb * mags[2][i] + screw) * sign(k.lambda_dot);

@@ -648,7 +648,7 @@ impl JerkLimited {
             return Err(ProfileError::Overflow);
         }
         match check_stretch(duration, t_min)? {
-            Some(t) => Self::build(d, a, j, Self::stretch_peak(dist, a, j, v_opt, t)?, t),
+            Some(t) => Self::build(d, a, j, Self::stretch_peak(dist, a, j, v_opt, t), t),
             None => Self::build(d, a, j, v_opt, t_min),
         }
         .finite()
@@ -712,9 +712,12 @@ impl JerkLimited {
     /// Peak speed of the profile stretched to `t`; requires finite
     /// `t > T_min`, `dist = |d|` and `v_opt` the optimal peak speed.
     #[inline]
-    fn stretch_peak(dist: f64, a: f64, j: f64, v_opt: f64, t: f64) -> Result<f64, ProfileError> {
+    ///
+    /// Returns NaN if the result under- or overflowed (so that the built
+    /// profile fails [`Self::is_representable`]).
+    fn stretch_peak(dist: f64, a: f64, j: f64, v_opt: f64, t: f64) -> f64 {
         if dist == 0.0 {
-            return Ok(0.0);
+            return 0.0;
         }
         let a_j = a / j;
         // The acceleration limit is still reached iff v ≥ A²/J, i.e. iff
@@ -738,7 +741,7 @@ impl JerkLimited {
             u * u
         };
         // v can only be non-finite or zero through overflow/underflow.
-        if v > 0.0 && v < f64::INFINITY { Ok(v.min(v_opt)) } else { Err(ProfileError::Overflow) }
+        if v > 0.0 && v < f64::INFINITY { v.min(v_opt) } else { f64::NAN }
     }
 
     /// Builds the profile from the peak speed `v` and the total duration `t`
@@ -991,18 +994,39 @@ impl<const N: usize> Synchronized<N> {
     /// `limits`. Errors are wrapped in [`ProfileError::Axis`] with the index
     /// of the first failing axis.
     ///
-    /// Cost: closed forms only, no allocation on success, no iteration.
+    /// Cost: closed forms only, no allocation on success, no iteration. The
+    /// hot path validates with branch-free flags; the error is only worked
+    /// out (in a cold path) when something failed.
     #[inline]
     pub fn new(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
-        // Pass 1: validate, minimum durations, and one auxiliary value per
-        // axis (1/a_max for a trapezoid, the optimal peak speed for a double S).
+        let mut ok = true;
+        for (&d, lim) in distances.iter().zip(limits) {
+            ok &= Self::inputs_valid(d, lim);
+        }
+        if !ok {
+            return Err(Self::first_error(distances, limits));
+        }
+        // Pass 1: minimum durations and one auxiliary value per axis
+        // (1/a_max for a trapezoid, the optimal peak speed for a double S).
         let mut min_durations = [0.0; N];
         let mut aux = [0.0; N];
         for i in 0..N {
-            match Self::plan(distances[i], &limits[i]) {
-                Ok((t, x)) => (min_durations[i], aux[i]) = (t, x),
-                Err(e) => return Err(axis_error(i, e)),
-            }
+            let (d, lim) = (distances[i].abs(), &limits[i]);
+            let (t, x) = match lim.j_max {
+                None => {
+                    let inv_a = 1.0 / lim.a_max;
+                    (Trapezoid::min_duration_unchecked(d, lim.v_max, inv_a), inv_a)
+                }
+                Some(j) => {
+                    let (v_opt, t) = JerkLimited::optimal_peak(d, lim.v_max, lim.a_max, j);
+                    (t, v_opt)
+                }
+            };
+            ok &= finite(t + x);
+            (min_durations[i], aux[i]) = (t, x);
+        }
+        if !ok {
+            return Err(Self::first_error(distances, limits));
         }
         let mut duration = 0.0_f64;
         let mut limiting_axis = None;
@@ -1012,62 +1036,73 @@ impl<const N: usize> Synchronized<N> {
                 limiting_axis = Some(i);
             }
         }
-        // Pass 2: build every profile with the common duration (inputs
-        // already validated). The limiting axis keeps its optimal profile.
+        // Pass 2: build every profile with the common duration. The limiting
+        // axis keeps its optimal profile.
         let inv_t = 1.0 / duration;
         let mut profiles = [AxisProfile::Trapezoid(Trapezoid::STILL); N];
         for i in 0..N {
             let (d, lim, t_min, x) = (distances[i], &limits[i], min_durations[i], aux[i]);
             let stretch = duration > t_min;
-            let (profile, ok) = match lim.j_max {
+            profiles[i] = match lim.j_max {
                 None => {
                     let p = if stretch {
                         Trapezoid::stretch_unchecked(d, lim.v_max, lim.a_max, x, duration, inv_t)
                     } else {
                         Trapezoid::optimal_unchecked(d, lim.v_max, lim.a_max, x, t_min)
                     };
-                    (AxisProfile::Trapezoid(p), p.is_representable())
+                    ok &= p.is_representable();
+                    AxisProfile::Trapezoid(p)
                 }
                 Some(j) => {
-                    let (v, t) = if stretch {
-                        match JerkLimited::stretch_peak(d.abs(), lim.a_max, j, x, duration) {
-                            Ok(v) => (v, duration),
-                            Err(e) => return Err(axis_error(i, e)),
-                        }
+                    let p = if stretch {
+                        let v = JerkLimited::stretch_peak(d.abs(), lim.a_max, j, x, duration);
+                        JerkLimited::build(d, lim.a_max, j, v, duration)
                     } else {
-                        (x, t_min)
+                        JerkLimited::build(d, lim.a_max, j, x, t_min)
                     };
-                    let p = JerkLimited::build(d, lim.a_max, j, v, t);
-                    (AxisProfile::JerkLimited(p), p.is_representable())
+                    ok &= p.is_representable();
+                    AxisProfile::JerkLimited(p)
                 }
             };
-            if !ok {
-                return Err(axis_error(i, ProfileError::Overflow));
-            }
-            profiles[i] = profile;
+        }
+        if !ok {
+            return Err(Self::first_error(distances, limits));
         }
         Ok(Self { profiles, min_durations, duration, limiting_axis })
     }
 
-    /// Validates one axis; returns its minimum duration and the auxiliary
-    /// value used by pass 2.
+    /// Branch-free validity test of one axis' inputs.
     #[inline]
-    fn plan(d: f64, lim: &AxisLimits) -> Result<(f64, f64), ProfileError> {
-        let (t, aux) = match lim.j_max {
-            None => {
-                let (v, a) = Trapezoid::check(lim.v_max, lim.a_max)?;
-                let d = check_distance(d)?;
-                let inv_a = 1.0 / a;
-                (Trapezoid::min_duration_unchecked(d.abs(), v, inv_a), inv_a)
-            }
-            Some(j) => {
-                let (v, a, j) = JerkLimited::check(lim.v_max, lim.a_max, j)?;
-                let d = check_distance(d)?;
-                let (v_opt, t) = JerkLimited::optimal_peak(d.abs(), v, a, j);
-                (t, v_opt)
-            }
+    fn inputs_valid(d: f64, lim: &AxisLimits) -> bool {
+        let pos = |x: f64| (x > 0.0) & (x < f64::INFINITY);
+        finite(d) & pos(lim.v_max) & pos(lim.a_max) & lim.j_max.is_none_or(pos)
+    }
+
+    /// Cold path: the error of the first failing axis.
+    #[cold]
+    #[inline(never)]
+    fn first_error(distances: &[f64; N], limits: &[AxisLimits; N]) -> ProfileError {
+        let t = match Self::sequential(distances, limits) {
+            Ok(t) => t,
+            Err(e) => return e,
         };
-        if finite(t + aux) { Ok((t, aux)) } else { Err(ProfileError::Overflow) }
+        for (i, (&d, lim)) in distances.iter().zip(limits).enumerate() {
+            if let Err(e) = AxisProfile::with_duration(d, lim, t) {
+                return axis_error(i, e);
+            }
+        }
+        // Not reached when the hot path failed; kept total for safety.
+        ProfileError::Overflow
+    }
+
+    /// Axis-by-axis validation with the public constructors; returns the
+    /// common duration.
+    fn sequential(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<f64, ProfileError> {
+        let mut t = 0.0_f64;
+        for (i, (&d, lim)) in distances.iter().zip(limits).enumerate() {
+            t = t.max(AxisProfile::min_duration(d, lim).map_err(|e| axis_error(i, e))?);
+        }
+        Ok(t)
     }
 
     /// States of all axes at time `t` (s) (clamped to `[0, T]`).
