@@ -6,13 +6,20 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hexaslide::dynamics::{DynamicsOptions, force_contributions, inverse_dynamics};
-use hexaslide::kinematics::{LinkModel, PoseState, inverse_kinematics};
+use hexaslide::kinematics::{Kinematics, LinkModel, PoseState, inverse_kinematics};
 use hexaslide::model::Robot;
 use hexaslide::trajectories::circle;
 
-fn sample(robot: &Robot, state: &PoseState, model: LinkModel, opts: &DynamicsOptions) -> [f64; 6] {
-    let kin = inverse_kinematics(robot, state, model).unwrap();
-    inverse_dynamics(robot, &kin, opts).unwrap().force
+/// IK in place (as the planner's sampling loop does) and inverse dynamics.
+fn sample(
+    robot: &Robot,
+    kin: &mut Kinematics,
+    state: &PoseState,
+    model: LinkModel,
+    opts: &DynamicsOptions,
+) -> [f64; 6] {
+    kin.update(robot, state, model).unwrap();
+    inverse_dynamics(robot, kin, opts).unwrap().force
 }
 
 fn per_sample(c: &mut Criterion) {
@@ -20,11 +27,18 @@ fn per_sample(c: &mut Criterion) {
     let state = circle(&robot, 0.1, 40.0, 0.37);
     let no_friction = DynamicsOptions { friction: false, ..Default::default() };
     let friction = DynamicsOptions::default();
+    let mut kin = inverse_kinematics(&robot, &state, LinkModel::Slender).unwrap();
     c.bench_function("ik+id slender, no friction", |b| {
-        b.iter(|| sample(&robot, black_box(&state), LinkModel::Slender, &no_friction))
+        b.iter(|| sample(&robot, &mut kin, black_box(&state), LinkModel::Slender, &no_friction))
     });
     c.bench_function("ik+id exact, friction", |b| {
-        b.iter(|| sample(&robot, black_box(&state), LinkModel::Exact, &friction))
+        b.iter(|| sample(&robot, &mut kin, black_box(&state), LinkModel::Exact, &friction))
+    });
+    c.bench_function("ik+id slender, no friction, by value", |b| {
+        b.iter(|| {
+            let kin = inverse_kinematics(&robot, black_box(&state), LinkModel::Slender).unwrap();
+            inverse_dynamics(&robot, &kin, &no_friction).unwrap().force
+        })
     });
     c.bench_function("ik only, slender", |b| {
         b.iter(|| inverse_kinematics(&robot, black_box(&state), LinkModel::Slender).unwrap())
@@ -43,24 +57,22 @@ fn trajectory(c: &mut Criterion) {
     let states: Vec<PoseState> = (0..=600).map(|k| circle(&robot, 0.1, 40.0, k as f64 * 0.005)).collect();
     let no_friction = DynamicsOptions { friction: false, ..Default::default() };
     let friction = DynamicsOptions::default();
-    c.bench_function("paper circle 601 samples, slender, no friction", |b| {
-        b.iter(|| {
-            let mut acc = 0.0;
-            for s in black_box(&states) {
-                acc += sample(&robot, s, LinkModel::Slender, &no_friction)[0];
-            }
-            acc
-        })
-    });
-    c.bench_function("paper circle 601 samples, exact, friction", |b| {
-        b.iter(|| {
-            let mut acc = 0.0;
-            for s in black_box(&states) {
-                acc += sample(&robot, s, LinkModel::Exact, &friction)[0];
-            }
-            acc
-        })
-    });
+    let mut kin = inverse_kinematics(&robot, &states[0], LinkModel::Slender).unwrap();
+    for (name, model, opts) in [
+        ("paper circle 601 samples, slender, no friction", LinkModel::Slender, &no_friction),
+        ("paper circle 601 samples, slender, friction", LinkModel::Slender, &friction),
+        ("paper circle 601 samples, exact, friction", LinkModel::Exact, &friction),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for s in black_box(&states) {
+                    acc += sample(&robot, &mut kin, s, model, opts)[0];
+                }
+                acc
+            })
+        });
+    }
 }
 
 criterion_group!(benches, per_sample, trajectory);

@@ -228,21 +228,25 @@ impl Geometry {
 
     /// The linear map from sources to forces (Eqs. 23-29).
     #[inline]
-    fn respond(&self, robot: &Robot, src: &Sources) -> Response {
+    fn respond(&self, robot: &Robot, src: &impl SourceTerms) -> Response {
         let mut f_perp = [Vector3::zeros(); LEGS];
         let mut u_moment = [Vector3::zeros(); LEGS];
-        let mut tf = src.tf;
-        let mut tm = src.tm;
+        let mut q = [Vector3::zeros(); LEGS];
+        let mut slider = [0.0; LEGS];
+        let (mut tf, mut tm) = src.platform();
         for i in 0..LEGS {
             let leg = &robot.legs()[i];
+            let ls = src.leg(i);
             let n = &self.n[i];
-            let w = src.h[i] + (0.5 * leg.link_length) * n.cross(&src.q[i]);
+            let w = ls.h + (0.5 * leg.link_length) * n.cross(&ls.q);
             let m_a = n.dot(&w) * self.c_scaled[i];
             let fp = -n.cross(&(w - m_a)) / leg.link_length;
             tf -= fp;
-            tm -= self.gb[i].cross(&fp) + src.fp[i];
+            tm -= self.gb[i].cross(&fp) + ls.fp;
             f_perp[i] = fp;
             u_moment[i] = m_a;
+            q[i] = ls.q;
+            slider[i] = ls.s;
         }
         let s = self.lu.solve(&[tf.x, tf.y, tf.z, tm.x, tm.y, tm.z]);
         let mut force = [0.0; LEGS];
@@ -250,10 +254,38 @@ impl Geometry {
         let mut f_b = [Vector3::zeros(); LEGS];
         for i in 0..LEGS {
             f_b[i] = f_perp[i] + s[i] * self.n[i];
-            f_a[i] = src.q[i] - f_b[i];
-            force[i] = src.s[i] + robot.legs()[i].rail_axis.dot(&f_a[i]);
+            f_a[i] = q[i] - f_b[i];
+            force[i] = slider[i] + robot.legs()[i].rail_axis.dot(&f_a[i]);
         }
         Response { force, f_a, f_b, u_moment }
+    }
+}
+
+/// One leg's sources (see [`Sources`]).
+struct LegSource {
+    q: Vector3<f64>,
+    h: Vector3<f64>,
+    fp: Vector3<f64>,
+    s: f64,
+}
+
+/// Something that yields the sources of a linear solve: stored ([`Sources`]) or computed
+/// on the fly from the motion ([`MotionSources`], which keeps the hot path free of a 0.5 KB
+/// intermediate).
+trait SourceTerms {
+    fn leg(&self, i: usize) -> LegSource;
+    fn platform(&self) -> (Vector3<f64>, Vector3<f64>);
+}
+
+impl SourceTerms for Sources {
+    #[inline]
+    fn leg(&self, i: usize) -> LegSource {
+        LegSource { q: self.q[i], h: self.h[i], fp: self.fp[i], s: self.s[i] }
+    }
+
+    #[inline]
+    fn platform(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.tf, self.tm)
     }
 }
 
@@ -310,43 +342,66 @@ const S_FRICTION: u8 = 128;
 const MOTION: u8 = SLIDER_INERTIA | LINK_INERTIA | PLATFORM | GRAVITY | WRENCH;
 const FRICTION: u8 = SLIDER_FRICTION | U_FRICTION | S_FRICTION;
 
-/// The friction-free source terms of the groups in `parts`.
-fn motion_sources(robot: &Robot, kin: &Kinematics, opts: &DynamicsOptions, parts: u8) -> Sources {
-    let g = robot.gravity();
-    let plat = robot.platform();
-    let mut src = Sources::default();
-    let link_inertia = opts.link_inertia && parts & LINK_INERTIA != 0;
-    for (i, leg) in robot.legs().iter().enumerate() {
-        let k = &kin.legs[i];
+/// The friction-free source terms of the groups in `parts`, computed when asked for.
+struct MotionSources<'a> {
+    robot: &'a Robot,
+    kin: &'a Kinematics,
+    opts: &'a DynamicsOptions,
+    parts: u8,
+}
+
+impl SourceTerms for MotionSources<'_> {
+    #[inline]
+    fn leg(&self, i: usize) -> LegSource {
+        let (leg, k, parts) = (&self.robot.legs()[i], &self.kin.legs[i], self.parts);
+        let g = self.robot.gravity();
+        let mut src = LegSource { q: Vector3::zeros(), h: Vector3::zeros(), fp: Vector3::zeros(), s: 0.0 };
         if parts & SLIDER_INERTIA != 0 {
-            src.s[i] += leg.slider_mass * k.lambda_ddot;
+            src.s += leg.slider_mass * k.lambda_ddot;
         }
-        if link_inertia {
-            src.q[i] += leg.link_mass * k.p_ddot;
-            src.h[i] += link_momentum_rate(leg, k);
+        if self.opts.link_inertia && parts & LINK_INERTIA != 0 {
+            src.q += leg.link_mass * k.p_ddot;
+            src.h += link_momentum_rate(leg, k);
         }
         if parts & GRAVITY != 0 {
-            src.s[i] -= leg.slider_mass * leg.rail_axis.dot(g);
-            src.q[i] -= leg.link_mass * g;
+            src.s -= leg.slider_mass * leg.rail_axis.dot(g);
+            src.q -= leg.link_mass * g;
         }
+        src
     }
-    if parts & PLATFORM != 0 {
-        let r = &kin.platform.r;
-        let w = &kin.platform.omega;
-        let i_world = r * plat.inertia * r.transpose();
-        src.tf -= plat.mass * kin.g.acc;
-        src.tm -= i_world * kin.platform.omega_dot + w.cross(&(i_world * w));
+
+    #[inline]
+    fn platform(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let (kin, plat, parts) = (self.kin, self.robot.platform(), self.parts);
+        let (mut tf, mut tm) = (Vector3::zeros(), Vector3::zeros());
+        if parts & PLATFORM != 0 {
+            // I omegadot + omega x I omega with I = R I' Rᵀ, evaluated in the platform frame.
+            let r = &kin.platform.r;
+            let w = r.tr_mul(&kin.platform.omega);
+            let wd = r.tr_mul(&kin.platform.omega_dot);
+            tf -= plat.mass * kin.g.acc;
+            tm -= r * (plat.inertia * wd + w.cross(&(plat.inertia * w)));
+        }
+        if parts & GRAVITY != 0 {
+            tf += plat.mass * self.robot.gravity();
+        }
+        if parts & WRENCH != 0 {
+            // GC = C - G = -R CG'.
+            let gc = -kin.g.rel;
+            tf += self.opts.wrench.force;
+            tm += self.opts.wrench.moment + gc.cross(&self.opts.wrench.force);
+        }
+        (tf, tm)
     }
-    if parts & GRAVITY != 0 {
-        src.tf += plat.mass * g;
-    }
-    if parts & WRENCH != 0 {
-        // GC = C - G = -R CG'.
-        let gc = -kin.g.rel;
-        src.tf += opts.wrench.force;
-        src.tm += opts.wrench.moment + gc.cross(&opts.wrench.force);
-    }
-    src
+}
+
+fn motion_sources<'a>(
+    robot: &'a Robot,
+    kin: &'a Kinematics,
+    opts: &'a DynamicsOptions,
+    parts: u8,
+) -> MotionSources<'a> {
+    MotionSources { robot, kin, opts, parts }
 }
 
 /// Friction forces and moments (Eqs. 30-31) for given reaction magnitudes |F_A|, |F_B|, |N|.

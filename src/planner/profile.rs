@@ -211,7 +211,7 @@ fn sign_of(d: f64) -> f64 {
 /// is finite iff every term is (NaN propagates), so one test covers all.
 #[inline]
 fn representable(distance: f64, duration: f64, v_peak: f64, others: f64) -> bool {
-    finite(duration + v_peak + others) && (distance == 0.0 || (duration > 0.0 && v_peak > 0.0))
+    finite(duration + v_peak + others) & ((distance == 0.0) | ((duration > 0.0) & (v_peak > 0.0)))
 }
 
 /// Clamps a query time to `[0, duration]`, mapping NaN to 0.
@@ -411,7 +411,7 @@ impl Trapezoid {
             return Err(ProfileError::Overflow);
         }
         match check_stretch(duration, t_min)? {
-            Some(t) => Self::stretch_unchecked(d, v, a, inv_a, t, 1.0 / t),
+            Some(t) => Self::stretch_unchecked(d, v, a, inv_a, t, t * t),
             None => Self::optimal_unchecked(d, v, a, inv_a, t_min),
         }
         .finite()
@@ -448,10 +448,8 @@ impl Trapezoid {
     /// Time-optimal profile; `t_min` from [`Self::min_duration_unchecked`].
     #[inline]
     fn optimal_unchecked(d: f64, v: f64, a: f64, inv_a: f64, t_min: f64) -> Self {
+        // A zero distance takes the triangle branch with t_min = 0: all zero.
         let dist = d.abs();
-        if dist == 0.0 {
-            return Self { distance: d, ..Self::STILL };
-        }
         let (t_acc, v_peak) = if Self::cruises(dist, v, inv_a) {
             (v * inv_a, v)
         } else {
@@ -461,20 +459,32 @@ impl Trapezoid {
         Self { distance: d, accel: a, t_acc, duration: t_min, v_peak }
     }
 
-    /// Stretched profile; requires `t` finite, `t > T_min` and `inv_t = 1/t`.
+    /// Stretched profile; requires `t` finite, `t > T_min` and `t_sq = t²`.
+    /// A zero distance gives `v = 0`, `t_acc = 0`: the axis stays still.
     #[inline]
-    fn stretch_unchecked(d: f64, v: f64, a: f64, inv_a: f64, t: f64, inv_t: f64) -> Self {
+    fn stretch_unchecked(d: f64, v: f64, a: f64, inv_a: f64, t: f64, t_sq: f64) -> Self {
         let dist = d.abs();
-        if dist == 0.0 {
-            return Self { distance: d, duration: t, ..Self::STILL };
-        }
-        // q = |d|/T (mean speed), r = 4|d|/(a T²); v = 2q / (1 + √(1 − r)).
-        // Factors are ordered so that no intermediate overflows.
-        let q = dist * inv_t;
-        let r = 4.0 * q * (inv_a * inv_t);
-        let v_c = (2.0 * q / (1.0 + (1.0 - r).max(0.0).sqrt())).min(v);
+        // v = 2|d| / (T + √(T² − 4|d|/a)): no cancellation.
+        let disc = t_sq - 4.0 * dist * inv_a;
+        let v_c = if finite(disc) {
+            2.0 * dist / (t + disc.max(0.0).sqrt())
+        } else {
+            Self::stretch_speed_scaled(dist, inv_a, t)
+        };
+        let v_c = v_c.min(v);
         let t_acc = (v_c * inv_a).min(0.5 * t);
         Self { distance: d, accel: a, t_acc, duration: t, v_peak: v_c }
+    }
+
+    /// The same root when `T²` or `4|d|/a` overflows: with the mean speed
+    /// `q = |d|/T` and `r = 4|d|/(a T²)`, `v = 2q / (1 + √(1 − r))`.
+    #[cold]
+    #[inline(never)]
+    fn stretch_speed_scaled(dist: f64, inv_a: f64, t: f64) -> f64 {
+        let inv_t = 1.0 / t;
+        let q = dist * inv_t;
+        let r = 4.0 * q * (inv_a * inv_t);
+        2.0 * q / (1.0 + (1.0 - r).max(0.0).sqrt())
     }
 
     /// Unsigned state `(p, v, a)` of the first half at time `tau ≤ T/2`.
@@ -1006,6 +1016,9 @@ impl<const N: usize> Synchronized<N> {
         if !ok {
             return Err(Self::first_error(distances, limits));
         }
+        if limits.iter().all(|l| l.j_max.is_none()) {
+            return Self::new_trapezoids(distances, limits);
+        }
         // Pass 1: minimum durations and one auxiliary value per axis
         // (1/a_max for a trapezoid, the optimal peak speed for a double S).
         let mut min_durations = [0.0; N];
@@ -1038,7 +1051,7 @@ impl<const N: usize> Synchronized<N> {
         }
         // Pass 2: build every profile with the common duration. The limiting
         // axis keeps its optimal profile.
-        let inv_t = 1.0 / duration;
+        let t_sq = duration * duration;
         let mut profiles = [AxisProfile::Trapezoid(Trapezoid::STILL); N];
         for i in 0..N {
             let (d, lim, t_min, x) = (distances[i], &limits[i], min_durations[i], aux[i]);
@@ -1046,7 +1059,7 @@ impl<const N: usize> Synchronized<N> {
             profiles[i] = match lim.j_max {
                 None => {
                     let p = if stretch {
-                        Trapezoid::stretch_unchecked(d, lim.v_max, lim.a_max, x, duration, inv_t)
+                        Trapezoid::stretch_unchecked(d, lim.v_max, lim.a_max, x, duration, t_sq)
                     } else {
                         Trapezoid::optimal_unchecked(d, lim.v_max, lim.a_max, x, t_min)
                     };
@@ -1064,6 +1077,40 @@ impl<const N: usize> Synchronized<N> {
                     AxisProfile::JerkLimited(p)
                 }
             };
+        }
+        if !ok {
+            return Err(Self::first_error(distances, limits));
+        }
+        Ok(Self { profiles, min_durations, duration, limiting_axis })
+    }
+
+    /// Fast path of [`Self::new`] when every axis is a trapezoid (inputs
+    /// already validated). Same arithmetic as the general path.
+    #[inline]
+    fn new_trapezoids(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
+        let mut min_durations = [0.0; N];
+        let mut inv_a = [0.0; N];
+        let mut ok = true;
+        for i in 0..N {
+            let ia = 1.0 / limits[i].a_max;
+            let t = Trapezoid::min_duration_unchecked(distances[i].abs(), limits[i].v_max, ia);
+            ok &= finite(t + ia);
+            (min_durations[i], inv_a[i]) = (t, ia);
+        }
+        let duration = min_durations.iter().fold(0.0_f64, |m, &t| m.max(t));
+        let limiting_axis =
+            if duration > 0.0 { min_durations.iter().position(|&t| t == duration) } else { None };
+        let t_sq = duration * duration;
+        let mut profiles = [AxisProfile::Trapezoid(Trapezoid::STILL); N];
+        for i in 0..N {
+            let (d, v, a, t_min) = (distances[i], limits[i].v_max, limits[i].a_max, min_durations[i]);
+            let p = if duration > t_min {
+                Trapezoid::stretch_unchecked(d, v, a, inv_a[i], duration, t_sq)
+            } else {
+                Trapezoid::optimal_unchecked(d, v, a, inv_a[i], t_min)
+            };
+            ok &= p.is_representable();
+            profiles[i] = AxisProfile::Trapezoid(p);
         }
         if !ok {
             return Err(Self::first_error(distances, limits));

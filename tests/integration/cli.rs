@@ -579,6 +579,9 @@ fn unreachable_pose_exits_3_naming_the_sample_and_legs() {
     }
 }
 
+/// An edit of a robot file's JSON.
+type EditJson = fn(&mut Value);
+
 fn paper_json() -> Value {
     let o = run(&["robot", "--format", "json"], "");
     assert!(o.status.success());
@@ -592,7 +595,7 @@ fn inline_robot_value_errors_name_the_robot_path() {
         json!({"robot": paper_json(), "samples": [{"pose": SAMPLES[2].0, "velocity": SAMPLES[2].1}]});
     let named = json!({"samples": [{"pose": SAMPLES[2].0, "velocity": SAMPLES[2].1}]});
     assert_eq!(evaluate(&inline.to_string())["samples"], evaluate(&named.to_string())["samples"]);
-    let cases: [(&str, fn(&mut Value)); 4] = [
+    let cases: [(&str, EditJson); 4] = [
         ("robot.link.mass", |r| r["link"]["mass"] = json!(-1.0)),
         ("robot.slider.mass", |r| r["slider"]["mass"] = json!(0.0)),
         ("robot.legs[2].rail_end", |r| r["legs"][2]["rail_end"] = r["legs"][2]["rail_start"].clone()),
@@ -613,7 +616,7 @@ fn inline_robot_value_errors_name_the_robot_path() {
 fn inline_robot_structural_errors_name_the_field() {
     // An unknown or mis-shaped field inside an inline robot must be named like anywhere else
     // (README: errors name the field path; unknown fields are refused, not ignored).
-    let cases: [(&str, &str, fn(&mut Value)); 3] = [
+    let cases: [(&str, &str, EditJson); 3] = [
         ("unknown link field", "colour", |r| r["link"]["colour"] = json!(1)),
         ("2-element rail_end", "rail_end", |r| r["legs"][2]["rail_end"] = json!([0.0, 0.0])),
         ("string mass", "mass", |r| r["slider"]["mass"] = json!("heavy")),
@@ -884,4 +887,59 @@ fn closed_stdout_is_not_a_panic() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// fk (README: `hexaslide fk --input FILE`)
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn fk_inverts_the_library_ik_and_refuses_bad_requests() {
+    let robot = Robot::paper();
+    let x = [0.04, -0.03, PAPER_HOME_Z + 0.03, 0.06, -0.05, 0.08];
+    let lambda = hexaslide::kinematics::inverse_kinematics_position(&robot, &x).expect("reachable").0;
+    let o = run(&["fk", "--input", "-"], &json!({ "slider_position": lambda }).to_string());
+    assert!(o.status.success(), "fk failed: {}", stderr(&o));
+    let resp: Value = serde_json::from_slice(&o.stdout).expect("fk prints JSON");
+    for key in ["robot", "pose", "iterations", "residual", "singularity"] {
+        assert!(resp.get(key).is_some(), "fk response has no {key:?}: {resp}");
+    }
+    let pose = f64s(&resp["pose"], "pose");
+    for k in 0..6 {
+        assert!((pose[k] - x[k]).abs() < 1e-10, "fk pose[{k}] = {} vs {}", pose[k], x[k]);
+    }
+    assert!(resp["residual"].as_f64().unwrap() <= 1e-12);
+    let lam = json!(lambda).to_string();
+    let cases: [(&str, String, i32, &[&str]); 6] = [
+        (
+            "5 slider positions",
+            r#"{"slider_position":[0.3,0.3,0.3,0.3,0.3]}"#.into(),
+            2,
+            &["slider_position"],
+        ),
+        (
+            "one iteration",
+            format!(r#"{{"slider_position":{lam},"max_iterations":1}}"#),
+            3,
+            &["slider_position"],
+        ),
+        (
+            "zero iterations",
+            format!(r#"{{"slider_position":{lam},"max_iterations":0}}"#),
+            2,
+            &["max_iterations"],
+        ),
+        ("zero tolerance", format!(r#"{{"slider_position":{lam},"tolerance":0}}"#), 2, &["tolerance"]),
+        ("impossible sliders", r#"{"slider_position":[5,5,5,5,5,5]}"#.into(), 3, &["slider_position"]),
+        (
+            "unreachable start",
+            format!(r#"{{"slider_position":{lam},"initial":[0,0,3,0,0,0]}}"#),
+            3,
+            &["initial"],
+        ),
+    ];
+    for (what, req, code, needles) in cases {
+        let o = run(&["fk", "--input", "-"], &req);
+        assert_fails(what, &o, code, needles);
+    }
 }

@@ -9,6 +9,9 @@
 //! positions. The mass data are read from the robot's spec (the input), never from a derived
 //! quantity of the code under test.
 
+// Per-leg loops index several parallel six-element arrays at once; an index is the clearest form.
+#![allow(clippy::needless_range_loop)]
+
 use hexaslide::dynamics::{
     Dynamics, DynamicsError, DynamicsOptions, Wrench, force_contributions, inverse_dynamics,
 };
@@ -426,6 +429,23 @@ fn spinning_link_robot(izz: f64) -> Robot {
     Robot::new(spec).expect("valid spec")
 }
 
+/// A machine whose link inertia is not axisymmetric (and not diagonal) in the frame of Eq. 13,
+/// so that the dynamics needs the link frame itself.
+fn asymmetric_link_robot() -> Robot {
+    let mut spec = paper_spec();
+    spec.link.inertia = Matrix3::new(0.14, 0.004, 0.002, 0.004, 0.11, -0.003, 0.002, -0.003, 0.02);
+    Robot::new(spec).expect("valid spec")
+}
+
+#[test]
+fn energy_balance_with_an_asymmetric_link_inertia() {
+    let robot = asymmetric_link_robot();
+    let model = Model::of(&robot, &[]);
+    let (samples, scale) =
+        energy_case("exact, asymmetric link", &robot, &model, LinkModel::Exact, Wrench::default());
+    assert_balanced("exact model, asymmetric link inertia", &samples, scale, false);
+}
+
 #[test]
 fn energy_balance_with_a_large_link_spin_inertia_separates_the_models() {
     let robot = spinning_link_robot(0.05);
@@ -651,6 +671,20 @@ fn newton_euler_agrees_with_virtual_power_slender_model() {
     let robot = Robot::paper();
     let model = Model::of(&robot, &[]);
     compare_with_kane("slender model", &robot, &model, LinkModel::Slender, Wrench::default(), 1e-4);
+}
+
+#[test]
+fn newton_euler_agrees_with_virtual_power_asymmetric_link_inertia() {
+    let robot = asymmetric_link_robot();
+    let model = Model::of(&robot, &[]);
+    compare_with_kane(
+        "exact model, asymmetric link",
+        &robot,
+        &model,
+        LinkModel::Exact,
+        Wrench::default(),
+        KANE_TOL,
+    );
 }
 
 #[test]

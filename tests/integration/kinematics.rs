@@ -506,7 +506,7 @@ fn forward_kinematics_inverts_inverse_kinematics() {
     for sample in 0..total {
         let x = random_workspace_pose(&mut rng);
         let Ok((lambda, _)) = inverse_kinematics_position(&robot, &x) else { continue };
-        if lambda.iter().zip(robot.legs()).any(|(l, leg)| *l < 0.0 || *l > leg.stroke) {
+        if lambda.iter().zip(robot.legs()).any(|(l, leg)| !(0.0..=leg.stroke).contains(l)) {
             continue;
         }
         kept += 1;

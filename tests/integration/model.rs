@@ -96,9 +96,9 @@ fn paper_robot_matches_the_appendix() {
         assert_eq!(leg.link_inertia, diag(0.1402837, 0.1402837, 0.0001087), "leg {i}: link inertia");
     }
     let s = robot.spec();
-    for i in 0..6 {
-        assert_eq!(s.legs[i].rail_end, v(A1[i]), "leg {i}: rail_end");
-        assert_eq!(s.legs[i].u_axis, None, "leg {i}: u_axis defaults");
+    for (i, leg) in s.legs.iter().enumerate() {
+        assert_eq!(leg.rail_end, v(A1[i]), "leg {i}: rail_end");
+        assert_eq!(leg.u_axis, None, "leg {i}: u_axis defaults");
     }
     assert_eq!(s.link.length, 0.9);
     assert_eq!(s.link.mass, 2.1729);
@@ -520,9 +520,12 @@ fn wrong_leg_count_is_refused_naming_legs() {
     }
 }
 
+/// An edit of a robot file's TOML table.
+type EditToml = fn(&mut toml::Table);
+
 #[test]
 fn unknown_fields_are_refused_naming_them() {
-    let cases: [(&str, fn(&mut toml::Table)); 4] = [
+    let cases: [(&str, EditToml); 4] = [
         ("colour", |t| {
             t.insert("colour".into(), toml::Value::String("red".into()));
         }),

@@ -1,0 +1,1 @@
+pub use hexaslide_proto::v1 as pb;

@@ -1,0 +1,348 @@
+//! protobuf (`hexaslide.v1`) <-> the JSON contract's types (`crate::api`). gRPC requests are
+//! converted to the same request types the JSON decodes into and run through the same library
+//! calls, so both wires give the same numbers. Errors name the field with the JSON's path
+//! (`samples[3].pose`, `robot.legs[2].rail_end`) and, where serde has a message for the same
+//! mistake, its words.
+
+use hexaslide_proto::v1 as pb;
+
+use crate::api::evaluate::{
+    ContributionsOut, FrictionOut, LinkModelDto, LinksOut, ReactionsOut, SampleIn, SampleOut, SingularityOut,
+    ViolationOut, WrenchDto,
+};
+use crate::api::model_file::{BodyFile, FrictionFile, InertiaFile, LegFile, LimitsFile, LinkFile, SliderFile};
+use crate::api::{ApiError, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, RobotFile, RobotRef};
+
+fn join(parent: &str, field: &str) -> String {
+    if parent.is_empty() { field.to_string() } else { format!("{parent}.{field}") }
+}
+
+/// Exactly `N` numbers.
+fn fixed<const N: usize>(v: &[f64], field: &str) -> Result<[f64; N], ApiError> {
+    v.try_into()
+        .map_err(|_| ApiError::invalid(field, format!("invalid length {}, expected an array of length {N}", v.len())))
+}
+
+/// `N` numbers, or none for zero.
+fn fixed_or_zero<const N: usize>(v: &[f64], field: &str) -> Result<[f64; N], ApiError> {
+    if v.is_empty() { Ok([0.0; N]) } else { fixed(v, field) }
+}
+
+fn required<'a, T>(v: &'a Option<T>, parent: &str, name: &str) -> Result<&'a T, ApiError> {
+    v.as_ref().ok_or_else(|| ApiError::invalid(parent, format!("missing field `{name}`")))
+}
+
+fn link_model(v: i32, field: &str) -> Result<LinkModelDto, ApiError> {
+    match pb::LinkModel::try_from(v) {
+        Ok(pb::LinkModel::Unspecified | pb::LinkModel::Slender) => Ok(LinkModelDto::Slender),
+        Ok(pb::LinkModel::Exact) => Ok(LinkModelDto::Exact),
+        Err(_) => Err(ApiError::invalid(field, format!("unknown link model {v}"))),
+    }
+}
+
+fn inertia(v: &[f64], field: &str) -> Result<InertiaFile, ApiError> {
+    match v.len() {
+        3 => Ok(InertiaFile::Diagonal([v[0], v[1], v[2]])),
+        9 => Ok(InertiaFile::Full([[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]])),
+        n => Err(ApiError::invalid(
+            field,
+            format!("invalid length {n}, expected 3 numbers (the diagonal) or 9 (the rows of the matrix)"),
+        )),
+    }
+}
+
+fn inertia_out(i: &InertiaFile) -> Vec<f64> {
+    match i {
+        InertiaFile::Diagonal(d) => d.to_vec(),
+        InertiaFile::Full(rows) => rows.iter().flatten().copied().collect(),
+    }
+}
+
+fn wrench(w: &pb::Wrench, field: &str) -> Result<WrenchDto, ApiError> {
+    Ok(WrenchDto {
+        force: fixed_or_zero(&w.force, &join(field, "force"))?,
+        moment: fixed_or_zero(&w.moment, &join(field, "moment"))?,
+    })
+}
+
+fn body(b: &pb::Body, field: &str) -> Result<BodyFile, ApiError> {
+    Ok(BodyFile {
+        mass: b.mass,
+        cg: fixed(&b.cg, &join(field, "cg"))?,
+        inertia: inertia(&b.inertia, &join(field, "inertia"))?,
+    })
+}
+
+fn body_out(b: &BodyFile) -> pb::Body {
+    pb::Body { mass: b.mass, cg: b.cg.to_vec(), inertia: inertia_out(&b.inertia) }
+}
+
+/// A protobuf robot as a robot file (validated later, by `RobotFile::to_robot`).
+pub fn robot_file(r: &pb::Robot, field: &str) -> Result<RobotFile, ApiError> {
+    let legs = r
+        .legs
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let f = join(field, &format!("legs[{i}]"));
+            Ok(LegFile {
+                rail_start: fixed(&l.rail_start, &join(&f, "rail_start"))?,
+                rail_end: fixed(&l.rail_end, &join(&f, "rail_end"))?,
+                platform_joint: fixed(&l.platform_joint, &join(&f, "platform_joint"))?,
+                u_axis: if l.u_axis.is_empty() { None } else { Some(fixed(&l.u_axis, &join(&f, "u_axis"))?) },
+            })
+        })
+        .collect::<Result<Vec<_>, ApiError>>()?;
+    let link = required(&r.link, field, "link")?;
+    let slider = required(&r.slider, field, "slider")?;
+    let platform = required(&r.platform, field, "platform")?;
+    let fd = FrictionFile::default();
+    let friction = match &r.friction {
+        None => fd,
+        Some(f) => FrictionFile {
+            slider_viscous: f.slider_viscous.unwrap_or(fd.slider_viscous),
+            slider_coulomb: f.slider_coulomb.unwrap_or(fd.slider_coulomb),
+            screw_torque: f.screw_torque.unwrap_or(fd.screw_torque),
+            screw_lead: f.screw_lead.unwrap_or(fd.screw_lead),
+            u_viscous: f.u_viscous.unwrap_or(fd.u_viscous),
+            u_coulomb: f.u_coulomb.unwrap_or(fd.u_coulomb),
+            s_viscous: f.s_viscous.unwrap_or(fd.s_viscous),
+            s_coulomb: f.s_coulomb.unwrap_or(fd.s_coulomb),
+        },
+    };
+    let ld = LimitsFile::default();
+    let limits = match &r.limits {
+        None => ld,
+        Some(l) => LimitsFile {
+            stroke_margin: l.stroke_margin.unwrap_or(ld.stroke_margin),
+            slider_speed: l.slider_speed.unwrap_or(ld.slider_speed),
+            slider_acceleration: l.slider_acceleration.unwrap_or(ld.slider_acceleration),
+            slider_jerk: l.slider_jerk.unwrap_or(ld.slider_jerk),
+            force: l.force.unwrap_or(ld.force),
+            u_angle: l.u_angle.unwrap_or(ld.u_angle),
+            s_angle: l.s_angle.unwrap_or(ld.s_angle),
+            max_condition: l.max_condition.unwrap_or(ld.max_condition),
+        },
+    };
+    Ok(RobotFile {
+        name: r.name.clone(),
+        legs,
+        link: LinkFile { length: link.length, mass: link.mass, inertia: inertia(&link.inertia, &join(field, "link.inertia"))? },
+        slider: SliderFile { mass: slider.mass },
+        platform: body(platform, &join(field, "platform"))?,
+        gravity: fixed(&r.gravity, &join(field, "gravity"))?,
+        home: fixed(&r.home, &join(field, "home"))?,
+        friction,
+        limits,
+    })
+}
+
+/// A robot file as a protobuf robot (every friction and limit field present).
+pub fn robot_out(f: &RobotFile) -> pb::Robot {
+    let fr = &f.friction;
+    let l = &f.limits;
+    pb::Robot {
+        name: f.name.clone(),
+        legs: f
+            .legs
+            .iter()
+            .map(|l| pb::Leg {
+                rail_start: l.rail_start.to_vec(),
+                rail_end: l.rail_end.to_vec(),
+                platform_joint: l.platform_joint.to_vec(),
+                u_axis: l.u_axis.map(|a| a.to_vec()).unwrap_or_default(),
+            })
+            .collect(),
+        link: Some(pb::Link { length: f.link.length, mass: f.link.mass, inertia: inertia_out(&f.link.inertia) }),
+        slider: Some(pb::Slider { mass: f.slider.mass }),
+        platform: Some(body_out(&f.platform)),
+        gravity: f.gravity.to_vec(),
+        home: f.home.to_vec(),
+        friction: Some(pb::Friction {
+            slider_viscous: Some(fr.slider_viscous),
+            slider_coulomb: Some(fr.slider_coulomb),
+            screw_torque: Some(fr.screw_torque),
+            screw_lead: Some(fr.screw_lead),
+            u_viscous: Some(fr.u_viscous),
+            u_coulomb: Some(fr.u_coulomb),
+            s_viscous: Some(fr.s_viscous),
+            s_coulomb: Some(fr.s_coulomb),
+        }),
+        limits: Some(pb::Limits {
+            stroke_margin: Some(l.stroke_margin),
+            slider_speed: Some(l.slider_speed),
+            slider_acceleration: Some(l.slider_acceleration),
+            slider_jerk: Some(l.slider_jerk),
+            force: Some(l.force),
+            u_angle: Some(l.u_angle),
+            s_angle: Some(l.s_angle),
+            max_condition: Some(l.max_condition),
+        }),
+    }
+}
+
+/// A request's `robot`.
+pub fn robot_ref(r: &Option<pb::RobotRef>) -> Result<RobotRef, ApiError> {
+    match r.as_ref().and_then(|r| r.robot.as_ref()) {
+        None => Ok(RobotRef::default()),
+        Some(pb::robot_ref::Robot::Name(name)) => Ok(RobotRef::Name(name.clone())),
+        Some(pb::robot_ref::Robot::Inline(robot)) => Ok(RobotRef::Inline(Box::new(robot_file(robot, "robot")?))),
+    }
+}
+
+/// An evaluate request as the JSON contract's request.
+pub fn evaluate_request(r: &pb::EvaluateRequest) -> Result<EvaluateRequest, ApiError> {
+    let samples = r
+        .samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let f = format!("samples[{i}]");
+            Ok(SampleIn {
+                t: s.t,
+                pose: fixed(&s.pose, &join(&f, "pose"))?,
+                velocity: fixed_or_zero(&s.velocity, &join(&f, "velocity"))?,
+                acceleration: fixed_or_zero(&s.acceleration, &join(&f, "acceleration"))?,
+                wrench: s.wrench.as_ref().map(|w| wrench(w, &join(&f, "wrench"))).transpose()?,
+            })
+        })
+        .collect::<Result<Vec<_>, ApiError>>()?;
+    Ok(EvaluateRequest {
+        robot: robot_ref(&r.robot)?,
+        link_model: link_model(r.link_model, "link_model")?,
+        friction: r.friction.unwrap_or(true),
+        link_inertia: r.link_inertia.unwrap_or(true),
+        wrench: r.wrench.as_ref().map(|w| wrench(w, "wrench")).transpose()?,
+        payload: r.payload.as_ref().map(|b| body(b, "payload")).transpose()?,
+        contributions: r.contributions.unwrap_or(true),
+        friction_tolerance: r.friction_tolerance,
+        samples,
+    })
+}
+
+fn flat3(v: &[[f64; 3]; 6]) -> Vec<f64> {
+    v.iter().flatten().copied().collect()
+}
+
+fn link_model_out(m: LinkModelDto) -> i32 {
+    match m {
+        LinkModelDto::Slender => pb::LinkModel::Slender as i32,
+        LinkModelDto::Exact => pb::LinkModel::Exact as i32,
+    }
+}
+
+fn singularity_out(s: &SingularityOut) -> pb::Singularity {
+    pb::Singularity {
+        t1_condition: s.t1_condition,
+        min_transmission: s.min_transmission,
+        min_transmission_leg: s.min_transmission_leg as u32,
+    }
+}
+
+fn violation_out(v: &ViolationOut) -> pb::Violation {
+    pb::Violation { kind: v.kind.clone(), leg: v.leg.map(|l| l as u32), value: v.value, limit: v.limit }
+}
+
+fn sample_out(s: &SampleOut) -> pb::SampleOut {
+    let ReactionsOut { f_a, f_b, normal, u_moment } = &s.reactions;
+    let LinksOut { direction, angular_velocity, angular_acceleration } = &s.links;
+    pb::SampleOut {
+        t: s.t,
+        slider_position: s.slider_position.to_vec(),
+        slider_velocity: s.slider_velocity.to_vec(),
+        slider_acceleration: s.slider_acceleration.to_vec(),
+        force: s.force.to_vec(),
+        reactions: Some(pb::Reactions {
+            f_a: flat3(f_a),
+            f_b: flat3(f_b),
+            normal: flat3(normal),
+            u_moment: flat3(u_moment),
+        }),
+        friction: s.friction.as_ref().map(|f: &FrictionOut| pb::FrictionOut {
+            slider: f.slider.to_vec(),
+            u_joint: flat3(&f.u_joint),
+            s_joint: flat3(&f.s_joint),
+            iterations: f.iterations,
+            change: f.change,
+        }),
+        contributions: s.contributions.as_ref().map(|c: &ContributionsOut| pb::Contributions {
+            slider_inertia: c.slider_inertia.to_vec(),
+            link_inertia: c.link_inertia.to_vec(),
+            platform: c.platform.to_vec(),
+            gravity: c.gravity.to_vec(),
+            wrench: c.wrench.to_vec(),
+            slider_friction: c.slider_friction.to_vec(),
+            u_friction: c.u_friction.to_vec(),
+            s_friction: c.s_friction.to_vec(),
+        }),
+        links: Some(pb::Links {
+            direction: flat3(direction),
+            angular_velocity: flat3(angular_velocity),
+            angular_acceleration: flat3(angular_acceleration),
+        }),
+        u_angle: s.u_angle.to_vec(),
+        s_angle: s.s_angle.to_vec(),
+        stroke_margin: s.stroke_margin.to_vec(),
+        singularity: Some(singularity_out(&s.singularity)),
+        violations: s.violations.iter().map(violation_out).collect(),
+    }
+}
+
+/// An evaluate answer as protobuf.
+pub fn evaluate_response(r: &EvaluateResponse) -> pb::EvaluateResponse {
+    pb::EvaluateResponse {
+        robot: r.robot.clone(),
+        link_model: link_model_out(r.link_model),
+        friction: r.friction,
+        link_inertia: r.link_inertia,
+        ok: r.ok,
+        violation_count: r.violation_count as u64,
+        samples: r.samples.iter().map(sample_out).collect(),
+    }
+}
+
+/// A forward-kinematics request as the JSON contract's request.
+pub fn fk_request(r: &pb::FkRequest) -> Result<FkRequest, ApiError> {
+    Ok(FkRequest {
+        robot: robot_ref(&r.robot)?,
+        slider_position: fixed(&r.slider_position, "slider_position")?,
+        initial: if r.initial.is_empty() { None } else { Some(fixed(&r.initial, "initial")?) },
+        tolerance: r.tolerance,
+        max_iterations: r.max_iterations.map(|n| n as usize),
+    })
+}
+
+/// A forward-kinematics answer as protobuf.
+pub fn fk_response(r: &FkResponse) -> pb::FkResponse {
+    pb::FkResponse {
+        robot: r.robot.clone(),
+        pose: r.pose.to_vec(),
+        iterations: r.iterations as u64,
+        residual: r.residual,
+        singularity: Some(singularity_out(&r.singularity)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::paper_spec;
+
+    #[test]
+    fn robot_file_round_trips_through_protobuf() {
+        let file = RobotFile::from_spec(&paper_spec());
+        let back = robot_file(&robot_out(&file), "robot").unwrap();
+        assert_eq!(back, file);
+    }
+
+    #[test]
+    fn wrong_lengths_name_the_json_path() {
+        let req = pb::EvaluateRequest {
+            samples: vec![pb::SampleIn { pose: vec![0.0; 5], ..Default::default() }],
+            ..Default::default()
+        };
+        let e = evaluate_request(&req).unwrap_err();
+        assert_eq!(e.field, "samples[0].pose");
+        assert_eq!(e.message, "invalid length 5, expected an array of length 6");
+    }
+}

@@ -1,0 +1,203 @@
+//! The gRPC API: `hexaslide.v1.Hexaslide` on the shared state, plus the layer that gives every
+//! gRPC request (health and reflection included) a request id, a log line and metrics.
+
+use std::future::Future;
+use std::pin::Pin;
+use std::task::{Context, Poll};
+use std::time::{Duration, Instant};
+
+use axum::http::{self, HeaderValue};
+use hexaslide_proto::v1 as pb;
+use hexaslide_proto::v1::hexaslide_server::Hexaslide;
+use tonic::{Request, Response, Status};
+
+use super::convert;
+use super::state::AppState;
+use super::telemetry;
+
+/// The `Hexaslide` service.
+#[derive(Debug, Clone)]
+pub struct GrpcService {
+    state: AppState,
+}
+
+impl GrpcService {
+    /// The service on `state`.
+    pub fn new(state: AppState) -> Self {
+        Self { state }
+    }
+}
+
+/// The client's deadline (`grpc-timeout`: digits and a unit H, M, S, m, u or n).
+fn client_deadline<T>(req: &Request<T>) -> Option<Duration> {
+    let v = req.metadata().get("grpc-timeout")?.to_str().ok()?;
+    let (digits, unit) = v.split_at(v.len().checked_sub(1)?);
+    let n: u64 = digits.parse().ok()?;
+    Some(match unit {
+        "H" => Duration::from_secs(n.saturating_mul(3600)),
+        "M" => Duration::from_secs(n.saturating_mul(60)),
+        "S" => Duration::from_secs(n),
+        "m" => Duration::from_millis(n),
+        "u" => Duration::from_micros(n),
+        "n" => Duration::from_nanos(n),
+        _ => return None,
+    })
+}
+
+#[tonic::async_trait]
+impl Hexaslide for GrpcService {
+    async fn plan(&self, _req: Request<pb::PlanRequest>) -> Result<Response<pb::PlanResponse>, Status> {
+        Err(super::plan_unavailable().into())
+    }
+
+    type PlanStreamStream = tokio_stream::wrappers::ReceiverStream<Result<pb::PlanChunk, Status>>;
+
+    async fn plan_stream(&self, _req: Request<pb::PlanRequest>) -> Result<Response<Self::PlanStreamStream>, Status> {
+        Err(super::plan_unavailable().into())
+    }
+
+    async fn evaluate(&self, req: Request<pb::EvaluateRequest>) -> Result<Response<pb::EvaluateResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        // Refused before any work, conversion included.
+        self.state.check_samples(req.samples.len())?;
+        let resp = self
+            .state
+            .run(deadline, move |state, deadline| {
+                let req = convert::evaluate_request(&req)?;
+                let resp = state.evaluate(req, deadline)?;
+                Ok(convert::evaluate_response(&resp))
+            })
+            .await?;
+        Ok(Response::new(resp))
+    }
+
+    async fn forward_kinematics(&self, req: Request<pb::FkRequest>) -> Result<Response<pb::FkResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let resp = self
+            .state
+            .run(deadline, move |state, _| {
+                let req = convert::fk_request(&req)?;
+                Ok(convert::fk_response(&state.forward(&req)?))
+            })
+            .await?;
+        Ok(Response::new(resp))
+    }
+
+    async fn list_robots(
+        &self,
+        _req: Request<pb::ListRobotsRequest>,
+    ) -> Result<Response<pb::ListRobotsResponse>, Status> {
+        let names = self.state.robots().names().map(str::to_string).collect();
+        Ok(Response::new(pb::ListRobotsResponse { names }))
+    }
+
+    async fn get_robot(&self, req: Request<pb::GetRobotRequest>) -> Result<Response<pb::Robot>, Status> {
+        let file = super::http::robot_file(&self.state, &req.get_ref().name)?;
+        Ok(Response::new(convert::robot_out(&file)))
+    }
+}
+
+/// Tower layer for tonic's server: request id (`x-request-id`, echoed), one log line and the
+/// request metrics per call. It also reports a message over `limits.body_bytes`, which tonic's
+/// decoder answers with OUT_OF_RANGE, as RESOURCE_EXHAUSTED like every other size limit.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ObserveLayer;
+
+impl<S> tower::Layer<S> for ObserveLayer {
+    type Service = Observe<S>;
+    fn layer(&self, inner: S) -> Observe<S> {
+        Observe { inner }
+    }
+}
+
+/// See [`ObserveLayer`].
+#[derive(Debug, Clone)]
+pub struct Observe<S> {
+    inner: S,
+}
+
+type BoxFuture<T> = Pin<Box<dyn Future<Output = T> + Send>>;
+
+/// Tonic's text for a message over the decoding limit (tonic-0.14 codec/decode.rs).
+const DECODE_TOO_LARGE: &str = "Error, decoded message length too large";
+
+impl<S, B, RB> tower::Service<http::Request<B>> for Observe<S>
+where
+    S: tower::Service<http::Request<B>, Response = http::Response<RB>>,
+    S::Future: Send + 'static,
+{
+    type Response = S::Response;
+    type Error = S::Error;
+    type Future = BoxFuture<Result<S::Response, S::Error>>;
+
+    fn poll_ready(&mut self, cx: &mut Context<'_>) -> Poll<Result<(), Self::Error>> {
+        self.inner.poll_ready(cx)
+    }
+
+    fn call(&mut self, mut req: http::Request<B>) -> Self::Future {
+        let start = Instant::now();
+        let id = telemetry::request_id(req.headers().get("x-request-id"));
+        let id_value = HeaderValue::from_str(&id).ok();
+        if let Some(v) = &id_value {
+            req.headers_mut().insert("x-request-id", v.clone());
+        }
+        let route = route_label(req.uri().path());
+        let fut = self.inner.call(req);
+        Box::pin(async move {
+            let mut res = fut.await?;
+            let headers = res.headers_mut();
+            if let Some(v) = id_value {
+                headers.insert("x-request-id", v);
+            }
+            let too_large = headers.get("grpc-status").is_some_and(|c| c == "11")
+                && headers
+                    .get("grpc-message")
+                    .and_then(|m| m.to_str().ok())
+                    .is_some_and(|m| m.starts_with(DECODE_TOO_LARGE));
+            if too_large {
+                headers.insert("grpc-status", HeaderValue::from_static("8"));
+            }
+            // Errors come "trailers-only", with the status in the headers; a call without one
+            // succeeded (or, for a stream, failed later).
+            let code = headers
+                .get("grpc-status")
+                .and_then(|c| c.to_str().ok())
+                .and_then(|c| c.parse::<i32>().ok())
+                .map_or(tonic::Code::Ok, tonic::Code::from);
+            let seconds = start.elapsed().as_secs_f64();
+            let status = format!("{code:?}");
+            telemetry::record_request("grpc", route, &status, seconds);
+            tracing::info!(
+                transport = "grpc",
+                request_id = %id,
+                route,
+                status = %status,
+                duration_ms = seconds * 1e3,
+                "request"
+            );
+            Ok(res)
+        })
+    }
+}
+
+/// The `route` label of a gRPC path: the method of our service, or the service of the others
+/// (bounded cardinality).
+fn route_label(path: &str) -> &'static str {
+    const METHODS: &[&str] = &[
+        "/hexaslide.v1.Hexaslide/Plan",
+        "/hexaslide.v1.Hexaslide/PlanStream",
+        "/hexaslide.v1.Hexaslide/Evaluate",
+        "/hexaslide.v1.Hexaslide/ForwardKinematics",
+        "/hexaslide.v1.Hexaslide/ListRobots",
+        "/hexaslide.v1.Hexaslide/GetRobot",
+    ];
+    const SERVICES: &[&str] = &["/grpc.health.v1.Health/", "/grpc.reflection.v1.ServerReflection/"];
+    METHODS
+        .iter()
+        .find(|m| **m == path)
+        .or_else(|| SERVICES.iter().find(|s| path.starts_with(**s)))
+        .copied()
+        .unwrap_or("unmatched")
+}

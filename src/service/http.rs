@@ -1,0 +1,270 @@
+//! The HTTP/JSON API: [`router`] and its handlers. Handlers are adapters: read the body, run
+//! the library call on the worker pool, write the same JSON as the CLI (`hexaslide evaluate`,
+//! `hexaslide fk`, `hexaslide robot --format json`), byte for byte.
+
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use axum::Router;
+use axum::body::Bytes;
+use axum::extract::rejection::{BytesRejection, PathRejection};
+use axum::extract::{DefaultBodyLimit, Path, Request, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{MethodRouter, get, post};
+
+use super::error::ServiceError;
+use super::state::AppState;
+use super::telemetry;
+use crate::api::{self, ApiError, EvaluateRequest, FkRequest, RobotFile};
+
+/// Every route the router serves, as (method, path). `/openapi.json` documents exactly these
+/// (a test checks both against the live server).
+pub const ROUTES: &[(&str, &str)] = &[
+    ("POST", "/v1/evaluate"),
+    ("POST", "/v1/fk"),
+    ("POST", "/v1/plan"),
+    ("GET", "/v1/robots"),
+    ("GET", "/v1/robots/{name}"),
+    ("GET", "/openapi.json"),
+    ("GET", "/healthz"),
+    ("GET", "/readyz"),
+    ("GET", "/metrics"),
+];
+
+/// The number of samples an answer carries, for the request's log line.
+#[derive(Debug, Clone, Copy)]
+struct SampleCount(usize);
+
+/// The HTTP API on `state`.
+pub fn router(state: AppState) -> Router {
+    let body_limit = state.limits().body_bytes;
+    let mut router = Router::new();
+    for &(method, path) in ROUTES {
+        router = router.route(path, handler(method, path));
+    }
+    router
+        .fallback(no_route)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(DefaultBodyLimit::max(body_limit))
+        .layer(middleware::from_fn(observe))
+        .with_state(state)
+}
+
+fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
+    match (method, path) {
+        ("POST", "/v1/evaluate") => post(evaluate),
+        ("POST", "/v1/fk") => post(fk),
+        ("POST", "/v1/plan") => post(plan),
+        ("GET", "/v1/robots") => get(list_robots),
+        ("GET", "/v1/robots/{name}") => get(get_robot),
+        ("GET", "/openapi.json") => get(openapi),
+        ("GET", "/healthz") => get(healthz),
+        ("GET", "/readyz") => get(readyz),
+        ("GET", "/metrics") => get(metrics),
+        _ => unreachable!("ROUTES lists {method} {path} but no handler serves it"),
+    }
+}
+
+/// The `route` label of a path: its ROUTES template, or "unmatched" (bounded cardinality).
+fn route_label(path: &str) -> &'static str {
+    for &(_, template) in ROUTES {
+        let matches = match template.split_once('{') {
+            None => path == template,
+            Some((prefix, _)) => path.strip_prefix(prefix).is_some_and(|rest| !rest.is_empty() && !rest.contains('/')),
+        };
+        if matches {
+            return template;
+        }
+    }
+    "unmatched"
+}
+
+/// Request id, one log line, metrics.
+async fn observe(req: Request, next: Next) -> Response {
+    let start = Instant::now();
+    let id = telemetry::request_id(req.headers().get("x-request-id"));
+    let method = req.method().clone();
+    let route = route_label(req.uri().path());
+    let mut res = next.run(req).await;
+    if let Ok(v) = HeaderValue::from_str(&id) {
+        res.headers_mut().insert("x-request-id", v);
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let status = res.status();
+    telemetry::record_request("http", route, status.as_str(), seconds);
+    let samples = res.extensions().get::<SampleCount>().map(|s| s.0);
+    tracing::info!(
+        transport = "http",
+        request_id = %id,
+        method = %method,
+        route,
+        status = status.as_u16(),
+        duration_ms = seconds * 1e3,
+        samples,
+        "request"
+    );
+    res
+}
+
+/// A body that could not be read: over the limit (413) or broken (400).
+fn body_error(e: BytesRejection, limit: usize) -> ServiceError {
+    if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        ServiceError::TooLarge { field: String::new(), message: format!("the body exceeds the limit of {limit} bytes") }
+    } else {
+        ApiError::invalid("", e.body_text()).into()
+    }
+}
+
+/// Parses a JSON body exactly as the CLI does (same messages, same field paths).
+fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ServiceError> {
+    let text = std::str::from_utf8(body).map_err(|e| ApiError::invalid("", format!("the body is not UTF-8: {e}")))?;
+    Ok(api::from_json(text)?)
+}
+
+/// The CLI's output: compact JSON and a newline (`pretty` as `--pretty` / `robot --format json`).
+fn to_json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<Vec<u8>, ServiceError> {
+    let mut out = if pretty { serde_json::to_vec_pretty(value) } else { serde_json::to_vec(value) }
+        .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?;
+    out.push(b'\n');
+    Ok(out)
+}
+
+fn json_response(body: Vec<u8>, samples: Option<usize>) -> Response {
+    let mut res = ([(header::CONTENT_TYPE, "application/json")], body).into_response();
+    if let Some(n) = samples {
+        res.extensions_mut().insert(SampleCount(n));
+    }
+    res
+}
+
+/// POST /v1/evaluate: the `hexaslide evaluate` JSON.
+async fn evaluate(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, deadline| {
+            let req: EvaluateRequest = parse(&body)?;
+            let resp = state.evaluate(req, deadline)?;
+            Ok((to_json(&resp, false)?, resp.samples.len()))
+        })
+        .await;
+    match answer {
+        Ok((json, n)) => json_response(json, Some(n)),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// POST /v1/fk: the `hexaslide fk` JSON.
+async fn fk(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, _| {
+            let req: FkRequest = parse(&body)?;
+            to_json(&state.forward(&req)?, false)
+        })
+        .await;
+    match answer {
+        Ok(json) => json_response(json, Some(1)),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// POST /v1/plan: not available until the planner library (issue 3) lands.
+async fn plan(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    if let Err(e) = body {
+        return body_error(e, state.limits().body_bytes).into_response();
+    }
+    super::plan_unavailable().into_response()
+}
+
+/// GET /v1/robots: `{"robots": [names, sorted]}`.
+async fn list_robots(State(state): State<AppState>) -> Response {
+    let names: Vec<&str> = state.robots().names().collect();
+    match to_json(&serde_json::json!({ "robots": names }), false) {
+        Ok(json) => json_response(json, None),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// GET /v1/robots/{name}: the robot file, as `hexaslide robot NAME --format json` prints it.
+async fn get_robot(State(state): State<AppState>, name: Result<Path<String>, PathRejection>) -> Response {
+    let answer = match name {
+        Ok(Path(name)) => robot_file(&state, &name).and_then(|f| to_json(&f, true)),
+        Err(e) => Err(ApiError::invalid("name", e.body_text()).into()),
+    };
+    match answer {
+        Ok(json) => json_response(json, None),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// The robot file of a known robot; NOT_FOUND names the field `name`.
+pub(crate) fn robot_file(state: &AppState, name: &str) -> Result<RobotFile, ServiceError> {
+    let robot = state.robots().get(name).ok_or_else(|| {
+        ApiError::not_found(
+            "name",
+            format!(
+                "no robot named {name:?}; known robots: {}",
+                state.robots().names().collect::<Vec<_>>().join(", ")
+            ),
+        )
+    })?;
+    Ok(RobotFile::from_spec(robot.spec()))
+}
+
+/// GET /openapi.json.
+async fn openapi() -> Response {
+    static DOC: OnceLock<Vec<u8>> = OnceLock::new();
+    let body = DOC.get_or_init(|| to_json(&super::openapi::document(), true).unwrap_or_default());
+    json_response(body.clone(), None)
+}
+
+/// GET /healthz: the process is up.
+async fn healthz() -> Response {
+    json_response(b"{\"status\":\"ok\"}\n".to_vec(), None)
+}
+
+/// GET /readyz: 200 while serving, 503 while draining.
+async fn readyz(State(state): State<AppState>) -> Response {
+    if state.is_ready() {
+        json_response(b"{\"status\":\"ready\"}\n".to_vec(), None)
+    } else {
+        let mut res = json_response(b"{\"status\":\"draining\"}\n".to_vec(), None);
+        *res.status_mut() = StatusCode::SERVICE_UNAVAILABLE;
+        res
+    }
+}
+
+/// GET /metrics: Prometheus text format.
+async fn metrics(State(state): State<AppState>) -> Response {
+    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")], state.render_metrics()).into_response()
+}
+
+async fn no_route(req: Request) -> Response {
+    ServiceError::NoRoute(format!("no route {} {}; GET /openapi.json lists the API", req.method(), req.uri().path()))
+        .into_response()
+}
+
+async fn method_not_allowed(req: Request) -> Response {
+    ServiceError::MethodNotAllowed(format!("{} is not allowed on {}", req.method(), req.uri().path())).into_response()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn route_labels_are_templates() {
+        assert_eq!(route_label("/v1/robots/paper"), "/v1/robots/{name}");
+        assert_eq!(route_label("/v1/robots"), "/v1/robots");
+        assert_eq!(route_label("/v1/robots/a/b"), "unmatched");
+        assert_eq!(route_label("/nope"), "unmatched");
+    }
+}

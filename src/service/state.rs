@@ -1,0 +1,220 @@
+//! The state both listeners share, and the bounded runner of CPU-bound work.
+//!
+//! Every computation runs on tokio's blocking pool behind a semaphore of `limits.workers`
+//! permits, so the async threads only move bytes. Admission is bounded too
+//! (`limits.max_pending`), and each request has a deadline that covers queueing and
+//! computing; a long evaluate checks it between chunks of samples, so a timed-out request also
+//! stops using its worker soon after.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use metrics_exporter_prometheus::PrometheusHandle;
+use tokio::sync::Semaphore;
+
+use super::config::Limits;
+use super::error::ServiceError;
+use crate::api::{self, ApiError, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, Robots};
+
+/// Samples per chunk of a long evaluate: the deadline is checked between chunks.
+const CHUNK_SAMPLES: usize = 256;
+
+/// What every handler sees. Cheap to clone.
+#[derive(Clone, Debug)]
+pub struct AppState(Arc<Shared>);
+
+/// The shared part of [`AppState`].
+#[derive(Debug)]
+pub struct Shared {
+    robots: Robots,
+    limits: Limits,
+    workers: Arc<Semaphore>,
+    pending: Arc<Semaphore>,
+    ready: AtomicBool,
+    metrics: PrometheusHandle,
+}
+
+/// A request's time budget.
+#[derive(Debug, Clone, Copy)]
+pub struct Deadline {
+    at: Instant,
+    budget: Duration,
+}
+
+impl Deadline {
+    /// A budget starting now.
+    pub fn after(budget: Duration) -> Self {
+        Self { at: Instant::now() + budget, budget }
+    }
+
+    /// The shorter of this and `other` (a client's deadline), if any.
+    pub fn min(self, other: Option<Duration>) -> Self {
+        match other {
+            Some(d) if Instant::now() + d < self.at => Self::after(d),
+            _ => self,
+        }
+    }
+
+    /// An error once the budget is spent.
+    pub fn check(&self) -> Result<(), ServiceError> {
+        if Instant::now() >= self.at { Err(ServiceError::Timeout(self.budget)) } else { Ok(()) }
+    }
+}
+
+impl AppState {
+    /// State for these robots and limits.
+    pub fn new(robots: Robots, limits: Limits) -> Self {
+        let workers = limits.worker_count();
+        let pending = limits.max_pending;
+        Self(Arc::new(Shared {
+            robots,
+            limits,
+            workers: Arc::new(Semaphore::new(workers)),
+            pending: Arc::new(Semaphore::new(pending)),
+            ready: AtomicBool::new(true),
+            metrics: super::telemetry::metrics_handle(),
+        }))
+    }
+
+    /// The robots known by name.
+    pub fn robots(&self) -> &Robots {
+        &self.0.robots
+    }
+
+    /// The request limits.
+    pub fn limits(&self) -> &Limits {
+        &self.0.limits
+    }
+
+    /// Whether the server takes new work (false while draining).
+    pub fn is_ready(&self) -> bool {
+        self.0.ready.load(Ordering::Relaxed)
+    }
+
+    /// Marks the server (not) ready.
+    pub fn set_ready(&self, ready: bool) {
+        self.0.ready.store(ready, Ordering::Relaxed);
+    }
+
+    /// Prometheus text of every metric.
+    pub fn render_metrics(&self) -> String {
+        self.0.metrics.run_upkeep();
+        self.0.metrics.render()
+    }
+
+    /// The deadline of a request that starts now.
+    pub fn deadline(&self) -> Deadline {
+        Deadline::after(Duration::from_millis(self.0.limits.timeout_ms))
+    }
+
+    /// Refuses more than `limits.max_samples` samples.
+    pub fn check_samples(&self, n: usize) -> Result<(), ServiceError> {
+        let max = self.0.limits.max_samples;
+        if n > max {
+            return Err(ServiceError::TooLarge {
+                field: "samples".into(),
+                message: format!("{n} samples exceed the server's limit of {max} per request"),
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs `f` on the blocking pool once a worker is free, within `deadline`. Refuses at once
+    /// when `max_pending` requests are admitted already.
+    pub async fn run<T, F>(&self, deadline: Deadline, f: F) -> Result<T, ServiceError>
+    where
+        T: Send + 'static,
+        F: FnOnce(&AppState, &Deadline) -> Result<T, ServiceError> + Send + 'static,
+    {
+        let _admitted = self.0.pending.clone().try_acquire_owned().map_err(|_| ServiceError::Overloaded)?;
+        let at = tokio::time::Instant::from_std(deadline.at);
+        let permit = match tokio::time::timeout_at(at, self.0.workers.clone().acquire_owned()).await {
+            Ok(Ok(p)) => p,
+            Ok(Err(_)) => return Err(ServiceError::Internal("the worker semaphore is closed".into())),
+            Err(_) => return Err(ServiceError::Timeout(deadline.budget)),
+        };
+        let state = self.clone();
+        let job = tokio::task::spawn_blocking(move || {
+            let _permit = permit;
+            let busy = metrics::gauge!("hexaslide_busy_workers");
+            busy.increment(1.0);
+            let r = deadline.check().and_then(|()| f(&state, &deadline));
+            busy.decrement(1.0);
+            r
+        });
+        match tokio::time::timeout_at(at, job).await {
+            Ok(Ok(r)) => r,
+            Ok(Err(e)) => Err(ServiceError::Internal(format!("computation failed: {e}"))),
+            Err(_) => Err(ServiceError::Timeout(deadline.budget)),
+        }
+    }
+
+    /// `api::evaluate` within the limits and the deadline. The samples are computed in chunks
+    /// (each sample is independent, so the numbers are those of one call), with the deadline
+    /// checked between chunks.
+    pub fn evaluate(&self, mut req: EvaluateRequest, deadline: &Deadline) -> Result<EvaluateResponse, ServiceError> {
+        self.check_samples(req.samples.len())?;
+        let robots = &self.0.robots;
+        let max = self.0.limits.max_samples;
+        let resp = if req.samples.len() <= CHUNK_SAMPLES {
+            api::evaluate(robots, &req, max)?
+        } else {
+            let samples = std::mem::take(&mut req.samples);
+            let mut all: Option<EvaluateResponse> = None;
+            for (k, chunk) in samples.chunks(CHUNK_SAMPLES).enumerate() {
+                deadline.check()?;
+                req.samples = chunk.to_vec();
+                let part = api::evaluate(robots, &req, max).map_err(|e| rebase(e, k * CHUNK_SAMPLES))?;
+                match &mut all {
+                    None => all = Some(part),
+                    Some(a) => {
+                        a.violation_count += part.violation_count;
+                        a.ok &= part.ok;
+                        a.samples.extend(part.samples);
+                    }
+                }
+            }
+            all.expect("at least one chunk")
+        };
+        metrics::counter!("hexaslide_samples_total", "call" => "evaluate").increment(resp.samples.len() as u64);
+        for v in resp.samples.iter().flat_map(|s| &s.violations) {
+            metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
+        }
+        Ok(resp)
+    }
+
+    /// `api::forward`.
+    pub fn forward(&self, req: &FkRequest) -> Result<FkResponse, ServiceError> {
+        let resp = api::forward(&self.0.robots, req)?;
+        metrics::counter!("hexaslide_samples_total", "call" => "fk").increment(1);
+        Ok(resp)
+    }
+}
+
+/// Shifts a `samples[i]...` field path by `offset` (errors of a chunk name chunk indices).
+fn rebase(mut e: ApiError, offset: usize) -> ApiError {
+    if offset == 0 {
+        return e;
+    }
+    if let Some(rest) = e.field.strip_prefix("samples[")
+        && let Some(end) = rest.find(']')
+        && let Ok(i) = rest[..end].parse::<usize>()
+    {
+        e.field = format!("samples[{}]{}", i + offset, &rest[end + 1..]);
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rebase_shifts_sample_indices_only() {
+        let e = rebase(ApiError::invalid("samples[3].pose[2]", "x"), 512);
+        assert_eq!(e.field, "samples[515].pose[2]");
+        assert_eq!(rebase(ApiError::invalid("robot", "x"), 512).field, "robot");
+        assert_eq!(rebase(ApiError::invalid("samples[1]", "x"), 256).field, "samples[257]");
+    }
+}

@@ -1,0 +1,96 @@
+//! Logs, metrics and request ids.
+//!
+//! Metrics (Prometheus text at `GET /metrics`):
+//!
+//! | metric | labels | what |
+//! |---|---|---|
+//! | `hexaslide_requests_total` | `transport` (http, grpc), `route`, `status` | requests answered; `status` is the HTTP status or the gRPC code name |
+//! | `hexaslide_request_duration_seconds` | `transport`, `route` | latency histogram, until the response headers |
+//! | `hexaslide_samples_total` | `call` (evaluate, fk, plan) | samples computed |
+//! | `hexaslide_violations_total` | `kind` | limit violations found in answers |
+//! | `hexaslide_busy_workers` | | computations running now |
+
+use std::hash::{BuildHasher, Hasher};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle};
+
+use super::config::LogFormat;
+
+/// Latency buckets (s): 50 µs to 30 s.
+const LATENCY_BUCKETS: &[f64] = &[
+    0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0,
+    10.0, 30.0,
+];
+
+/// The process's metrics recorder, installed as the global `metrics` recorder on first use.
+/// Several servers in one process (tests) share it.
+pub fn metrics_handle() -> PrometheusHandle {
+    static HANDLE: OnceLock<PrometheusHandle> = OnceLock::new();
+    HANDLE
+        .get_or_init(|| {
+            let builder = PrometheusBuilder::new()
+                .set_buckets_for_metric(Matcher::Suffix("_seconds".into()), LATENCY_BUCKETS)
+                .expect("the bucket list is not empty");
+            let recorder = builder.build_recorder();
+            let handle = recorder.handle();
+            // Fails only if the embedding program installed its own recorder; then ours stays
+            // empty and `/metrics` says little, which is the embedder's choice.
+            let _ = metrics::set_global_recorder(recorder);
+            metrics::describe_counter!("hexaslide_requests_total", "Requests answered");
+            metrics::describe_histogram!(
+                "hexaslide_request_duration_seconds",
+                metrics::Unit::Seconds,
+                "Request latency until the response headers"
+            );
+            metrics::describe_counter!("hexaslide_samples_total", "Samples computed");
+            metrics::describe_counter!("hexaslide_violations_total", "Limit violations in answers");
+            metrics::describe_gauge!("hexaslide_busy_workers", "Computations running now");
+            handle
+        })
+        .clone()
+}
+
+/// Counts one answered request and its latency.
+pub(crate) fn record_request(transport: &'static str, route: &str, status: &str, seconds: f64) {
+    metrics::counter!(
+        "hexaslide_requests_total",
+        "transport" => transport, "route" => route.to_string(), "status" => status.to_string()
+    )
+    .increment(1);
+    metrics::histogram!("hexaslide_request_duration_seconds", "transport" => transport, "route" => route.to_string())
+        .record(seconds);
+}
+
+/// Installs the `tracing` subscriber (filter from `RUST_LOG`, default "info"). Does nothing if
+/// one is installed already.
+pub fn init_logging(format: LogFormat) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    let _ = match format {
+        LogFormat::Text => builder.try_init(),
+        LogFormat::Json => builder.json().flatten_event(true).try_init(),
+    };
+}
+
+/// A request id: the client's `x-request-id` if it is short visible ASCII, else a new one
+/// (a per-process random prefix and a counter).
+pub(crate) fn request_id(client: Option<&axum::http::HeaderValue>) -> String {
+    if let Some(v) = client.and_then(|v| v.to_str().ok())
+        && !v.is_empty()
+        && v.len() <= 128
+        && v.bytes().all(|b| b.is_ascii_graphic())
+    {
+        return v.to_string();
+    }
+    static PREFIX: OnceLock<u32> = OnceLock::new();
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    let prefix = *PREFIX.get_or_init(|| {
+        let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+        h.write_u128(std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos()));
+        h.finish() as u32
+    });
+    format!("{prefix:08x}-{:010}", NEXT.fetch_add(1, Ordering::Relaxed))
+}
