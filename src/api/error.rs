@@ -28,22 +28,31 @@ pub struct ApiError {
     pub field: String,
     /// Human-readable explanation, naming the limit where there is one.
     pub message: String,
+    /// Structured detail where there is some, e.g. the violations of a rejected plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub details: Option<serde_json::Value>,
 }
 
 impl ApiError {
     /// An invalid-input error.
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { kind: ErrorKind::InvalidInput, field: field.into(), message: message.into() }
+        Self { kind: ErrorKind::InvalidInput, field: field.into(), message: message.into(), details: None }
     }
 
     /// An infeasible-request error.
     pub fn infeasible(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { kind: ErrorKind::Infeasible, field: field.into(), message: message.into() }
+        Self { kind: ErrorKind::Infeasible, field: field.into(), message: message.into(), details: None }
     }
 
     /// An unknown-robot error.
     pub fn not_found(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { kind: ErrorKind::NotFound, field: field.into(), message: message.into() }
+        Self { kind: ErrorKind::NotFound, field: field.into(), message: message.into(), details: None }
+    }
+
+    /// Attaches structured detail.
+    pub fn with_details(mut self, details: serde_json::Value) -> Self {
+        self.details = Some(details);
+        self
     }
 
     /// Prefixes the field path (`prefix.field`, or `prefix` when the field is empty).

@@ -192,6 +192,31 @@ pub fn singularity_from(robot: &Robot, n: &[Vector3<f64>; LEGS], gb: &[Vector3<f
     Singularity { t1_condition, min_transmission, min_transmission_leg }
 }
 
+/// 1-norm condition number of T1, ||T1||₁ ||T1⁻¹||₁, from one LU and six solves: about a tenth
+/// of the cost of the SVD in [`singularity_from`]. For 6x6 matrices the 2-norm condition lies
+/// within a factor 6 of it either way. Infinite for a singular T1.
+pub fn t1_condition_1norm(n: &[Vector3<f64>; LEGS], gb: &[Vector3<f64>; LEGS]) -> f64 {
+    let mut t1 = [[0.0; 6]; 6];
+    for i in 0..LEGS {
+        let m = gb[i].cross(&n[i]);
+        for c in 0..3 {
+            t1[c][i] = n[i][c];
+            t1[3 + c][i] = m[c];
+        }
+    }
+    let norm1 = |cols: &dyn Fn(usize) -> [f64; 6]| (0..6).map(|j| cols(j).iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let a = norm1(&|j| std::array::from_fn(|r| t1[r][j]));
+    let Ok(lu) = Lu6::factor(t1) else {
+        return f64::INFINITY;
+    };
+    let inv_cols: [[f64; 6]; 6] = std::array::from_fn(|j| {
+        let mut e = [0.0; 6];
+        e[j] = 1.0;
+        lu.solve(&e)
+    });
+    a * norm1(&|j| inv_cols[j])
+}
+
 /// Singularity measures at `pose`.
 pub fn singularity(robot: &Robot, pose: &Pose) -> Result<Singularity, IkError> {
     let (_, n) = inverse_kinematics_position(robot, pose)?;

@@ -65,7 +65,7 @@ pub enum IkError {
 
 fn describe(legs: &[UnreachableLeg]) -> String {
     legs.iter()
-        .map(|u| format!("leg {} (discriminant {:.6e} m² < 0)", u.leg, u.discriminant))
+        .map(|u| format!("leg {} (discriminant {:.6e} m², must be > 0)", u.leg, u.discriminant))
         .collect::<Vec<_>>()
         .join(", ")
 }

@@ -150,8 +150,7 @@ pub enum ProfileError {
         minimum: f64,
     },
     /// The inputs are finite but their combination overflows `f64` (or
-    /// underflows so far that a non-zero move would take zero time or reach
-    /// zero speed).
+    /// underflows so far that a non-zero move would take zero time).
     #[error("profile computation out of f64 range (limits or distance too extreme)")]
     Overflow,
     /// An error on one axis of a synchronised move.
@@ -187,7 +186,7 @@ fn check_distance(value: f64) -> Result<f64, ProfileError> {
 /// when the time-optimal profile should be used (within [`STRETCH_REL_TOL`]).
 #[inline]
 fn check_stretch(requested: f64, minimum: f64) -> Result<Option<f64>, ProfileError> {
-    if !(requested >= 0.0 && requested < f64::INFINITY) {
+    if !(0.0..f64::INFINITY).contains(&requested) {
         return Err(ProfileError::InvalidDuration { value: requested });
     }
     if requested > minimum {
@@ -207,11 +206,15 @@ fn sign_of(d: f64) -> f64 {
 
 /// `true` if a profile over `distance` with these (non-negative) values is
 /// representable: all finite, and a non-zero distance does not collapse to
-/// zero time or zero speed through underflow. A sum of non-negative numbers
-/// is finite iff every term is (NaN propagates), so one test covers all.
+/// zero time through underflow. A sum of non-negative numbers is finite iff
+/// every term is (NaN propagates), so one test covers all.
+///
+/// A peak speed that underflows to 0 is accepted: the move is then so small
+/// for its duration (`|d| < 2.5·10⁻³²⁴ · T`) that it is carried out as a
+/// jump of `d` at `T/2`.
 #[inline]
 fn representable(distance: f64, duration: f64, v_peak: f64, others: f64) -> bool {
-    finite(duration + v_peak + others) & ((distance == 0.0) | ((duration > 0.0) & (v_peak > 0.0)))
+    finite(duration + v_peak + others) & ((distance == 0.0) | (duration > 0.0))
 }
 
 /// Clamps a query time to `[0, duration]`, mapping NaN to 0.
@@ -220,7 +223,7 @@ fn clamp_time(t: f64, duration: f64) -> f64 {
     if t > 0.0 { if t < duration { t } else { duration } } else { 0.0 }
 }
 
-/// `true` if `x` is finite (NaN gives `false`); two float comparisons.
+/// `true` if `x` is finite (NaN gives `false`): one mask and one comparison.
 #[inline]
 fn finite(x: f64) -> bool {
     x.abs() < f64::INFINITY
@@ -230,7 +233,19 @@ fn finite(x: f64) -> bool {
 /// that neither underflowed nor overflowed.
 #[inline]
 fn normal_positive(q: f64) -> bool {
-    q >= f64::MIN_POSITIVE && q < f64::INFINITY
+    (f64::MIN_POSITIVE..f64::INFINITY).contains(&q)
+}
+
+/// `min(x, y)` as one `minsd` (returns `y` if either is NaN).
+#[inline]
+fn min(x: f64, y: f64) -> f64 {
+    if x < y { x } else { y }
+}
+
+/// `max(x, y)` as one `maxsd` (returns `y` if either is NaN).
+#[inline]
+fn max(x: f64, y: f64) -> f64 {
+    if x > y { x } else { y }
 }
 
 /// `√(x / y)` for `x ≥ 0`, `y > 0`, without spurious underflow or overflow
@@ -721,10 +736,10 @@ impl JerkLimited {
 
     /// Peak speed of the profile stretched to `t`; requires finite
     /// `t > T_min`, `dist = |d|` and `v_opt` the optimal peak speed.
-    #[inline]
     ///
-    /// Returns NaN if the result under- or overflowed (so that the built
-    /// profile fails [`Self::is_representable`]).
+    /// Returns NaN if the result overflowed (so that the built profile fails
+    /// [`Self::is_representable`]).
+    #[inline]
     fn stretch_peak(dist: f64, a: f64, j: f64, v_opt: f64, t: f64) -> f64 {
         if dist == 0.0 {
             return 0.0;
@@ -750,8 +765,9 @@ impl JerkLimited {
             let u = (2.0 / 3.0) * (t * sixth.sin()) * sqrt_j * (2.0 * PI / 3.0 - sixth).sin();
             u * u
         };
-        // v can only be non-finite or zero through overflow/underflow.
-        if v > 0.0 && v < f64::INFINITY { v.min(v_opt) } else { f64::NAN }
+        // v can only be non-finite through overflow (0 through underflow is
+        // accepted, see `representable`).
+        if (0.0..f64::INFINITY).contains(&v) { v.min(v_opt) } else { f64::NAN }
     }
 
     /// Builds the profile from the peak speed `v` and the total duration `t`
@@ -987,7 +1003,9 @@ impl MotionProfile for AxisProfile {
 /// maximum, and every axis is stretched to it ([`AxisProfile::with_duration`]
 /// family: same acceleration and jerk limits, lower cruise velocity). The
 /// limiting axis keeps its time-optimal profile. Zero-distance axes stay
-/// still for the whole move.
+/// still for the whole move. Each axis' profile is identical to
+/// `AxisProfile::with_duration(d_i, &limits_i, T)`; an all-trapezoid move
+/// takes a branch-free fast path with the same arithmetic.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Synchronized<const N: usize> {
     profiles: [AxisProfile; N],
@@ -1009,15 +1027,23 @@ impl<const N: usize> Synchronized<N> {
     /// out (in a cold path) when something failed.
     #[inline]
     pub fn new(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
+        if limits.iter().all(|l| l.j_max.is_none()) {
+            Self::new_trapezoids(distances, limits)
+        } else {
+            Self::new_general(distances, limits)
+        }
+    }
+
+    /// General path of [`Self::new`]: any mix of trapezoid and jerk-limited
+    /// axes, and the fallback of the trapezoid fast path.
+    #[inline]
+    fn new_general(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
         let mut ok = true;
         for (&d, lim) in distances.iter().zip(limits) {
             ok &= Self::inputs_valid(d, lim);
         }
         if !ok {
             return Err(Self::first_error(distances, limits));
-        }
-        if limits.iter().all(|l| l.j_max.is_none()) {
-            return Self::new_trapezoids(distances, limits);
         }
         // Pass 1: minimum durations and one auxiliary value per axis
         // (1/a_max for a trapezoid, the optimal peak speed for a double S).
@@ -1084,38 +1110,76 @@ impl<const N: usize> Synchronized<N> {
         Ok(Self { profiles, min_durations, duration, limiting_axis })
     }
 
-    /// Fast path of [`Self::new`] when every axis is a trapezoid (inputs
-    /// already validated). Same arithmetic as the general path.
+    /// Fast path of [`Self::new`] when every axis is a trapezoid: the
+    /// arithmetic of [`Trapezoid::min_duration_unchecked`],
+    /// [`Trapezoid::optimal_unchecked`] and [`Trapezoid::stretch_unchecked`]
+    /// (same formulas, same results) written branch-free over arrays, with
+    /// validity accumulated in flags. On any invalid input, or whenever an
+    /// intermediate leaves the normal `f64` range, it defers to the general
+    /// path, which then handles the move (and reports the error, if any).
     #[inline]
     fn new_trapezoids(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
-        let mut min_durations = [0.0; N];
-        let mut inv_a = [0.0; N];
         let mut ok = true;
+        let mut inv_a = [0.0; N];
+        let mut cruise = [false; N];
+        let mut min_durations = [0.0; N];
         for i in 0..N {
-            let ia = 1.0 / limits[i].a_max;
-            let t = Trapezoid::min_duration_unchecked(distances[i].abs(), limits[i].v_max, ia);
-            ok &= finite(t + ia);
-            (min_durations[i], inv_a[i]) = (t, ia);
+            let (dist, v, a) = (distances[i].abs(), limits[i].v_max, limits[i].a_max);
+            // Limits > 0 (NaN fails) and, the terms being non-negative, all
+            // three finite iff their sum is.
+            ok &= (v > 0.0) & (a > 0.0) & finite(dist + v + a);
+            let ia = 1.0 / a;
+            let t_v = v * ia;
+            let q = dist * ia;
+            let c = dist >= v * t_v; // Trapezoid::cruises
+            let t = if c { dist / v + t_v } else { 2.0 * q.sqrt() };
+            // `sqrt_product` takes its plain branch iff q is normal or |d| = 0;
+            // a non-zero move must take a positive time.
+            ok &= c | normal_positive(q) | (dist == 0.0);
+            ok &= finite(ia) & ((t > 0.0) | (dist == 0.0));
+            (inv_a[i], cruise[i], min_durations[i]) = (ia, c, t);
         }
-        let duration = min_durations.iter().fold(0.0_f64, |m, &t| m.max(t));
-        let limiting_axis =
-            if duration > 0.0 { min_durations.iter().position(|&t| t == duration) } else { None };
+        let mut duration = 0.0_f64;
+        for &t in &min_durations {
+            duration = if t > duration { t } else { duration };
+        }
         let t_sq = duration * duration;
+        ok &= finite(t_sq);
+        let half = 0.5 * duration;
         let mut profiles = [AxisProfile::Trapezoid(Trapezoid::STILL); N];
         for i in 0..N {
-            let (d, v, a, t_min) = (distances[i], limits[i].v_max, limits[i].a_max, min_durations[i]);
-            let p = if duration > t_min {
-                Trapezoid::stretch_unchecked(d, v, a, inv_a[i], duration, t_sq)
-            } else {
-                Trapezoid::optimal_unchecked(d, v, a, inv_a[i], t_min)
-            };
-            ok &= p.is_representable();
-            profiles[i] = AxisProfile::Trapezoid(p);
+            let (d, v, a) = (distances[i], limits[i].v_max, limits[i].a_max);
+            let (dist, ia, t_min) = (d.abs(), inv_a[i], min_durations[i]);
+            // Stretched.
+            let disc = t_sq - 4.0 * dist * ia;
+            ok &= finite(disc);
+            let v_s = min(2.0 * dist / (duration + max(disc, 0.0).sqrt()), v);
+            let t_s = min(v_s * ia, half);
+            // Optimal.
+            let t_tri = 0.5 * t_min;
+            let (t_o, v_o) = if cruise[i] { (v * ia, v) } else { (t_tri, min(a * t_tri, v)) };
+            let stretch = duration > t_min;
+            let v_peak = if stretch { v_s } else { v_o };
+            profiles[i] = AxisProfile::Trapezoid(Trapezoid {
+                distance: d,
+                accel: a,
+                t_acc: if stretch { t_s } else { t_o },
+                duration: if stretch { duration } else { t_min },
+                v_peak,
+            });
         }
         if !ok {
-            return Err(Self::first_error(distances, limits));
+            return Self::new_general_cold(distances, limits);
         }
+        let limiting_axis =
+            if duration > 0.0 { min_durations.iter().position(|&t| t == duration) } else { None };
         Ok(Self { profiles, min_durations, duration, limiting_axis })
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn new_general_cold(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
+        Self::new_general(distances, limits)
     }
 
     /// Branch-free validity test of one axis' inputs.

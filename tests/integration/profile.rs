@@ -388,6 +388,26 @@ fn tiny_distances_are_finite_and_exact_at_the_end() {
 }
 
 #[test]
+fn synchronisation_with_tiny_and_huge_distances() {
+    // 1e-320 / a_max is subnormal: exercises the general fallback of the
+    // all-trapezoid path; the result must still be exact at the end.
+    let d = [1e-320, 1.0, -1e-320, 0.0, 1e6, 1e-12];
+    let s = Synchronized6::new(&d, &[AxisLimits::trapezoid(1.0, 10.0); 6]).unwrap();
+    assert_eq!(s.limiting_axis(), Some(4));
+    assert!((s.duration() - (1e6 + 0.1)).abs() < 1e-6);
+    let end = s.at(s.duration());
+    for k in 0..6 {
+        assert_eq!(end[k].p, d[k]);
+        assert_eq!(s.profiles()[k].duration(), s.duration());
+        for i in 0..=100 {
+            let st = s.at(s.duration() * i as f64 / 100.0)[k];
+            assert!(st.p.is_finite() && st.v.is_finite() && st.v.abs() <= 1.0);
+            assert!(st.p.abs() <= d[k].abs() && st.v * d[k] >= 0.0);
+        }
+    }
+}
+
+#[test]
 fn path_parameter_progress_is_monotone_from_zero_to_one() {
     let length = 0.37;
     let limits = AxisLimits::jerk_limited(0.5, 2.0, 30.0);
@@ -668,7 +688,10 @@ proptest! {
     fn synchronisation_properties(
         d in prop::array::uniform6(axis_distance()),
         lim in prop::array::uniform6(axis_limits()),
+        all_trapezoid in any::<bool>(),
     ) {
+        // Half of the cases use six trapezoid axes (the all-trapezoid path).
+        let lim = if all_trapezoid { lim.map(|l| AxisLimits { j_max: None, ..l }) } else { lim };
         let s = Synchronized6::new(&d, &lim).unwrap();
         let mins: Vec<f64> = (0..6)
             .map(|k| match lim[k].j_max {
@@ -696,6 +719,8 @@ proptest! {
         for k in 0..6 {
             let prof = s.profiles()[k];
             prop_assert_eq!(prof.duration(), big_t);
+            // Identical to stretching the axis on its own to T.
+            prop_assert_eq!(prof, AxisProfile::with_duration(d[k], &lim[k], big_t).unwrap());
             prop_assert_eq!(start[k].p, 0.0);
             prop_assert!((end[k].p - d[k]).abs() <= 1e-12 * d[k].abs());
             let boundaries: Vec<f64> = match prof {
