@@ -33,5 +33,6 @@ pub mod kinematics;
 pub(crate) mod linalg;
 pub mod model;
 pub mod planner;
+pub mod service;
 pub mod study;
 pub mod trajectories;

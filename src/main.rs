@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 
+use hexaslide::api::plan::PlanRequest;
 use hexaslide::api::{self, ApiError, ErrorKind, EvaluateRequest, FkRequest, RobotFile, Robots};
 use hexaslide::kinematics::LinkModel;
 use hexaslide::study::{STUDY_RPMS, circle_study};
@@ -35,6 +36,22 @@ enum Command {
         /// Indent the JSON output.
         #[arg(long)]
         pretty: bool,
+    },
+    /// Plan a trajectory through Cartesian waypoints: JSON request in; JSON (or CSV) samples with
+    /// slider motion, feedforward forces and limit checks out.
+    Plan {
+        /// Request file, or `-` for standard input.
+        #[arg(long, short)]
+        input: PathBuf,
+        /// Extra robot files (TOML or JSON) to make known by name.
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Indent the JSON output.
+        #[arg(long)]
+        pretty: bool,
+        /// Print the samples as CSV instead of JSON (violations go to standard error).
+        #[arg(long, conflicts_with = "pretty")]
+        csv: bool,
     },
     /// Forward kinematics: slider positions -> platform pose. JSON request in, JSON answer out.
     Fk {
@@ -69,6 +86,27 @@ enum Command {
         /// Link model.
         #[arg(long, value_enum, default_value_t = Model::Slender)]
         link_model: Model,
+    },
+    /// Serve the HTTP/JSON and gRPC APIs (two listeners, one process) until SIGINT or SIGTERM.
+    Serve {
+        /// HTTP/JSON listener [default: 127.0.0.1:8080, or the config file's, or HEXASLIDE_HTTP].
+        #[arg(long, value_name = "ADDR")]
+        http: Option<std::net::SocketAddr>,
+        /// gRPC listener [default: 127.0.0.1:50051, or the config file's, or HEXASLIDE_GRPC].
+        #[arg(long, value_name = "ADDR")]
+        grpc: Option<std::net::SocketAddr>,
+        /// Configuration file (TOML): addresses, robot directory, limits, shutdown.
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+    },
+    /// Exit 0 if a running server is healthy (gRPC health check, or GET /readyz), else 1.
+    Healthcheck {
+        /// gRPC address to check [default: 127.0.0.1:50051].
+        #[arg(long, value_name = "ADDR", conflicts_with = "http")]
+        grpc: Option<std::net::SocketAddr>,
+        /// HTTP address to check instead (GET /readyz).
+        #[arg(long, value_name = "ADDR")]
+        http: Option<std::net::SocketAddr>,
     },
 }
 
@@ -116,6 +154,9 @@ fn read_robot_file(path: &Path) -> anyhow::Result<Result<hexaslide::model::Robot
 fn fail(context: &str, e: &ApiError) -> ExitCode {
     let field = if e.field.is_empty() { String::new() } else { format!("{}: ", e.field) };
     eprintln!("error: {context}{field}{}", e.message);
+    if let Some(d) = &e.details {
+        eprintln!("details: {d}");
+    }
     exit_code(e)
 }
 
@@ -131,13 +172,10 @@ where
     Req: serde::de::DeserializeOwned,
     Resp: serde::Serialize,
 {
-    let mut robots = Robots::builtin();
-    for file in robot_files {
-        match read_robot_file(file)? {
-            Ok(r) => robots.insert(r),
-            Err(e) => return Ok(fail(&format!("{}: ", file.display()), &e)),
-        }
-    }
+    let robots = match load_robots(robot_files)? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
+    };
     let text = read_input(input)?;
     let req: Req = match api::from_json(&text) {
         Ok(r) => r,
@@ -158,12 +196,88 @@ where
     }
 }
 
+/// `hexaslide plan --csv`: the samples as CSV on standard output, one row per sample.
+fn csv_command(input: &Path, robot_files: &[PathBuf]) -> anyhow::Result<ExitCode> {
+    let robots = match load_robots(robot_files)? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
+    };
+    let text = read_input(input)?;
+    let req: PlanRequest = match api::from_json(&text) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    let resp = match api::plan::run_plan(&robots, &req, api::plan::MAX_SAMPLES) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    let mut out = std::io::stdout().lock();
+    write!(out, "t")?;
+    for name in ["x", "y", "z", "psi", "theta", "phi"] {
+        write!(out, ",{name}")?;
+    }
+    for name in ["vx", "vy", "vz", "vpsi", "vtheta", "vphi", "ax", "ay", "az", "apsi", "atheta", "aphi"] {
+        write!(out, ",{name}")?;
+    }
+    for q in ["slider_position", "slider_velocity", "slider_acceleration", "force"] {
+        for leg in 1..=6 {
+            write!(out, ",{q}_{leg}")?;
+        }
+    }
+    writeln!(out)?;
+    for s in &resp.samples {
+        write!(out, "{}", s.t)?;
+        for v in s.pose.iter().chain(&s.velocity).chain(&s.acceleration) {
+            write!(out, ",{v}")?;
+        }
+        for v in
+            s.slider_position.iter().chain(&s.slider_velocity).chain(&s.slider_acceleration).chain(&s.force)
+        {
+            write!(out, ",{v}")?;
+        }
+        writeln!(out)?;
+    }
+    for v in &resp.checks.violations {
+        eprintln!(
+            "violation: {} leg {} first at t = {} s, worst {} at t = {} s (limit {})",
+            v.kind,
+            v.leg.map(|l| l.to_string()).unwrap_or_else(|| "-".into()),
+            v.first_time,
+            v.worst_value.map(|w| w.to_string()).unwrap_or_else(|| "inf".into()),
+            v.worst_time,
+            v.limit
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The built-in robots plus the robot files; a bad file is reported and its exit code returned.
+fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCode>> {
+    let mut robots = Robots::builtin();
+    for file in robot_files {
+        match read_robot_file(file)? {
+            Ok(r) => robots.insert(r),
+            Err(e) => return Ok(Err(fail(&format!("{}: ", file.display()), &e))),
+        }
+    }
+    Ok(Ok(robots))
+}
+
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Evaluate { input, robot_files, pretty } => {
             json_command(&input, &robot_files, pretty, |robots, req: EvaluateRequest| {
                 api::evaluate(robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
             })
+        }
+        Command::Plan { input, robot_files, pretty, csv } => {
+            if csv {
+                csv_command(&input, &robot_files)
+            } else {
+                json_command(&input, &robot_files, pretty, |robots, req: PlanRequest| {
+                    api::plan::run_plan(robots, &req, api::plan::MAX_SAMPLES)
+                })
+            }
         }
         Command::Fk { input, robot_files, pretty } => {
             json_command(&input, &robot_files, pretty, |robots, req: FkRequest| api::forward(robots, &req))
@@ -180,6 +294,26 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             };
             std::io::stdout().lock().write_all(text.as_bytes())?;
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Serve { http, grpc, config } => {
+            hexaslide::service::serve_command(config.as_deref(), http, grpc)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Healthcheck { grpc, http } => {
+            use hexaslide::service::{HealthTarget, healthcheck};
+            let target = match (http, grpc) {
+                (Some(addr), _) => HealthTarget::Http(addr),
+                (None, addr) => {
+                    HealthTarget::Grpc(addr.unwrap_or(std::net::SocketAddr::from(([127, 0, 0, 1], 50051))))
+                }
+            };
+            match healthcheck(target) {
+                Ok(()) => Ok(ExitCode::SUCCESS),
+                Err(e) => {
+                    eprintln!("unhealthy: {e}");
+                    Ok(ExitCode::from(1))
+                }
+            }
         }
         Command::Study { out, rpm, link_model } => {
             let robot = hexaslide::model::Robot::paper();

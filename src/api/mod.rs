@@ -6,6 +6,7 @@ pub mod error;
 pub mod evaluate;
 pub mod fk;
 pub mod model_file;
+pub mod plan;
 pub mod robots;
 
 pub use error::{ApiError, ErrorKind, from_json, from_toml};

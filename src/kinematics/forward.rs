@@ -204,7 +204,9 @@ pub fn t1_condition_1norm(n: &[Vector3<f64>; LEGS], gb: &[Vector3<f64>; LEGS]) -
             t1[3 + c][i] = m[c];
         }
     }
-    let norm1 = |cols: &dyn Fn(usize) -> [f64; 6]| (0..6).map(|j| cols(j).iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let norm1 = |cols: &dyn Fn(usize) -> [f64; 6]| {
+        (0..6).map(|j| cols(j).iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max)
+    };
     let a = norm1(&|j| std::array::from_fn(|r| t1[r][j]));
     let Ok(lu) = Lu6::factor(t1) else {
         return f64::INFINITY;

@@ -8,9 +8,19 @@
 //! The public types are re-exported here, so `hexaslide::planner::Trapezoid`
 //! and `hexaslide::planner::profile::Trapezoid` name the same type.
 
+pub mod blend;
+pub mod path;
+pub mod plan;
 pub mod profile;
+pub mod rapid;
+pub mod topp;
+pub mod trajectory;
 
 pub use profile::{
     AxisLimits, AxisProfile, JerkLimited, Limit, MotionProfile, ProfileError, STRETCH_REL_TOL, State,
     Synchronized, Synchronized6, Trapezoid,
+};
+pub use trajectory::{
+    Binding, LimitSource, Move, PathInput, PathLimits, Phase, PhaseKind, Piece, PieceKind, Trajectory,
+    TrajectoryError, Waypoint, plan_trajectory,
 };

@@ -61,8 +61,9 @@ pub struct Limits {
     /// Largest request body (HTTP) or message (gRPC), bytes. Default 16 MiB: about 100,000
     /// evaluate samples with velocities and accelerations.
     pub body_bytes: usize,
-    /// Most samples in one request. Default 10,000: an evaluate answer is about 4 kB of JSON
-    /// (1.7 kB of protobuf) per sample, so 40 MB at the limit.
+    /// Most samples in one request (evaluate samples, or the samples a plan would produce).
+    /// Default 100,000 (100 s at 1 kHz). An evaluate answer is about 5.7 kB of JSON (2.2 kB of
+    /// protobuf) per sample, a plan answer about 1 kB; lower it to bound memory.
     pub max_samples: usize,
     /// Per-request time budget (queueing included), ms. Default 30,000. A gRPC client's shorter
     /// deadline wins.
@@ -76,7 +77,7 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Self {
-        Self { body_bytes: 16 << 20, max_samples: 10_000, timeout_ms: 30_000, workers: 0, max_pending: 1024 }
+        Self { body_bytes: 16 << 20, max_samples: 100_000, timeout_ms: 30_000, workers: 0, max_pending: 1024 }
     }
 }
 
@@ -133,8 +134,8 @@ impl Config {
 
     /// Reads a configuration file; a relative `robot_dir` is made relative to the file.
     pub fn from_file(path: &Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
         let mut config =
             Self::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         if let Some(dir) = &config.robot_dir

@@ -10,7 +10,12 @@ use crate::api::evaluate::{
     ContributionsOut, FrictionOut, LinkModelDto, LinksOut, ReactionsOut, SampleIn, SampleOut, SingularityOut,
     ViolationOut, WrenchDto,
 };
-use crate::api::model_file::{BodyFile, FrictionFile, InertiaFile, LegFile, LimitsFile, LinkFile, SliderFile};
+use crate::api::model_file::{
+    BodyFile, FrictionFile, InertiaFile, LegFile, LimitsFile, LinkFile, SliderFile,
+};
+use crate::api::plan::{
+    LimitsDto, MoveDto, OnViolationDto, PlanRequest, PlanResponse, SliderLimitsDto, WaypointDto,
+};
 use crate::api::{ApiError, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, RobotFile, RobotRef};
 
 fn join(parent: &str, field: &str) -> String {
@@ -19,8 +24,9 @@ fn join(parent: &str, field: &str) -> String {
 
 /// Exactly `N` numbers.
 fn fixed<const N: usize>(v: &[f64], field: &str) -> Result<[f64; N], ApiError> {
-    v.try_into()
-        .map_err(|_| ApiError::invalid(field, format!("invalid length {}, expected an array of length {N}", v.len())))
+    v.try_into().map_err(|_| {
+        ApiError::invalid(field, format!("invalid length {}, expected an array of length {N}", v.len()))
+    })
 }
 
 /// `N` numbers, or none for zero.
@@ -127,7 +133,11 @@ pub fn robot_file(r: &pb::Robot, field: &str) -> Result<RobotFile, ApiError> {
     Ok(RobotFile {
         name: r.name.clone(),
         legs,
-        link: LinkFile { length: link.length, mass: link.mass, inertia: inertia(&link.inertia, &join(field, "link.inertia"))? },
+        link: LinkFile {
+            length: link.length,
+            mass: link.mass,
+            inertia: inertia(&link.inertia, &join(field, "link.inertia"))?,
+        },
         slider: SliderFile { mass: slider.mass },
         platform: body(platform, &join(field, "platform"))?,
         gravity: fixed(&r.gravity, &join(field, "gravity"))?,
@@ -153,7 +163,11 @@ pub fn robot_out(f: &RobotFile) -> pb::Robot {
                 u_axis: l.u_axis.map(|a| a.to_vec()).unwrap_or_default(),
             })
             .collect(),
-        link: Some(pb::Link { length: f.link.length, mass: f.link.mass, inertia: inertia_out(&f.link.inertia) }),
+        link: Some(pb::Link {
+            length: f.link.length,
+            mass: f.link.mass,
+            inertia: inertia_out(&f.link.inertia),
+        }),
         slider: Some(pb::Slider { mass: f.slider.mass }),
         platform: Some(body_out(&f.platform)),
         gravity: f.gravity.to_vec(),
@@ -186,7 +200,9 @@ pub fn robot_ref(r: &Option<pb::RobotRef>) -> Result<RobotRef, ApiError> {
     match r.as_ref().and_then(|r| r.robot.as_ref()) {
         None => Ok(RobotRef::default()),
         Some(pb::robot_ref::Robot::Name(name)) => Ok(RobotRef::Name(name.clone())),
-        Some(pb::robot_ref::Robot::Inline(robot)) => Ok(RobotRef::Inline(Box::new(robot_file(robot, "robot")?))),
+        Some(pb::robot_ref::Robot::Inline(robot)) => {
+            Ok(RobotRef::Inline(Box::new(robot_file(robot, "robot")?)))
+        }
     }
 }
 
@@ -320,6 +336,153 @@ pub fn fk_response(r: &FkResponse) -> pb::FkResponse {
         iterations: r.iterations as u64,
         residual: r.residual,
         singularity: Some(singularity_out(&r.singularity)),
+    }
+}
+
+fn optional_fixed<const N: usize>(v: &[f64], field: &str) -> Result<Option<[f64; N]>, ApiError> {
+    if v.is_empty() { Ok(None) } else { fixed(v, field).map(Some) }
+}
+
+/// A plan request as the JSON contract's request.
+pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequest, ApiError> {
+    let waypoints = r
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let f = format!("waypoints[{i}]");
+            let motion = match pb::Move::try_from(w.r#move) {
+                Ok(pb::Move::Unspecified | pb::Move::Linear) => MoveDto::Linear,
+                Ok(pb::Move::Arc) => MoveDto::Arc,
+                Ok(pb::Move::Rapid) => MoveDto::Rapid,
+                Err(_) => {
+                    return Err(ApiError::invalid(join(&f, "move"), format!("unknown move {}", w.r#move)));
+                }
+            };
+            Ok(WaypointDto {
+                pose: fixed(&w.pose, &join(&f, "pose"))?,
+                motion,
+                center: optional_fixed(&w.center, &join(&f, "center"))?,
+                normal: optional_fixed(&w.normal, &join(&f, "normal"))?,
+                turns: w.turns,
+            })
+        })
+        .collect::<Result<Vec<_>, ApiError>>()?;
+    let limits = required(&r.limits, "", "limits")?;
+    let on_violation = match pb::OnViolation::try_from(r.on_violation) {
+        Ok(pb::OnViolation::Unspecified | pb::OnViolation::Report) => OnViolationDto::Report,
+        Ok(pb::OnViolation::Reject) => OnViolationDto::Reject,
+        Ok(pb::OnViolation::SlowDown) => OnViolationDto::SlowDown,
+        Err(_) => {
+            return Err(ApiError::invalid("on_violation", format!("unknown policy {}", r.on_violation)));
+        }
+    };
+    Ok(PlanRequest {
+        robot: robot_ref(&r.robot)?,
+        waypoints,
+        limits: LimitsDto {
+            velocity: fixed(&limits.velocity, "limits.velocity")?,
+            acceleration: fixed(&limits.acceleration, "limits.acceleration")?,
+            jerk: optional_fixed(&limits.jerk, "limits.jerk")?,
+            feed: limits.feed,
+        },
+        slider_limits: r.slider_limits.as_ref().map(|s| SliderLimitsDto {
+            velocity: s.velocity,
+            acceleration: s.acceleration,
+            jerk: s.jerk,
+        }),
+        blend_tolerance: r.blend_tolerance.unwrap_or(0.0),
+        sample_period: r.sample_period,
+        on_violation,
+        link_model: link_model(r.link_model, "link_model")?,
+        friction: r.friction.unwrap_or(true),
+        link_inertia: r.link_inertia.unwrap_or(true),
+        wrench: r.wrench.as_ref().map(|w| wrench(w, "wrench")).transpose()?,
+        payload: r.payload.as_ref().map(|b| body(b, "payload")).transpose()?,
+        friction_tolerance: r.friction_tolerance,
+    })
+}
+
+/// Samples `range` of a plan answer, column-oriented.
+pub fn plan_columns(r: &PlanResponse, range: std::ops::Range<usize>) -> pb::SampleColumns {
+    let samples = &r.samples[range.clone()];
+    let n = samples.len();
+    let mut c = pb::SampleColumns {
+        first_index: range.start as u64,
+        t: Vec::with_capacity(n),
+        pose: Vec::with_capacity(6 * n),
+        velocity: Vec::with_capacity(6 * n),
+        acceleration: Vec::with_capacity(6 * n),
+        slider_position: Vec::with_capacity(6 * n),
+        slider_velocity: Vec::with_capacity(6 * n),
+        slider_acceleration: Vec::with_capacity(6 * n),
+        force: Vec::with_capacity(6 * n),
+    };
+    for s in samples {
+        c.t.push(s.t);
+        c.pose.extend_from_slice(&s.pose);
+        c.velocity.extend_from_slice(&s.velocity);
+        c.acceleration.extend_from_slice(&s.acceleration);
+        c.slider_position.extend_from_slice(&s.slider_position);
+        c.slider_velocity.extend_from_slice(&s.slider_velocity);
+        c.slider_acceleration.extend_from_slice(&s.slider_acceleration);
+        c.force.extend_from_slice(&s.force);
+    }
+    c
+}
+
+fn plan_checks(r: &PlanResponse) -> pb::PlanChecks {
+    let c = &r.checks;
+    pb::PlanChecks {
+        ok: c.ok,
+        violations: c
+            .violations
+            .iter()
+            .map(|v| pb::PlanViolation {
+                kind: v.kind.clone(),
+                leg: v.leg.map(|l| l as u32),
+                first_time: v.first_time,
+                worst_time: v.worst_time,
+                worst_value: v.worst_value,
+                limit: v.limit,
+            })
+            .collect(),
+        peak_slider_speed: c.peak_slider_speed.to_vec(),
+        peak_force: c.peak_force.to_vec(),
+        min_stroke_margin: c.min_stroke_margin.to_vec(),
+        max_condition: c.max_condition,
+    }
+}
+
+fn plan_trajectory(r: &PlanResponse) -> pb::PlanTrajectory {
+    pb::PlanTrajectory {
+        pieces_json: serde_json::to_string(&r.trajectory.pieces).unwrap_or_default(),
+        time_scale: r.trajectory.time_scale.clone(),
+    }
+}
+
+/// A plan answer as one protobuf message.
+pub fn plan_response(r: &PlanResponse) -> pb::PlanResponse {
+    pb::PlanResponse {
+        robot: r.robot.clone(),
+        duration: r.duration,
+        sample_period: r.sample_period,
+        sample_count: r.sample_count as u64,
+        samples: Some(plan_columns(r, 0..r.samples.len())),
+        checks: Some(plan_checks(r)),
+        trajectory: Some(plan_trajectory(r)),
+    }
+}
+
+/// The header of a PlanStream.
+pub fn plan_header(r: &PlanResponse) -> pb::PlanHeader {
+    pb::PlanHeader {
+        robot: r.robot.clone(),
+        duration: r.duration,
+        sample_period: r.sample_period,
+        sample_count: r.sample_count as u64,
+        checks: Some(plan_checks(r)),
+        trajectory: Some(plan_trajectory(r)),
     }
 }
 

@@ -14,6 +14,28 @@ use crate::api::{ApiError, ErrorKind};
 /// Media type of HTTP error bodies.
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
+/// An RFC 9457 problem document, as HTTP error bodies carry it.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Problem {
+    /// A URI naming the class: `urn:hexaslide:problem:invalid-input`, `not-found`,
+    /// `infeasible`, `too-large`, `timeout`, `overloaded`, `no-route`,
+    /// `method-not-allowed`, or `about:blank` (internal error).
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Short summary of the class.
+    pub title: String,
+    /// The HTTP status.
+    pub status: u16,
+    /// `FIELD: MESSAGE`, as the CLI prints it (the gRPC status message is the same text).
+    pub detail: String,
+    /// Path of the offending field in the request (e.g. `samples[0].pose`); "" for the body as
+    /// a whole.
+    pub field: String,
+    /// Structured detail where the library gives some (e.g. the violations of a rejected plan).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub details: Option<serde_json::Value>,
+}
+
 /// Why a request failed.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -31,8 +53,6 @@ pub enum ServiceError {
     Timeout(Duration),
     /// Too many requests are admitted already.
     Overloaded,
-    /// The call exists in the contract but is not available in this build.
-    Unimplemented(String),
     /// HTTP only: no route at this path.
     NoRoute(String),
     /// HTTP only: the path exists, the method does not.
@@ -66,10 +86,20 @@ impl ServiceError {
         match self {
             Self::Api(e) => with_field(&e.field, &e.message),
             Self::TooLarge { field, message } => with_field(field, message),
-            Self::Timeout(d) => format!("the request took longer than its time budget of {} ms", d.as_millis()),
+            Self::Timeout(d) => {
+                format!("the request took longer than its time budget of {} ms", d.as_millis())
+            }
             Self::Overloaded => "the server is at its limit of admitted requests; retry later".to_string(),
-            Self::Unimplemented(m) | Self::NoRoute(m) | Self::MethodNotAllowed(m) => m.clone(),
+            Self::NoRoute(m) | Self::MethodNotAllowed(m) => m.clone(),
             Self::Internal(_) => "internal error (logged on the server)".to_string(),
+        }
+    }
+
+    /// The library's structured detail, if any.
+    pub fn details(&self) -> Option<&serde_json::Value> {
+        match self {
+            Self::Api(e) => e.details.as_ref(),
+            _ => None,
         }
     }
 
@@ -77,7 +107,9 @@ impl ServiceError {
     pub fn http(&self) -> (StatusCode, &'static str, &'static str) {
         match self {
             Self::Api(e) => match e.kind {
-                ErrorKind::NotFound => (StatusCode::NOT_FOUND, "urn:hexaslide:problem:not-found", "Not found"),
+                ErrorKind::NotFound => {
+                    (StatusCode::NOT_FOUND, "urn:hexaslide:problem:not-found", "Not found")
+                }
                 ErrorKind::Infeasible => (
                     StatusCode::UNPROCESSABLE_ENTITY,
                     "urn:hexaslide:problem:infeasible",
@@ -91,9 +123,6 @@ impl ServiceError {
             Self::Timeout(_) => (StatusCode::GATEWAY_TIMEOUT, "urn:hexaslide:problem:timeout", "Timed out"),
             Self::Overloaded => {
                 (StatusCode::SERVICE_UNAVAILABLE, "urn:hexaslide:problem:overloaded", "Overloaded")
-            }
-            Self::Unimplemented(_) => {
-                (StatusCode::NOT_IMPLEMENTED, "urn:hexaslide:problem:unimplemented", "Not implemented")
             }
             Self::NoRoute(_) => (StatusCode::NOT_FOUND, "urn:hexaslide:problem:no-route", "No such route"),
             Self::MethodNotAllowed(_) => (
@@ -115,42 +144,52 @@ impl ServiceError {
             },
             Self::TooLarge { .. } | Self::Overloaded => Code::ResourceExhausted,
             Self::Timeout(_) => Code::DeadlineExceeded,
-            Self::Unimplemented(_) | Self::MethodNotAllowed(_) => Code::Unimplemented,
+            Self::MethodNotAllowed(_) => Code::Unimplemented,
             Self::NoRoute(_) => Code::NotFound,
             Self::Internal(_) => Code::Internal,
         }
     }
 
     /// The problem document (RFC 9457) with the extension member `field`.
-    pub fn problem(&self) -> serde_json::Value {
+    pub fn problem(&self) -> Problem {
         let (status, kind, title) = self.http();
-        serde_json::json!({
-            "type": kind,
-            "title": title,
-            "status": status.as_u16(),
-            "detail": self.detail(),
-            "field": self.field(),
-        })
+        Problem {
+            kind: kind.to_string(),
+            title: title.to_string(),
+            status: status.as_u16(),
+            detail: self.detail(),
+            field: self.field().to_string(),
+            details: self.details().cloned(),
+        }
     }
 
     /// As a gRPC status; a field, when there is one, also comes as a google.rpc.BadRequest
-    /// field violation.
+    /// field violation, and structured detail as a google.rpc.ErrorInfo (domain "hexaslide",
+    /// metadata key "details": the JSON).
     pub fn to_status(&self) -> tonic::Status {
         let detail = self.detail();
-        if self.field().is_empty() {
-            tonic::Status::new(self.code(), detail)
-        } else {
+        if self.field().is_empty() && self.details().is_none() {
+            return tonic::Status::new(self.code(), detail);
+        }
+        let mut details = ErrorDetails::new();
+        if !self.field().is_empty() {
             let message = match self {
                 Self::Api(e) => e.message.clone(),
                 Self::TooLarge { message, .. } => message.clone(),
                 _ => detail.clone(),
             };
-            tonic::Status::with_error_details(
-                self.code(),
-                detail,
-                ErrorDetails::with_bad_request_violation(self.field(), message),
-            )
+            details.add_bad_request_violation(self.field(), message);
         }
+        if let Some(d) = self.details() {
+            let (_, kind, _) = self.http();
+            let reason = kind.rsplit(':').next().unwrap_or(kind).replace('-', "_").to_uppercase();
+            details.set_error_info(
+                reason,
+                "hexaslide",
+                std::collections::HashMap::from([("details".to_string(), d.to_string())]),
+            );
+        }
+        tonic::Status::with_error_details(self.code(), detail, details)
     }
 
     /// Records the error class in the log (internal errors at error level).
@@ -180,5 +219,30 @@ impl From<ServiceError> for tonic::Status {
     fn from(e: ServiceError) -> Self {
         e.log();
         e.to_status()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn structured_details_reach_both_renderings() {
+        let e = ServiceError::Api(
+            ApiError::infeasible("waypoints", "limits broken")
+                .with_details(serde_json::json!([{"kind": "force"}])),
+        );
+        let p = e.problem();
+        assert_eq!((p.status, p.details.clone()), (422, Some(serde_json::json!([{"kind": "force"}]))));
+        let st = e.to_status();
+        assert_eq!((st.code(), st.message()), (Code::FailedPrecondition, "waypoints: limits broken"));
+        let info = st.get_error_details().error_info().cloned().expect("an ErrorInfo");
+        assert_eq!(
+            (info.reason.as_str(), info.metadata["details"].as_str()),
+            ("INFEASIBLE", r#"[{"kind":"force"}]"#)
+        );
+        // Without details the problem has no `details` member.
+        let plain = serde_json::to_value(ServiceError::Overloaded.problem()).unwrap();
+        assert!(plain.get("details").is_none());
     }
 }

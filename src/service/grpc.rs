@@ -15,6 +15,11 @@ use super::convert;
 use super::state::AppState;
 use super::telemetry;
 
+/// Samples per PlanStream chunk unless the request says (about 70 kB per chunk).
+const DEFAULT_CHUNK_SAMPLES: u32 = 1000;
+/// The largest chunk a request may ask for.
+const MAX_CHUNK_SAMPLES: u32 = 100_000;
+
 /// The `Hexaslide` service.
 #[derive(Debug, Clone)]
 pub struct GrpcService {
@@ -46,17 +51,67 @@ fn client_deadline<T>(req: &Request<T>) -> Option<Duration> {
 
 #[tonic::async_trait]
 impl Hexaslide for GrpcService {
-    async fn plan(&self, _req: Request<pb::PlanRequest>) -> Result<Response<pb::PlanResponse>, Status> {
-        Err(super::plan_unavailable().into())
+    async fn plan(&self, req: Request<pb::PlanRequest>) -> Result<Response<pb::PlanResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let resp = self
+            .state
+            .run(deadline, move |state, deadline| {
+                let req = convert::plan_request(&req)?;
+                Ok(convert::plan_response(&state.plan(&req, deadline)?))
+            })
+            .await?;
+        Ok(Response::new(resp))
     }
 
     type PlanStreamStream = tokio_stream::wrappers::ReceiverStream<Result<pb::PlanChunk, Status>>;
 
-    async fn plan_stream(&self, _req: Request<pb::PlanRequest>) -> Result<Response<Self::PlanStreamStream>, Status> {
-        Err(super::plan_unavailable().into())
+    /// The whole plan is computed and checked first (an error is a status, never a partial
+    /// stream); then a header and chunks of `chunk_samples` samples.
+    async fn plan_stream(
+        &self,
+        req: Request<pb::PlanRequest>,
+    ) -> Result<Response<Self::PlanStreamStream>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let chunk = req.chunk_samples.unwrap_or(DEFAULT_CHUNK_SAMPLES).clamp(1, MAX_CHUNK_SAMPLES) as usize;
+        let resp = self
+            .state
+            .run(deadline, move |state, deadline| {
+                let req = convert::plan_request(&req)?;
+                state.plan(&req, deadline)
+            })
+            .await?;
+        let (tx, rx) = tokio::sync::mpsc::channel(4);
+        // The producer stops when the client goes away (the channel closes).
+        tokio::spawn(async move {
+            let header =
+                pb::PlanChunk { chunk: Some(pb::plan_chunk::Chunk::Header(convert::plan_header(&resp))) };
+            if tx.send(Ok(header)).await.is_err() {
+                return;
+            }
+            let n = resp.samples.len();
+            let mut start = 0;
+            while start < n {
+                let end = (start + chunk).min(n);
+                let samples = convert::plan_columns(&resp, start..end);
+                if tx
+                    .send(Ok(pb::PlanChunk { chunk: Some(pb::plan_chunk::Chunk::Samples(samples)) }))
+                    .await
+                    .is_err()
+                {
+                    return;
+                }
+                start = end;
+            }
+        });
+        Ok(Response::new(tokio_stream::wrappers::ReceiverStream::new(rx)))
     }
 
-    async fn evaluate(&self, req: Request<pb::EvaluateRequest>) -> Result<Response<pb::EvaluateResponse>, Status> {
+    async fn evaluate(
+        &self,
+        req: Request<pb::EvaluateRequest>,
+    ) -> Result<Response<pb::EvaluateResponse>, Status> {
         let deadline = self.state.deadline().min(client_deadline(&req));
         let req = req.into_inner();
         // Refused before any work, conversion included.
@@ -72,7 +127,10 @@ impl Hexaslide for GrpcService {
         Ok(Response::new(resp))
     }
 
-    async fn forward_kinematics(&self, req: Request<pb::FkRequest>) -> Result<Response<pb::FkResponse>, Status> {
+    async fn forward_kinematics(
+        &self,
+        req: Request<pb::FkRequest>,
+    ) -> Result<Response<pb::FkResponse>, Status> {
         let deadline = self.state.deadline().min(client_deadline(&req));
         let req = req.into_inner();
         let resp = self
@@ -120,7 +178,8 @@ pub struct Observe<S> {
 
 type BoxFuture<T> = Pin<Box<dyn Future<Output = T> + Send>>;
 
-/// Tonic's text for a message over the decoding limit (tonic-0.14 codec/decode.rs).
+/// Tonic's text for a message over the decoding limit (tonic-0.14 codec/decode.rs); the
+/// `grpc-message` header carries it percent-encoded.
 const DECODE_TOO_LARGE: &str = "Error, decoded message length too large";
 
 impl<S, B, RB> tower::Service<http::Request<B>> for Observe<S>
@@ -155,7 +214,7 @@ where
                 && headers
                     .get("grpc-message")
                     .and_then(|m| m.to_str().ok())
-                    .is_some_and(|m| m.starts_with(DECODE_TOO_LARGE));
+                    .is_some_and(|m| m.replace("%20", " ").starts_with(DECODE_TOO_LARGE));
             if too_large {
                 headers.insert("grpc-status", HeaderValue::from_static("8"));
             }

@@ -1,6 +1,6 @@
 //! The HTTP/JSON API: [`router`] and its handlers. Handlers are adapters: read the body, run
 //! the library call on the worker pool, write the same JSON as the CLI (`hexaslide evaluate`,
-//! `hexaslide fk`, `hexaslide robot --format json`), byte for byte.
+//! `hexaslide fk`, `hexaslide plan`, `hexaslide robot --format json`), byte for byte.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -72,7 +72,9 @@ fn route_label(path: &str) -> &'static str {
     for &(_, template) in ROUTES {
         let matches = match template.split_once('{') {
             None => path == template,
-            Some((prefix, _)) => path.strip_prefix(prefix).is_some_and(|rest| !rest.is_empty() && !rest.contains('/')),
+            Some((prefix, _)) => {
+                path.strip_prefix(prefix).is_some_and(|rest| !rest.is_empty() && !rest.contains('/'))
+            }
         };
         if matches {
             return template;
@@ -111,7 +113,10 @@ async fn observe(req: Request, next: Next) -> Response {
 /// A body that could not be read: over the limit (413) or broken (400).
 fn body_error(e: BytesRejection, limit: usize) -> ServiceError {
     if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
-        ServiceError::TooLarge { field: String::new(), message: format!("the body exceeds the limit of {limit} bytes") }
+        ServiceError::TooLarge {
+            field: String::new(),
+            message: format!("the body exceeds the limit of {limit} bytes"),
+        }
     } else {
         ApiError::invalid("", e.body_text()).into()
     }
@@ -119,7 +124,8 @@ fn body_error(e: BytesRejection, limit: usize) -> ServiceError {
 
 /// Parses a JSON body exactly as the CLI does (same messages, same field paths).
 fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ServiceError> {
-    let text = std::str::from_utf8(body).map_err(|e| ApiError::invalid("", format!("the body is not UTF-8: {e}")))?;
+    let text = std::str::from_utf8(body)
+        .map_err(|e| ApiError::invalid("", format!("the body is not UTF-8: {e}")))?;
     Ok(api::from_json(text)?)
 }
 
@@ -176,12 +182,23 @@ async fn fk(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) 
     }
 }
 
-/// POST /v1/plan: not available until the planner library (issue 3) lands.
+/// POST /v1/plan: the `hexaslide plan` JSON.
 async fn plan(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
-    if let Err(e) = body {
-        return body_error(e, state.limits().body_bytes).into_response();
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, deadline| {
+            let req: api::plan::PlanRequest = parse(&body)?;
+            let resp = state.plan(&req, deadline)?;
+            Ok((to_json(&resp, false)?, resp.samples.len()))
+        })
+        .await;
+    match answer {
+        Ok((json, n)) => json_response(json, Some(n)),
+        Err(e) => e.into_response(),
     }
-    super::plan_unavailable().into_response()
 }
 
 /// GET /v1/robots: `{"robots": [names, sorted]}`.
@@ -244,16 +261,22 @@ async fn readyz(State(state): State<AppState>) -> Response {
 
 /// GET /metrics: Prometheus text format.
 async fn metrics(State(state): State<AppState>) -> Response {
-    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")], state.render_metrics()).into_response()
-}
-
-async fn no_route(req: Request) -> Response {
-    ServiceError::NoRoute(format!("no route {} {}; GET /openapi.json lists the API", req.method(), req.uri().path()))
+    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")], state.render_metrics())
         .into_response()
 }
 
+async fn no_route(req: Request) -> Response {
+    ServiceError::NoRoute(format!(
+        "no route {} {}; GET /openapi.json lists the API",
+        req.method(),
+        req.uri().path()
+    ))
+    .into_response()
+}
+
 async fn method_not_allowed(req: Request) -> Response {
-    ServiceError::MethodNotAllowed(format!("{} is not allowed on {}", req.method(), req.uri().path())).into_response()
+    ServiceError::MethodNotAllowed(format!("{} is not allowed on {}", req.method(), req.uri().path()))
+        .into_response()
 }
 
 #[cfg(test)]

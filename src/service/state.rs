@@ -153,7 +153,11 @@ impl AppState {
     /// `api::evaluate` within the limits and the deadline. The samples are computed in chunks
     /// (each sample is independent, so the numbers are those of one call), with the deadline
     /// checked between chunks.
-    pub fn evaluate(&self, mut req: EvaluateRequest, deadline: &Deadline) -> Result<EvaluateResponse, ServiceError> {
+    pub fn evaluate(
+        &self,
+        mut req: EvaluateRequest,
+        deadline: &Deadline,
+    ) -> Result<EvaluateResponse, ServiceError> {
         self.check_samples(req.samples.len())?;
         let robots = &self.0.robots;
         let max = self.0.limits.max_samples;
@@ -177,8 +181,38 @@ impl AppState {
             }
             all.expect("at least one chunk")
         };
-        metrics::counter!("hexaslide_samples_total", "call" => "evaluate").increment(resp.samples.len() as u64);
+        metrics::counter!("hexaslide_samples_total", "call" => "evaluate")
+            .increment(resp.samples.len() as u64);
         for v in resp.samples.iter().flat_map(|s| &s.violations) {
+            metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
+        }
+        Ok(resp)
+    }
+
+    /// A plan request, as `hexaslide plan` runs it (`api::plan::to_core`, the planner,
+    /// `api::plan::response`), with the server's sample limit: the planner refuses a
+    /// trajectory over it once its duration is known, before any sample is computed. The
+    /// planner cannot be interrupted, so the deadline is checked before it starts.
+    pub fn plan(
+        &self,
+        req: &api::plan::PlanRequest,
+        deadline: &Deadline,
+    ) -> Result<api::plan::PlanResponse, ServiceError> {
+        use crate::planner::plan::PlanError;
+        deadline.check()?;
+        let (p, input, opts) = api::plan::to_core(&self.0.robots, req, self.0.limits.max_samples)?;
+        let plan = crate::planner::plan::plan(&p.robot, &input, &opts).map_err(|e| match e {
+            PlanError::TooManySamples { samples, duration, limit } => ServiceError::TooLarge {
+                field: "sample_period".into(),
+                message: format!(
+                    "{samples} samples over {duration:.6} s exceed the server's limit of {limit} per request"
+                ),
+            },
+            other => api::plan::plan_error(other).into(),
+        })?;
+        let resp = api::plan::response(p.robot.name(), &plan, opts.sample_period);
+        metrics::counter!("hexaslide_samples_total", "call" => "plan").increment(resp.samples.len() as u64);
+        for v in &resp.checks.violations {
             metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
         }
         Ok(resp)

@@ -7,4 +7,7 @@ mod cli;
 mod dynamics;
 mod kinematics;
 mod model;
+mod plan;
 mod profile;
+mod service;
+mod trajectory;

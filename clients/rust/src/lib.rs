@@ -1,1 +1,207 @@
+//! # hexaslide-client
+//!
+//! Async client of the HexaSlide service's gRPC API (`hexaslide.v1.Hexaslide`): inverse
+//! kinematics and Newton-Euler inverse dynamics of platform samples ([`Client::evaluate`]),
+//! forward kinematics ([`Client::fk`]), the server's robots ([`Client::robots`],
+//! [`Client::get_robot`]) and waypoint planning ([`Client::plan`], [`Client::plan_stream`]).
+//!
+//! The stubs are generated at build time from `proto/hexaslide/v1/hexaslide.proto` (crate
+//! `hexaslide-proto`); the message types are re-exported as [`pb`]. The proto file's header
+//! gives the conventions: SI units, poses `[x, y, z, psi, theta, phi]`, per-leg 3-vectors
+//! flattened leg-major into 18 numbers, `optional` fields for the JSON's defaults.
+//!
+//! ```no_run
+//! # async fn demo() -> Result<(), Box<dyn std::error::Error>> {
+//! use hexaslide_client::{Client, pb};
+//!
+//! let client = Client::connect("http://127.0.0.1:50051").await?;
+//! let answer = client
+//!     .evaluate(pb::EvaluateRequest {
+//!         samples: vec![hexaslide_client::sample(0.0, [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0])],
+//!         ..Default::default()
+//!     })
+//!     .await?;
+//! println!("actuator forces (N): {:?}", answer.samples[0].force);
+//! # Ok(()) }
+//! ```
+//!
+//! ## Errors
+//!
+//! Calls return the server's [`Status`]: INVALID_ARGUMENT (malformed or out-of-domain input),
+//! NOT_FOUND (unknown robot), FAILED_PRECONDITION (unreachable or singular pose, or a plan
+//! rejected for its violations: a google.rpc.ErrorInfo carries them as JSON),
+//! RESOURCE_EXHAUSTED (message or sample count over the server's limits, or overloaded),
+//! DEADLINE_EXCEEDED (the server's time budget or [`ClientConfig::timeout`]). [`bad_field`]
+//! gives the offending field's path (`samples[0].pose`).
+//!
+//! ## Message sizes
+//!
+//! An evaluate answer is about 1.7 kB per sample, so this client accepts answers of up to
+//! [`ClientConfig::max_decoding_message_size`] (256 MiB by default; tonic's own default is
+//! 4 MiB). The server has its own limits on requests (`limits.body_bytes`,
+//! `limits.max_samples`).
+
+use std::time::Duration;
+
 pub use hexaslide_proto::v1 as pb;
+use hexaslide_proto::v1::hexaslide_client::HexaslideClient;
+use tonic::transport::{Channel, Endpoint};
+pub use tonic::{Code, Status};
+
+/// Connection settings.
+#[derive(Debug, Clone)]
+pub struct ClientConfig {
+    /// Deadline of each call (sent to the server as `grpc-timeout`). Default 30 s.
+    pub timeout: Option<Duration>,
+    /// Time to establish the connection. Default 5 s.
+    pub connect_timeout: Duration,
+    /// Largest answer accepted, bytes. Default 256 MiB.
+    pub max_decoding_message_size: usize,
+    /// Largest request sent, bytes. Default 64 MiB (the server's default limit is 16 MiB).
+    pub max_encoding_message_size: usize,
+}
+
+impl Default for ClientConfig {
+    fn default() -> Self {
+        Self {
+            timeout: Some(Duration::from_secs(30)),
+            connect_timeout: Duration::from_secs(5),
+            max_decoding_message_size: 256 << 20,
+            max_encoding_message_size: 64 << 20,
+        }
+    }
+}
+
+/// Could not connect.
+#[derive(Debug)]
+pub struct ConnectError {
+    url: String,
+    source: tonic::transport::Error,
+}
+
+impl std::fmt::Display for ConnectError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "connecting to {}: {}", self.url, self.source)
+    }
+}
+
+impl std::error::Error for ConnectError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.source)
+    }
+}
+
+/// A connection to a HexaSlide server. Cheap to clone; clones share the HTTP/2 connection,
+/// and calls may run concurrently.
+#[derive(Debug, Clone)]
+pub struct Client {
+    inner: HexaslideClient<Channel>,
+}
+
+impl Client {
+    /// Connects to `url` (e.g. `http://127.0.0.1:50051`) with the default [`ClientConfig`].
+    pub async fn connect(url: impl Into<String>) -> Result<Self, ConnectError> {
+        Self::connect_with(url, &ClientConfig::default()).await
+    }
+
+    /// Connects to `url` with `config`.
+    pub async fn connect_with(url: impl Into<String>, config: &ClientConfig) -> Result<Self, ConnectError> {
+        let url = url.into();
+        let mut endpoint = Endpoint::from_shared(url.clone())
+            .map_err(|source| ConnectError { url: url.clone(), source })?
+            .connect_timeout(config.connect_timeout)
+            .tcp_nodelay(true);
+        if let Some(t) = config.timeout {
+            endpoint = endpoint.timeout(t);
+        }
+        let channel = endpoint.connect().await.map_err(|source| ConnectError { url, source })?;
+        Ok(Self::from_channel(channel, config))
+    }
+
+    /// A client on an existing channel.
+    pub fn from_channel(channel: Channel, config: &ClientConfig) -> Self {
+        let inner = HexaslideClient::new(channel)
+            .max_decoding_message_size(config.max_decoding_message_size)
+            .max_encoding_message_size(config.max_encoding_message_size);
+        Self { inner }
+    }
+
+    /// The generated stub, for what the wrapper does not cover (metadata, per-call deadlines).
+    pub fn raw(&self) -> HexaslideClient<Channel> {
+        self.inner.clone()
+    }
+
+    /// Inverse kinematics and inverse dynamics of the request's samples (`POST /v1/evaluate`).
+    pub async fn evaluate(&self, req: pb::EvaluateRequest) -> Result<pb::EvaluateResponse, Status> {
+        Ok(self.inner.clone().evaluate(req).await?.into_inner())
+    }
+
+    /// Forward kinematics: slider positions to platform pose (`POST /v1/fk`).
+    pub async fn fk(&self, req: pb::FkRequest) -> Result<pb::FkResponse, Status> {
+        Ok(self.inner.clone().forward_kinematics(req).await?.into_inner())
+    }
+
+    /// The names of the robots the server knows, sorted.
+    pub async fn robots(&self) -> Result<Vec<String>, Status> {
+        Ok(self.inner.clone().list_robots(pb::ListRobotsRequest {}).await?.into_inner().names)
+    }
+
+    /// A robot's description (the robot file's fields).
+    pub async fn get_robot(&self, name: impl Into<String>) -> Result<pb::Robot, Status> {
+        Ok(self.inner.clone().get_robot(pb::GetRobotRequest { name: name.into() }).await?.into_inner())
+    }
+
+    /// Plans a trajectory through waypoints, answered in one message.
+    pub async fn plan(&self, req: pb::PlanRequest) -> Result<pb::PlanResponse, Status> {
+        Ok(self.inner.clone().plan(req).await?.into_inner())
+    }
+
+    /// Plans a trajectory, answered as a stream: a [`pb::PlanHeader`], then chunks of samples.
+    /// [`collect_plan`] joins them.
+    pub async fn plan_stream(&self, req: pb::PlanRequest) -> Result<tonic::Streaming<pb::PlanChunk>, Status> {
+        Ok(self.inner.clone().plan_stream(req).await?.into_inner())
+    }
+}
+
+/// Reads a PlanStream to its end: the header and all samples in one set of columns.
+pub async fn collect_plan(
+    mut stream: tonic::Streaming<pb::PlanChunk>,
+) -> Result<(pb::PlanHeader, pb::SampleColumns), Status> {
+    let mut header = None;
+    let mut all = pb::SampleColumns::default();
+    while let Some(chunk) = stream.message().await? {
+        match chunk.chunk {
+            Some(pb::plan_chunk::Chunk::Header(h)) => header = Some(h),
+            Some(pb::plan_chunk::Chunk::Samples(s)) => {
+                all.t.extend(s.t);
+                all.pose.extend(s.pose);
+                all.velocity.extend(s.velocity);
+                all.acceleration.extend(s.acceleration);
+                all.slider_position.extend(s.slider_position);
+                all.slider_velocity.extend(s.slider_velocity);
+                all.slider_acceleration.extend(s.slider_acceleration);
+                all.force.extend(s.force);
+            }
+            None => {}
+        }
+    }
+    let header = header.ok_or_else(|| Status::internal("the plan stream ended without a header"))?;
+    Ok((header, all))
+}
+
+/// A sample at rest at `pose` ([x, y, z, psi, theta, phi], m and rad) at time `t` (s).
+pub fn sample(t: f64, pose: [f64; 6]) -> pb::SampleIn {
+    pb::SampleIn { t, pose: pose.to_vec(), ..Default::default() }
+}
+
+/// A request's `robot` field naming a robot the server knows.
+pub fn robot_named(name: impl Into<String>) -> Option<pb::RobotRef> {
+    Some(pb::RobotRef { robot: Some(pb::robot_ref::Robot::Name(name.into())) })
+}
+
+/// The path of the offending field of an error (`samples[0].pose`), from its
+/// google.rpc.BadRequest detail.
+pub fn bad_field(status: &Status) -> Option<String> {
+    use tonic_types::StatusExt;
+    status.get_details_bad_request()?.field_violations.into_iter().next().map(|v| v.field)
+}

@@ -1,0 +1,99 @@
+//! A small, bounded gRPC load generator for a HexaSlide server on this machine: `CONC`
+//! concurrent callers send one-sample Evaluate requests for `SECONDS` (at most 60), then it
+//! prints the rate and the latency percentiles, and times one `SAMPLES`-sample Evaluate round
+//! trip.
+//!
+//! ```sh
+//! cargo run --release -- serve &
+//! cargo run --release -p hexaslide-client --example load -- http://127.0.0.1:50051 64 10 10000
+//! ```
+
+use std::time::{Duration, Instant};
+
+use hexaslide_client::{Client, pb};
+
+#[tokio::main]
+async fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let url = args.get(1).cloned().unwrap_or_else(|| "http://127.0.0.1:50051".into());
+    let concurrency: usize = args.get(2).map_or(Ok(64), |s| s.parse())?;
+    let seconds: u64 = args.get(3).map_or(Ok(10), |s| s.parse())?;
+    let samples: usize = args.get(4).map_or(Ok(10_000), |s| s.parse())?;
+    let seconds = seconds.clamp(1, 60);
+
+    // A few HTTP/2 connections, callers spread over them.
+    let mut clients = Vec::new();
+    for _ in 0..concurrency.clamp(1, 8) {
+        clients.push(Client::connect(url.clone()).await?);
+    }
+    let home = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0];
+    let request =
+        pb::EvaluateRequest { samples: vec![hexaslide_client::sample(0.0, home)], ..Default::default() };
+    let end = Instant::now() + Duration::from_secs(seconds);
+    let mut tasks = Vec::new();
+    for i in 0..concurrency {
+        let client = clients[i % clients.len()].clone();
+        let request = request.clone();
+        tasks.push(tokio::spawn(async move {
+            let mut latencies = Vec::new();
+            let mut errors = 0u64;
+            while Instant::now() < end {
+                let t = Instant::now();
+                match client.evaluate(request.clone()).await {
+                    Ok(_) => latencies.push(t.elapsed()),
+                    Err(_) => errors += 1,
+                }
+            }
+            (latencies, errors)
+        }));
+    }
+    let mut all = Vec::new();
+    let mut errors = 0;
+    for t in tasks {
+        let (l, e) = t.await?;
+        all.extend(l);
+        errors += e;
+    }
+    all.sort();
+    let pct = |p: f64| {
+        all.get(((all.len() as f64 * p) as usize).min(all.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or_default()
+    };
+    println!(
+        "gRPC evaluate, 1 sample, {concurrency} callers, {seconds} s: {:.0} requests/s, {errors} errors, p50 {:?}, p99 {:?}, max {:?}",
+        all.len() as f64 / seconds as f64,
+        pct(0.50),
+        pct(0.99),
+        all.last().copied().unwrap_or_default()
+    );
+
+    // One long request: round trip of `samples` samples on the paper's 100 mm circle.
+    let w = 2.0 * std::f64::consts::PI * 40.0 / 60.0;
+    let long = pb::EvaluateRequest {
+        samples: (0..samples)
+            .map(|i| {
+                let t = i as f64 * 0.001;
+                let (s, c) = (w * t).sin_cos();
+                pb::SampleIn {
+                    t,
+                    pose: vec![0.1 * c, 0.1 * s, home[2], 0.0, 0.0, 0.0],
+                    velocity: vec![-0.1 * w * s, 0.1 * w * c, 0.0, 0.0, 0.0, 0.0],
+                    acceleration: vec![-0.1 * w * w * c, -0.1 * w * w * s, 0.0, 0.0, 0.0, 0.0],
+                    wrench: None,
+                }
+            })
+            .collect(),
+        ..Default::default()
+    };
+    let client = &clients[0];
+    let mut best = Duration::MAX;
+    for _ in 0..5 {
+        let t = Instant::now();
+        let r = client.evaluate(long.clone()).await?;
+        best = best.min(t.elapsed());
+        assert_eq!(r.samples.len(), samples);
+    }
+    println!("gRPC evaluate, {samples} samples: best of 5 round trips {best:?}");
+    Ok(())
+}

@@ -1,0 +1,462 @@
+//! `hexaslide plan` / `POST /v1/plan`: waypoints in, a time-parametrised trajectory with slider
+//! motion, feedforward forces and limit checks out. The types here are the JSON contract.
+
+use serde::{Deserialize, Serialize};
+
+use super::error::ApiError;
+use super::evaluate::{CommonOptions, LinkModelDto, WrenchDto, prepare};
+use super::model_file::BodyFile;
+use super::robots::{RobotRef, Robots};
+use crate::model::LEGS;
+use crate::planner::plan::{
+    DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, Plan, PlanError, PlanOptions, TrajectoryViolation,
+    ViolationPolicy, plan, sample_count,
+};
+use crate::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
+
+fn zero() -> f64 {
+    0.0
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// How to get from the previous waypoint to this one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MoveDto {
+    /// Straight line in pose space (G1), the default.
+    #[default]
+    Linear,
+    /// Circular arc of C (G2/G3) about `center` in the plane normal to `normal`.
+    Arc,
+    /// Slider-space move, all sliders synchronised (G0).
+    Rapid,
+}
+
+/// One waypoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointDto {
+    /// [x, y, z, psi, theta, phi] (m, rad).
+    pub pose: [f64; 6],
+    /// The move that reaches this waypoint (ignored on the first). Default "linear".
+    #[serde(default, rename = "move")]
+    pub motion: MoveDto,
+    /// Arc only: centre of the circle (base frame, m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 3]>,
+    /// Arc only: normal of the circle's plane; the arc turns about it by the right-hand rule.
+    /// Default (0, 0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<[f64; 3]>,
+    /// Arc only: extra full turns (a full circle when start = end and turns >= 1). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turns: Option<u32>,
+}
+
+/// Pose-coordinate limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsDto {
+    /// Per coordinate (m/s, rad/s).
+    pub velocity: [f64; 6],
+    /// Per coordinate (m/s², rad/s²).
+    pub acceleration: [f64; 6],
+    /// Per coordinate (m/s³, rad/s³); selects jerk-limited profiles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jerk: Option<[f64; 6]>,
+    /// Path speed of C for linear and arc moves (m/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feed: Option<f64>,
+}
+
+/// Slider limits of rapid moves (default: the robot's).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SliderLimitsDto {
+    /// m/s.
+    #[serde(default)]
+    pub velocity: Option<f64>,
+    /// m/s².
+    #[serde(default)]
+    pub acceleration: Option<f64>,
+    /// m/s³; selects jerk-limited profiles for rapid moves.
+    #[serde(default)]
+    pub jerk: Option<f64>,
+}
+
+/// `on_violation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnViolationDto {
+    /// Return the trajectory with ok = false and the violations (default).
+    #[default]
+    Report,
+    /// An error (HTTP 422) carrying the violations.
+    Reject,
+    /// Stretch time per piece until speed, acceleration and force limits hold.
+    SlowDown,
+}
+
+/// A plan request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    /// Robot name or inline robot; default "paper".
+    #[serde(default)]
+    pub robot: RobotRef,
+    /// At least two waypoints.
+    pub waypoints: Vec<WaypointDto>,
+    /// Pose-coordinate limits.
+    pub limits: LimitsDto,
+    /// Slider limits of rapid moves.
+    #[serde(default)]
+    pub slider_limits: Option<SliderLimitsDto>,
+    /// Corner-rounding tolerance between consecutive linear moves (0, the default: exact stop).
+    #[serde(default = "zero")]
+    pub blend_tolerance: f64,
+    /// Sample period (s), default 0.001.
+    #[serde(default)]
+    pub sample_period: Option<f64>,
+    /// "report" (default), "reject" or "slow_down".
+    #[serde(default)]
+    pub on_violation: OnViolationDto,
+    /// "slender" (default) or "exact".
+    #[serde(default)]
+    pub link_model: LinkModelDto,
+    /// Joint friction; default true.
+    #[serde(default = "yes")]
+    pub friction: bool,
+    /// Link inertia; default true.
+    #[serde(default = "yes")]
+    pub link_inertia: bool,
+    /// External wrench on the platform (base frame, force at C) during the whole motion.
+    #[serde(default)]
+    pub wrench: Option<WrenchDto>,
+    /// Tool or workpiece added to the platform.
+    #[serde(default)]
+    pub payload: Option<BodyFile>,
+    /// Tolerance of the friction fixed point (N).
+    #[serde(default)]
+    pub friction_tolerance: Option<f64>,
+}
+
+/// One plan sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanSampleOut {
+    /// s.
+    pub t: f64,
+    /// [x, y, z, psi, theta, phi].
+    pub pose: [f64; 6],
+    /// d pose / dt.
+    pub velocity: [f64; 6],
+    /// d² pose / dt².
+    pub acceleration: [f64; 6],
+    /// lambda (m).
+    pub slider_position: [f64; LEGS],
+    /// m/s.
+    pub slider_velocity: [f64; LEGS],
+    /// m/s².
+    pub slider_acceleration: [f64; LEGS],
+    /// Feedforward forces (N).
+    pub force: [f64; LEGS],
+}
+
+/// A violation over the trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryViolationOut {
+    /// "stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint",
+    /// "singularity".
+    pub kind: String,
+    /// Leg, 0-based (absent for "singularity").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg: Option<usize>,
+    /// First time broken (s).
+    pub first_time: f64,
+    /// Time of the worst value (s).
+    pub worst_time: f64,
+    /// Worst value (null if infinite, at an exact singularity).
+    pub worst_value: Option<f64>,
+    /// The limit.
+    pub limit: f64,
+}
+
+impl From<&TrajectoryViolation> for TrajectoryViolationOut {
+    fn from(v: &TrajectoryViolation) -> Self {
+        Self {
+            kind: v.kind.as_str().to_string(),
+            leg: v.leg,
+            first_time: v.first_time,
+            worst_time: v.worst_time,
+            worst_value: v.worst_value.is_finite().then_some(v.worst_value),
+            limit: v.limit,
+        }
+    }
+}
+
+/// The checks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChecksOut {
+    /// No violation.
+    pub ok: bool,
+    /// Every broken limit, by first time.
+    pub violations: Vec<TrajectoryViolationOut>,
+    /// Peak |slider velocity| per leg (m/s).
+    pub peak_slider_speed: [f64; LEGS],
+    /// Peak |force| per leg (N).
+    pub peak_force: [f64; LEGS],
+    /// Least stroke margin per leg (m).
+    pub min_stroke_margin: [f64; LEGS],
+    /// Largest T1 condition number met (exact near the limit, a lower bound elsewhere).
+    pub max_condition: Option<f64>,
+}
+
+/// The trajectory's description: enough to re-evaluate it at another rate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryOut {
+    /// Independently timed pieces.
+    pub pieces: Vec<serde_json::Value>,
+    /// Time stretch of each piece (1 unless slow_down stretched it).
+    pub time_scale: Vec<f64>,
+}
+
+/// A plan answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanResponse {
+    /// Robot name.
+    pub robot: String,
+    /// Duration (s).
+    pub duration: f64,
+    /// Sample period used (s).
+    pub sample_period: f64,
+    /// Number of samples.
+    pub sample_count: usize,
+    /// The samples.
+    pub samples: Vec<PlanSampleOut>,
+    /// The checks.
+    pub checks: ChecksOut,
+    /// The trajectory.
+    pub trajectory: TrajectoryOut,
+}
+
+/// Violations as a JSON array, for error details.
+pub fn violations_json(v: &[TrajectoryViolation]) -> serde_json::Value {
+    serde_json::to_value(v.iter().map(TrajectoryViolationOut::from).collect::<Vec<_>>()).unwrap_or_default()
+}
+
+fn finite_all(field: &str, v: &[f64]) -> Result<(), ApiError> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(ApiError::invalid(
+                format!("{field}[{i}]"),
+                format!("must be a finite number, got {x}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Converts a request into the core's inputs (validated).
+pub fn to_core(
+    robots: &Robots,
+    req: &PlanRequest,
+    max_samples: usize,
+) -> Result<(super::evaluate::Prepared, PathInput, PlanOptions), ApiError> {
+    let p = prepare(
+        robots,
+        &CommonOptions {
+            robot: &req.robot,
+            link_model: req.link_model,
+            friction: req.friction,
+            link_inertia: req.link_inertia,
+            wrench: req.wrench.as_ref(),
+            payload: req.payload.as_ref(),
+            friction_tolerance: req.friction_tolerance,
+        },
+    )?;
+    if req.waypoints.len() < 2 {
+        return Err(ApiError::invalid(
+            "waypoints",
+            format!("need at least 2 waypoints, got {}", req.waypoints.len()),
+        ));
+    }
+    let mut waypoints = Vec::with_capacity(req.waypoints.len());
+    for (i, w) in req.waypoints.iter().enumerate() {
+        let f = format!("waypoints[{i}]");
+        finite_all(&format!("{f}.pose"), &w.pose)?;
+        let arc_fields = w.center.is_some() || w.normal.is_some() || w.turns.is_some();
+        let motion = match w.motion {
+            MoveDto::Linear | MoveDto::Rapid if arc_fields => {
+                return Err(ApiError::invalid(
+                    format!("{f}.move"),
+                    "center, normal and turns belong to \"arc\" moves only",
+                ));
+            }
+            MoveDto::Linear => Move::Linear,
+            MoveDto::Rapid => Move::Rapid,
+            MoveDto::Arc => {
+                let center = w
+                    .center
+                    .ok_or_else(|| ApiError::invalid(format!("{f}.center"), "an arc needs its centre"))?;
+                let normal = w.normal.unwrap_or([0.0, 0.0, 1.0]);
+                finite_all(&format!("{f}.center"), &center)?;
+                finite_all(&format!("{f}.normal"), &normal)?;
+                Move::Arc { center, normal, turns: w.turns.unwrap_or(0) }
+            }
+        };
+        waypoints.push(Waypoint { pose: w.pose, motion });
+    }
+    let lim = p.robot.limits();
+    let sl = req.slider_limits.clone().unwrap_or_default();
+    let limits = PathLimits {
+        velocity: req.limits.velocity,
+        acceleration: req.limits.acceleration,
+        jerk: req.limits.jerk,
+        feed: req.limits.feed,
+        slider_velocity: sl.velocity.unwrap_or(lim.slider_speed),
+        slider_acceleration: sl.acceleration.unwrap_or(lim.slider_acceleration),
+        slider_jerk: sl.jerk,
+    };
+    if !(req.blend_tolerance.is_finite() && req.blend_tolerance >= 0.0) {
+        return Err(ApiError::invalid(
+            "blend_tolerance",
+            format!("must be a finite number >= 0, got {}", req.blend_tolerance),
+        ));
+    }
+    let sample_period = req.sample_period.unwrap_or(DEFAULT_SAMPLE_PERIOD);
+    if !(sample_period.is_finite() && sample_period > 0.0) {
+        return Err(ApiError::invalid(
+            "sample_period",
+            format!("must be a finite number > 0 s, got {sample_period}"),
+        ));
+    }
+    let input = PathInput { waypoints, limits, blend_tolerance: req.blend_tolerance };
+    let opts = PlanOptions {
+        link_model: p.link_model,
+        dynamics: p.options,
+        sample_period,
+        policy: match req.on_violation {
+            OnViolationDto::Report => ViolationPolicy::Report,
+            OnViolationDto::Reject => ViolationPolicy::Reject,
+            OnViolationDto::SlowDown => ViolationPolicy::SlowDown,
+        },
+        max_samples,
+    };
+    Ok((p, input, opts))
+}
+
+/// Maps a core planning error onto the wire error.
+pub fn plan_error(e: PlanError) -> ApiError {
+    match e {
+        PlanError::Trajectory(t) => {
+            let (field, full) = (t.field().to_string(), t.to_string());
+            let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();
+            ApiError::invalid(field, message)
+        }
+        PlanError::InvalidOption { field, reason } => ApiError::invalid(field, reason),
+        PlanError::TooManySamples { .. } => ApiError::invalid("sample_period", e.to_string()),
+        PlanError::Unreachable { .. } => ApiError::infeasible("waypoints", e.to_string()),
+        PlanError::Dynamics { .. } => ApiError::infeasible("waypoints", e.to_string()),
+        PlanError::Rejected { ref violations } => {
+            let d = violations_json(violations);
+            ApiError::infeasible("on_violation", e.to_string()).with_details(d)
+        }
+        PlanError::Unfixable { ref violations, .. } => {
+            let d = violations_json(violations);
+            ApiError::infeasible("on_violation", e.to_string()).with_details(d)
+        }
+    }
+}
+
+/// Runs a plan request.
+pub fn run_plan(robots: &Robots, req: &PlanRequest, max_samples: usize) -> Result<PlanResponse, ApiError> {
+    let (p, input, opts) = to_core(robots, req, max_samples)?;
+    let result = plan(&p.robot, &input, &opts).map_err(plan_error)?;
+    Ok(response(p.robot.name(), &result, opts.sample_period))
+}
+
+/// Builds the answer.
+pub fn response(robot: &str, plan: &Plan, sample_period: f64) -> PlanResponse {
+    let c = &plan.checks;
+    PlanResponse {
+        robot: robot.to_string(),
+        duration: plan.trajectory.duration(),
+        sample_period,
+        sample_count: plan.samples.len(),
+        samples: plan
+            .samples
+            .iter()
+            .map(|s| PlanSampleOut {
+                t: s.t,
+                pose: s.state.pose,
+                velocity: s.state.velocity,
+                acceleration: s.state.acceleration,
+                slider_position: s.slider_position,
+                slider_velocity: s.slider_velocity,
+                slider_acceleration: s.slider_acceleration,
+                force: s.force,
+            })
+            .collect(),
+        checks: ChecksOut {
+            ok: c.ok,
+            violations: c.violations.iter().map(Into::into).collect(),
+            peak_slider_speed: c.peak_slider_speed,
+            peak_force: c.peak_force,
+            min_stroke_margin: c.min_stroke_margin,
+            max_condition: c.max_condition.is_finite().then_some(c.max_condition),
+        },
+        trajectory: TrajectoryOut {
+            pieces: plan.trajectory.pieces().iter().map(piece_json).collect(),
+            time_scale: plan.time_scale.clone(),
+        },
+    }
+}
+
+fn piece_json(p: &crate::planner::trajectory::Piece) -> serde_json::Value {
+    use crate::planner::profile::Limit;
+    use crate::planner::trajectory::LimitSource;
+    let phases: Vec<_> = p
+        .phases
+        .iter()
+        .map(|ph| {
+            let binding = ph.binding.map(|b| {
+                let (source, index) = match b.source {
+                    LimitSource::Coordinate(k) => ("coordinate", Some(k)),
+                    LimitSource::Feed => ("feed", None),
+                    LimitSource::Slider(i) => ("slider", Some(i)),
+                };
+                let limit = match b.limit {
+                    Limit::Velocity => "velocity",
+                    Limit::Acceleration => "acceleration",
+                    Limit::Jerk => "jerk",
+                };
+                serde_json::json!({ "source": source, "index": index, "limit": limit })
+            });
+            serde_json::json!({
+                "t_start": ph.t_start, "t_end": ph.t_end, "kind": ph.kind.name(), "binding": binding,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "index": p.index,
+        "kind": p.kind.name(),
+        "t_start": p.t_start,
+        "t_end": p.t_end,
+        "first_waypoint": p.first_waypoint,
+        "last_waypoint": p.last_waypoint,
+        "time_scale": p.time_scale,
+        "jerk_limited": p.jerk_limited,
+        "phases": phases,
+    })
+}
+
+/// Samples a request would produce, for limits checked before any work (the trajectory's
+/// duration is needed, so the path is planned; that is cheap next to the sampling).
+pub fn planned_sample_count(duration: f64, sample_period: f64) -> usize {
+    sample_count(duration, sample_period)
+}
+
+/// The default cap on samples.
+pub const MAX_SAMPLES: usize = DEFAULT_MAX_SAMPLES;

@@ -1,0 +1,888 @@
+//! Time-parametrised platform trajectories through waypoints (issue 3, items 1-3).
+//!
+//! The shape follows Ruckig's *input → calculator → analytic object*: a [`PathInput`]
+//! (waypoints, limits, blend tolerance) goes through [`plan_trajectory`] and comes back as a
+//! [`Trajectory`] that is queried with [`Trajectory::state_at`] at any time. Sampling at a
+//! period is the caller's job.
+//!
+//! A trajectory is a sequence of independently timed [`Piece`]s that start and end at rest
+//! (exact stops between them):
+//!
+//! * a **linear** move (G1): the straight line in pose space, all six coordinates driven by one
+//!   normalised path parameter `u ∈ [0, 1]` whose rest-to-rest profile is time-optimal
+//!   (trapezoid, or the seven-phase jerk-limited profile when jerk limits are given) under
+//!   `v_u = min_k v_k/|Δ_k|` (and `feed/|ΔC|`), `a_u = min_k a_k/|Δ_k|`, `j_u = min_k j_k/|Δ_k|`;
+//! * an **arc** (G2/G3): a circular arc of the tool point C about an axis (right-hand rule about
+//!   `normal`), orientation linear in the Euler angles, timed by a rest-to-rest profile of the
+//!   turning angle whose limits are chosen analytically so that every coordinate limit holds
+//!   (see [`crate::planner::path::ArcPath`]);
+//! * a **rapid** move (G0): each slider on its own profile, all six synchronised
+//!   ([`Synchronized6`]); the pose is the forward kinematics of the slider positions;
+//! * a **blended** chain: consecutive linear moves with a positive `blend_tolerance`, corners
+//!   rounded by circular blends in pose space (Kunz & Stilman) and the whole chain timed by a
+//!   phase-plane time-optimal parametrisation ([`crate::planner::topp`]).
+//!
+//! Time scaling (for the slow-down policy): a piece with factor `k ≥ 1` runs the same path
+//! with the time-optimal timing stretched uniformly, `s_k(t) = s(t/k)`; its duration is `k`
+//! times longer, velocities are `1/k`, accelerations `1/k²` and jerks `1/k³` of the unscaled
+//! ones — exactly the time-optimal profile for limits scaled that way (every constraint is
+//! homogeneous under time scaling).
+
+use core::fmt;
+
+use crate::kinematics::{ForwardKinematicsError, IkError, PoseState};
+use crate::model::{Pose, Robot};
+
+use super::blend::{BlendedPath, build_blended_path};
+use super::path::{ArcPath, ArcSpec};
+use super::profile::{AxisLimits, AxisProfile, Limit, MotionProfile, ProfileError};
+use super::rapid::RapidMotion;
+use super::topp::Timing;
+
+/// Two consecutive poses closer than this in every coordinate (m or rad) are coincident.
+pub const MIN_MOVE: f64 = 1e-12;
+/// Largest accepted magnitude of a pose coordinate, an arc centre coordinate or a blend
+/// tolerance (m or rad): anything larger is a unit mistake.
+pub const MAX_COORDINATE: f64 = 1e6;
+/// Tolerance (m) of the arc checks: start and end on one circle (same radius, same plane).
+pub const ARC_TOLERANCE: f64 = 1e-6;
+
+// ---------------------------------------------------------------------------
+// Input
+// ---------------------------------------------------------------------------
+
+/// How the platform gets from the previous waypoint to this one.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Move {
+    /// Straight line in pose space (G1).
+    #[default]
+    Linear,
+    /// Circular arc of the tool point C (G2/G3), orientation linear in the Euler angles.
+    Arc {
+        /// A point on the circle's axis (m, base frame); normally the circle's centre.
+        center: [f64; 3],
+        /// Axis direction; the arc turns about it by the right-hand rule (any length > 0).
+        normal: [f64; 3],
+        /// Extra full turns beyond the arc from start to end (a full circle when the start and
+        /// end points coincide and `turns >= 1`).
+        turns: u32,
+    },
+    /// Slider-space move (G0): each slider on its own profile, all synchronised.
+    Rapid,
+}
+
+/// One waypoint and the move that reaches it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    /// Pose `[x, y, z, psi, theta, phi]` (m, rad).
+    pub pose: Pose,
+    /// How to get here from the previous waypoint (ignored for the first one).
+    pub motion: Move,
+}
+
+/// Limits of a path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathLimits {
+    /// Per pose coordinate velocity limits (m/s, rad/s), finite and > 0.
+    pub velocity: [f64; 6],
+    /// Per pose coordinate acceleration limits (m/s², rad/s²), finite and > 0.
+    pub acceleration: [f64; 6],
+    /// Per pose coordinate jerk limits (m/s³, rad/s³); `None`: acceleration-limited profiles.
+    pub jerk: Option<[f64; 6]>,
+    /// Path speed of the tool point C on linear and arc moves (m/s).
+    pub feed: Option<f64>,
+    /// Slider speed limit for rapid moves (m/s).
+    pub slider_velocity: f64,
+    /// Slider acceleration limit for rapid moves (m/s²).
+    pub slider_acceleration: f64,
+    /// Slider jerk limit for rapid moves (m/s³); `None`: trapezoidal slider profiles.
+    pub slider_jerk: Option<f64>,
+}
+
+impl PathLimits {
+    /// Pose limits as given, no feed, slider limits from the robot's defaults
+    /// ([`crate::model::LimitsSpec`]), jerk-limited sliders only if `jerk` is given.
+    pub fn new(robot: &Robot, velocity: [f64; 6], acceleration: [f64; 6], jerk: Option<[f64; 6]>) -> Self {
+        let l = robot.limits();
+        Self {
+            velocity,
+            acceleration,
+            jerk,
+            feed: None,
+            slider_velocity: l.slider_speed,
+            slider_acceleration: l.slider_acceleration,
+            slider_jerk: jerk.map(|_| l.slider_jerk),
+        }
+    }
+}
+
+/// Everything [`plan_trajectory`] needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathInput {
+    /// At least two waypoints.
+    pub waypoints: Vec<Waypoint>,
+    /// Limits.
+    pub limits: PathLimits,
+    /// Corner rounding of consecutive linear moves: the largest distance of the blended path
+    /// from the corner point, in pose space (m and rad as their own units, see
+    /// [`crate::planner::blend`]). 0: exact stop at every waypoint (G61).
+    pub blend_tolerance: f64,
+}
+
+// ---------------------------------------------------------------------------
+// Output description
+// ---------------------------------------------------------------------------
+
+/// What a piece is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PieceKind {
+    /// One linear move.
+    Linear,
+    /// One arc.
+    Arc,
+    /// One rapid (slider-space) move.
+    Rapid,
+    /// Several linear moves with rounded corners, timed as one.
+    Blended,
+}
+
+impl PieceKind {
+    /// Lower-case name: "linear", "arc", "rapid", "blended".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Linear => "linear",
+            Self::Arc => "arc",
+            Self::Rapid => "rapid",
+            Self::Blended => "blended",
+        }
+    }
+}
+
+/// What the path speed does during a phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PhaseKind {
+    /// Speed rising (for a jerk-limited profile, each of its three acceleration sub-phases).
+    Accelerate,
+    /// Speed constant, or held on a velocity limit curve (blended pieces).
+    Cruise,
+    /// Speed falling.
+    Decelerate,
+}
+
+impl PhaseKind {
+    /// Lower-case name: "accelerate", "cruise", "decelerate".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Accelerate => "accelerate",
+            Self::Cruise => "cruise",
+            Self::Decelerate => "decelerate",
+        }
+    }
+}
+
+/// Which limit a binding refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LimitSource {
+    /// Pose coordinate `0..6` (x, y, z, psi, theta, phi).
+    Coordinate(usize),
+    /// The path feed of C.
+    Feed,
+    /// Slider (leg) `0..6`, for rapid moves.
+    Slider(usize),
+}
+
+impl fmt::Display for LimitSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Coordinate(k) => write!(f, "coordinate {k}"),
+            Self::Feed => f.write_str("feed"),
+            Self::Slider(i) => write!(f, "slider {i}"),
+        }
+    }
+}
+
+/// The limit that bounds a phase: its source and whether it is a velocity, acceleration or
+/// jerk limit. For a time-scaled piece the same limit scaled by `1/k`, `1/k²`, `1/k³` binds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Binding {
+    /// Which coordinate, feed or slider.
+    pub source: LimitSource,
+    /// Velocity, acceleration or jerk.
+    pub limit: Limit,
+}
+
+/// One phase of a piece's timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phase {
+    /// Start time (s, trajectory clock).
+    pub t_start: f64,
+    /// End time (s).
+    pub t_end: f64,
+    /// What the speed does.
+    pub kind: PhaseKind,
+    /// The limit that is active (`None` when none is: e.g. a synchronised slider stretched
+    /// below its limits never happens for the reported limiting slider, but a phase may be
+    /// bounded only by the boundary conditions).
+    pub binding: Option<Binding>,
+}
+
+/// One independently timed piece: starts and ends at rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Piece {
+    /// Position in [`Trajectory::pieces`].
+    pub index: usize,
+    /// Start time (s).
+    pub t_start: f64,
+    /// End time (s).
+    pub t_end: f64,
+    /// Index of the waypoint the piece starts at.
+    pub first_waypoint: usize,
+    /// Index of the waypoint the piece ends at.
+    pub last_waypoint: usize,
+    /// What kind of piece.
+    pub kind: PieceKind,
+    /// Time stretch factor applied (1 = time-optimal).
+    pub time_scale: f64,
+    /// `true` if the jerk limits are enforced on this piece (jerk limits given and the piece is
+    /// not blended: blended chains are time-optimal under velocity and acceleration only).
+    pub jerk_limited: bool,
+    /// The phases, in time order, covering `[t_start, t_end]`.
+    pub phases: Vec<Phase>,
+}
+
+impl Piece {
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.t_end - self.t_start
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Errors
+// ---------------------------------------------------------------------------
+
+/// Why no trajectory was planned. Every variant names the offending field of the input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrajectoryError {
+    /// Fewer than two waypoints.
+    #[error("{field}: at least two waypoints are needed, got {count}")]
+    TooFewWaypoints {
+        /// "waypoints".
+        field: String,
+        /// How many were given.
+        count: usize,
+    },
+    /// A NaN or infinite number.
+    #[error("{field}: must be a finite number, got {value}")]
+    NotFinite {
+        /// Field path, e.g. "waypoints[2].pose[1]".
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A number too large to be meant (a unit mistake).
+    #[error("{field}: magnitude must be at most {limit}, got {value}")]
+    OutOfRange {
+        /// Field path.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The largest accepted magnitude.
+        limit: f64,
+    },
+    /// A limit that is zero, negative or not finite.
+    #[error("{field}: limit must be finite and > 0, got {value}")]
+    InvalidLimit {
+        /// Field path, e.g. "limits.velocity[2]".
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A negative blend tolerance.
+    #[error("{field}: must be >= 0, got {value}")]
+    Negative {
+        /// "blend_tolerance".
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A waypoint equal to the previous one: the move has no length.
+    #[error("{field}: coincides with the previous waypoint (the move has zero length)")]
+    CoincidentWaypoints {
+        /// "waypoints[i].pose".
+        field: String,
+        /// Index of the waypoint.
+        index: usize,
+    },
+    /// An arc that is not one: zero normal, start and end not on one circle about the axis,
+    /// start on the axis.
+    #[error("{field}: {reason}")]
+    InvalidArc {
+        /// "waypoints[i]" (the arc's end waypoint) or one of its fields.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A rapid move whose end pose the machine cannot take.
+    #[error("{field}: {source}")]
+    Unreachable {
+        /// "waypoints[i].pose".
+        field: String,
+        /// Why the inverse kinematics failed.
+        source: IkError,
+    },
+    /// Forward kinematics failed along a rapid move (near a singularity or out of reach).
+    #[error("{field}: forward kinematics failed at t = {t} s of the rapid move: {source}")]
+    ForwardKinematics {
+        /// "waypoints[i]" (the move's end waypoint).
+        field: String,
+        /// Time (s) from the start of the move.
+        t: f64,
+        /// Why.
+        source: ForwardKinematicsError,
+    },
+    /// Wrong number of time-scale factors.
+    #[error("{field}: expected {expected} factors (one per piece) or none, got {got}")]
+    TimeScaleCount {
+        /// "time_scale".
+        field: String,
+        /// Number of pieces.
+        expected: usize,
+        /// Number given.
+        got: usize,
+    },
+    /// A time-scale factor below 1 or not finite.
+    #[error("{field}: a time-scale factor must be finite and >= 1, got {value}")]
+    InvalidTimeScale {
+        /// "time_scale[i]".
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// The inputs are valid one by one but their combination leaves the range of `f64`
+    /// (e.g. a limit of 1e-300 with a move of 1e6).
+    #[error("{field}: {source}")]
+    Profile {
+        /// The move's end waypoint, "waypoints[i]".
+        field: String,
+        /// What the profile calculator said.
+        source: ProfileError,
+    },
+}
+
+impl TrajectoryError {
+    /// The path of the offending field.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::TooFewWaypoints { field, .. }
+            | Self::NotFinite { field, .. }
+            | Self::OutOfRange { field, .. }
+            | Self::InvalidLimit { field, .. }
+            | Self::Negative { field, .. }
+            | Self::CoincidentWaypoints { field, .. }
+            | Self::InvalidArc { field, .. }
+            | Self::Unreachable { field, .. }
+            | Self::ForwardKinematics { field, .. }
+            | Self::TimeScaleCount { field, .. }
+            | Self::InvalidTimeScale { field, .. }
+            | Self::Profile { field, .. } => field,
+        }
+    }
+}
+
+fn check_finite(field: impl Fn() -> String, value: f64, max: f64) -> Result<(), TrajectoryError> {
+    if !value.is_finite() {
+        return Err(TrajectoryError::NotFinite { field: field(), value });
+    }
+    if value.abs() > max {
+        return Err(TrajectoryError::OutOfRange { field: field(), value, limit: max });
+    }
+    Ok(())
+}
+
+fn check_limit(field: impl Fn() -> String, value: f64) -> Result<(), TrajectoryError> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(TrajectoryError::InvalidLimit { field: field(), value })
+    }
+}
+
+fn validate(input: &PathInput) -> Result<(), TrajectoryError> {
+    let wps = &input.waypoints;
+    if wps.len() < 2 {
+        return Err(TrajectoryError::TooFewWaypoints { field: "waypoints".into(), count: wps.len() });
+    }
+    for (i, w) in wps.iter().enumerate() {
+        for (k, &x) in w.pose.iter().enumerate() {
+            check_finite(|| format!("waypoints[{i}].pose[{k}]"), x, MAX_COORDINATE)?;
+        }
+        if i > 0
+            && let Move::Arc { center, normal, .. } = w.motion
+        {
+            for k in 0..3 {
+                check_finite(|| format!("waypoints[{i}].center[{k}]"), center[k], MAX_COORDINATE)?;
+                check_finite(|| format!("waypoints[{i}].normal[{k}]"), normal[k], f64::MAX)?;
+            }
+        }
+    }
+    let l = &input.limits;
+    for k in 0..6 {
+        check_limit(|| format!("limits.velocity[{k}]"), l.velocity[k])?;
+        check_limit(|| format!("limits.acceleration[{k}]"), l.acceleration[k])?;
+        if let Some(j) = &l.jerk {
+            check_limit(|| format!("limits.jerk[{k}]"), j[k])?;
+        }
+    }
+    if let Some(f) = l.feed {
+        check_limit(|| "limits.feed".into(), f)?;
+    }
+    let rapid = wps.iter().skip(1).any(|w| w.motion == Move::Rapid);
+    if rapid {
+        check_limit(|| "slider_limits.velocity".into(), l.slider_velocity)?;
+        check_limit(|| "slider_limits.acceleration".into(), l.slider_acceleration)?;
+        if let Some(j) = l.slider_jerk {
+            check_limit(|| "slider_limits.jerk".into(), j)?;
+        }
+    }
+    let tol = input.blend_tolerance;
+    check_finite(|| "blend_tolerance".into(), tol, MAX_COORDINATE)?;
+    if tol < 0.0 {
+        return Err(TrajectoryError::Negative { field: "blend_tolerance".into(), value: tol });
+    }
+    for i in 1..wps.len() {
+        let (a, b) = (&wps[i - 1].pose, &wps[i].pose);
+        let same = (0..6).all(|k| (b[k] - a[k]).abs() <= MIN_MOVE);
+        let full_circle = matches!(wps[i].motion, Move::Arc { turns, .. } if turns > 0);
+        if same && !full_circle {
+            return Err(TrajectoryError::CoincidentWaypoints {
+                field: format!("waypoints[{i}].pose"),
+                index: i,
+            });
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// The trajectory
+// ---------------------------------------------------------------------------
+
+/// A straight line in pose space timed by a profile of the normalised parameter `u ∈ [0, 1]`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct LineMotion {
+    start: Pose,
+    end: Pose,
+    delta: Pose,
+    profile: AxisProfile,
+}
+
+/// An arc timed by a profile of its turning angle.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ArcMotion {
+    path: ArcPath,
+    profile: AxisProfile,
+}
+
+/// How one piece moves, on its own clock `tau ∈ [0, T0]` (unscaled).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Motion {
+    Line(LineMotion),
+    Arc(Box<ArcMotion>),
+    Blended(Box<(BlendedPath, Timing)>),
+    Rapid(Box<RapidMotion>),
+}
+
+/// A planned trajectory: query it with [`Trajectory::state_at`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    pieces: Vec<Piece>,
+    motions: Vec<Motion>,
+    /// Piece end times, for the binary search of [`Trajectory::state_at`].
+    ends: Vec<f64>,
+    start: Pose,
+    end: Pose,
+    duration: f64,
+}
+
+impl Trajectory {
+    /// Total duration (s).
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The independently timed pieces, in time order.
+    pub fn pieces(&self) -> &[Piece] {
+        &self.pieces
+    }
+
+    /// Number of pieces (the length `time_scale` must have when it is not empty).
+    pub fn piece_count(&self) -> usize {
+        self.pieces.len()
+    }
+
+    /// Index of the piece that contains time `t` (s); a time on the boundary of two pieces
+    /// belongs to the earlier one. `t` is clamped to `[0, T]`.
+    pub fn piece_at(&self, t: f64) -> usize {
+        let t = clamp(t, self.duration);
+        self.ends.partition_point(|&e| e < t).min(self.pieces.len() - 1)
+    }
+
+    /// Pose, pose velocity and pose acceleration (Euler-angle rates, as [`PoseState`]
+    /// documents) at time `t` (s), analytic. `t` is clamped to `[0, duration]`; NaN is taken
+    /// as 0. Only a rapid move can fail (its pose is a forward kinematics solution).
+    pub fn state_at(&self, robot: &Robot, t: f64) -> Result<PoseState, TrajectoryError> {
+        let t = clamp(t, self.duration);
+        if t <= 0.0 {
+            return Ok(PoseState::at_rest(self.start));
+        }
+        if t >= self.duration {
+            return Ok(PoseState::at_rest(self.end));
+        }
+        let i = self.piece_at(t);
+        let piece = &self.pieces[i];
+        if t >= piece.t_end {
+            // Piece boundaries are exact stops at the waypoint.
+            return Ok(PoseState::at_rest(self.motions[i].end_pose()));
+        }
+        let k = piece.time_scale;
+        let tau = (t - piece.t_start) / k;
+        let mut s = match &self.motions[i] {
+            Motion::Line(m) => Ok(m.state(tau)),
+            Motion::Arc(m) => Ok(m.state(tau)),
+            Motion::Blended(b) => Ok(b.1.state(&b.0, tau)),
+            Motion::Rapid(r) => {
+                r.state(robot, tau).map_err(|(tt, source)| TrajectoryError::ForwardKinematics {
+                    field: format!("waypoints[{}]", piece.last_waypoint),
+                    t: tt * k,
+                    source,
+                })
+            }
+        }?;
+        if k != 1.0 {
+            let (ik, ik2) = (1.0 / k, 1.0 / (k * k));
+            for c in 0..6 {
+                s.velocity[c] *= ik;
+                s.acceleration[c] *= ik2;
+            }
+        }
+        Ok(s)
+    }
+}
+
+#[inline]
+fn clamp(t: f64, duration: f64) -> f64 {
+    if t > 0.0 { t.min(duration) } else { 0.0 }
+}
+
+impl LineMotion {
+    fn state(&self, tau: f64) -> PoseState {
+        if tau >= self.profile.duration() {
+            return PoseState::at_rest(self.end);
+        }
+        let st = self.profile.at(tau);
+        let mut out = PoseState::default();
+        for c in 0..6 {
+            out.pose[c] = self.start[c] + st.p * self.delta[c];
+            out.velocity[c] = st.v * self.delta[c];
+            out.acceleration[c] = st.a * self.delta[c];
+        }
+        out
+    }
+}
+
+impl ArcMotion {
+    fn state(&self, tau: f64) -> PoseState {
+        if tau >= self.profile.duration() {
+            return PoseState::at_rest(self.path.end_pose());
+        }
+        let st = self.profile.at(tau);
+        self.path.state(st.p, st.v, st.a)
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Planning
+// ---------------------------------------------------------------------------
+
+/// Plans the trajectory through `input.waypoints`.
+///
+/// `time_scale`: one factor `>= 1` per piece (see [`Trajectory::piece_count`]; an empty slice
+/// means all 1): the piece's timing is stretched uniformly so that its duration is multiplied
+/// by the factor. The pieces are determined by the waypoints, the moves and the blend
+/// tolerance only, so their number does not depend on `time_scale`.
+pub fn plan_trajectory(
+    robot: &Robot,
+    input: &PathInput,
+    time_scale: &[f64],
+) -> Result<Trajectory, TrajectoryError> {
+    validate(input)?;
+    let wps = &input.waypoints;
+    let built = build_pieces(robot, input)?;
+    if !time_scale.is_empty() && time_scale.len() != built.len() {
+        return Err(TrajectoryError::TimeScaleCount {
+            field: "time_scale".into(),
+            expected: built.len(),
+            got: time_scale.len(),
+        });
+    }
+    for (i, &k) in time_scale.iter().enumerate() {
+        if !(k >= 1.0 && k.is_finite()) {
+            return Err(TrajectoryError::InvalidTimeScale { field: format!("time_scale[{i}]"), value: k });
+        }
+    }
+    let mut pieces = Vec::with_capacity(built.len());
+    let mut motions = Vec::with_capacity(built.len());
+    let mut ends = Vec::with_capacity(built.len());
+    let mut t = 0.0;
+    for (index, (first, last, (kind, motion, phases, jerk_limited))) in built.into_iter().enumerate() {
+        let k = time_scale.get(index).copied().unwrap_or(1.0);
+        let t0 = t;
+        let phases = phases
+            .into_iter()
+            .map(|(a, b, kind, binding)| Phase { t_start: t0 + k * a, t_end: t0 + k * b, kind, binding })
+            .collect();
+        t = t0 + k * motion_duration(&motion);
+        if !t.is_finite() {
+            return Err(TrajectoryError::Profile {
+                field: format!("waypoints[{last}]"),
+                source: ProfileError::Overflow,
+            });
+        }
+        pieces.push(Piece {
+            index,
+            t_start: t0,
+            t_end: t,
+            first_waypoint: first,
+            last_waypoint: last,
+            kind,
+            time_scale: k,
+            jerk_limited,
+            phases,
+        });
+        motions.push(motion);
+        ends.push(t);
+    }
+    Ok(Trajectory { pieces, motions, ends, start: wps[0].pose, end: wps[wps.len() - 1].pose, duration: t })
+}
+
+/// The unscaled pieces: `(first waypoint, last waypoint, plan)`.
+fn build_pieces(robot: &Robot, input: &PathInput) -> Result<Vec<(usize, usize, Planned)>, TrajectoryError> {
+    let wps = &input.waypoints;
+    let lim = &input.limits;
+    let single = |last: usize| -> Result<Planned, TrajectoryError> {
+        let first = last - 1;
+        match wps[last].motion {
+            Move::Linear => plan_line(&wps[first].pose, &wps[last].pose, lim, last),
+            Move::Arc { center, normal, turns } => {
+                let spec = ArcSpec { start: wps[first].pose, end: wps[last].pose, center, normal, turns };
+                plan_arc(&spec, lim, last)
+            }
+            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, last),
+        }
+    };
+    let mut built = Vec::new();
+    for (first, last) in layout(input) {
+        if last - first >= 2 {
+            // A blended chain, unless exact stops are faster (never slower than G61).
+            let mut exact = Vec::with_capacity(last - first);
+            let mut t_exact = 0.0;
+            for i in first + 1..=last {
+                let p = single(i)?;
+                t_exact += motion_duration(&p.1);
+                exact.push((i - 1, i, p));
+            }
+            match plan_blended(wps, first, last, lim, input.blend_tolerance) {
+                Some(p) if motion_duration(&p.1) <= t_exact => built.push((first, last, p)),
+                _ => built.extend(exact),
+            }
+        } else {
+            built.push((first, last, single(last)?));
+        }
+    }
+    Ok(built)
+}
+
+impl Motion {
+    fn end_pose(&self) -> Pose {
+        match self {
+            Self::Line(l) => l.end,
+            Self::Arc(a) => a.path.end_pose(),
+            Self::Blended(b) => b.0.end(),
+            Self::Rapid(r) => r.end_pose(),
+        }
+    }
+}
+
+fn motion_duration(m: &Motion) -> f64 {
+    match m {
+        Motion::Line(l) => l.profile.duration(),
+        Motion::Arc(a) => a.profile.duration(),
+        Motion::Blended(b) => b.1.duration(),
+        Motion::Rapid(r) => r.duration(),
+    }
+}
+
+/// The pieces as waypoint ranges `(first, last)`: a blended chain spans several moves, every
+/// other piece one.
+fn layout(input: &PathInput) -> Vec<(usize, usize)> {
+    let wps = &input.waypoints;
+    let n = wps.len();
+    let mut out = Vec::new();
+    let mut i = 1;
+    while i < n {
+        if input.blend_tolerance > 0.0 && wps[i].motion == Move::Linear {
+            let mut j = i;
+            while j + 1 < n && wps[j + 1].motion == Move::Linear {
+                j += 1;
+            }
+            // Moves i..=j are linear: split the chain where a corner cannot be rounded.
+            let mut first = i - 1;
+            for c in i..j {
+                if !super::blend::can_blend(&wps[c - 1].pose, &wps[c].pose, &wps[c + 1].pose) {
+                    out.push((first, c));
+                    first = c;
+                }
+            }
+            out.push((first, j));
+            i = j + 1;
+        } else {
+            out.push((i - 1, i));
+            i += 1;
+        }
+    }
+    out
+}
+
+/// Phase list in piece-local unscaled time: (start, end, kind, binding).
+pub(crate) type LocalPhases = Vec<(f64, f64, PhaseKind, Option<Binding>)>;
+
+type Planned = (PieceKind, Motion, LocalPhases, bool);
+
+/// Which limit binds each derived limit of a path-parameter profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileBindings {
+    /// What bounds the path speed.
+    pub velocity: Option<Binding>,
+    /// What bounds the path acceleration.
+    pub acceleration: Option<Binding>,
+    /// What bounds the path jerk.
+    pub jerk: Option<Binding>,
+}
+
+/// The phases of a rest-to-rest profile with the bindings of its limits.
+pub(crate) fn profile_phases(p: &AxisProfile, b: &ProfileBindings) -> LocalPhases {
+    let mut out: LocalPhases = Vec::with_capacity(7);
+    let mut push = |a: f64, e: f64, kind, binding| {
+        if e > a {
+            out.push((a, e, kind, binding));
+        }
+    };
+    use PhaseKind::{Accelerate as A, Cruise as C, Decelerate as D};
+    match p {
+        AxisProfile::Trapezoid(tp) => {
+            let t = tp.phase_boundaries();
+            push(t[0], t[1], A, b.acceleration);
+            push(t[1], t[2], C, b.velocity);
+            push(t[2], t[3], D, b.acceleration);
+        }
+        AxisProfile::JerkLimited(jp) => {
+            let t = jp.phase_boundaries();
+            let kinds = [A, A, A, C, D, D, D];
+            let binds = [b.jerk, b.acceleration, b.jerk, b.velocity, b.jerk, b.acceleration, b.jerk];
+            for i in 0..7 {
+                push(t[i], t[i + 1], kinds[i], binds[i]);
+            }
+        }
+    }
+    out
+}
+
+/// Keeps the smallest candidate and its binding.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MinLimit {
+    pub value: f64,
+    pub binding: Option<Binding>,
+}
+
+impl MinLimit {
+    pub const NONE: Self = Self { value: f64::INFINITY, binding: None };
+
+    pub fn offer(&mut self, value: f64, source: LimitSource, limit: Limit) {
+        if value < self.value {
+            self.value = value;
+            self.binding = Some(Binding { source, limit });
+        }
+    }
+}
+
+fn profile_err(last: usize) -> impl Fn(ProfileError) -> TrajectoryError {
+    move |source| TrajectoryError::Profile { field: format!("waypoints[{last}]"), source }
+}
+
+fn plan_line(start: &Pose, end: &Pose, lim: &PathLimits, last: usize) -> Result<Planned, TrajectoryError> {
+    let delta: Pose = core::array::from_fn(|c| end[c] - start[c]);
+    let (mut v, mut a, mut j) = (MinLimit::NONE, MinLimit::NONE, MinLimit::NONE);
+    for c in 0..6 {
+        let d = delta[c].abs();
+        if d > 0.0 {
+            v.offer(lim.velocity[c] / d, LimitSource::Coordinate(c), Limit::Velocity);
+            a.offer(lim.acceleration[c] / d, LimitSource::Coordinate(c), Limit::Acceleration);
+            if let Some(jl) = &lim.jerk {
+                j.offer(jl[c] / d, LimitSource::Coordinate(c), Limit::Jerk);
+            }
+        }
+    }
+    let dc = (delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]).sqrt();
+    if let Some(f) = lim.feed
+        && dc > 0.0
+    {
+        v.offer(f / dc, LimitSource::Feed, Limit::Velocity);
+    }
+    let limits = AxisLimits { v_max: v.value, a_max: a.value, j_max: lim.jerk.map(|_| j.value) };
+    let profile = AxisProfile::new(1.0, &limits).map_err(profile_err(last))?;
+    let phases = profile_phases(
+        &profile,
+        &ProfileBindings { velocity: v.binding, acceleration: a.binding, jerk: j.binding },
+    );
+    let motion = Motion::Line(LineMotion { start: *start, end: *end, delta, profile });
+    Ok((PieceKind::Linear, motion, phases, lim.jerk.is_some()))
+}
+
+fn plan_arc(spec: &ArcSpec, lim: &PathLimits, last: usize) -> Result<Planned, TrajectoryError> {
+    let path = ArcPath::new(spec)
+        .map_err(|reason| TrajectoryError::InvalidArc { field: format!("waypoints[{last}]"), reason })?;
+    let (limits, bindings) = path.profile_limits(lim);
+    let profile = AxisProfile::new(path.angle(), &limits).map_err(profile_err(last))?;
+    let phases = profile_phases(&profile, &bindings);
+    let motion = Motion::Arc(Box::new(ArcMotion { path, profile }));
+    Ok((PieceKind::Arc, motion, phases, lim.jerk.is_some()))
+}
+
+fn plan_rapid(
+    robot: &Robot,
+    start: &Pose,
+    end: &Pose,
+    lim: &PathLimits,
+    last: usize,
+) -> Result<Planned, TrajectoryError> {
+    let r = RapidMotion::new(robot, start, end, lim, last)?;
+    let phases = r.phases();
+    Ok((PieceKind::Rapid, Motion::Rapid(Box::new(r)), phases, lim.slider_jerk.is_some()))
+}
+
+/// A blended chain; `None` if its timing fails (then the chain is planned with exact stops).
+fn plan_blended(
+    wps: &[Waypoint],
+    first: usize,
+    last: usize,
+    lim: &PathLimits,
+    tolerance: f64,
+) -> Option<Planned> {
+    let poses: Vec<Pose> = wps[first..=last].iter().map(|w| w.pose).collect();
+    let path = build_blended_path(&poses, tolerance);
+    let timing = Timing::new(&path, lim)?;
+    let phases = timing.phases();
+    Some((PieceKind::Blended, Motion::Blended(Box::new((path, timing))), phases, false))
+}

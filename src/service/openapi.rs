@@ -1,0 +1,360 @@
+//! The OpenAPI 3.1 document served at `GET /openapi.json`. Its paths are generated from
+//! [`super::http::ROUTES`], the router's own route list, and every route must have an
+//! operation here (a test fetches the document and calls every documented operation). The
+//! schemas are written by hand from the JSON contract's types in `crate::api`; a test checks the
+//! documented response properties against live answers.
+
+use serde_json::{Map, Value, json};
+
+use super::http::ROUTES;
+
+fn number(description: &str) -> Value {
+    json!({ "type": "number", "description": description })
+}
+
+fn numbers(n: usize, description: &str) -> Value {
+    json!({ "type": "array", "items": { "type": "number" }, "minItems": n, "maxItems": n, "description": description })
+}
+
+/// Six 3-vectors, one per leg.
+fn per_leg_vectors(description: &str) -> Value {
+    json!({
+        "type": "array", "minItems": 6, "maxItems": 6, "description": description,
+        "items": { "type": "array", "items": { "type": "number" }, "minItems": 3, "maxItems": 3 }
+    })
+}
+
+fn reference(name: &str) -> Value {
+    json!({ "$ref": format!("#/components/schemas/{name}") })
+}
+
+fn object(description: &str, required: &[&str], properties: Value, closed: bool) -> Value {
+    let mut o = json!({ "type": "object", "description": description, "required": required, "properties": properties });
+    if closed {
+        o["additionalProperties"] = json!(false);
+    }
+    o
+}
+
+fn schemas() -> Value {
+    let inertia = json!({
+        "description": "kg·m²: [Ixx, Iyy, Izz] or three rows of three numbers",
+        "oneOf": [numbers(3, "diagonal"), { "type": "array", "minItems": 3, "maxItems": 3, "items": numbers(3, "row") }]
+    });
+    json!({
+        "RobotRef": {
+            "description": "A robot name (\"paper\" is built in) or a whole robot file inline. Default \"paper\".",
+            "oneOf": [{ "type": "string" }, reference("RobotFile")]
+        },
+        "RobotFile": object("A robot file (README, Robot files).", &["name", "legs", "link", "slider", "platform", "gravity", "home"], json!({
+            "name": { "type": "string" },
+            "legs": { "type": "array", "items": reference("Leg"), "minItems": 6, "maxItems": 6 },
+            "link": object("The links.", &["length", "mass", "inertia"], json!({
+                "length": number("joint to joint (m)"), "mass": number("kg"), "inertia": inertia.clone()
+            }), true),
+            "slider": object("The sliders.", &["mass"], json!({ "mass": number("equivalent moving mass (kg)") }), true),
+            "platform": reference("Body"),
+            "gravity": numbers(3, "base frame (m/s²)"),
+            "home": numbers(6, "home pose [x, y, z, psi, theta, phi]"),
+            "friction": object("Every field defaults to 0 except screw_lead (0.01).", &[], json!({
+                "slider_viscous": number("c_s (N·s/m)"), "slider_coulomb": number("mu_s"),
+                "screw_torque": number("tau_b (N·m)"), "screw_lead": number("m/rev"),
+                "u_viscous": number("c_u (N·m·s/rad)"), "u_coulomb": number("k_u (m)"),
+                "s_viscous": number("c_p (N·m·s/rad)"), "s_coulomb": number("k_p (m)")
+            }), true),
+            "limits": object("Every field defaults to the built-in machine's value.", &[], json!({
+                "stroke_margin": number("m"), "slider_speed": number("m/s"), "slider_acceleration": number("m/s²"),
+                "slider_jerk": number("m/s³"), "force": number("N"), "u_angle": number("rad"), "s_angle": number("rad"),
+                "max_condition": number("largest condition number of T1")
+            }), true)
+        }), true),
+        "Leg": object("One leg.", &["rail_start", "rail_end", "platform_joint"], json!({
+            "rail_start": numbers(3, "A0, base frame (m)"),
+            "rail_end": numbers(3, "A1, base frame (m)"),
+            "platform_joint": numbers(3, "CB', platform frame (m)"),
+            "u_axis": numbers(3, "universal joint's fixed axis; default unit(a x n) at home")
+        }), true),
+        "Body": object("A rigid body: platform or payload.", &["mass", "cg", "inertia"], json!({
+            "mass": number("kg"),
+            "cg": numbers(3, "centre of gravity, platform frame, from C (m)"),
+            "inertia": inertia
+        }), true),
+        "Wrench": object("External wrench on the platform, base frame; the force acts at C.", &[], json!({
+            "force": numbers(3, "N; default zero"), "moment": numbers(3, "N·m; default zero")
+        }), true),
+        "EvaluateRequest": object("Platform samples to evaluate (the input of `hexaslide evaluate`).", &["samples"], json!({
+            "robot": reference("RobotRef"),
+            "link_model": { "type": "string", "enum": ["slender", "exact"], "default": "slender" },
+            "friction": { "type": "boolean", "default": true },
+            "link_inertia": { "type": "boolean", "default": true },
+            "contributions": { "type": "boolean", "default": true },
+            "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 },
+            "wrench": reference("Wrench"),
+            "payload": reference("Body"),
+            "samples": { "type": "array", "items": reference("SampleIn"), "minItems": 1 }
+        }), true),
+        "SampleIn": object("One instant of platform motion.", &["pose"], json!({
+            "t": number("s, echoed; default 0"),
+            "pose": numbers(6, "[x, y, z, psi, theta, phi] (m, rad)"),
+            "velocity": numbers(6, "time derivative of pose; default zero"),
+            "acceleration": numbers(6, "second time derivative; default zero"),
+            "wrench": reference("Wrench")
+        }), true),
+        "EvaluateResponse": object("The output of `hexaslide evaluate`.",
+            &["robot", "link_model", "friction", "link_inertia", "ok", "violation_count", "samples"], json!({
+            "robot": { "type": "string" },
+            "link_model": { "type": "string", "enum": ["slender", "exact"] },
+            "friction": { "type": "boolean" },
+            "link_inertia": { "type": "boolean" },
+            "ok": { "type": "boolean", "description": "no sample broke a limit" },
+            "violation_count": { "type": "integer", "minimum": 0 },
+            "samples": { "type": "array", "items": reference("SampleOut") }
+        }), false),
+        "SampleOut": object("One evaluated sample; legs in order.",
+            &["t", "slider_position", "slider_velocity", "slider_acceleration", "force", "reactions", "links",
+              "u_angle", "s_angle", "stroke_margin", "singularity", "violations"], json!({
+            "t": number("s"),
+            "slider_position": numbers(6, "lambda (m)"),
+            "slider_velocity": numbers(6, "m/s"),
+            "slider_acceleration": numbers(6, "m/s²"),
+            "force": numbers(6, "actuator forces tau_i (N)"),
+            "reactions": object("Joint reactions, base frame.", &["f_a", "f_b", "normal", "u_moment"], json!({
+                "f_a": per_leg_vectors("slider on link at A (N)"), "f_b": per_leg_vectors("platform on link at B (N)"),
+                "normal": per_leg_vectors("guide on slider (N)"), "u_moment": per_leg_vectors("U-joint constraint moment (N·m)")
+            }), false),
+            "friction": object("Absent when friction is off.", &["slider", "u_joint", "s_joint", "iterations", "change"], json!({
+                "slider": numbers(6, "f_s along +a (N)"), "u_joint": per_leg_vectors("f_u (N·m)"),
+                "s_joint": per_leg_vectors("f_p (N·m)"), "iterations": { "type": "integer" },
+                "change": number("last change of the fixed point (N)")
+            }), false),
+            "contributions": object("Absent when not asked for; the parts add up to force.",
+                &["slider_inertia", "link_inertia", "platform", "gravity", "wrench", "slider_friction", "u_friction", "s_friction"], json!({
+                "slider_inertia": numbers(6, "N"), "link_inertia": numbers(6, "N"), "platform": numbers(6, "N"),
+                "gravity": numbers(6, "N"), "wrench": numbers(6, "N"), "slider_friction": numbers(6, "N"),
+                "u_friction": numbers(6, "N"), "s_friction": numbers(6, "N")
+            }), false),
+            "links": object("Link motion, base frame.", &["direction", "angular_velocity", "angular_acceleration"], json!({
+                "direction": per_leg_vectors("unit n from A to B"),
+                "angular_velocity": per_leg_vectors("rad/s"),
+                "angular_acceleration": per_leg_vectors("rad/s²")
+            }), false),
+            "u_angle": numbers(6, "rad"),
+            "s_angle": numbers(6, "rad"),
+            "stroke_margin": numbers(6, "m; negative outside the stroke"),
+            "singularity": reference("Singularity"),
+            "violations": { "type": "array", "items": reference("Violation") }
+        }), false),
+        "Singularity": object("Singularity measures.", &["t1_condition", "min_transmission", "min_transmission_leg"], json!({
+            "t1_condition": { "type": ["number", "null"], "description": "condition number of T1; null when singular" },
+            "min_transmission": number("smallest |n_i·a_i|"),
+            "min_transmission_leg": { "type": "integer", "minimum": 0, "maximum": 5 }
+        }), false),
+        "Violation": object("A broken limit.", &["kind", "value", "limit"], json!({
+            "kind": { "type": "string", "enum": ["stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint", "singularity"] },
+            "leg": { "type": "integer", "minimum": 0, "maximum": 5, "description": "absent for singularity" },
+            "value": { "type": ["number", "null"] },
+            "limit": { "type": "number" }
+        }), false),
+        "FkRequest": object("The input of `hexaslide fk`.", &["slider_position"], json!({
+            "robot": reference("RobotRef"),
+            "slider_position": numbers(6, "lambda_i (m)"),
+            "initial": numbers(6, "starting guess; default the home pose"),
+            "tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-12, "description": "m" },
+            "max_iterations": { "type": "integer", "minimum": 1, "maximum": 1000, "default": 50 }
+        }), true),
+        "FkResponse": object("The output of `hexaslide fk`.", &["robot", "pose", "iterations", "residual", "singularity"], json!({
+            "robot": { "type": "string" },
+            "pose": numbers(6, "[x, y, z, psi, theta, phi]"),
+            "iterations": { "type": "integer" },
+            "residual": number("m"),
+            "singularity": reference("Singularity")
+        }), false),
+        "PlanRequest": object("Waypoints to plan through (the input of `hexaslide plan`).", &["waypoints", "limits"], json!({
+            "robot": reference("RobotRef"),
+            "waypoints": { "type": "array", "minItems": 2, "items": object("One waypoint.", &["pose"], json!({
+                "pose": numbers(6, "[x, y, z, psi, theta, phi] (m, rad)"),
+                "move": { "type": "string", "enum": ["linear", "arc", "rapid"], "default": "linear", "description": "the move that reaches this waypoint" },
+                "center": numbers(3, "arc only: centre of the circle of C (base frame, m)"),
+                "normal": numbers(3, "arc only: normal of the arc's plane; default [0, 0, 1]"),
+                "turns": { "type": "integer", "minimum": 0, "description": "arc only: extra full turns" }
+            }), true) },
+            "limits": object("Pose-coordinate limits.", &["velocity", "acceleration"], json!({
+                "velocity": numbers(6, "m/s, rad/s"), "acceleration": numbers(6, "m/s², rad/s²"),
+                "jerk": numbers(6, "m/s³, rad/s³; selects jerk-limited profiles"),
+                "feed": number("path speed of C for linear and arc moves (m/s)")
+            }), true),
+            "slider_limits": object("Slider limits of rapid moves; default the robot's.", &[], json!({
+                "velocity": number("m/s"), "acceleration": number("m/s²"), "jerk": number("m/s³")
+            }), true),
+            "blend_tolerance": { "type": "number", "minimum": 0, "default": 0, "description": "corner rounding (m); 0: exact stop" },
+            "sample_period": { "type": "number", "exclusiveMinimum": 0, "default": 0.001, "description": "s" },
+            "on_violation": { "type": "string", "enum": ["report", "reject", "slow_down"], "default": "report" },
+            "link_model": { "type": "string", "enum": ["slender", "exact"], "default": "slender" },
+            "friction": { "type": "boolean", "default": true },
+            "link_inertia": { "type": "boolean", "default": true },
+            "wrench": reference("Wrench"),
+            "payload": reference("Body"),
+            "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 }
+        }), true),
+        "PlanResponse": object("The output of `hexaslide plan`.",
+            &["robot", "duration", "sample_period", "sample_count", "samples", "checks", "trajectory"], json!({
+            "robot": { "type": "string" },
+            "duration": number("s"),
+            "sample_period": number("s"),
+            "sample_count": { "type": "integer", "minimum": 0 },
+            "samples": { "type": "array", "items": object("One sample.",
+                &["t", "pose", "velocity", "acceleration", "slider_position", "slider_velocity", "slider_acceleration", "force"], json!({
+                "t": number("s"),
+                "pose": numbers(6, "[x, y, z, psi, theta, phi]"),
+                "velocity": numbers(6, "d pose / dt"),
+                "acceleration": numbers(6, "d² pose / dt²"),
+                "slider_position": numbers(6, "lambda (m)"),
+                "slider_velocity": numbers(6, "m/s"),
+                "slider_acceleration": numbers(6, "m/s²"),
+                "force": numbers(6, "feedforward forces (N)")
+            }), false) },
+            "checks": object("Limit checks over the whole trajectory.",
+                &["ok", "violations", "peak_slider_speed", "peak_force", "min_stroke_margin", "max_condition"], json!({
+                "ok": { "type": "boolean" },
+                "violations": { "type": "array", "items": reference("TrajectoryViolation") },
+                "peak_slider_speed": numbers(6, "m/s"),
+                "peak_force": numbers(6, "N"),
+                "min_stroke_margin": numbers(6, "m"),
+                "max_condition": { "type": ["number", "null"] }
+            }), false),
+            "trajectory": object("The trajectory's description, to re-evaluate it at another rate.", &["pieces", "time_scale"], json!({
+                "pieces": { "type": "array", "items": { "type": "object" } },
+                "time_scale": { "type": "array", "items": { "type": "number" } }
+            }), false)
+        }), false),
+        "TrajectoryViolation": object("A broken limit over the trajectory.", &["kind", "first_time", "worst_time", "worst_value", "limit"], json!({
+            "kind": { "type": "string", "enum": ["stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint", "singularity"] },
+            "leg": { "type": "integer", "minimum": 0, "maximum": 5 },
+            "first_time": number("s"),
+            "worst_time": number("s"),
+            "worst_value": { "type": ["number", "null"] },
+            "limit": { "type": "number" }
+        }), false),
+        "RobotList": object("The robots the server knows.", &["robots"], json!({
+            "robots": { "type": "array", "items": { "type": "string" } }
+        }), false),
+        "Status": object("Liveness or readiness.", &["status"], json!({ "status": { "type": "string" } }), false),
+        "Problem": object("RFC 9457 problem details, plus the request field concerned.", &["type", "title", "status", "detail", "field"], json!({
+            "type": { "type": "string", "description": "urn:hexaslide:problem:invalid-input, not-found, infeasible, too-large, timeout, overloaded, no-route, method-not-allowed" },
+            "title": { "type": "string" },
+            "status": { "type": "integer" },
+            "detail": { "type": "string", "description": "FIELD: MESSAGE, as the CLI prints it" },
+            "field": { "type": "string", "description": "path of the offending field, e.g. samples[0].pose; empty for the body as a whole" },
+            "details": { "description": "structured detail where there is some: the violations (TrajectoryViolation) of a plan rejected under on_violation \"reject\"" }
+        }), false)
+    })
+}
+
+fn json_content(schema: &str) -> Value {
+    json!({ "application/json": { "schema": reference(schema) } })
+}
+
+fn problem(description: &str) -> Value {
+    json!({ "description": description, "content": { "application/problem+json": { "schema": reference("Problem") } } })
+}
+
+fn ok(description: &str, schema: &str) -> Value {
+    json!({ "description": description, "content": json_content(schema) })
+}
+
+/// The error answers every computing call can give.
+fn compute_errors(responses: &mut Map<String, Value>) {
+    for (code, text) in [
+        (
+            "400",
+            "invalid input: malformed JSON, wrong type or length, non-finite number, unknown field; `field` names it",
+        ),
+        ("404", "unknown robot"),
+        ("413", "body over the size limit, or more samples than the server's limit"),
+        (
+            "422",
+            "well-formed but infeasible: unreachable or singular pose; a plan rejected under on_violation \"reject\" (`details`: the violations)",
+        ),
+        ("503", "overloaded (Retry-After)"),
+        ("504", "over the per-request time budget"),
+    ] {
+        responses.insert(code.into(), problem(text));
+    }
+}
+
+fn operation(method: &str, path: &str) -> Option<Value> {
+    let post = |summary: &str, request: &str, response: &str| {
+        let mut responses = Map::new();
+        responses.insert("200".into(), ok("the answer", response));
+        compute_errors(&mut responses);
+        json!({
+            "summary": summary,
+            "requestBody": { "required": true, "content": json_content(request) },
+            "responses": responses
+        })
+    };
+    Some(match (method, path) {
+        ("POST", "/v1/evaluate") => post(
+            "Inverse kinematics and Newton-Euler inverse dynamics of platform samples (the JSON of `hexaslide evaluate`)",
+            "EvaluateRequest",
+            "EvaluateResponse",
+        ),
+        ("POST", "/v1/fk") => post(
+            "Forward kinematics: slider positions to platform pose (the JSON of `hexaslide fk`)",
+            "FkRequest",
+            "FkResponse",
+        ),
+        ("POST", "/v1/plan") => post(
+            "Plan a time-parametrised trajectory through waypoints, with slider motion, feedforward forces and limit checks (the JSON of `hexaslide plan`)",
+            "PlanRequest",
+            "PlanResponse",
+        ),
+        ("GET", "/v1/robots") => json!({
+            "summary": "The names of the robots the server knows",
+            "responses": { "200": ok("sorted names", "RobotList") }
+        }),
+        ("GET", "/v1/robots/{name}") => json!({
+            "summary": "A robot as a robot file (the JSON of `hexaslide robot NAME --format json`)",
+            "parameters": [{ "name": "name", "in": "path", "required": true, "schema": { "type": "string" } }],
+            "responses": { "200": ok("the robot file", "RobotFile"), "404": problem("unknown robot") }
+        }),
+        ("GET", "/openapi.json") => json!({
+            "summary": "This document",
+            "responses": { "200": { "description": "OpenAPI 3.1", "content": { "application/json": {} } } }
+        }),
+        ("GET", "/healthz") => json!({
+            "summary": "Liveness: the process answers",
+            "responses": { "200": ok("alive", "Status") }
+        }),
+        ("GET", "/readyz") => json!({
+            "summary": "Readiness: 200 while serving, 503 while draining on shutdown",
+            "responses": { "200": ok("ready", "Status"), "503": ok("draining", "Status") }
+        }),
+        ("GET", "/metrics") => json!({
+            "summary": "Prometheus metrics: requests by route and status, latency histograms, samples, violations",
+            "responses": { "200": { "description": "Prometheus text format", "content": { "text/plain": {} } } }
+        }),
+        _ => return None,
+    })
+}
+
+/// The OpenAPI document. Panics if a route has no documented operation (a test calls it).
+pub fn document() -> Value {
+    let mut paths = Map::new();
+    for &(method, path) in ROUTES {
+        let op =
+            operation(method, path).unwrap_or_else(|| panic!("{method} {path} is served but not documented"));
+        let entry = paths.entry(path.to_string()).or_insert_with(|| json!({}));
+        entry[method.to_ascii_lowercase()] = op;
+    }
+    json!({
+        "openapi": "3.1.0",
+        "info": {
+            "title": "hexaslide",
+            "version": env!("CARGO_PKG_VERSION"),
+            "description": "Kinematics and Newton-Euler inverse dynamics of 6-DOF PUS HexaSlide machines over HTTP/JSON. The same calls are on gRPC (hexaslide.v1.Hexaslide). SI units throughout; poses are [x, y, z, psi, theta, phi]."
+        },
+        "paths": paths,
+        "components": { "schemas": schemas() }
+    })
+}

@@ -1,0 +1,361 @@
+//! The planning pipeline (`hexaslide::planner::plan`, `hexaslide plan`): the paper's circle as a
+//! plan against the analytic circle through evaluate, checks between samples against dense
+//! sampling, the violation policies, sampling, CSV, and bad input.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use hexaslide::dynamics::{DynamicsOptions, inverse_dynamics};
+use hexaslide::kinematics::{LinkModel, inverse_kinematics};
+use hexaslide::model::{PAPER_HOME_Z, Robot};
+use hexaslide::planner::plan::{PlanError, PlanOptions, ViolationPolicy, plan, sample_trajectory};
+use hexaslide::planner::trajectory::{Move, PathInput, PathLimits, PhaseKind, Waypoint, plan_trajectory};
+use hexaslide::trajectories::circle;
+
+const ZH: f64 = PAPER_HOME_Z;
+
+fn home() -> [f64; 6] {
+    [0.0, 0.0, ZH, 0.0, 0.0, 0.0]
+}
+
+fn limits(v: f64, a: f64) -> PathLimits {
+    PathLimits::new(&Robot::paper(), [v; 6], [a; 6], None)
+}
+
+fn run_cli(args: &[&str], stdin: &str) -> (i32, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hexaslide"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The paper's test case as a plan: 100 mm circle at 40 rpm, two turns. During the cruise
+/// phase the platform must be exactly on the analytic circle at the feed, so the slider motion
+/// and forces equal evaluate's on the analytically sampled circle at the same angle.
+#[test]
+fn paper_circle_plan_matches_the_analytic_circle() {
+    let robot = Robot::paper();
+    let (r, rpm) = (0.1, 40.0);
+    let w = rpm * 2.0 * std::f64::consts::PI / 60.0;
+    let start = [r, 0.0, ZH, 0.0, 0.0, 0.0];
+    let mut lim = limits(2.0, 20.0);
+    lim.feed = Some(r * w);
+    let input = PathInput {
+        waypoints: vec![
+            Waypoint { pose: start, motion: Move::Linear },
+            Waypoint {
+                pose: start,
+                motion: Move::Arc { center: [0.0, 0.0, ZH], normal: [0.0, 0.0, 1.0], turns: 2 },
+            },
+        ],
+        limits: lim,
+        blend_tolerance: 0.0,
+    };
+    let opts = PlanOptions { sample_period: 0.005, ..Default::default() };
+    let p = plan(&robot, &input, &opts).unwrap();
+    let piece = &p.trajectory.pieces()[0];
+    let cruise = piece.phases.iter().find(|ph| ph.kind == PhaseKind::Cruise).expect("a cruise phase");
+    assert!(cruise.t_end - cruise.t_start > 1.0, "cruise too short: {cruise:?}");
+    let dyn_opts = DynamicsOptions::default();
+    let mut compared = 0;
+    for s in p.samples.iter().filter(|s| s.t > cruise.t_start + 1e-6 && s.t < cruise.t_end - 1e-6) {
+        let [x, y, ..] = s.state.pose;
+        let theta = y.atan2(x).rem_euclid(2.0 * std::f64::consts::PI);
+        let reference = circle(&robot, r, rpm, theta / w);
+        for k in 0..6 {
+            assert!((s.state.pose[k] - reference.pose[k]).abs() < 1e-9, "t={} pose[{k}]", s.t);
+            assert!((s.state.velocity[k] - reference.velocity[k]).abs() < 1e-9, "t={} velocity[{k}]", s.t);
+            assert!((s.state.acceleration[k] - reference.acceleration[k]).abs() < 1e-8, "t={} acc[{k}]", s.t);
+        }
+        let kin = inverse_kinematics(&robot, &reference, LinkModel::Slender).unwrap();
+        let d = inverse_dynamics(&robot, &kin, &dyn_opts).unwrap();
+        for i in 0..6 {
+            assert!((s.slider_position[i] - kin.legs[i].lambda).abs() < 1e-9, "t={} leg {i} lambda", s.t);
+            assert!((s.slider_velocity[i] - kin.legs[i].lambda_dot).abs() < 1e-8, "t={} leg {i}", s.t);
+            assert!(
+                (s.force[i] - d.force[i]).abs() < 1e-6 * (1.0 + d.force[i].abs()),
+                "t={} leg {i} force",
+                s.t
+            );
+        }
+        compared += 1;
+    }
+    assert!(compared > 300, "only {compared} cruise samples compared");
+}
+
+#[test]
+fn samples_are_periodic_and_the_last_lands_on_the_end() {
+    let robot = Robot::paper();
+    let input = PathInput {
+        waypoints: vec![
+            Waypoint { pose: home(), motion: Move::Linear },
+            Waypoint { pose: [0.03, 0.01, ZH, 0.0, 0.0, 0.05], motion: Move::Linear },
+        ],
+        limits: limits(0.1, 0.5),
+        blend_tolerance: 0.0,
+    };
+    let period = 0.0037;
+    let p = plan(&robot, &input, &PlanOptions { sample_period: period, ..Default::default() }).unwrap();
+    let n = p.samples.len();
+    let duration = p.trajectory.duration();
+    assert_eq!(p.samples[n - 1].t, duration, "last sample must be at the end");
+    for (k, s) in p.samples[..n - 1].iter().enumerate() {
+        assert!((s.t - k as f64 * period).abs() < 1e-12, "sample {k} at {}", s.t);
+    }
+    assert!(duration - p.samples[n - 2].t > 0.0 && duration - p.samples[n - 2].t <= period + 1e-12);
+    assert_eq!(n, (duration / period).ceil() as usize + 1);
+}
+
+/// A slider-speed peak between coarse samples must be found: the reported peak equals the
+/// maximum of a dense sampling written here (1e-5 s steps), and exceeds the coarse samples'.
+#[test]
+fn peaks_between_samples_are_refined() {
+    let robot = Robot::paper();
+    let input = PathInput {
+        waypoints: vec![
+            Waypoint { pose: home(), motion: Move::Linear },
+            Waypoint { pose: [0.08, -0.05, ZH + 0.03, 0.0, 0.0, 0.0], motion: Move::Linear },
+        ],
+        limits: limits(0.3, 3.0),
+        blend_tolerance: 0.0,
+    };
+    let tr = plan_trajectory(&robot, &input, &[]).unwrap();
+    // Tighten the slider speed limit to just above the real peak so that refinement is
+    // triggered (>= 90% of the limit), then check the refined peak.
+    let mut dense_peak = [0.0_f64; 6];
+    let steps = (tr.duration() / 1e-5) as usize;
+    for k in 0..=steps {
+        let t = (k as f64 * 1e-5).min(tr.duration());
+        let st = tr.state_at(&robot, t).unwrap();
+        let kin = inverse_kinematics(&robot, &st, LinkModel::Slender).unwrap();
+        for (peak, leg) in dense_peak.iter_mut().zip(&kin.legs) {
+            *peak = peak.max(leg.lambda_dot.abs());
+        }
+    }
+    let top = dense_peak.iter().cloned().fold(0.0, f64::max);
+    let mut spec = robot.spec().clone();
+    spec.limits.slider_speed = top * 1.05;
+    let tight = Robot::new(spec).unwrap();
+    let opts = PlanOptions { sample_period: 0.07, ..Default::default() };
+    let (samples, report) = sample_trajectory(&tight, &tr, &opts).unwrap();
+    let leg = (0..6).max_by(|&a, &b| dense_peak[a].total_cmp(&dense_peak[b])).unwrap();
+    let coarse = samples.iter().map(|s| s.slider_velocity[leg].abs()).fold(0.0, f64::max);
+    assert!(coarse < dense_peak[leg] - 1e-4, "the coarse samples already hit the peak; pick another period");
+    // The refined peak is at least the dense one and above it by no more than the slope times
+    // the dense step (the peak may sit on a kink of the velocity, where the profile's
+    // acceleration jumps): |slider acceleration| < 5 m/s² here, step 1e-5 s.
+    assert!(
+        report.peak_slider_speed[leg] >= dense_peak[leg] - 1e-12
+            && report.peak_slider_speed[leg] - dense_peak[leg] < 5e-5,
+        "leg {leg}: refined peak {} vs dense {} (coarse {coarse})",
+        report.peak_slider_speed[leg],
+        dense_peak[leg]
+    );
+    // And a limit between the coarse maximum and the true peak is reported as broken.
+    let mut spec = robot.spec().clone();
+    spec.limits.slider_speed = 0.5 * (coarse + dense_peak[leg]);
+    let (_, report) = sample_trajectory(&Robot::new(spec).unwrap(), &tr, &opts).unwrap();
+    assert!(
+        report.violations.iter().any(|v| v.leg == Some(leg) && v.kind.as_str() == "slider_speed"),
+        "a violation between samples slipped through: {:?}",
+        report.violations
+    );
+}
+
+fn fast_input() -> PathInput {
+    PathInput {
+        waypoints: vec![
+            Waypoint { pose: home(), motion: Move::Linear },
+            Waypoint { pose: [0.1, 0.0, ZH, 0.0, 0.0, 0.0], motion: Move::Linear },
+            Waypoint { pose: [0.1, 0.08, ZH + 0.02, 0.0, 0.05, 0.0], motion: Move::Linear },
+        ],
+        limits: limits(3.0, 60.0),
+        blend_tolerance: 0.0,
+    }
+}
+
+#[test]
+fn policies_report_reject_and_slow_down() {
+    let robot = Robot::paper();
+    let input = fast_input();
+    let report = plan(&robot, &input, &PlanOptions::default()).unwrap();
+    assert!(!report.checks.ok && !report.checks.violations.is_empty());
+    let kinds: Vec<_> = report.checks.violations.iter().map(|v| v.kind.as_str()).collect();
+    assert!(kinds.iter().all(|k| ["slider_speed", "slider_acceleration", "force"].contains(k)), "{kinds:?}");
+    for v in &report.checks.violations {
+        assert!(v.first_time <= v.worst_time + 1e-12 || v.first_time >= 0.0);
+        assert!(v.worst_value.abs() > v.limit, "{v:?}");
+    }
+    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Reject, ..Default::default() }) {
+        Err(PlanError::Rejected { violations }) => assert_eq!(violations, report.checks.violations),
+        other => panic!("reject: {other:?}"),
+    }
+    let slow = plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..Default::default() })
+        .unwrap();
+    assert!(slow.checks.ok, "slow_down left {:?}", slow.checks.violations);
+    assert!(slow.trajectory.duration() > report.trajectory.duration());
+    // No slower than needed: shrinking any stretched piece's factor by 1% breaks a limit.
+    for (i, &k) in slow.time_scale.iter().enumerate().filter(|(_, k)| **k > 1.0) {
+        let mut scale = slow.time_scale.clone();
+        scale[i] = (k * 0.99).max(1.0);
+        let tr = plan_trajectory(&robot, &input, &scale).unwrap();
+        let (_, rep) = sample_trajectory(&robot, &tr, &PlanOptions::default()).unwrap();
+        assert!(!rep.ok, "piece {i}: a 1% smaller stretch ({}) still satisfies every limit", scale[i]);
+    }
+    assert!(slow.time_scale.iter().any(|&k| k > 1.0));
+}
+
+#[test]
+fn slow_down_refuses_what_time_cannot_fix() {
+    let robot = Robot::paper();
+    // Move far enough down that a slider leaves its stroke (reachable, but outside the rail).
+    let mut target = home();
+    let mut found = false;
+    for k in 1..60 {
+        target[2] = ZH + 0.01 * k as f64;
+        let st = hexaslide::kinematics::PoseState::at_rest(target);
+        match inverse_kinematics(&robot, &st, LinkModel::Slender) {
+            Ok(kin)
+                if kin.legs.iter().zip(robot.legs()).any(|(l, g)| l.lambda < 0.0 || l.lambda > g.stroke) =>
+            {
+                found = true;
+                break;
+            }
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    assert!(found, "no reachable pose outside the stroke found");
+    let input = PathInput {
+        waypoints: vec![
+            Waypoint { pose: home(), motion: Move::Linear },
+            Waypoint { pose: target, motion: Move::Linear },
+        ],
+        limits: limits(0.1, 1.0),
+        blend_tolerance: 0.0,
+    };
+    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..Default::default() }) {
+        Err(PlanError::Unfixable { reason, violations }) => {
+            assert!(reason.contains("stroke"), "{reason}");
+            assert!(violations.iter().any(|v| v.kind.as_str() == "stroke"));
+        }
+        other => panic!("expected Unfixable, got {other:?}"),
+    }
+    let reported = plan(&robot, &input, &PlanOptions::default()).unwrap();
+    let v = reported.checks.violations.iter().find(|v| v.kind.as_str() == "stroke").unwrap();
+    let leg = v.leg.unwrap();
+    assert!(reported.checks.min_stroke_margin[leg] < 0.0);
+    // The first time is where lambda first leaves the stroke on the samples (or earlier,
+    // refined); check against the samples directly.
+    let first_sample = reported
+        .samples
+        .iter()
+        .find(|s| s.slider_position[leg] < 0.0 || s.slider_position[leg] > robot.legs()[leg].stroke)
+        .unwrap();
+    assert!(v.first_time <= first_sample.t + 1e-12);
+}
+
+#[test]
+fn cli_plan_json_csv_and_errors() {
+    let req = r#"{"waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0.02,0,0.930172230640337,0,0,0]}],
+                 "limits":{"velocity":[0.1,0.1,0.1,0.5,0.5,0.5],"acceleration":[1,1,1,2,2,2]},"sample_period":0.01}"#;
+    let (code, out, err) = run_cli(&["plan", "--input", "-"], req);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let n = v["samples"].as_array().unwrap().len();
+    assert_eq!(n, v["sample_count"].as_u64().unwrap() as usize);
+    for key in [
+        "t",
+        "pose",
+        "velocity",
+        "acceleration",
+        "slider_position",
+        "slider_velocity",
+        "slider_acceleration",
+        "force",
+    ] {
+        assert!(v["samples"][0].get(key).is_some(), "sample field {key} missing");
+    }
+    for key in ["ok", "violations", "peak_slider_speed", "peak_force", "min_stroke_margin"] {
+        assert!(v["checks"].get(key).is_some(), "checks field {key} missing");
+    }
+    assert!(v["trajectory"]["pieces"][0]["phases"].as_array().unwrap().len() >= 2);
+    assert!(v["duration"].as_f64().unwrap() > 0.0);
+
+    let (code, csv, err) = run_cli(&["plan", "--input", "-", "--csv"], req);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), n + 1);
+    assert!(lines[0].starts_with("t,x,y,z,psi,theta,phi,vx"));
+    assert_eq!(lines[0].split(',').count(), 1 + 18 + 24);
+    assert!(lines[1..].iter().all(|l| l.split(',').count() == 43));
+
+    let bad = [
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,
+            "waypoints",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,
+            "waypoints[1]",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"limits":{"velocity":[1,0,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,
+            "limits.velocity[1]",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,-1,1,1,1]}}"#,
+            "limits.acceleration[2]",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]},"sample_period":1e-12}"#,
+            "sample_period",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]},"sample_period":0}"#,
+            "sample_period",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0],"move":"arc"}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,
+            "waypoints[1].center",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0],"center":[0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,
+            "waypoints[1].move",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]},"blend_tolerance":-1}"#,
+            "blend_tolerance",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]},"on_violation":"ignore"}"#,
+            "on_violation",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,1e999]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,
+            "waypoints[1].pose",
+        ),
+    ];
+    for (body, field) in bad {
+        let (code, _, err) = run_cli(&["plan", "--input", "-"], body);
+        assert_eq!(code, 2, "{field}: exit {code}, stderr {err}");
+        assert!(err.starts_with(&format!("error: {field}")), "expected the error to name {field}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // Reject: exit 3 and the violations as details.
+    let fast = r#"{"waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0.1,0,0.930172230640337,0,0,0]}],
+                  "limits":{"velocity":[3,3,3,3,3,3],"acceleration":[60,60,60,60,60,60]},"on_violation":"reject"}"#;
+    let (code, _, err) = run_cli(&["plan", "--input", "-"], fast);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("details: [") && err.contains("\"kind\""), "{err}");
+}
