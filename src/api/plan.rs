@@ -356,7 +356,13 @@ pub fn plan_error(e: PlanError) -> ApiError {
             ApiError::invalid(field, message)
         }
         PlanError::InvalidOption { field, reason } => ApiError::invalid(field, reason),
-        PlanError::TooManySamples { .. } => ApiError::invalid("sample_period", e.to_string()),
+        PlanError::TooManySamples { samples, duration, limit } => ApiError::invalid(
+            "sample_period",
+            format!("{samples} samples over {duration:.6} s exceed the limit of {limit}"),
+        ),
+        PlanError::UnreachableWaypoint { index, ref source } => {
+            ApiError::infeasible(format!("waypoints[{index}].pose"), source.to_string())
+        }
         PlanError::Unreachable { .. } => ApiError::infeasible("waypoints", e.to_string()),
         PlanError::Dynamics { .. } => ApiError::infeasible("waypoints", e.to_string()),
         PlanError::Rejected { ref violations } => {

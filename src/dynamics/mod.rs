@@ -480,12 +480,43 @@ pub fn inverse_dynamics(
     kin: &Kinematics,
     opts: &DynamicsOptions,
 ) -> Result<Dynamics, DynamicsError> {
+    let geo = Geometry::new(robot, kin)?;
+    solve(robot, kin, opts, &geo)
+}
+
+/// [`inverse_dynamics`], and the 1-norm condition number ||T1||₁ ||T1⁻¹||₁ of Eq. 26's T1 from
+/// the same factorisation (six extra solves): the planner's cheap singularity measure. For a
+/// 6x6 matrix the 2-norm condition number lies within a factor 6 of it either way.
+pub fn inverse_dynamics_with_condition(
+    robot: &Robot,
+    kin: &Kinematics,
+    opts: &DynamicsOptions,
+) -> Result<(Dynamics, f64), DynamicsError> {
+    let geo = Geometry::new(robot, kin)?;
+    let d = solve(robot, kin, opts, &geo)?;
+    let mut norm = 0.0_f64;
+    let mut inv_norm = 0.0_f64;
+    for j in 0..LEGS {
+        let m = geo.gb[j].cross(&geo.n[j]);
+        norm = norm.max(geo.n[j].abs().sum() + m.abs().sum());
+        let mut e = [0.0; 6];
+        e[j] = 1.0;
+        inv_norm = inv_norm.max(geo.lu.solve(&e).iter().map(|x| x.abs()).sum());
+    }
+    Ok((d, norm * inv_norm))
+}
+
+fn solve(
+    robot: &Robot,
+    kin: &Kinematics,
+    opts: &DynamicsOptions,
+    geo: &Geometry,
+) -> Result<Dynamics, DynamicsError> {
     for (field, v) in [("wrench.force", &opts.wrench.force), ("wrench.moment", &opts.wrench.moment)] {
         if !v.iter().all(|x| x.is_finite()) {
             return Err(DynamicsError::NotFinite { field });
         }
     }
-    let geo = Geometry::new(robot, kin)?;
     let base = geo.respond(robot, &motion_sources(robot, kin, opts, MOTION));
     let fr = robot.friction();
     let coulomb = fr.u_coulomb > 0.0 || fr.s_coulomb > 0.0 || fr.slider_coulomb > 0.0;

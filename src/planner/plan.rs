@@ -3,9 +3,11 @@
 //! (refined between samples) -> the violation policy (report, reject, slow down).
 
 use crate::checks::ViolationKind;
-use crate::dynamics::{DynamicsError, DynamicsOptions, inverse_dynamics};
-use crate::kinematics::forward::{singularity_from, t1_condition_1norm};
-use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState, inverse_kinematics};
+use crate::dynamics::{DynamicsError, DynamicsOptions, inverse_dynamics_with_condition};
+use crate::kinematics::forward::singularity_from;
+use crate::kinematics::{
+    IkError, Kinematics, LinkModel, PoseState, inverse_kinematics, inverse_kinematics_position,
+};
 use crate::model::{LEGS, Robot};
 
 use super::trajectory::{PathInput, Trajectory, TrajectoryError, plan_trajectory};
@@ -161,6 +163,14 @@ pub enum PlanError {
         /// The limit.
         limit: usize,
     },
+    /// A waypoint is out of reach.
+    #[error("waypoints[{index}].pose: {source}")]
+    UnreachableWaypoint {
+        /// Waypoint index.
+        index: usize,
+        /// The IK failure (names the legs).
+        source: IkError,
+    },
     /// The path leaves the workspace.
     #[error("at t = {t:.6} s: {source}")]
     Unreachable {
@@ -229,25 +239,55 @@ impl Channels {
     }
 }
 
+/// How one channel is normalised against its limit: load = |value - offset| / scale, so that
+/// a load above 1 breaks the limit.
+#[derive(Clone, Copy)]
+struct Norm {
+    offset: f64,
+    scale: f64,
+    /// The limit in the quantity's own unit (the stroke's is chosen by the side, see
+    /// [`Norm::limit`]).
+    limit: f64,
+    /// For the stroke: the lower end (the upper end is `limit`).
+    lower: f64,
+}
+
+impl Norm {
+    fn new(robot: &Robot, kind: ViolationKind, leg: usize) -> Self {
+        let lim = robot.limits();
+        let plain = |scale: f64, limit: f64| Norm { offset: 0.0, scale, limit, lower: 0.0 };
+        match kind {
+            ViolationKind::Stroke => {
+                // 1 at either end of the allowed range, 0 in its middle.
+                let (lo, hi) = (lim.stroke_margin, robot.legs()[leg].stroke - lim.stroke_margin);
+                Norm { offset: 0.5 * (lo + hi), scale: 0.5 * (hi - lo), limit: hi, lower: lo }
+            }
+            ViolationKind::SliderSpeed => plain(lim.slider_speed, lim.slider_speed),
+            ViolationKind::SliderAcceleration => plain(lim.slider_acceleration, lim.slider_acceleration),
+            ViolationKind::Force => plain(lim.force, lim.force),
+            // The joint channels hold 1 - cos(angle).
+            ViolationKind::UJoint => plain(1.0 - lim.u_angle.cos(), lim.u_angle),
+            ViolationKind::SJoint => plain(1.0 - lim.s_angle.cos(), lim.s_angle),
+            ViolationKind::Singularity => plain(lim.max_condition, lim.max_condition),
+        }
+    }
+
+    #[inline]
+    fn load(&self, value: f64) -> f64 {
+        (value - self.offset).abs() / self.scale
+    }
+
+    /// The limit crossed by `value` (for the stroke, the nearer end).
+    fn limit(&self, value: f64) -> f64 {
+        if self.offset != 0.0 && value < self.offset { self.lower } else { self.limit }
+    }
+}
+
 /// How far `value` is beyond its limit, as a fraction of the limit (> 1 is a violation), and
 /// the limit crossed.
 fn load(robot: &Robot, kind: ViolationKind, leg: usize, value: f64) -> (f64, f64) {
-    let lim = robot.limits();
-    match kind {
-        ViolationKind::Stroke => {
-            // Normalise so that 1 is the edge of the allowed range, 0 its middle.
-            let (lo, hi) = (lim.stroke_margin, robot.legs()[leg].stroke - lim.stroke_margin);
-            let mid = 0.5 * (lo + hi);
-            let half = 0.5 * (hi - lo);
-            ((value - mid).abs() / half, if value < mid { lo } else { hi })
-        }
-        ViolationKind::SliderSpeed => (value.abs() / lim.slider_speed, lim.slider_speed),
-        ViolationKind::SliderAcceleration => (value.abs() / lim.slider_acceleration, lim.slider_acceleration),
-        ViolationKind::Force => (value.abs() / lim.force, lim.force),
-        ViolationKind::UJoint => (value / lim.u_angle, lim.u_angle),
-        ViolationKind::SJoint => (value / lim.s_angle, lim.s_angle),
-        ViolationKind::Singularity => (value / lim.max_condition, lim.max_condition),
-    }
+    let n = Norm::new(robot, kind, leg);
+    (n.load(value), n.limit(value))
 }
 
 /// Evaluates one instant of a trajectory.
@@ -276,7 +316,7 @@ impl<'a> Evaluator<'a> {
                 .kin
                 .insert(inverse_kinematics(self.robot, &state, self.opts.link_model).map_err(unreachable)?),
         };
-        let d = inverse_dynamics(self.robot, kin, &self.opts.dynamics)
+        let (d, cond1) = inverse_dynamics_with_condition(self.robot, kin, &self.opts.dynamics)
             .map_err(|source| PlanError::Dynamics { t, source })?;
         let s = PlanSample {
             t,
@@ -286,7 +326,7 @@ impl<'a> Evaluator<'a> {
             slider_acceleration: kin.lambda_ddot(),
             force: d.force,
         };
-        let c = channels(self.robot, kin, &s);
+        let c = channels(self.robot, kin, &s, cond1);
         Ok((s, c))
     }
 
@@ -299,25 +339,33 @@ impl<'a> Evaluator<'a> {
 
 /// The monitored quantities. The singularity channel is the 1-norm condition number of T1
 /// divided by 6, a lower bound of the 2-norm one, which is computed (by SVD) only when the
-/// bound says the limit might be broken.
-fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample) -> Channels {
-    let n = kin.legs.map(|l| l.n);
-    let gb = std::array::from_fn(|i| kin.legs[i].b.pos - kin.g.pos);
-    let bound = t1_condition_1norm(&n, &gb) / 6.0;
+/// bound says the limit might be broken. The joint channels hold 1 - cos(deflection), which
+/// orders like the angle and costs no trigonometry; [`joint_angle`] turns it back.
+fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64) -> Channels {
+    let bound = cond1 / 6.0;
     let condition = if bound * 36.0 > robot.limits().max_condition {
+        let n = kin.legs.map(|l| l.n);
+        let gb = std::array::from_fn(|i| kin.legs[i].b.pos - kin.g.pos);
         singularity_from(robot, &n, &gb).t1_condition
     } else {
         bound
     };
+    let rt = kin.platform.r.transpose();
+    let legs = robot.legs();
     Channels {
         lambda: s.slider_position,
         speed: s.slider_velocity,
         accel: s.slider_acceleration,
         force: s.force,
-        u: kin.u_angles(robot),
-        s: kin.s_angles(robot),
+        u: std::array::from_fn(|i| 1.0 - kin.legs[i].n.dot(&legs[i].home_dir)),
+        s: std::array::from_fn(|i| 1.0 - (rt * kin.legs[i].n).dot(&legs[i].home_dir_platform)),
         condition,
     }
+}
+
+/// The deflection angle (rad) of a joint channel value 1 - cos(angle).
+fn joint_angle(one_minus_cos: f64) -> f64 {
+    (1.0 - one_minus_cos).clamp(-1.0, 1.0).acos()
 }
 
 /// The sample times: every `period` from 0, and the end exactly (no second sample within
@@ -391,9 +439,10 @@ fn check(
     let kinds = PER_LEG.iter().flat_map(|&k| (0..LEGS).map(move |l| (k, Some(l))));
     for (kind, leg) in kinds.chain(std::iter::once((ViolationKind::Singularity, None))) {
         let l = leg.unwrap_or(0);
+        let norm = Norm::new(robot, kind, l);
         for ((v, ld), c) in series.iter_mut().zip(loads.iter_mut()).zip(ch) {
             *v = c.leg_value(kind, l);
-            *ld = load(robot, kind, l, *v).0;
+            *ld = norm.load(*v);
         }
         let mut first = None;
         let (mut worst_t, mut worst_v, mut worst_load) = (0.0, 0.0, f64::NEG_INFINITY);
@@ -437,6 +486,9 @@ fn check(
         }
         if let Some(first_time) = first {
             let (_, limit) = load(robot, kind, l, worst_v);
+            if matches!(kind, ViolationKind::UJoint | ViolationKind::SJoint) {
+                worst_v = joint_angle(worst_v);
+            }
             violations.push(TrajectoryViolation {
                 kind,
                 leg,
@@ -499,6 +551,14 @@ pub fn plan(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan
             field: "sample_period",
             reason: format!("must be a finite number > 0 s, got {}", opts.sample_period),
         });
+    }
+    // An unreachable waypoint gets its own error rather than whatever the path meets first
+    // on its way there (near the edge of the workspace, unbounded slider speeds).
+    for (index, w) in input.waypoints.iter().enumerate() {
+        if w.pose.iter().all(|x| x.is_finite()) {
+            inverse_kinematics_position(robot, &w.pose)
+                .map_err(|source| PlanError::UnreachableWaypoint { index, source })?;
+        }
     }
     let trajectory = plan_trajectory(robot, input, &[])?;
     let pieces = trajectory.piece_count();

@@ -38,16 +38,22 @@ use super::trajectory::{Binding, LimitSource, LocalPhases, MinLimit, PathLimits,
 pub const CELL_ANGLE: f64 = 0.02;
 /// Fewest cells on one blend arc.
 pub const MIN_ARC_CELLS: usize = 4;
+/// Newton steps of the velocity-limit-curve search of a cell (a piecewise-linear root: a few
+/// suffice; this is a safety bound).
+const MVC_STEPS: usize = 30;
 /// |P| below this (the u-coefficient of an acceleration constraint) makes the constraint a
 /// pure bound on x.
 const P_EPS: f64 = 1e-12;
 
-/// An acceleration constraint `|p u + q x| ≤ a` of a cell, `p ≥ 0`, from coordinate `coord`.
+/// An acceleration constraint `|p u + q x| ≤ a` of a cell, `p ≥ 0`, from coordinate `coord`,
+/// with the reciprocals the passes need (`inv_p = 1/p`, `inv_den = 1/(p − 2Δq)`).
 #[derive(Debug, Clone, Copy)]
 struct Slab {
     p: f64,
     q: f64,
     a: f64,
+    inv_p: f64,
+    inv_den: f64,
     coord: usize,
 }
 
@@ -55,15 +61,9 @@ struct Slab {
 enum StageKind {
     /// Constant constraints: |u| ≤ a, x ≤ xcap.
     Line { a: f64, a_bind: Option<Binding>, xcap: f64, v_bind: Option<Binding> },
-    /// A cell of a blend arc: slabs `slabs[first..first + count]`.
-    Cell {
-        first: usize,
-        count: usize,
-        xcap: f64,
-        v_bind: Option<Binding>,
-        mvc: f64,
-        mvc_bind: Option<Binding>,
-    },
+    /// A cell of a blend arc: slabs `slabs[first..first + count]`, caps of x at its two ends
+    /// from the velocity limits and the feed, and the velocity limit curve at its start.
+    Cell { first: usize, count: usize, cap_a: MinLimit, cap_b: MinLimit, mvc: f64, mvc_bind: Option<Binding> },
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -111,31 +111,55 @@ fn coord_bind(k: usize, limit: Limit) -> Option<Binding> {
     Some(Binding { source: LimitSource::Coordinate(k), limit })
 }
 
-/// Largest x of a cell such that some u satisfies every slab (the velocity limit curve).
-fn mvc(slabs: &[Slab]) -> (f64, Option<Binding>) {
-    let mut best = MinLimit::NONE;
-    for (j, sj) in slabs.iter().enumerate() {
-        if sj.p <= P_EPS {
-            if sj.q != 0.0 {
-                best.offer(sj.a / sj.q.abs(), LimitSource::Coordinate(sj.coord), Limit::Acceleration);
-            }
-            continue;
-        }
-        for sk in &slabs[j + 1..] {
-            if sk.p <= P_EPS {
-                continue;
-            }
-            let d = (sk.q * sj.p - sj.q * sk.p).abs();
-            if d > 0.0 {
-                best.offer(
-                    (sk.a * sj.p + sj.a * sk.p) / d,
-                    LimitSource::Coordinate(sj.coord),
-                    Limit::Acceleration,
-                );
-            }
+/// Largest x ≤ `cap` of a cell such that some u satisfies every slab (the velocity limit
+/// curve, capped). With the slab bounds `lower_j(x) = (−a_j − q_j x)/p_j` and
+/// `upper_j(x) = (a_j − q_j x)/p_j`, the gap `D(x) = max_j lower_j(x) − min_j upper_j(x)` is
+/// convex and piecewise linear with `D(0) < 0`; its root is found by Newton's method from the
+/// right (from `cap`), which for a convex function decreases monotonically onto the root and,
+/// the function being piecewise linear, ends on it after a few steps.
+fn mvc(slabs: &[Slab], cap: f64) -> (f64, Option<Binding>) {
+    let mut x = cap;
+    let mut bind = None;
+    for sl in slabs {
+        if sl.p <= P_EPS && sl.q != 0.0 && sl.a < x * sl.q.abs() {
+            x = sl.a / sl.q.abs();
+            bind = coord_bind(sl.coord, Limit::Acceleration);
         }
     }
-    (best.value, best.binding)
+    if !x.is_finite() {
+        return (x, bind);
+    }
+    for _ in 0..MVC_STEPS {
+        // Active lower and upper bounds at x, and their slopes in x.
+        let (mut lo, mut lo_slope, mut lo_coord) = (f64::NEG_INFINITY, 0.0, 0);
+        let (mut hi, mut hi_slope) = (f64::INFINITY, 0.0);
+        for sl in slabs {
+            if sl.p <= P_EPS {
+                continue;
+            }
+            let slope = -sl.q * sl.inv_p;
+            let c = slope * x;
+            let half = sl.a * sl.inv_p;
+            if c - half > lo {
+                (lo, lo_slope, lo_coord) = (c - half, slope, sl.coord);
+            }
+            if c + half < hi {
+                (hi, hi_slope) = (c + half, slope);
+            }
+        }
+        let gap = lo - hi;
+        let slope = lo_slope - hi_slope;
+        if !(gap > 0.0 && slope > 0.0) {
+            break;
+        }
+        let next = x - gap / slope;
+        if !(next < x) {
+            break;
+        }
+        x = next.max(0.0);
+        bind = coord_bind(lo_coord, Limit::Acceleration);
+    }
+    (x, bind)
 }
 
 impl Timing {
@@ -158,30 +182,29 @@ impl Timing {
                     let dec = xe + 2.0 * a * st.len;
                     if xcap <= dec { (xcap, Tag::Cap(v_bind)) } else { (dec, Tag::Decel(a_bind)) }
                 }
-                StageKind::Cell { first, count, xcap, v_bind, mvc, mvc_bind } => {
-                    let be = beta[i + 1].min(xcap);
+                StageKind::Cell { first, count, cap_a, cap_b, mvc, mvc_bind } => {
+                    let be = beta[i + 1].min(cap_b.value);
                     let two_d = 2.0 * st.len;
-                    let (mut b, mut tag) =
-                        if xcap <= mvc { (xcap, Tag::Cap(v_bind)) } else { (mvc, Tag::Mvc(mvc_bind)) };
+                    let (mut b, mut tag) = if cap_a.value <= mvc {
+                        (cap_a.value, Tag::Cap(cap_a.binding))
+                    } else {
+                        (mvc, Tag::Mvc(mvc_bind))
+                    };
                     for sl in &slabs[first..first + count] {
                         if sl.p <= P_EPS {
                             continue;
                         }
-                        let den = sl.p - two_d * sl.q;
-                        if den > 0.0 {
-                            // x + 2Δ lower(x) ≤ be.
-                            let x = (be * sl.p + two_d * sl.a) / den;
-                            if x < b {
-                                b = x;
-                                tag = Tag::Decel(coord_bind(sl.coord, Limit::Acceleration));
-                            }
-                        } else if den < 0.0 {
-                            // x + 2Δ upper(x) ≥ 0.
-                            let x = two_d * sl.a / -den;
-                            if x < b {
-                                b = x;
-                                tag = Tag::Decel(coord_bind(sl.coord, Limit::Acceleration));
-                            }
+                        // den = p − 2Δq > 0: x + 2Δ lower(x) ≤ be; den < 0: x + 2Δ upper(x) ≥ 0.
+                        let x = if sl.inv_den > 0.0 {
+                            (be * sl.p + two_d * sl.a) * sl.inv_den
+                        } else if sl.inv_den < 0.0 {
+                            -two_d * sl.a * sl.inv_den
+                        } else {
+                            continue;
+                        };
+                        if x < b {
+                            b = x;
+                            tag = Tag::Decel(coord_bind(sl.coord, Limit::Acceleration));
                         }
                     }
                     (b.max(0.0), tag)
@@ -222,8 +245,8 @@ impl Timing {
                         x = xe;
                     }
                 }
-                StageKind::Cell { first, count, xcap, v_bind, .. } => {
-                    let be = beta[i + 1].min(xcap);
+                StageKind::Cell { first, count, cap_b, .. } => {
+                    let be = beta[i + 1].min(cap_b.value);
                     let two_d = 2.0 * st.len;
                     let xa = x.min(beta[i]);
                     let mut up = MinLimit::NONE;
@@ -239,8 +262,8 @@ impl Timing {
                     let follow = (be - xa) / two_d;
                     let mark = if up.value <= follow {
                         (PhaseKind::Accelerate, up.binding)
-                    } else if beta[i + 1] > xcap {
-                        (PhaseKind::Cruise, v_bind)
+                    } else if beta[i + 1] > cap_b.value {
+                        (PhaseKind::Cruise, cap_b.binding)
                     } else {
                         match tags[i + 1] {
                             Tag::Cap(b) | Tag::Mvc(b) => (PhaseKind::Cruise, b),
@@ -372,42 +395,41 @@ fn build_stages(path: &BlendedPath, lim: &PathLimits) -> (Vec<Stage>, Vec<Slab>)
                 let h = angle / cells as f64;
                 let delta = g.len / cells as f64;
                 let m: [f64; 6] = core::array::from_fn(|k| (ex[k] * ex[k] + ey[k] * ey[k]).sqrt());
-                // Largest |C'|² on the arc: the larger eigenvalue of the Gram matrix of the
-                // C parts of x and y.
-                let (xx, yy, xy) = (
-                    ex[0] * ex[0] + ex[1] * ex[1] + ex[2] * ex[2],
-                    ey[0] * ey[0] + ey[1] * ey[1] + ey[2] * ey[2],
-                    ex[0] * ey[0] + ex[1] * ey[1] + ex[2] * ey[2],
-                );
-                let c_max = 0.5 * (xx + yy) + (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt();
+                // |C'|² + |W|² = xx + yy, W the C part of w (bounds |d|C'|²/dφ| and its
+                // second derivative).
+                let trace_c = ex[0] * ex[0]
+                    + ex[1] * ex[1]
+                    + ex[2] * ex[2]
+                    + ey[0] * ey[0]
+                    + ey[1] * ey[1]
+                    + ey[2] * ey[2];
                 let at = |phi: f64| {
                     let (s, c) = phi.sin_cos();
                     let g: [f64; 6] = core::array::from_fn(|k| -s * ex[k] + c * ey[k]);
                     let w: [f64; 6] = core::array::from_fn(|k| c * ex[k] + s * ey[k]);
                     (g, w)
                 };
+                let c2 = |g: &[f64; 6]| g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+                let feed2 = lim.feed.map(|f| f * f);
+                let v2: [f64; 6] = core::array::from_fn(|k| lim.velocity[k] * lim.velocity[k]);
                 let (mut ga, mut wa) = at(0.0);
                 for cell in 0..cells {
                     let (gb, wb) = at(h * (cell + 1) as f64);
-                    // Velocity caps over the cell.
-                    let mut v = MinLimit::NONE;
+                    // Velocity and feed: x_e G(e) ≤ v² at both ends (G = q'_k² or |C'|²).
+                    // A bound of x over the cell from them: for each limit, the larger of
+                    // the two ends' caps.
+                    let mut cap_a0 = f64::INFINITY;
+                    let mut x_cell = f64::INFINITY;
                     for k in 0..6 {
-                        if m[k] == 0.0 {
-                            continue;
-                        }
-                        // |g_k| is extremal (= M_k) where w_k = 0.
-                        let gmax = if wa[k] * wb[k] <= 0.0 { m[k] } else { ga[k].abs().max(gb[k].abs()) };
-                        if gmax > 0.0 {
-                            let vk = lim.velocity[k] / gmax;
-                            v.offer(vk * vk, LimitSource::Coordinate(k), Limit::Velocity);
-                        }
+                        let (gka, gkb) = (ga[k] * ga[k], gb[k] * gb[k]);
+                        cap_a0 = cap_a0.min(v2[k] / gka);
+                        x_cell = x_cell.min((v2[k] / gka).max(v2[k] / gkb));
                     }
-                    if let Some(f) = lim.feed
-                        && c_max > 0.0
-                    {
-                        v.offer(f * f / c_max, LimitSource::Feed, Limit::Velocity);
+                    if let Some(f2) = feed2 {
+                        cap_a0 = cap_a0.min(f2 / c2(&ga));
+                        x_cell = x_cell.min((f2 / c2(&ga)).max(f2 / c2(&gb)));
                     }
-                    // Slabs without margin.
+                    // Acceleration slabs without margin.
                     let first = slabs.len();
                     for k in 0..6 {
                         if m[k] == 0.0 {
@@ -416,37 +438,74 @@ fn build_stages(path: &BlendedPath, lim: &PathLimits) -> (Vec<Stage>, Vec<Slab>)
                         let (ca, cb) = (-wa[k] / r, -wb[k] / r);
                         for (p, q) in [(ga[k], ca), (gb[k] + 2.0 * delta * cb, cb)] {
                             let (p, q) = if p < 0.0 { (-p, -q) } else { (p, q) };
-                            slabs.push(Slab { p, q, a: lim.acceleration[k], coord: k });
+                            let den = p - 2.0 * delta * q;
+                            let inv_den = if den != 0.0 { 1.0 / den } else { 0.0 };
+                            slabs.push(Slab {
+                                p,
+                                q,
+                                a: lim.acceleration[k],
+                                inv_p: 1.0 / p,
+                                inv_den,
+                                coord: k,
+                            });
                         }
                     }
                     let count = slabs.len() - first;
-                    // Bounds of x and |u| in the cell, then the margins.
-                    let (mvc0, _) = mvc(&slabs[first..]);
-                    let x0 = v.value.min(mvc0);
+                    // Bounds: x_a ≤ x0, |u| ≤ u_max, x ≤ x_max over the cell.
+                    let (x0, _) = mvc(&slabs[first..], cap_a0);
                     let mut u_max = f64::INFINITY;
                     for sl in &slabs[first..] {
                         if sl.p > P_EPS {
-                            u_max = u_max.min((sl.a + sl.q.abs() * x0) / sl.p);
+                            u_max = u_max.min((sl.a + sl.q.abs() * x0) * sl.inv_p);
                         }
                     }
-                    let x_max = v.value.min(x0 + 2.0 * delta * u_max);
-                    let coef = 0.125 * h * h * (5.0 * u_max + x_max / r);
+                    let x_max = x_cell.min(x0 + 2.0 * delta * u_max);
+                    // Margins (module docs): acceleration h²/8 M_k (5U + X/r), velocity
+                    // h²/8 · 2 M_k² (2 U r + X) on x G.
+                    let h2 = 0.125 * h * h;
+                    let coef = h2 * (5.0 * u_max + x_max / r);
                     for sl in &mut slabs[first..] {
                         sl.a = (sl.a - coef * m[sl.coord]).max(0.0);
                     }
-                    let (mvc1, mvc_bind) = mvc(&slabs[first..]);
+                    let vcoef = h2 * 2.0 * (2.0 * u_max * r + x_max);
+                    let mut cap_a = MinLimit::NONE;
+                    let mut cap_b = MinLimit::NONE;
+                    let end_cap = |budget: f64, gg: f64| {
+                        if budget < 0.0 {
+                            0.0
+                        } else if gg > 0.0 {
+                            budget / gg
+                        } else {
+                            f64::INFINITY
+                        }
+                    };
+                    for k in 0..6 {
+                        if m[k] == 0.0 {
+                            continue;
+                        }
+                        let budget = v2[k] - vcoef * m[k] * m[k];
+                        cap_a.offer(
+                            end_cap(budget, ga[k] * ga[k]),
+                            LimitSource::Coordinate(k),
+                            Limit::Velocity,
+                        );
+                        cap_b.offer(
+                            end_cap(budget, gb[k] * gb[k]),
+                            LimitSource::Coordinate(k),
+                            Limit::Velocity,
+                        );
+                    }
+                    if let Some(f2) = feed2 {
+                        let budget = f2 - vcoef * trace_c;
+                        cap_a.offer(end_cap(budget, c2(&ga)), LimitSource::Feed, Limit::Velocity);
+                        cap_b.offer(end_cap(budget, c2(&gb)), LimitSource::Feed, Limit::Velocity);
+                    }
+                    let (mvc1, mvc_bind) = mvc(&slabs[first..], cap_a.value);
                     stages.push(Stage {
                         seg,
                         s0: g.s0 + delta * cell as f64,
                         len: if cell + 1 == cells { g.len - delta * cell as f64 } else { delta },
-                        kind: StageKind::Cell {
-                            first,
-                            count,
-                            xcap: v.value,
-                            v_bind: v.binding,
-                            mvc: mvc1,
-                            mvc_bind,
-                        },
+                        kind: StageKind::Cell { first, count, cap_a, cap_b, mvc: mvc1, mvc_bind },
                     });
                     (ga, wa) = (gb, wb);
                 }

@@ -352,10 +352,37 @@ fn cli_plan_json_csv_and_errors() {
         assert!(err.starts_with(&format!("error: {field}")), "expected the error to name {field}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
+    // An unreachable waypoint: exit 3, named.
+    let far = r#"{"waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0,0,5,0,0,0]}],
+                 "limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#;
+    let (code, _, err) = run_cli(&["plan", "--input", "-"], far);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.starts_with("error: waypoints[1].pose: pose unreachable for leg 0"), "{err}");
     // Reject: exit 3 and the violations as details.
     let fast = r#"{"waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0.1,0,0.930172230640337,0,0,0]}],
                   "limits":{"velocity":[3,3,3,3,3,3],"acceleration":[60,60,60,60,60,60]},"on_violation":"reject"}"#;
     let (code, _, err) = run_cli(&["plan", "--input", "-"], fast);
     assert_eq!(code, 3, "{err}");
     assert!(err.contains("details: [") && err.contains("\"kind\""), "{err}");
+}
+
+/// The README's plan example runs, is feasible, and is the paper's circle followed by a rapid
+/// move home.
+#[test]
+fn readme_plan_example_runs() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let at = readme.find("## Planning").expect("README has a Planning section");
+    let start = readme[at..].find("```json").unwrap() + at + 7;
+    let end = readme[start..].find("```").unwrap() + start;
+    let (code, out, err) = run_cli(&["plan", "--input", "-"], &readme[start..end]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["checks"]["ok"], true, "{}", v["checks"]);
+    let kinds: Vec<_> =
+        v["trajectory"]["pieces"].as_array().unwrap().iter().map(|p| p["kind"].clone()).collect();
+    assert_eq!(kinds, ["arc", "rapid"]);
+    // Two turns of a 0.1 m circle at the feed take at least 4 pi r / feed.
+    let arc = &v["trajectory"]["pieces"][0];
+    let t_arc = arc["t_end"].as_f64().unwrap() - arc["t_start"].as_f64().unwrap();
+    assert!(t_arc > 4.0 * std::f64::consts::PI * 0.1 / 0.41887902047863906);
 }

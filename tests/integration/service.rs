@@ -604,10 +604,24 @@ async fn overload_is_503_or_resource_exhausted() {
     let mut config = Config::default();
     config.limits.workers = 1;
     config.limits.max_pending = 1;
+    // Long enough (hundreds of ms in a debug build, tens in release) that the probes below
+    // meet it running, whatever the machine's load.
+    config.limits.body_bytes = 16 << 20;
     let s = start(config).await;
-    let slow = format!(r#"{{"samples":[{}]}}"#, circle_samples(300));
+    let slow = format!(r#"{{"link_model":"exact","samples":[{}]}}"#, circle_samples(5000));
     let url = s.url("/v1/evaluate");
-    let busy = tokio::spawn(async move { post(&url, &slow).await.status });
+    // The probes below may hold the one admission slot at the instant this request arrives;
+    // it is then refused like any other and simply tries again.
+    let busy = tokio::spawn(async move {
+        for _ in 0..100 {
+            let status = post(&url, &slow).await.status;
+            if status != 503 {
+                return status;
+            }
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+        503
+    });
     // While the one admitted request runs, others are refused at once.
     let mut refused = None;
     let mut grpc_code = None;

@@ -1104,3 +1104,92 @@ fn planning_speed() {
         );
     }
 }
+
+#[test]
+#[ignore]
+fn scratch_arcs_only() {
+    let mut poses = Vec::new();
+    for i in 0..13 {
+        let a = i as f64 * 0.5;
+        poses.push(offset([
+            0.05 * a.cos(),
+            0.05 * a.sin(),
+            0.002 * i as f64,
+            0.01 * a.sin(),
+            0.0,
+            0.03 * (i % 2) as f64,
+        ]));
+    }
+    for (tol, feed) in [(0.05, None), (0.05, Some(0.05)), (0.002, None)] {
+        let mut lim = limits();
+        lim.feed = feed;
+        let wps: Vec<Waypoint> = poses.iter().map(|p| wp(*p, Move::Linear)).collect();
+        let tr = plan(&input(wps.clone(), lim, tol));
+        let segs = reference_path(&poses, tol);
+        let t_ref = reference_duration(&segs, &lim, 2000, 6000);
+        eprintln!(
+            "tol {tol} feed {feed:?}: {} vs {t_ref}: ratio {} kind {:?}",
+            tr.duration(),
+            tr.duration() / t_ref,
+            tr.pieces()[0].kind
+        );
+        if feed.is_none() && tol > 0.01 {
+            for p in &tr.pieces()[0].phases {
+                eprintln!(
+                    "  {:.4} {:.4} {:?} {:?}",
+                    p.t_start,
+                    p.t_end,
+                    p.kind,
+                    p.binding.map(|b| (b.source, b.limit))
+                );
+            }
+        }
+        assert_within_limits(&tr, &lim, 40_000, 1e-9);
+    }
+}
+
+#[test]
+#[ignore]
+fn scratch_speed() {
+    let mut wps = Vec::new();
+    for i in 0..10 {
+        let a = i as f64 * 0.9;
+        wps.push(wp(
+            offset([
+                0.08 * a.cos(),
+                0.08 * a.sin(),
+                0.01 * (i % 3) as f64,
+                0.02 * a.sin(),
+                0.0,
+                0.05 * a.cos(),
+            ]),
+            Move::Linear,
+        ));
+    }
+    let mut lim = limits();
+    lim.velocity = [0.05, 0.05, 0.05, 0.2, 0.2, 0.2];
+    lim.acceleration = [0.5, 0.5, 0.5, 1.0, 1.0, 1.0];
+    let inp = input(wps.clone(), lim, 0.005);
+    for _ in 0..3000 {
+        std::hint::black_box(plan(&inp));
+    }
+    let tr = plan(&inp);
+    eprintln!("pieces {}", tr.piece_count());
+    let r = robot();
+    let big_t = tr.duration();
+    let clock = std::time::Instant::now();
+    let mut acc = 0.0;
+    for _ in 0..100 {
+        for i in 0..10_000 {
+            acc += tr.piece_at(big_t * i as f64 / 9_999.0) as f64;
+        }
+    }
+    eprintln!("piece_at {:?}", clock.elapsed() / 1_000_000);
+    let clock = std::time::Instant::now();
+    for _ in 0..100 {
+        for i in 0..10_000 {
+            acc += tr.state_at(r, big_t * i as f64 / 9_999.0).unwrap().pose[0];
+        }
+    }
+    eprintln!("state_at {:?} {acc}", clock.elapsed() / 1_000_000);
+}

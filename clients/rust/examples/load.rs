@@ -1,7 +1,7 @@
 //! A small, bounded gRPC load generator for a HexaSlide server on this machine: `CONC`
 //! concurrent callers send one-sample Evaluate requests for `SECONDS` (at most 60), then it
 //! prints the rate and the latency percentiles, and times one `SAMPLES`-sample Evaluate round
-//! trip.
+//! trip and a ten-waypoint Plan (and PlanStream) round trip.
 //!
 //! ```sh
 //! cargo run --release -- serve &
@@ -95,5 +95,42 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
         assert_eq!(r.samples.len(), samples);
     }
     println!("gRPC evaluate, {samples} samples: best of 5 round trips {best:?}");
+
+    // A plan through ten waypoints at 1 kHz (about 8,600 samples), unary and streamed.
+    let corners = [
+        (0.0, 0.0),
+        (0.05, 0.0),
+        (0.05, 0.05),
+        (0.0, 0.05),
+        (-0.05, 0.05),
+        (-0.05, 0.0),
+        (-0.05, -0.05),
+        (0.0, -0.05),
+        (0.05, -0.05),
+        (0.05, 0.0),
+    ];
+    let plan = pb::PlanRequest {
+        waypoints: corners
+            .iter()
+            .map(|&(x, y)| pb::Waypoint { pose: vec![x, y, 0.93, 0.0, 0.0, 0.0], ..Default::default() })
+            .collect(),
+        limits: Some(pb::PoseLimits {
+            velocity: vec![0.06, 0.06, 0.06, 1.0, 1.0, 1.0],
+            acceleration: vec![0.5, 0.5, 0.5, 5.0, 5.0, 5.0],
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    let (mut unary, mut streamed) = (Duration::MAX, Duration::MAX);
+    let mut count = 0;
+    for _ in 0..5 {
+        let t = Instant::now();
+        count = client.plan(plan.clone()).await?.sample_count;
+        unary = unary.min(t.elapsed());
+        let t = Instant::now();
+        hexaslide_client::collect_plan(client.plan_stream(plan.clone()).await?).await?;
+        streamed = streamed.min(t.elapsed());
+    }
+    println!("gRPC plan, {count} samples: best of 5 round trips {unary:?} (Plan), {streamed:?} (PlanStream)");
     Ok(())
 }
