@@ -32,7 +32,8 @@
 //! (which is convex in ω for the trapezoid), with the upper end checked exactly so that a
 //! binding feed is met exactly.
 
-#![allow(clippy::needless_range_loop)]
+#![allow(clippy::needless_range_loop)] // index arithmetic over parallel arrays is the clearest form here
+
 use core::f64::consts::TAU;
 
 use crate::kinematics::PoseState;

@@ -17,7 +17,7 @@
 //!   turning angle whose limits are chosen analytically so that every coordinate limit holds
 //!   (see [`crate::planner::path::ArcPath`]);
 //! * a **rapid** move (G0): each slider on its own profile, all six synchronised
-//!   ([`Synchronized6`]); the pose is the forward kinematics of the slider positions;
+//!   ([`Synchronized6`](crate::planner::Synchronized6)); the pose is the forward kinematics of the slider positions;
 //! * a **blended** chain: consecutive linear moves with a positive `blend_tolerance`, corners
 //!   rounded by circular blends in pose space (Kunz & Stilman) and the whole chain timed by a
 //!   phase-plane time-optimal parametrisation ([`crate::planner::topp`]).
@@ -26,7 +26,31 @@
 //! with the time-optimal timing stretched uniformly, `s_k(t) = s(t/k)`; its duration is `k`
 //! times longer, velocities are `1/k`, accelerations `1/k²` and jerks `1/k³` of the unscaled
 //! ones — exactly the time-optimal profile for limits scaled that way (every constraint is
-//! homogeneous under time scaling).
+//! homogeneous under time scaling). [`Trajectory::with_time_scale`] restretches a plan
+//! without planning it again.
+//!
+//! # Guarantees and limitations
+//!
+//! * Limits hold everywhere (not only at samples): analytically for linear moves and arcs,
+//!   with margins that bound the excess between grid points for blended pieces (see
+//!   [`crate::planner::topp`]).
+//! * **Jerk and blending**: blended pieces are time-optimal under the velocity and
+//!   acceleration limits and the feed only; the jerk limits are *not* enforced on them (their
+//!   path acceleration is piecewise constant, with steps). [`Piece::jerk_limited`] says which
+//!   pieces respect the jerk limits: linear and arc pieces (and rapid pieces for the slider
+//!   jerk) when jerk limits are given, blended pieces never.
+//! * A blended chain is never slower than the same moves with exact stops: if its timing
+//!   comes out slower (a tiny blend at a sharp corner is crawled through at √(a r)), or fails,
+//!   the chain is planned with exact stops instead. A corner that reverses the path is always
+//!   an exact stop.
+//! * Blended durations are within about 0.15% of the exact time-optimal parametrisation of
+//!   the same path (first-order discretisation on the blend arcs; lines are exact).
+//! * Arc speed limits use the bound of a full circle for each coordinate (`ρ √(1 − n_k²)`),
+//!   which is exact over a full turn and conservative for a short arc whose tangent never
+//!   lines up with a coordinate axis.
+//! * A rapid move's pose needs forward kinematics at each query (Newton's method warm-started
+//!   from stored knots, one or two steps): a few microseconds per `state_at`, and it can fail
+//!   near a singularity.
 
 use core::fmt;
 
@@ -220,9 +244,11 @@ pub struct Phase {
     pub t_end: f64,
     /// What the speed does.
     pub kind: PhaseKind,
-    /// The limit that is active (`None` when none is: e.g. a synchronised slider stretched
-    /// below its limits never happens for the reported limiting slider, but a phase may be
-    /// bounded only by the boundary conditions).
+    /// The limit that is active: for a jerk-limited profile the jerk limit in the ramps of
+    /// the acceleration and the acceleration limit between them; for an arc a coordinate's
+    /// acceleration limit may bound the cruise (the centripetal acceleration). `None` when no
+    /// limit is active (a blended piece's last approach to rest may be bounded only by the
+    /// stop itself).
     pub binding: Option<Binding>,
 }
 
@@ -276,7 +302,7 @@ pub enum TrajectoryError {
     /// A NaN or infinite number.
     #[error("{field}: must be a finite number, got {value}")]
     NotFinite {
-        /// Field path, e.g. "waypoints[2].pose[1]".
+        /// Field path, e.g. `waypoints[2].pose[1]`.
         field: String,
         /// The value.
         value: f64,
@@ -294,7 +320,7 @@ pub enum TrajectoryError {
     /// A limit that is zero, negative or not finite.
     #[error("{field}: limit must be finite and > 0, got {value}")]
     InvalidLimit {
-        /// Field path, e.g. "limits.velocity[2]".
+        /// Field path, e.g. `limits.velocity[2]`.
         field: String,
         /// The value.
         value: f64,
@@ -310,7 +336,7 @@ pub enum TrajectoryError {
     /// A waypoint equal to the previous one: the move has no length.
     #[error("{field}: coincides with the previous waypoint (the move has zero length)")]
     CoincidentWaypoints {
-        /// "waypoints[i].pose".
+        /// `waypoints[i].pose`.
         field: String,
         /// Index of the waypoint.
         index: usize,
@@ -319,7 +345,7 @@ pub enum TrajectoryError {
     /// start on the axis.
     #[error("{field}: {reason}")]
     InvalidArc {
-        /// "waypoints[i]" (the arc's end waypoint) or one of its fields.
+        /// `waypoints[i]` (the arc's end waypoint) or one of its fields.
         field: String,
         /// What is wrong.
         reason: String,
@@ -327,7 +353,7 @@ pub enum TrajectoryError {
     /// A rapid move whose end pose the machine cannot take.
     #[error("{field}: {source}")]
     Unreachable {
-        /// "waypoints[i].pose".
+        /// `waypoints[i].pose`.
         field: String,
         /// Why the inverse kinematics failed.
         source: IkError,
@@ -335,7 +361,7 @@ pub enum TrajectoryError {
     /// Forward kinematics failed along a rapid move (near a singularity or out of reach).
     #[error("{field}: forward kinematics failed at t = {t} s of the rapid move: {source}")]
     ForwardKinematics {
-        /// "waypoints[i]" (the move's end waypoint).
+        /// `waypoints[i]` (the move's end waypoint).
         field: String,
         /// Time (s) from the start of the move.
         t: f64,
@@ -355,7 +381,7 @@ pub enum TrajectoryError {
     /// A time-scale factor below 1 or not finite.
     #[error("{field}: a time-scale factor must be finite and >= 1, got {value}")]
     InvalidTimeScale {
-        /// "time_scale[i]".
+        /// `time_scale[i]`.
         field: String,
         /// The value.
         value: f64,
@@ -364,7 +390,7 @@ pub enum TrajectoryError {
     /// (e.g. a limit of 1e-300 with a move of 1e6).
     #[error("{field}: {source}")]
     Profile {
-        /// The move's end waypoint, "waypoints[i]".
+        /// The move's end waypoint, `waypoints[i]`.
         field: String,
         /// What the profile calculator said.
         source: ProfileError,
@@ -494,11 +520,23 @@ pub(crate) enum Motion {
     Rapid(Box<RapidMotion>),
 }
 
+/// One planned piece before time scaling.
+#[derive(Debug, Clone, PartialEq)]
+struct Unit {
+    first: usize,
+    last: usize,
+    kind: PieceKind,
+    motion: Motion,
+    /// Phases in unscaled piece time.
+    phases: LocalPhases,
+    jerk_limited: bool,
+}
+
 /// A planned trajectory: query it with [`Trajectory::state_at`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
+    units: Vec<Unit>,
     pieces: Vec<Piece>,
-    motions: Vec<Motion>,
     /// Piece end times, for the binary search of [`Trajectory::state_at`].
     ends: Vec<f64>,
     start: Pose,
@@ -544,11 +582,11 @@ impl Trajectory {
         let piece = &self.pieces[i];
         if t >= piece.t_end {
             // Piece boundaries are exact stops at the waypoint.
-            return Ok(PoseState::at_rest(self.motions[i].end_pose()));
+            return Ok(PoseState::at_rest(self.units[i].motion.end_pose()));
         }
         let k = piece.time_scale;
         let tau = (t - piece.t_start) / k;
-        let mut s = match &self.motions[i] {
+        let mut s = match &self.units[i].motion {
             Motion::Line(m) => Ok(m.state(tau)),
             Motion::Arc(m) => Ok(m.state(tau)),
             Motion::Blended(b) => Ok(b.1.state(&b.0, tau)),
@@ -619,11 +657,40 @@ pub fn plan_trajectory(
 ) -> Result<Trajectory, TrajectoryError> {
     validate(input)?;
     let wps = &input.waypoints;
-    let built = build_pieces(robot, input)?;
-    if !time_scale.is_empty() && time_scale.len() != built.len() {
+    let units = build_pieces(robot, input)?
+        .into_iter()
+        .map(|(first, last, (kind, motion, phases, jerk_limited))| Unit {
+            first,
+            last,
+            kind,
+            motion,
+            phases,
+            jerk_limited,
+        })
+        .collect();
+    assemble(units, wps[0].pose, wps[wps.len() - 1].pose, time_scale)
+}
+
+impl Trajectory {
+    /// The same trajectory with other time-scale factors (one per piece, `>= 1`, or none for
+    /// all 1), relative to the time-optimal timing: equal to [`plan_trajectory`] with that
+    /// `time_scale`, without planning again (for the slow-down loop).
+    pub fn with_time_scale(&self, time_scale: &[f64]) -> Result<Trajectory, TrajectoryError> {
+        assemble(self.units.clone(), self.start, self.end, time_scale)
+    }
+}
+
+/// Applies the time scaling and lays the pieces out in time.
+fn assemble(
+    units: Vec<Unit>,
+    start: Pose,
+    end: Pose,
+    time_scale: &[f64],
+) -> Result<Trajectory, TrajectoryError> {
+    if !time_scale.is_empty() && time_scale.len() != units.len() {
         return Err(TrajectoryError::TimeScaleCount {
             field: "time_scale".into(),
-            expected: built.len(),
+            expected: units.len(),
             got: time_scale.len(),
         });
     }
@@ -632,21 +699,21 @@ pub fn plan_trajectory(
             return Err(TrajectoryError::InvalidTimeScale { field: format!("time_scale[{i}]"), value: k });
         }
     }
-    let mut pieces = Vec::with_capacity(built.len());
-    let mut motions = Vec::with_capacity(built.len());
-    let mut ends = Vec::with_capacity(built.len());
+    let mut pieces = Vec::with_capacity(units.len());
+    let mut ends = Vec::with_capacity(units.len());
     let mut t = 0.0;
-    for (index, (first, last, (kind, motion, phases, jerk_limited))) in built.into_iter().enumerate() {
+    for (index, u) in units.iter().enumerate() {
         let k = time_scale.get(index).copied().unwrap_or(1.0);
         let t0 = t;
-        let phases = phases
-            .into_iter()
-            .map(|(a, b, kind, binding)| Phase { t_start: t0 + k * a, t_end: t0 + k * b, kind, binding })
+        let phases = u
+            .phases
+            .iter()
+            .map(|&(a, b, kind, binding)| Phase { t_start: t0 + k * a, t_end: t0 + k * b, kind, binding })
             .collect();
-        t = t0 + k * motion_duration(&motion);
+        t = t0 + k * motion_duration(&u.motion);
         if !t.is_finite() {
             return Err(TrajectoryError::Profile {
-                field: format!("waypoints[{last}]"),
+                field: format!("waypoints[{}]", u.last),
                 source: ProfileError::Overflow,
             });
         }
@@ -654,17 +721,16 @@ pub fn plan_trajectory(
             index,
             t_start: t0,
             t_end: t,
-            first_waypoint: first,
-            last_waypoint: last,
-            kind,
+            first_waypoint: u.first,
+            last_waypoint: u.last,
+            kind: u.kind,
             time_scale: k,
-            jerk_limited,
+            jerk_limited: u.jerk_limited,
             phases,
         });
-        motions.push(motion);
         ends.push(t);
     }
-    Ok(Trajectory { pieces, motions, ends, start: wps[0].pose, end: wps[wps.len() - 1].pose, duration: t })
+    Ok(Trajectory { units, pieces, ends, start, end, duration: t })
 }
 
 /// The unscaled pieces: `(first waypoint, last waypoint, plan)`.

@@ -210,6 +210,9 @@ where
             if let Some(v) = id_value {
                 headers.insert("x-request-id", v);
             }
+            if let Some(v) = telemetry::instance() {
+                headers.insert(telemetry::INSTANCE_HEADER, v.clone());
+            }
             let too_large = headers.get("grpc-status").is_some_and(|c| c == "11")
                 && headers
                     .get("grpc-message")

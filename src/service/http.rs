@@ -93,6 +93,9 @@ async fn observe(req: Request, next: Next) -> Response {
     if let Ok(v) = HeaderValue::from_str(&id) {
         res.headers_mut().insert("x-request-id", v);
     }
+    if let Some(v) = telemetry::instance() {
+        res.headers_mut().insert(telemetry::INSTANCE_HEADER, v.clone());
+    }
     let seconds = start.elapsed().as_secs_f64();
     let status = res.status();
     telemetry::record_request("http", route, status.as_str(), seconds);

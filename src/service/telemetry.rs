@@ -9,6 +9,9 @@
 //! | `hexaslide_samples_total` | `call` (evaluate, fk, plan) | samples computed |
 //! | `hexaslide_violations_total` | `kind` | limit violations found in answers |
 //! | `hexaslide_busy_workers` | | computations running now |
+//!
+//! Every answer, HTTP and gRPC, carries `x-hexaslide-instance`: the host name of the process
+//! ([`instance`]), so a client behind a load balancer can tell which replica answered.
 
 use std::hash::{BuildHasher, Hasher};
 use std::sync::OnceLock;
@@ -76,6 +79,29 @@ pub fn init_logging(format: LogFormat) {
         LogFormat::Json => builder.json().flatten_event(true).try_init(),
     };
 }
+
+/// The name of this replica: the `HOSTNAME` environment variable (a container's id under
+/// Docker, the pod name under Kubernetes), else the kernel's host name. Sent as
+/// `x-hexaslide-instance` on every answer; `None` if neither is usable as a header value.
+pub fn instance() -> Option<&'static axum::http::HeaderValue> {
+    static INSTANCE: OnceLock<Option<axum::http::HeaderValue>> = OnceLock::new();
+    INSTANCE
+        .get_or_init(|| {
+            let name = std::env::var("HOSTNAME")
+                .ok()
+                .filter(|h| !h.trim().is_empty())
+                .or_else(|| std::fs::read_to_string("/proc/sys/kernel/hostname").ok())?;
+            let name = name.trim();
+            if name.is_empty() || name.len() > 253 || !name.bytes().all(|b| b.is_ascii_graphic()) {
+                return None;
+            }
+            axum::http::HeaderValue::from_str(name).ok()
+        })
+        .as_ref()
+}
+
+/// The header that names the replica (see [`instance`]).
+pub const INSTANCE_HEADER: &str = "x-hexaslide-instance";
 
 /// A request id: the client's `x-request-id` if it is short visible ASCII, else a new one
 /// (a per-process random prefix and a counter).

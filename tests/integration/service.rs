@@ -1261,3 +1261,23 @@ fn wire_sizes_and_encode_times_of_a_10000_sample_answer() {
     println!("  JSON:     {} bytes, encode {plan_json_encode:?}", json.len());
     println!("  protobuf: {} bytes, encode {plan_proto_encode:?} (conversion included)", proto.len());
 }
+
+/// Every answer names the replica that gave it (`x-hexaslide-instance`: the host name, a
+/// container's id under Docker), on both wires and for errors too, so that a client behind a
+/// load balancer can tell who answered (docker/test.sh counts answers per replica with it).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_answer_names_the_replica() {
+    let s = start_default().await;
+    let expected = hexaslide::service::telemetry::instance().expect("a usable host name").clone();
+    for reply in [get(&s.url("/healthz")).await, post(&s.url("/v1/evaluate"), "{}").await] {
+        assert_eq!(reply.headers.get("x-hexaslide-instance"), Some(&expected), "HTTP {}", reply.status);
+    }
+    let want = expected.to_str().ok();
+    let client = s.client().await;
+    let ok = client.raw().list_robots(pb::ListRobotsRequest {}).await.expect("ListRobots");
+    assert_eq!(ok.metadata().get("x-hexaslide-instance").and_then(|v| v.to_str().ok()), want);
+    let err = client.raw().get_robot(pb::GetRobotRequest { name: "nope".into() }).await.unwrap_err();
+    assert_eq!(err.code(), Code::NotFound);
+    assert_eq!(err.metadata().get("x-hexaslide-instance").and_then(|v| v.to_str().ok()), want);
+    s.stop().await;
+}

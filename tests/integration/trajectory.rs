@@ -169,6 +169,20 @@ fn assert_consistent_derivatives(tr: &Trajectory, n: usize) {
     }
 }
 
+/// The jerk (difference quotient of the returned acceleration) within the limits.
+fn assert_jerk_within(tr: &Trajectory, jl: &[f64; 6]) {
+    let h = tr.duration() * 1e-6;
+    let mut t = 0.5 * h;
+    while t + h < tr.duration() {
+        let (a0, a1) = (state(tr, t).acceleration, state(tr, t + h).acceleration);
+        for k in 0..6 {
+            let jk = (a1[k] - a0[k]) / h;
+            assert!(jk.abs() <= jl[k] * (1.0 + 1e-6), "jerk[{k}] {jk} > {} at t = {t}", jl[k]);
+        }
+        t += 397.0 * h;
+    }
+}
+
 fn norm(a: &[f64]) -> f64 {
     a.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -229,18 +243,7 @@ fn linear_jerk_limited_durations_equal_the_closed_form() {
         let expected = jerk_t(1.0, v, a, j.unwrap());
         assert!(close(tr.duration(), expected, 1e-9), "case {c}: {} vs {expected}", tr.duration());
         assert!(tr.pieces()[0].jerk_limited);
-        // Jerk (finite difference of the acceleration) within the limit.
-        let jl = lim.jerk.unwrap();
-        let h = tr.duration() * 1e-5;
-        let mut t = 0.5 * h;
-        while t + h < tr.duration() {
-            let (a0, a1) = (state(&tr, t).acceleration, state(&tr, t + h).acceleration);
-            for k in 0..6 {
-                let jk = (a1[k] - a0[k]) / h;
-                assert!(jk.abs() <= jl[k] * (1.0 + 1e-6), "jerk[{k}] {jk} > {}", jl[k]);
-            }
-            t += 37.0 * h;
-        }
+        assert_jerk_within(&tr, &lim.jerk.unwrap());
     }
 }
 
@@ -474,6 +477,9 @@ fn arcs_stay_on_their_circle_with_linear_orientation() {
         }
         assert!((unwrapped - total).abs() <= 1e-9, "turned {unwrapped}, expected {total}");
         assert_within_limits(&tr, &lim, 20_000, 1e-9);
+        if let Some(jl) = jerk {
+            assert_jerk_within(&tr, &jl);
+        }
         assert_consistent_derivatives(&tr, 300);
     }
 }
@@ -640,7 +646,7 @@ fn reference_duration(segs: &[RefSeg], lim: &PathLimits, line_pts: usize, arc_pt
         if l <= h {
             return cap;
         }
-        for _ in 0..100 {
+        for _ in 0..64 {
             let mid = 0.5 * (lo + hi);
             let (l, h) = bounds(g, c, mid);
             if l <= h { lo = mid } else { hi = mid }
@@ -702,18 +708,74 @@ fn blends_stay_within_tolerance_are_faster_than_exact_stop_and_near_time_optimal
         // Near time-optimal: against the fine-grid reference.
         let t_ref = reference_duration(&segs, &lim, 2000, 6000);
         let t = tr.duration();
-        eprintln!(
-            "tol {tol}: blended {t}, reference {t_ref}, ratio {}, exact {}",
-            t / t_ref,
-            exact.duration()
-        );
         assert!(t <= t_ref * 1.005, "tol {tol}: duration {t} vs time-optimal reference {t_ref}");
         assert!(t >= t_ref * 0.999, "tol {tol}: duration {t} below the time-optimal reference {t_ref}");
     }
 }
 
 #[test]
-fn jerk_limits_with_blending_give_exact_stops_inside_blended_chains_only_where_documented() {
+fn paths_made_mostly_of_blend_arcs_are_near_time_optimal() {
+    // Short segments and a large tolerance: the path is almost all blend arcs, orientation
+    // turning too; and near-reversals (170°) with small blends.
+    let round: Vec<Pose> = (0..13)
+        .map(|i| {
+            let a = i as f64 * 0.5;
+            offset([
+                0.05 * a.cos(),
+                0.05 * a.sin(),
+                0.002 * i as f64,
+                0.01 * a.sin(),
+                0.0,
+                0.03 * (i % 2) as f64,
+            ])
+        })
+        .collect();
+    let sharp: Vec<Pose> = (0..8)
+        .map(|i| offset([0.03 * (i % 2) as f64, 0.004 * i as f64, 0.0, 0.0, 0.01 * (i % 2) as f64, 0.0]))
+        .collect();
+    for (name, poses, tol, feed) in [
+        ("round", &round, 0.05, None),
+        ("round", &round, 0.05, Some(0.05)),
+        ("sharp", &sharp, 0.01, Some(0.1)),
+    ] {
+        let mut lim = limits();
+        lim.feed = feed;
+        let wps: Vec<Waypoint> = poses.iter().map(|p| wp(*p, Move::Linear)).collect();
+        let tr = plan(&input(wps, lim, tol));
+        assert_eq!(tr.pieces()[0].kind, PieceKind::Blended, "{name}");
+        let t_ref = reference_duration(&reference_path(poses, tol), &lim, 500, 3000);
+        let t = tr.duration();
+        assert!(t <= t_ref * 1.005, "{name} tol {tol}: duration {t} vs time-optimal reference {t_ref}");
+        assert!(
+            t >= t_ref * 0.999,
+            "{name} tol {tol}: duration {t} below the time-optimal reference {t_ref}"
+        );
+        assert_within_limits(&tr, &lim, 20_000, 1e-9);
+    }
+}
+
+#[test]
+fn tiny_blends_at_sharp_corners_fall_back_to_exact_stops_when_those_are_faster() {
+    // At 170° corners a 1 mm blend is a tiny-radius arc crawled through at √(a r): exact
+    // stops are faster, and the planner takes them (never slower than G61).
+    let sharp: Vec<Pose> = (0..8)
+        .map(|i| offset([0.03 * (i % 2) as f64, 0.004 * i as f64, 0.0, 0.0, 0.01 * (i % 2) as f64, 0.0]))
+        .collect();
+    let wps: Vec<Waypoint> = sharp.iter().map(|p| wp(*p, Move::Linear)).collect();
+    let tr = plan(&input(wps.clone(), limits(), 0.001));
+    let exact = plan(&input(wps, limits(), 0.0));
+    let t_blend = reference_duration(&reference_path(&sharp, 0.001), &limits(), 200, 2000);
+    assert!(
+        exact.duration() < t_blend,
+        "the premise: exact stop {} vs blended optimum {t_blend}",
+        exact.duration()
+    );
+    assert_eq!(tr.piece_count(), exact.piece_count());
+    assert!(close(tr.duration(), exact.duration(), 1e-12));
+}
+
+#[test]
+fn blended_chains_with_jerk_limits_are_marked_not_jerk_limited() {
     // Blended chains are timed under velocity and acceleration only (jerk not enforced):
     // the piece says so.
     let poses = zigzag();
@@ -829,8 +891,8 @@ fn peak_speed(tr: &Trajectory, piece: usize) -> [f64; 6] {
     for i in 0..=2000 {
         let t = p.t_start + p.duration() * i as f64 / 2000.0;
         let s = state(tr, t);
-        for k in 0..6 {
-            peak[k] = peak[k].max(s.velocity[k].abs());
+        for (pk, v) in peak.iter_mut().zip(s.velocity) {
+            *pk = pk.max(v.abs());
         }
     }
     peak
@@ -875,6 +937,24 @@ fn time_scale_stretches_one_piece_exactly() {
             }
         }
     }
+}
+
+#[test]
+fn rescaling_a_plan_equals_planning_with_the_scale() {
+    let poses = zigzag();
+    let mut wps: Vec<Waypoint> = poses[..4].iter().map(|p| wp(*p, Move::Linear)).collect();
+    wps.push(wp(poses[0], Move::Rapid));
+    let inp = input(wps, limits(), 0.01);
+    let base = plan(&inp);
+    let scale = [1.7, 3.0];
+    let direct = plan_trajectory(robot(), &inp, &scale).unwrap();
+    let rescaled = base.with_time_scale(&scale).unwrap();
+    assert_eq!(direct.pieces(), rescaled.pieces());
+    for t in times(&direct, 200) {
+        assert_eq!(state(&direct, t), state(&rescaled, t));
+    }
+    assert_eq!(base.with_time_scale(&[]).unwrap().duration(), base.duration());
+    assert!(base.with_time_scale(&[1.0]).is_err());
 }
 
 #[test]
@@ -1079,7 +1159,16 @@ fn planning_speed() {
     let mut lim = limits();
     lim.velocity = [0.05, 0.05, 0.05, 0.2, 0.2, 0.2];
     lim.acceleration = [0.5, 0.5, 0.5, 1.0, 1.0, 1.0];
-    for tol in [0.0, 0.005] {
+    let rapid: Vec<Waypoint> = wps
+        .iter()
+        .enumerate()
+        .map(|(i, w)| wp(w.pose, if i % 3 == 1 { Move::Rapid } else { Move::Linear }))
+        .collect();
+    for (name, wps, tol) in [
+        ("linear, exact stops", &wps, 0.0),
+        ("linear, blended", &wps, 0.005),
+        ("every third move rapid", &rapid, 0.0),
+    ] {
         let inp = input(wps.clone(), lim, tol);
         let n = 200;
         let clock = std::time::Instant::now();
@@ -1099,97 +1188,8 @@ fn planning_speed() {
         let t_eval = clock.elapsed() / n;
         std::hint::black_box(acc);
         eprintln!(
-            "tolerance {tol}: duration {:.3} s, plan {t_plan:?}, 10k state_at {t_eval:?}",
+            "{name} (tolerance {tol}): duration {:.3} s, plan {t_plan:?}, 10k state_at {t_eval:?}",
             tr.duration()
         );
     }
-}
-
-#[test]
-#[ignore]
-fn scratch_arcs_only() {
-    let mut poses = Vec::new();
-    for i in 0..13 {
-        let a = i as f64 * 0.5;
-        poses.push(offset([
-            0.05 * a.cos(),
-            0.05 * a.sin(),
-            0.002 * i as f64,
-            0.01 * a.sin(),
-            0.0,
-            0.03 * (i % 2) as f64,
-        ]));
-    }
-    for (tol, feed) in [(0.05, None), (0.05, Some(0.05)), (0.002, None)] {
-        let mut lim = limits();
-        lim.feed = feed;
-        let wps: Vec<Waypoint> = poses.iter().map(|p| wp(*p, Move::Linear)).collect();
-        let tr = plan(&input(wps.clone(), lim, tol));
-        let segs = reference_path(&poses, tol);
-        let t_ref = reference_duration(&segs, &lim, 2000, 6000);
-        eprintln!(
-            "tol {tol} feed {feed:?}: {} vs {t_ref}: ratio {} kind {:?}",
-            tr.duration(),
-            tr.duration() / t_ref,
-            tr.pieces()[0].kind
-        );
-        if feed.is_none() && tol > 0.01 {
-            for p in &tr.pieces()[0].phases {
-                eprintln!(
-                    "  {:.4} {:.4} {:?} {:?}",
-                    p.t_start,
-                    p.t_end,
-                    p.kind,
-                    p.binding.map(|b| (b.source, b.limit))
-                );
-            }
-        }
-        assert_within_limits(&tr, &lim, 40_000, 1e-9);
-    }
-}
-
-#[test]
-#[ignore]
-fn scratch_speed() {
-    let mut wps = Vec::new();
-    for i in 0..10 {
-        let a = i as f64 * 0.9;
-        wps.push(wp(
-            offset([
-                0.08 * a.cos(),
-                0.08 * a.sin(),
-                0.01 * (i % 3) as f64,
-                0.02 * a.sin(),
-                0.0,
-                0.05 * a.cos(),
-            ]),
-            Move::Linear,
-        ));
-    }
-    let mut lim = limits();
-    lim.velocity = [0.05, 0.05, 0.05, 0.2, 0.2, 0.2];
-    lim.acceleration = [0.5, 0.5, 0.5, 1.0, 1.0, 1.0];
-    let inp = input(wps.clone(), lim, 0.005);
-    for _ in 0..3000 {
-        std::hint::black_box(plan(&inp));
-    }
-    let tr = plan(&inp);
-    eprintln!("pieces {}", tr.piece_count());
-    let r = robot();
-    let big_t = tr.duration();
-    let clock = std::time::Instant::now();
-    let mut acc = 0.0;
-    for _ in 0..100 {
-        for i in 0..10_000 {
-            acc += tr.piece_at(big_t * i as f64 / 9_999.0) as f64;
-        }
-    }
-    eprintln!("piece_at {:?}", clock.elapsed() / 1_000_000);
-    let clock = std::time::Instant::now();
-    for _ in 0..100 {
-        for i in 0..10_000 {
-            acc += tr.state_at(r, big_t * i as f64 / 9_999.0).unwrap().pose[0];
-        }
-    }
-    eprintln!("state_at {:?} {acc}", clock.elapsed() / 1_000_000);
 }

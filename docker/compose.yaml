@@ -1,0 +1,92 @@
+# hexaslide behind a load balancer: 3 replicas of the service and HAProxy, on a private
+# network; the balancer publishes gRPC and HTTP/JSON on 127.0.0.1 only.
+#
+#   docker/build-images.sh                                        # build the images (no registry)
+#   docker-compose -p hexaslide -f docker/compose.yaml up -d      # or: docker compose ...
+#   docker-compose -p hexaslide -f docker/compose.yaml --profile test run --rm itest --smoke
+#
+# Works with docker-compose 1.29 (v1) and the compose v2 plugin. No top-level `name:` (v1
+# refuses it): give the project with -p. Ports: HEXASLIDE_GRPC_PORT, HEXASLIDE_HTTP_PORT
+# (defaults 50051 and 8080); replicas: HEXASLIDE_REPLICAS (default 3) or --scale planner=N
+# (the balancer has 9 slots).
+
+x-hardening: &hardening
+  read_only: true
+  cap_drop: [ALL]
+  security_opt: ["no-new-privileges:true"]
+
+services:
+  planner:
+    image: hexaslide/planner:dev
+    pull_policy: never
+    command: ["serve", "--config", "/etc/hexaslide/service.toml"]
+    <<: *hardening
+    user: "65532:65532"
+    init: true
+    deploy:
+      replicas: ${HEXASLIDE_REPLICAS:-3}
+    environment:
+      RUST_LOG: ${HEXASLIDE_RUST_LOG:-info}
+    volumes:
+      - ./service.toml:/etc/hexaslide/service.toml:ro
+      - ./robots:/etc/hexaslide/robots:ro
+    expose: ["8080", "50051"]
+    healthcheck:
+      test: ["CMD", "/hexaslide", "healthcheck"]
+      interval: 2s
+      timeout: 4s
+      retries: 3
+      start_period: 5s
+    # More than shutdown.drain_delay_ms + the drain (service.toml).
+    stop_grace_period: 15s
+    networks: [backplane]
+
+  lb:
+    image: hexaslide/lb:dev
+    pull_policy: never
+    command: ["haproxy", "-db", "-f", "/etc/haproxy/haproxy.cfg"]
+    <<: *hardening
+    user: haproxy
+    volumes:
+      - ./haproxy.cfg:/etc/haproxy/haproxy.cfg:ro
+    ports:
+      - "127.0.0.1:${HEXASLIDE_GRPC_PORT:-50051}:50051"
+      - "127.0.0.1:${HEXASLIDE_HTTP_PORT:-8080}:8080"
+    depends_on:
+      planner:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "curl", "-fsS", "-o", "/dev/null", "http://127.0.0.1:8404/healthz"]
+      interval: 2s
+      timeout: 3s
+      retries: 3
+      start_period: 3s
+    stop_grace_period: 5s
+    networks: [backplane, edge]
+
+  # Test clients (profile "test": only with --profile test, or when named in `run`).
+  itest:
+    image: hexaslide/itest:dev
+    pull_policy: never
+    profiles: ["test"]
+    <<: *hardening
+    user: "65532:65532"
+    command: ["--grpc", "http://lb:50051", "--http", "lb:8080", "--robot", "demo-hexaglide", "--smoke"]
+    networks: [backplane]
+
+  curl:
+    image: hexaslide/lb:dev
+    pull_policy: never
+    profiles: ["test"]
+    <<: *hardening
+    user: nobody
+    entrypoint: ["curl", "-sS", "--max-time", "10"]
+    command: ["http://lb:8080/healthz"]
+    networks: [backplane]
+
+networks:
+  # The replicas' network: no route out, reachable only through the balancer.
+  backplane:
+    internal: true
+  # The balancer's published side.
+  edge: {}

@@ -1,0 +1,275 @@
+#!/usr/bin/env bash
+# Containerised integration tests of the compose deployment (docker/compose.yaml), no registry:
+#
+#   1. builds the images (docker/build-images.sh: static release binaries once, FROM scratch
+#      images, the HAProxy image from an mmdebstrap root filesystem) and checks the Kubernetes
+#      manifests offline (docker/k8s/check.sh);
+#   2. starts the stack under its own project name (hexaslide-itest), so on its own networks,
+#      with the balancer on 127.0.0.1 ports of its own (18080 HTTP, 15051 gRPC);
+#   3. talks to it from the host (curl, the static `evaluate` client) and from client
+#      containers on the private network (itest --smoke: every gRPC and HTTP call; curl);
+#   4. failover: a stream of requests over gRPC and HTTP while one replica is killed
+#      (SIGKILL) and restarted, then while another is stopped (SIGTERM, graceful drain) and
+#      restarted; counts what the client saw;
+#   5. checks through each replica's own /metrics that every replica served traffic;
+#   6. tears everything down, also when a step fails or the script is interrupted.
+#
+# Every wait has a timeout and every stream a request count. The last line is
+# `docker tests: N passed, M failed`; the exit status is 0 only when nothing failed.
+# Without a reachable Docker engine it says so and exits 0, unless HEXASLIDE_DOCKER_TESTS=1.
+# Logs: target/docker-itest/.
+set -uo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+# shellcheck source=docker/common.sh
+source docker/common.sh
+export DOCKER_BUILDKIT=0
+export COMPOSE_PROJECT_NAME=${HEXASLIDE_TEST_PROJECT:-hexaslide-itest}
+export HEXASLIDE_HTTP_PORT=${HEXASLIDE_TEST_HTTP_PORT:-18080}
+export HEXASLIDE_GRPC_PORT=${HEXASLIDE_TEST_GRPC_PORT:-15051}
+export HEXASLIDE_REPLICAS=3
+export HEXASLIDE_RUST_LOG=${HEXASLIDE_RUST_LOG:-info}
+project=$COMPOSE_PROJECT_NAME
+replicas=$HEXASLIDE_REPLICAS
+robot=demo-hexaglide
+logs=target/docker-itest
+mkdir -p "$logs"
+started=$SECONDS
+passed=0
+failed=0
+
+if ! timeout 20 docker info >/dev/null 2>&1; then
+    if [[ "${HEXASLIDE_DOCKER_TESTS:-}" == 1 ]]; then
+        echo "docker tests: 0 passed, 1 failed (no Docker engine reachable)"
+        exit 1
+    fi
+    echo "docker tests: skipped (no Docker engine reachable; HEXASLIDE_DOCKER_TESTS=1 makes this a failure)"
+    exit 0
+fi
+compose_cmd || ensure_tools docker-compose:docker-compose
+compose_cmd || exit 1
+ensure_tools curl:curl
+C=("${COMPOSE[@]}" -p "$project" -f docker/compose.yaml)
+CT=("${COMPOSE[@]}" --profile test -p "$project" -f docker/compose.yaml)
+echo "== compose: ${COMPOSE[*]} ($("${COMPOSE[@]}" version --short 2>/dev/null || true)); project $project"
+
+# --- helpers ----------------------------------------------------------------------------------
+
+step() { # step NAME COMMAND...: run, count, time
+    local name=$1 t=$SECONDS
+    shift
+    echo "== $name"
+    if "$@"; then
+        passed=$((passed + 1))
+        echo "-- ok: $name ($((SECONDS - t)) s)"
+    else
+        failed=$((failed + 1))
+        echo "-- FAILED: $name ($((SECONDS - t)) s)"
+        return 1
+    fi
+}
+
+planners() { # running planner containers (ids), by compose's labels (the same in v1 and v2)
+    docker ps -q --filter "label=com.docker.compose.project=$project" \
+        --filter "label=com.docker.compose.service=planner" | sort
+}
+
+all_containers() {
+    docker ps -aq --filter "label=com.docker.compose.project=$project"
+}
+
+wait_healthy() { # wait_healthy SECONDS: $replicas planners and the balancer running and healthy
+    local deadline=$((SECONDS + $1)) ids states
+    while :; do
+        ids="$(planners) $(docker ps -q --filter "label=com.docker.compose.project=$project" \
+            --filter "label=com.docker.compose.service=lb")"
+        # shellcheck disable=SC2086
+        states=$(docker inspect -f '{{.Name}} {{.State.Status}} {{if .State.Health}}{{.State.Health.Status}}{{end}}' $ids 2>/dev/null)
+        if [[ $(grep -c ' running healthy$' <<<"$states") -eq $((replicas + 1)) ]]; then
+            return 0
+        fi
+        if ((SECONDS >= deadline)); then
+            echo "not healthy after $1 s:"
+            echo "$states"
+            return 1
+        fi
+        sleep 1
+    done
+}
+
+wait_container_healthy() { # wait_container_healthy ID SECONDS
+    local deadline=$((SECONDS + $2)) s
+    while :; do
+        s=$(docker inspect -f '{{.State.Status}} {{.State.Health.Status}}' "$1" 2>/dev/null)
+        [[ "$s" == "running healthy" ]] && return 0
+        if ((SECONDS >= deadline)); then
+            echo "container $1: '$s' after $2 s"
+            return 1
+        fi
+        sleep 0.5
+    done
+}
+
+itest() { # itest ARGS...: the test driver in its container on the private network
+    timeout 180 "${CT[@]}" run --rm -T --no-deps itest --grpc http://lb:50051 --http lb:8080 --robot "$robot" "$@"
+}
+
+incurl() { # incurl ARGS...: curl in a container on the private network
+    timeout 60 "${CT[@]}" run --rm -T --no-deps curl "$@" 2>/dev/null
+}
+
+teardown_done=0
+teardown() {
+    ((teardown_done)) && return 0
+    teardown_done=1
+    echo "== teardown (logs in $logs/)"
+    timeout 60 "${C[@]}" logs --no-color >"$logs/compose.log" 2>&1 || true
+    docker ps -a --filter "label=com.docker.compose.project=$project" \
+        --format '{{.ID}} {{.Names}} {{.Status}}' >"$logs/containers.txt" 2>&1 || true
+    timeout 120 "${CT[@]}" down -v --remove-orphans -t 5 >"$logs/down.log" 2>&1 || true
+    # Containers left by an interrupted `run`, then the project's networks.
+    local left
+    left=$(all_containers)
+    # shellcheck disable=SC2086
+    [[ -z "$left" ]] || timeout 60 docker rm -f $left >/dev/null 2>&1 || true
+    docker network ls -q --filter "label=com.docker.compose.project=$project" |
+        xargs -r timeout 60 docker network rm >/dev/null 2>&1 || true
+}
+trap 'teardown' EXIT
+trap 'echo "interrupted"; exit 130' INT TERM
+
+finish() {
+    step "teardown leaves no container and no network" check_clean
+    echo "== container tests took $((SECONDS - started)) s"
+    echo "docker tests: $passed passed, $failed failed"
+    ((failed == 0))
+    exit $?
+}
+
+check_clean() {
+    teardown
+    local c n
+    c=$(all_containers)
+    n=$(docker network ls -q --filter "label=com.docker.compose.project=$project")
+    [[ -z "$c$n" ]] || {
+        echo "left behind: containers [$c] networks [$n]"
+        return 1
+    }
+}
+
+# --- the steps --------------------------------------------------------------------------------
+
+build() { timeout 1800 docker/build-images.sh; }
+
+stack_up() {
+    timeout 60 "${CT[@]}" down -v --remove-orphans -t 5 >/dev/null 2>&1 || true
+    timeout 180 "${C[@]}" up -d || return 1
+    wait_healthy 120 || return 1
+    echo "$(planners | wc -l) replicas and the balancer are healthy"
+}
+
+from_host() {
+    local base=http://127.0.0.1:$HEXASLIDE_HTTP_PORT body out
+    body="{\"robot\":\"$robot\",\"samples\":[{\"t\":0,\"pose\":[0,0,0.930172230640337,0,0,0]}]}"
+    curl -fsS --max-time 10 "$base/healthz" | grep -q '"ok"' || return 1
+    curl -fsS --max-time 10 "$base/readyz" | grep -q '"ready"' || return 1
+    curl -fsS --max-time 10 "$base/v1/robots" | grep -q "\"$robot\"" || return 1
+    out=$(curl -fsS --max-time 10 -D "$logs/headers.txt" "$base/v1/evaluate" -d "$body") || return 1
+    grep -q '"force"' <<<"$out" || return 1
+    grep -i '^x-hexaslide-instance:' "$logs/headers.txt" || return 1
+    echo "HTTP on 127.0.0.1:$HEXASLIDE_HTTP_PORT answers; gRPC on 127.0.0.1:$HEXASLIDE_GRPC_PORT:"
+    timeout 30 target/docker/itest/evaluate "http://127.0.0.1:$HEXASLIDE_GRPC_PORT"
+}
+
+curl_container() {
+    local body out csv
+    body="{\"robot\":\"$robot\",\"contributions\":false,\"samples\":[{\"t\":0,\"pose\":[0,0,0.930172230640337,0,0,0]}]}"
+    out=$(incurl -f -X POST -H 'content-type: application/json' -d "$body" http://lb:8080/v1/evaluate) || return 1
+    grep -q '"force"' <<<"$out" || return 1
+    echo "POST http://lb:8080/v1/evaluate: ${out:0:100}..."
+    out=$(incurl -f -o /dev/null -w '%{http_code}' http://lb:8404/healthz) || return 1
+    echo "balancer /healthz: $out"
+    csv=$(incurl -f 'http://lb:8404/stats;csv') || return 1
+    # Columns: pxname, svname, ..., status (18th).
+    up_count() { awk -F, -v b="$1" '$1 == b && $2 != "BACKEND" && $18 == "UP"' <<<"$csv" | wc -l; }
+    echo "servers UP in the balancer: gRPC $(up_count planners_grpc), HTTP $(up_count planners_http)"
+    [[ $(up_count planners_grpc) -eq $replicas && $(up_count planners_http) -eq $replicas ]]
+}
+
+# failover NAME SIGNAL_ACTION VICTIM_INDEX MAX_FAILURES: a paced stream (1500 calls per wire at
+# 150/s, 4 callers per wire, about 10 s); about 2 s in, one replica is stopped (`docker kill`
+# or `docker stop`), 2 s later started again; the stream must end with at most MAX_FAILURES
+# failed calls, and all 3 replicas must have answered.
+failover() {
+    local name=$1 action=$2 index=$3 max=$4 log=$logs/$1.log victim pid t0
+    victim=$(planners | sed -n "${index}p")
+    [[ -n "$victim" ]] || { echo "no replica $index"; return 1; }
+    rm -f "$log"
+    touch "$log"
+    itest --requests 1500 --rate 150 --concurrency 4 --deadline-s 60 --timeout-s 10 \
+        --expect-instances "$replicas" --max-failures "$max" >"$log" 2>&1 &
+    pid=$!
+    t0=$SECONDS
+    until grep -qE 'progress t=[0-9.]+s grpc=([3-9][0-9]{2}|[0-9]{4})' "$log" 2>/dev/null; do
+        if ((SECONDS - t0 > 60)) || ! kill -0 "$pid" 2>/dev/null; then
+            echo "the stream did not get going:"
+            cat "$log"
+            wait "$pid"
+            return 1
+        fi
+        sleep 0.2
+    done
+    echo "$(grep progress "$log" | tail -1); $action replica ${victim:0:12}"
+    case $action in
+        kill) timeout 30 docker kill "$victim" >/dev/null ;;
+        stop) timeout 30 docker stop -t 15 "$victim" >/dev/null ;;
+    esac
+    echo "$(grep progress "$log" | tail -1); replica ${victim:0:12} is $(docker inspect -f '{{.State.Status}}' "$victim")"
+    sleep 2
+    timeout 30 docker start "$victim" >/dev/null || return 1
+    echo "$(grep progress "$log" | tail -1); replica ${victim:0:12} started again"
+    wait_container_healthy "$victim" 60 || return 1
+    echo "$(grep progress "$log" | tail -1); replica ${victim:0:12} healthy"
+    wait "$pid"
+    local rc=$?
+    grep -v '^progress\|^Creating\|^Starting' "$log"
+    return $rc
+}
+
+final_stream() {
+    wait_healthy 60 || return 1
+    itest --requests 300 --rate 150 --concurrency 4 --deadline-s 30 --expect-instances "$replicas" --max-failures 0 \
+        2>&1 | grep -v '^progress\|^Creating\|^Starting'
+    return "${PIPESTATUS[0]}"
+}
+
+replica_metrics() {
+    local id name m grpc http bad=0
+    for id in $(planners); do
+        name=$(docker inspect -f '{{.Name}}' "$id")
+        name=${name#/}
+        m=$(incurl -f "http://$name:8080/metrics") || {
+            echo "$name: no /metrics"
+            bad=1
+            continue
+        }
+        grpc=$(awk '/^hexaslide_requests_total\{/ && /transport="grpc"/ && /Evaluate/ {s += $NF} END {print s + 0}' <<<"$m")
+        http=$(awk '/^hexaslide_requests_total\{/ && /transport="http"/ && /\/v1\/evaluate/ {s += $NF} END {print s + 0}' <<<"$m")
+        echo "$name (${id:0:12}): $grpc gRPC Evaluate, $http HTTP /v1/evaluate answered since it (re)started"
+        ((grpc > 0 && http > 0)) || bad=1
+    done
+    ((bad == 0))
+}
+
+step "build the images" build || finish
+step "Kubernetes manifests (offline)" docker/k8s/check.sh
+step "compose file is valid" timeout 60 "${C[@]}" config -q
+step "stack up: $replicas replicas and the balancer healthy" stack_up || finish
+step "from the host: HTTP and gRPC through the published 127.0.0.1 ports" from_host
+step "client container: every gRPC and HTTP call through the balancer (itest --smoke)" itest --smoke
+step "curl container: HTTP through the balancer; balancer health and stats" curl_container
+step "failover: SIGKILL a replica mid-stream, restart it (at most 4 failed calls)" failover failover-kill kill 1 4
+step "failover: SIGTERM (graceful drain) a replica mid-stream, restart it (no failed call)" failover failover-stop stop 2 0
+step "after recovery: all $replicas replicas answer again" final_stream
+step "each replica's /metrics shows traffic" replica_metrics
+finish
