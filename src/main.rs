@@ -23,48 +23,35 @@ struct Cli {
     command: Command,
 }
 
+/// Input and output of the JSON commands.
+#[derive(clap::Args)]
+struct JsonIo {
+    /// Request file, or `-` for standard input.
+    #[arg(long, short)]
+    input: PathBuf,
+    /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+    #[arg(long = "robot-file", value_name = "FILE")]
+    robot_files: Vec<PathBuf>,
+    /// Indent the JSON output.
+    #[arg(long)]
+    pretty: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Inverse kinematics and dynamics of platform samples: JSON request in, JSON answer out.
-    Evaluate {
-        /// Request file, or `-` for standard input.
-        #[arg(long, short)]
-        input: PathBuf,
-        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
-        #[arg(long = "robot-file", value_name = "FILE")]
-        robot_files: Vec<PathBuf>,
-        /// Indent the JSON output.
-        #[arg(long)]
-        pretty: bool,
-    },
+    Evaluate(#[command(flatten)] JsonIo),
     /// Plan a trajectory through Cartesian waypoints: JSON request in; JSON (or CSV) samples with
     /// slider motion, feedforward forces and limit checks out.
     Plan {
-        /// Request file, or `-` for standard input.
-        #[arg(long, short)]
-        input: PathBuf,
-        /// Extra robot files (TOML or JSON) to make known by name.
-        #[arg(long = "robot-file", value_name = "FILE")]
-        robot_files: Vec<PathBuf>,
-        /// Indent the JSON output.
-        #[arg(long)]
-        pretty: bool,
+        #[command(flatten)]
+        io: JsonIo,
         /// Print the samples as CSV instead of JSON (violations go to standard error).
         #[arg(long, conflicts_with = "pretty")]
         csv: bool,
     },
     /// Forward kinematics: slider positions -> platform pose. JSON request in, JSON answer out.
-    Fk {
-        /// Request file, or `-` for standard input.
-        #[arg(long, short)]
-        input: PathBuf,
-        /// Extra robot files (TOML or JSON) to make known by name.
-        #[arg(long = "robot-file", value_name = "FILE")]
-        robot_files: Vec<PathBuf>,
-        /// Indent the JSON output.
-        #[arg(long)]
-        pretty: bool,
-    },
+    Fk(#[command(flatten)] JsonIo),
     /// Print a robot's description (the built-in "paper" by default) as a robot file.
     Robot {
         /// Robot name.
@@ -265,12 +252,12 @@ fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCod
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Evaluate { input, robot_files, pretty } => {
+        Command::Evaluate(JsonIo { input, robot_files, pretty }) => {
             json_command(&input, &robot_files, pretty, |robots, req: EvaluateRequest| {
                 api::evaluate(robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
             })
         }
-        Command::Plan { input, robot_files, pretty, csv } => {
+        Command::Plan { io: JsonIo { input, robot_files, pretty }, csv } => {
             if csv {
                 csv_command(&input, &robot_files)
             } else {
@@ -279,7 +266,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 })
             }
         }
-        Command::Fk { input, robot_files, pretty } => {
+        Command::Fk(JsonIo { input, robot_files, pretty }) => {
             json_command(&input, &robot_files, pretty, |robots, req: FkRequest| api::forward(robots, &req))
         }
         Command::Robot { name, format } => {

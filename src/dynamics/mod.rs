@@ -32,6 +32,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::kinematics::forward::t1_matrix;
 use crate::kinematics::{Kinematics, LegMotion, LinkModel};
 use crate::linalg::Lu6;
 use crate::model::{LEGS, Leg, Robot};
@@ -214,15 +215,8 @@ impl Geometry {
                 (n[i] - p * alpha) / (1.0 - p * p)
             }
         });
-        let mut t1 = [[0.0; 6]; 6];
-        for i in 0..LEGS {
-            let m = gb[i].cross(&n[i]);
-            for c in 0..3 {
-                t1[c][i] = n[i][c];
-                t1[3 + c][i] = m[c];
-            }
-        }
-        let lu = Lu6::factor(t1).map_err(|s| DynamicsError::Singular { relative_pivot: s.relative_pivot })?;
+        let lu = Lu6::factor(t1_matrix(&n, &gb))
+            .map_err(|s| DynamicsError::Singular { relative_pivot: s.relative_pivot })?;
         Ok(Self { n, c_scaled, gb, lu })
     }
 

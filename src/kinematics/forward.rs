@@ -170,15 +170,8 @@ pub struct Singularity {
 /// Condition number of T1 and the leg transmissions, for a pose whose link directions `n` and
 /// joint vectors `gb` (B_i - G) are known.
 pub fn singularity_from(robot: &Robot, n: &[Vector3<f64>; LEGS], gb: &[Vector3<f64>; LEGS]) -> Singularity {
-    let mut t1 = Matrix6::zeros();
-    for i in 0..LEGS {
-        let m = gb[i].cross(&n[i]);
-        for c in 0..3 {
-            t1[(c, i)] = n[i][c];
-            t1[(3 + c, i)] = m[c];
-        }
-    }
-    let sv = t1.singular_values();
+    let rows = t1_matrix(n, gb);
+    let sv = Matrix6::from_fn(|r, c| rows[r][c]).singular_values();
     let (max, min) = (sv.max(), sv.min());
     let t1_condition = if min > 0.0 { max / min } else { f64::INFINITY };
     let (mut min_transmission, mut min_transmission_leg) = (f64::INFINITY, 0);
@@ -192,10 +185,8 @@ pub fn singularity_from(robot: &Robot, n: &[Vector3<f64>; LEGS], gb: &[Vector3<f
     Singularity { t1_condition, min_transmission, min_transmission_leg }
 }
 
-/// 1-norm condition number of T1, ||T1||₁ ||T1⁻¹||₁, from one LU and six solves: about a tenth
-/// of the cost of the SVD in [`singularity_from`]. For 6x6 matrices the 2-norm condition lies
-/// within a factor 6 of it either way. Infinite for a singular T1.
-pub fn t1_condition_1norm(n: &[Vector3<f64>; LEGS], gb: &[Vector3<f64>; LEGS]) -> f64 {
+/// T1 of Eq. 26, row-major: column i is [n_i ; GB_i x n_i].
+pub fn t1_matrix(n: &[Vector3<f64>; LEGS], gb: &[Vector3<f64>; LEGS]) -> [[f64; 6]; 6] {
     let mut t1 = [[0.0; 6]; 6];
     for i in 0..LEGS {
         let m = gb[i].cross(&n[i]);
@@ -204,19 +195,7 @@ pub fn t1_condition_1norm(n: &[Vector3<f64>; LEGS], gb: &[Vector3<f64>; LEGS]) -
             t1[3 + c][i] = m[c];
         }
     }
-    let norm1 = |cols: &dyn Fn(usize) -> [f64; 6]| {
-        (0..6).map(|j| cols(j).iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max)
-    };
-    let a = norm1(&|j| std::array::from_fn(|r| t1[r][j]));
-    let Ok(lu) = Lu6::factor(t1) else {
-        return f64::INFINITY;
-    };
-    let inv_cols: [[f64; 6]; 6] = std::array::from_fn(|j| {
-        let mut e = [0.0; 6];
-        e[j] = 1.0;
-        lu.solve(&e)
-    });
-    a * norm1(&|j| inv_cols[j])
+    t1
 }
 
 /// Singularity measures at `pose`.

@@ -68,6 +68,9 @@ pub const MIN_MOVE: f64 = 1e-12;
 /// Largest accepted magnitude of a pose coordinate, an arc centre coordinate or a blend
 /// tolerance (m or rad): anything larger is a unit mistake.
 pub const MAX_COORDINATE: f64 = 1e6;
+/// Largest accepted limit (any unit): anything larger is a unit mistake (use a large but
+/// sensible number for "unlimited").
+pub const MAX_LIMIT: f64 = 1e12;
 /// Tolerance (m) of the arc checks: start and end on one circle (same radius, same plane).
 pub const ARC_TOLERANCE: f64 = 1e-6;
 
@@ -428,11 +431,13 @@ fn check_finite(field: impl Fn() -> String, value: f64, max: f64) -> Result<(), 
 }
 
 fn check_limit(field: impl Fn() -> String, value: f64) -> Result<(), TrajectoryError> {
-    if value > 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(TrajectoryError::InvalidLimit { field: field(), value })
+    if !(value > 0.0 && value.is_finite()) {
+        return Err(TrajectoryError::InvalidLimit { field: field(), value });
     }
+    if value > MAX_LIMIT {
+        return Err(TrajectoryError::OutOfRange { field: field(), value, limit: MAX_LIMIT });
+    }
+    Ok(())
 }
 
 fn validate(input: &PathInput) -> Result<(), TrajectoryError> {

@@ -339,6 +339,27 @@ fn boundary_conditions_rest_at_every_waypoint() {
 }
 
 #[test]
+fn trajectories_can_be_shared_between_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Trajectory>();
+    send_sync::<TrajectoryError>();
+    // Concurrent queries (the cell hint of blended pieces is an atomic) agree with serial ones.
+    let wps: Vec<Waypoint> = zigzag().iter().map(|p| wp(*p, Move::Linear)).collect();
+    let tr = plan(&input(wps, limits(), 0.01));
+    let serial: Vec<PoseState> = times(&tr, 400).map(|t| state(&tr, t)).collect();
+    std::thread::scope(|s| {
+        for k in 0..3 {
+            let (tr, serial) = (&tr, &serial);
+            s.spawn(move || {
+                for (i, t) in times(tr, 400).enumerate().skip(k).step_by(3) {
+                    assert_eq!(state(tr, t), serial[i]);
+                }
+            });
+        }
+    });
+}
+
+#[test]
 fn binding_limits_are_reported() {
     // x moves furthest relative to its limits: x binds velocity and acceleration.
     let end = offset([0.2, 0.01, 0.0, 0.0, 0.0, 0.0]);
@@ -1030,6 +1051,11 @@ fn bad_inputs_name_their_field() {
     p[3] = 1e300;
     let e = err(&input(vec![wp(a, Move::Linear), wp(p, Move::Linear)], limits(), 0.0));
     assert!(matches!(e, TrajectoryError::OutOfRange { .. }), "{e}");
+    let mut lim = limits();
+    lim.acceleration[1] = 1e300;
+    let e = err(&two(lim));
+    assert!(matches!(e, TrajectoryError::OutOfRange { .. }), "{e}");
+    assert_eq!(e.field(), "limits.acceleration[1]");
     let e = err(&input(vec![wp(a, Move::Linear), wp(b, Move::Linear)], limits(), -0.1));
     assert_eq!(e.field(), "blend_tolerance");
     assert_eq!(
