@@ -3,7 +3,7 @@
 #
 #   docker/build-images.sh                                        # build the images (no registry)
 #   docker-compose -p hexaslide -f docker/compose.yaml up -d      # or: docker compose ...
-#   docker-compose -p hexaslide -f docker/compose.yaml --profile test run --rm itest --smoke
+#   docker-compose -p hexaslide -f docker/compose.yaml --profile test run --rm itest   # smoke test
 #
 # Works with docker-compose 1.29 (v1) and the compose v2 plugin. No top-level `name:` (v1
 # refuses it): give the project with -p. Ports: HEXASLIDE_GRPC_PORT, HEXASLIDE_HTTP_PORT

@@ -55,6 +55,8 @@ echo "== compose: ${COMPOSE[*]} ($("${COMPOSE[@]}" version --short 2>/dev/null |
 
 # --- helpers ----------------------------------------------------------------------------------
 
+d() { timeout 30 docker "$@"; } # every docker query bounded in time
+
 step() { # step NAME COMMAND...: run, count, time
     local name=$1 t=$SECONDS
     shift
@@ -70,21 +72,21 @@ step() { # step NAME COMMAND...: run, count, time
 }
 
 planners() { # running planner containers (ids), by compose's labels (the same in v1 and v2)
-    docker ps -q --filter "label=com.docker.compose.project=$project" \
+    d ps -q --filter "label=com.docker.compose.project=$project" \
         --filter "label=com.docker.compose.service=planner" | sort
 }
 
 all_containers() {
-    docker ps -aq --filter "label=com.docker.compose.project=$project"
+    d ps -aq --filter "label=com.docker.compose.project=$project"
 }
 
 wait_healthy() { # wait_healthy SECONDS: $replicas planners and the balancer running and healthy
     local deadline=$((SECONDS + $1)) ids states
     while :; do
-        ids="$(planners) $(docker ps -q --filter "label=com.docker.compose.project=$project" \
+        ids="$(planners) $(d ps -q --filter "label=com.docker.compose.project=$project" \
             --filter "label=com.docker.compose.service=lb")"
         # shellcheck disable=SC2086
-        states=$(docker inspect -f '{{.Name}} {{.State.Status}} {{if .State.Health}}{{.State.Health.Status}}{{end}}' $ids 2>/dev/null)
+        states=$(d inspect -f '{{.Name}} {{.State.Status}} {{if .State.Health}}{{.State.Health.Status}}{{end}}' $ids 2>/dev/null)
         if [[ $(grep -c ' running healthy$' <<<"$states") -eq $((replicas + 1)) ]]; then
             return 0
         fi
@@ -100,7 +102,7 @@ wait_healthy() { # wait_healthy SECONDS: $replicas planners and the balancer run
 wait_container_healthy() { # wait_container_healthy ID SECONDS
     local deadline=$((SECONDS + $2)) s
     while :; do
-        s=$(docker inspect -f '{{.State.Status}} {{.State.Health.Status}}' "$1" 2>/dev/null)
+        s=$(d inspect -f '{{.State.Status}} {{.State.Health.Status}}' "$1" 2>/dev/null)
         [[ "$s" == "running healthy" ]] && return 0
         if ((SECONDS >= deadline)); then
             echo "container $1: '$s' after $2 s"
@@ -124,7 +126,7 @@ teardown() {
     teardown_done=1
     echo "== teardown (logs in $logs/)"
     timeout 60 "${C[@]}" logs --no-color >"$logs/compose.log" 2>&1 || true
-    docker ps -a --filter "label=com.docker.compose.project=$project" \
+    d ps -a --filter "label=com.docker.compose.project=$project" \
         --format '{{.ID}} {{.Names}} {{.Status}}' >"$logs/containers.txt" 2>&1 || true
     timeout 120 "${CT[@]}" down -v --remove-orphans -t 5 >"$logs/down.log" 2>&1 || true
     # Containers left by an interrupted `run`, then the project's networks.
@@ -132,7 +134,7 @@ teardown() {
     left=$(all_containers)
     # shellcheck disable=SC2086
     [[ -z "$left" ]] || timeout 60 docker rm -f $left >/dev/null 2>&1 || true
-    docker network ls -q --filter "label=com.docker.compose.project=$project" |
+    d network ls -q --filter "label=com.docker.compose.project=$project" |
         xargs -r timeout 60 docker network rm >/dev/null 2>&1 || true
 }
 trap 'teardown' EXIT
@@ -150,7 +152,7 @@ check_clean() {
     teardown
     local c n
     c=$(all_containers)
-    n=$(docker network ls -q --filter "label=com.docker.compose.project=$project")
+    n=$(d network ls -q --filter "label=com.docker.compose.project=$project")
     [[ -z "$c$n" ]] || {
         echo "left behind: containers [$c] networks [$n]"
         return 1
@@ -206,6 +208,8 @@ failover() {
     [[ -n "$victim" ]] || { echo "no replica $index"; return 1; }
     rm -f "$log"
     touch "$log"
+    local since
+    since=$(date +%s)
     itest --requests 1500 --rate 150 --concurrency 4 --deadline-s 60 --timeout-s 10 \
         --expect-instances "$replicas" --max-failures "$max" >"$log" 2>&1 &
     pid=$!
@@ -224,7 +228,7 @@ failover() {
         kill) timeout 30 docker kill "$victim" >/dev/null ;;
         stop) timeout 30 docker stop -t 15 "$victim" >/dev/null ;;
     esac
-    echo "$(grep progress "$log" | tail -1); replica ${victim:0:12} is $(docker inspect -f '{{.State.Status}}' "$victim")"
+    echo "$(grep progress "$log" | tail -1); replica ${victim:0:12} is $(d inspect -f '{{.State.Status}}' "$victim")"
     sleep 2
     timeout 30 docker start "$victim" >/dev/null || return 1
     echo "$(grep progress "$log" | tail -1); replica ${victim:0:12} started again"
@@ -233,6 +237,13 @@ failover() {
     wait "$pid"
     local rc=$?
     grep -v '^progress\|^Creating\|^Starting' "$log"
+    # HAProxy logs only the calls that were retried or failed (option dontlog-normal); its
+    # retries field is "+N" when the call went to another replica.
+    local lb lines
+    lb=$(d ps -q --filter "label=com.docker.compose.project=$project" --filter "label=com.docker.compose.service=lb")
+    lines=$(d logs --since "$since" "$lb" 2>&1 | grep -E '"(POST|GET) ' || true)
+    awk 'NF < 12 { next } { split($(NF-4), c, "/"); if (c[5] ~ /^\+?[1-9]/) r++; if ($6 != 200) e++ }
+         END { printf "balancer: %d calls retried on another replica, %d answered with an error\n", r, e }' <<<"$lines"
     return $rc
 }
 
@@ -246,7 +257,7 @@ final_stream() {
 replica_metrics() {
     local id name m grpc http bad=0
     for id in $(planners); do
-        name=$(docker inspect -f '{{.Name}}' "$id")
+        name=$(d inspect -f '{{.Name}}' "$id")
         name=${name#/}
         m=$(incurl -f "http://$name:8080/metrics") || {
             echo "$name: no /metrics"
