@@ -15,7 +15,7 @@
 #   6. tears everything down, also when a step fails or the script is interrupted.
 #
 # Every wait has a timeout and every stream a request count. The last line is
-# `docker tests: N passed, M failed`; the exit status is 0 only when nothing failed.
+# `containers: N passed, M failed`; the exit status is 0 only when nothing failed.
 # Without a reachable Docker engine it says so and exits 0, unless HEXASLIDE_DOCKER_TESTS=1.
 # Logs: target/docker-itest/.
 set -uo pipefail
@@ -40,10 +40,10 @@ failed=0
 
 if ! timeout 20 docker info >/dev/null 2>&1; then
     if [[ "${HEXASLIDE_DOCKER_TESTS:-}" == 1 ]]; then
-        echo "docker tests: 0 passed, 1 failed (no Docker engine reachable)"
+        echo "containers: 0 passed, 1 failed (no Docker engine reachable)"
         exit 1
     fi
-    echo "docker tests: skipped (no Docker engine reachable; HEXASLIDE_DOCKER_TESTS=1 makes this a failure)"
+    echo "containers: skipped (no Docker engine reachable; HEXASLIDE_DOCKER_TESTS=1 makes this a failure)"
     exit 0
 fi
 compose_cmd || ensure_tools docker-compose:docker-compose
@@ -143,7 +143,7 @@ trap 'echo "interrupted"; exit 130' INT TERM
 finish() {
     step "teardown leaves no container and no network" check_clean
     echo "== container tests took $((SECONDS - started)) s"
-    echo "docker tests: $passed passed, $failed failed"
+    echo "containers: $passed passed, $failed failed"
     ((failed == 0))
     exit $?
 }
