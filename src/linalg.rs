@@ -16,6 +16,8 @@ pub const PIVOT_EPS: f64 = 1e-12;
 #[derive(Debug, Clone, Copy)]
 pub struct Lu6 {
     lu: [[f64; 6]; 6],
+    /// 1 / U_kk: the back substitution multiplies instead of dividing.
+    inv_diag: [f64; 6],
     piv: [u8; 6],
 }
 
@@ -30,17 +32,18 @@ pub struct Singular {
 impl Lu6 {
     /// Factors `a` (row-major, `a[row][col]`) by Gaussian elimination with partial pivoting.
     pub fn factor(mut a: [[f64; 6]; 6]) -> Result<Self, Singular> {
-        // Largest |entry|; a NaN entry makes it NaN (f64::max would skip it), caught below.
+        // Largest |entry| (branch-free, so it vectorises), and their sum, which is finite
+        // exactly when every entry is.
         let mut scale = 0.0_f64;
+        let mut sum = 0.0_f64;
         for row in &a {
             for &x in row {
                 let m = x.abs();
-                if !(m <= scale) {
-                    scale = m;
-                }
+                scale = if m > scale { m } else { scale };
+                sum += m;
             }
         }
-        if !(scale > 0.0 && scale.is_finite()) {
+        if !(scale > 0.0 && sum.is_finite()) {
             return Err(Singular { relative_pivot: 0.0 });
         }
         let tiny = PIVOT_EPS * scale;
@@ -53,7 +56,8 @@ impl Lu6 {
         eliminate::<3>(&mut a, &mut piv, tiny)?;
         eliminate::<4>(&mut a, &mut piv, tiny)?;
         eliminate::<5>(&mut a, &mut piv, tiny)?;
-        Ok(Self { lu: a, piv })
+        let inv_diag = std::array::from_fn(|k| 1.0 / a[k][k]);
+        Ok(Self { lu: a, inv_diag, piv })
     }
 
     /// Solves `A x = b`.
@@ -74,7 +78,7 @@ impl Lu6 {
             for j in i + 1..6 {
                 s -= self.lu[i][j] * x[j];
             }
-            x[i] = s / self.lu[i][i];
+            x[i] = s * self.inv_diag[i];
         }
         x
     }

@@ -28,6 +28,9 @@
 //! fixed-point iteration ([`DynamicsOptions::friction_tolerance`]). Linearity gives the
 //! contributions ([`force_contributions`]) exactly: they add up to the total.
 
+// The per-leg loops index several parallel arrays at once: index arithmetic is the clearest form.
+#![allow(clippy::needless_range_loop)]
+
 use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Vector3};
@@ -40,8 +43,8 @@ use crate::model::{LEGS, Leg, Robot};
 /// Speeds (m/s or rad/s) at or below which sign() and unit() are zero: no Coulomb friction at
 /// rest, and nothing divides by zero.
 pub const REST_SPEED: f64 = 1e-12;
-/// Default tolerance of the friction fixed point: the iteration stops when no |F_A|, |F_B| or
-/// |N| moved by more than this (N) in the last step.
+/// Default tolerance of the friction fixed point: the iteration stops when no |F_A| or |F_B|
+/// moved by more than this (N) in the last step.
 pub const FRICTION_TOLERANCE: f64 = 1e-10;
 /// Default iteration budget of the friction fixed point.
 pub const FRICTION_MAX_ITERATIONS: u32 = 100;
@@ -131,7 +134,7 @@ pub struct FrictionTerms {
 }
 
 /// The answer of the inverse dynamics at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Dynamics {
     /// tau_i: force of each actuator on its slider along +a_i (N).
     pub force: [f64; LEGS],
@@ -195,13 +198,6 @@ struct Sources {
     tm: Vector3<f64>,
 }
 
-struct Response {
-    force: [f64; LEGS],
-    f_a: [Vector3<f64>; LEGS],
-    f_b: [Vector3<f64>; LEGS],
-    u_moment: [Vector3<f64>; LEGS],
-}
-
 impl Geometry {
     fn new(robot: &Robot, kin: &Kinematics) -> Result<Self, DynamicsError> {
         let n = kin.legs.map(|l| l.n);
@@ -220,13 +216,10 @@ impl Geometry {
         Ok(Self { n, c_scaled, gb, lu })
     }
 
-    /// The linear map from sources to forces (Eqs. 23-29).
+    /// The linear map from sources to forces (Eqs. 23-29): fills `out.force`, `out.f_a`,
+    /// `out.f_b` and `out.u_moment` (nothing else).
     #[inline]
-    fn respond(&self, robot: &Robot, src: &impl SourceTerms) -> Response {
-        let mut f_perp = [Vector3::zeros(); LEGS];
-        let mut u_moment = [Vector3::zeros(); LEGS];
-        let mut q = [Vector3::zeros(); LEGS];
-        let mut slider = [0.0; LEGS];
+    fn respond(&self, robot: &Robot, src: &impl SourceTerms, out: &mut Dynamics) {
         let (mut tf, mut tm) = src.platform();
         for i in 0..LEGS {
             let leg = &robot.legs()[i];
@@ -234,24 +227,21 @@ impl Geometry {
             let n = &self.n[i];
             let w = ls.h + (0.5 * leg.link_length) * n.cross(&ls.q);
             let m_a = n.dot(&w) * self.c_scaled[i];
-            let fp = -n.cross(&(w - m_a)) / leg.link_length;
+            let fp = n.cross(&(w - m_a)) * (-1.0 / leg.link_length);
             tf -= fp;
             tm -= self.gb[i].cross(&fp) + ls.fp;
-            f_perp[i] = fp;
-            u_moment[i] = m_a;
-            q[i] = ls.q;
-            slider[i] = ls.s;
+            // F_B⊥ for now; the part along n is added below.
+            out.f_b[i] = fp;
+            out.u_moment[i] = m_a;
+            out.f_a[i] = ls.q;
+            out.force[i] = ls.s;
         }
         let s = self.lu.solve(&[tf.x, tf.y, tf.z, tm.x, tm.y, tm.z]);
-        let mut force = [0.0; LEGS];
-        let mut f_a = [Vector3::zeros(); LEGS];
-        let mut f_b = [Vector3::zeros(); LEGS];
         for i in 0..LEGS {
-            f_b[i] = f_perp[i] + s[i] * self.n[i];
-            f_a[i] = q[i] - f_b[i];
-            force[i] = slider[i] + robot.legs()[i].rail_axis.dot(&f_a[i]);
+            out.f_b[i] += s[i] * self.n[i];
+            out.f_a[i] -= out.f_b[i];
+            out.force[i] += robot.legs()[i].rail_axis.dot(&out.f_a[i]);
         }
-        Response { force, f_a, f_b, u_moment }
     }
 }
 
@@ -334,7 +324,6 @@ const SLIDER_FRICTION: u8 = 32;
 const U_FRICTION: u8 = 64;
 const S_FRICTION: u8 = 128;
 const MOTION: u8 = SLIDER_INERTIA | LINK_INERTIA | PLATFORM | GRAVITY | WRENCH;
-const FRICTION: u8 = SLIDER_FRICTION | U_FRICTION | S_FRICTION;
 
 /// The friction-free source terms of the groups in `parts`, computed when asked for.
 struct MotionSources<'a> {
@@ -398,21 +387,6 @@ fn motion_sources<'a>(
     MotionSources { robot, kin, opts, parts }
 }
 
-/// Friction forces and moments (Eqs. 30-31) for given reaction magnitudes |F_A|, |F_B|, |N|.
-fn friction_terms(robot: &Robot, kin: &Kinematics, mags: &[[f64; LEGS]; 3]) -> FrictionTerms {
-    let fr = robot.friction();
-    let screw = 2.0 * PI * fr.screw_torque / fr.screw_lead;
-    let mut terms = FrictionTerms::default();
-    for (i, k) in kin.legs.iter().enumerate() {
-        let rel = k.omega - kin.platform.omega;
-        terms.slider[i] =
-            -fr.slider_viscous * k.lambda_dot - (fr.slider_coulomb * mags[2][i] + screw) * sign(k.lambda_dot);
-        terms.u_joint[i] = -fr.u_viscous * k.omega - fr.u_coulomb * mags[0][i] * unit(&k.omega);
-        terms.s_joint[i] = -fr.s_viscous * rel - fr.s_coulomb * mags[1][i] * unit(&rel);
-    }
-    terms
-}
-
 /// The source terms of the friction groups in `parts`.
 fn friction_sources(terms: &FrictionTerms, parts: u8) -> Sources {
     let mut src = Sources::default();
@@ -431,40 +405,12 @@ fn friction_sources(terms: &FrictionTerms, parts: u8) -> Sources {
     src
 }
 
-/// |F_A|, |F_B| and |N| of each leg.
-fn magnitudes(robot: &Robot, r: &Response) -> [[f64; LEGS]; 3] {
-    let normal = normal_force(robot, &r.f_a);
-    [r.f_a.map(|v| v.norm()), r.f_b.map(|v| v.norm()), normal.map(|v| v.norm())]
-}
-
 fn normal_force(robot: &Robot, f_a: &[Vector3<f64>; LEGS]) -> [Vector3<f64>; LEGS] {
     std::array::from_fn(|i| {
         let leg = &robot.legs()[i];
         let v = f_a[i] - leg.slider_mass * robot.gravity();
         v - leg.rail_axis * leg.rail_axis.dot(&v)
     })
-}
-
-impl Response {
-    fn add(&mut self, b: &Response) {
-        for i in 0..LEGS {
-            self.force[i] += b.force[i];
-            self.f_a[i] += b.f_a[i];
-            self.f_b[i] += b.f_b[i];
-            self.u_moment[i] += b.u_moment[i];
-        }
-    }
-
-    fn into_dynamics(self, robot: &Robot, friction: FrictionTerms) -> Dynamics {
-        Dynamics {
-            force: self.force,
-            f_a: self.f_a,
-            f_b: self.f_b,
-            normal: normal_force(robot, &self.f_a),
-            u_moment: self.u_moment,
-            friction,
-        }
-    }
 }
 
 /// Inverse dynamics at one instant: the actuator forces and joint reactions that produce the
@@ -474,8 +420,9 @@ pub fn inverse_dynamics(
     kin: &Kinematics,
     opts: &DynamicsOptions,
 ) -> Result<Dynamics, DynamicsError> {
-    let geo = Geometry::new(robot, kin)?;
-    solve(robot, kin, opts, &geo)
+    let mut d = Dynamics::default();
+    d.update(robot, kin, opts)?;
+    Ok(d)
 }
 
 /// [`inverse_dynamics`], and the 1-norm condition number ||T1||₁ ||T1⁻¹||₁ of Eq. 26's T1 from
@@ -486,18 +433,44 @@ pub fn inverse_dynamics_with_condition(
     kin: &Kinematics,
     opts: &DynamicsOptions,
 ) -> Result<(Dynamics, f64), DynamicsError> {
-    let geo = Geometry::new(robot, kin)?;
-    let d = solve(robot, kin, opts, &geo)?;
-    let mut norm = 0.0_f64;
-    let mut inv_norm = 0.0_f64;
-    for j in 0..LEGS {
-        let m = geo.gb[j].cross(&geo.n[j]);
-        norm = norm.max(geo.n[j].abs().sum() + m.abs().sum());
-        let mut e = [0.0; 6];
-        e[j] = 1.0;
-        inv_norm = inv_norm.max(geo.lu.solve(&e).iter().map(|x| x.abs()).sum());
+    let mut d = Dynamics::default();
+    let cond = d.update_with_condition(robot, kin, opts)?;
+    Ok((d, cond))
+}
+
+impl Dynamics {
+    /// [`inverse_dynamics`] in place, for loops over many samples (as [`Kinematics::update`]):
+    /// the ~1 KB answer is written where it lives. On error the contents are unspecified.
+    pub fn update(
+        &mut self,
+        robot: &Robot,
+        kin: &Kinematics,
+        opts: &DynamicsOptions,
+    ) -> Result<(), DynamicsError> {
+        let geo = Geometry::new(robot, kin)?;
+        solve(robot, kin, opts, &geo, self)
     }
-    Ok((d, norm * inv_norm))
+
+    /// [`inverse_dynamics_with_condition`] in place; returns the condition number.
+    pub fn update_with_condition(
+        &mut self,
+        robot: &Robot,
+        kin: &Kinematics,
+        opts: &DynamicsOptions,
+    ) -> Result<f64, DynamicsError> {
+        let geo = Geometry::new(robot, kin)?;
+        solve(robot, kin, opts, &geo, self)?;
+        let mut norm = 0.0_f64;
+        let mut inv_norm = 0.0_f64;
+        for j in 0..LEGS {
+            let m = geo.gb[j].cross(&geo.n[j]);
+            norm = norm.max(geo.n[j].abs().sum() + m.abs().sum());
+            let mut e = [0.0; 6];
+            e[j] = 1.0;
+            inv_norm = inv_norm.max(geo.lu.solve(&e).iter().map(|x| x.abs()).sum());
+        }
+        Ok(norm * inv_norm)
+    }
 }
 
 fn solve(
@@ -505,48 +478,173 @@ fn solve(
     kin: &Kinematics,
     opts: &DynamicsOptions,
     geo: &Geometry,
-) -> Result<Dynamics, DynamicsError> {
+    out: &mut Dynamics,
+) -> Result<(), DynamicsError> {
     for (field, v) in [("wrench.force", &opts.wrench.force), ("wrench.moment", &opts.wrench.moment)] {
         if !v.iter().all(|x| x.is_finite()) {
             return Err(DynamicsError::NotFinite { field });
         }
     }
-    let base = geo.respond(robot, &motion_sources(robot, kin, opts, MOTION));
-    let fr = robot.friction();
-    let coulomb = fr.u_coulomb > 0.0 || fr.s_coulomb > 0.0 || fr.slider_coulomb > 0.0;
-    if !opts.friction {
-        return Ok(base.into_dynamics(robot, FrictionTerms::default()));
+    geo.respond(robot, &motion_sources(robot, kin, opts, MOTION), out);
+    out.friction = FrictionTerms::default();
+    if opts.friction {
+        friction_fixed_point(robot, kin, opts, geo, out)?;
     }
-    // Fixed point on the reaction magnitudes the Coulomb terms depend on, starting from the
-    // friction-free answer: evaluate the friction for the current magnitudes, solve, repeat
-    // until the magnitudes settle. The forces returned are exactly the response to the friction
-    // returned; their magnitudes differ from the ones that friction was evaluated with by at
-    // most the tolerance. (The slider's friction acts along its rail and does not feed back;
-    // |N| is iterated so that f_s uses the final N.)
-    let tolerance = opts.friction_tolerance;
-    let mut mags = magnitudes(robot, &base);
+    out.normal = normal_force(robot, &out.f_a);
+    if opts.friction {
+        // Eq. 30 with the final |N|: the slider's friction acts along its rail and moves no
+        // reaction, so it needs no iteration.
+        let fr = robot.friction();
+        let screw = 2.0 * PI * fr.screw_torque / fr.screw_lead;
+        for (i, k) in kin.legs.iter().enumerate() {
+            let f_s = -fr.slider_viscous * k.lambda_dot
+                - (fr.slider_coulomb * out.normal[i].norm() + screw) * sign(k.lambda_dot);
+            out.friction.slider[i] = f_s;
+            out.force[i] -= f_s;
+        }
+    }
+    Ok(())
+}
+
+/// The joint friction moments (Eq. 31) and the reactions they cause, on top of the
+/// friction-free answer in `out`.
+///
+/// The Coulomb terms depend on |F_A| and |F_B|, which depend on the friction: a fixed point
+/// x = g(x) on the twelve magnitudes, starting from the friction-free ones. The directions of
+/// the moments (the joints' relative angular velocities) do not change during the iteration,
+/// and the response of Eqs. 23-28 is linear, so the change of the link forces is an affine
+/// function of x, set up once per sample:
+///
+/// * leg moment w = -(f_u + f_p) gives F_B⊥ = -(1/l) n x (w - (n·w) c) (as in
+///   [`Geometry::respond`]), so F_B⊥ = P0 + x_A PU + x_B PS;
+/// * the platform's right-hand side of Eq. 26 is then T0 + Σ (x_A TU + x_B TS), and
+///   s = T1⁻¹ T;
+/// * the change of F_B is F_B⊥ + s n, and F_A changes by the opposite.
+///
+/// Each step is then a 6x12 product, one solve with the factored T1 and twelve norms, over
+/// arrays laid out leg-fastest so that the compiler works on two legs at once. The map is a
+/// contraction with a small factor (about 0.01-0.04 on the paper machine, of the order of the
+/// Coulomb coefficients over the link length): seven steps reach 1e-10 N from the
+/// friction-free start. (Anderson mixing of depth one was tried and saved no step.) The
+/// iteration stops when max |g(x) - x| <= tolerance; the forces returned are exactly the
+/// response to the friction returned, which was evaluated at x.
+fn friction_fixed_point(
+    robot: &Robot,
+    kin: &Kinematics,
+    opts: &DynamicsOptions,
+    geo: &Geometry,
+    out: &mut Dynamics,
+) -> Result<(), DynamicsError> {
+    let fr = robot.friction();
+    let coulomb = fr.u_coulomb > 0.0 || fr.s_coulomb > 0.0;
+    // Viscous parts and Coulomb directions (per unit reaction magnitude) of f_u and f_p.
+    let mut u_visc = [Vector3::zeros(); LEGS];
+    let mut u_dir = [Vector3::zeros(); LEGS];
+    let mut s_visc = [Vector3::zeros(); LEGS];
+    let mut s_dir = [Vector3::zeros(); LEGS];
+    // The affine form, leg-fastest: [component][leg] and [row of T][leg].
+    let mut p0 = [[0.0; LEGS]; 3];
+    let mut pu = [[0.0; LEGS]; 3];
+    let mut ps = [[0.0; LEGS]; 3];
+    let mut n = [[0.0; LEGS]; 3];
+    let mut fa = [[0.0; LEGS]; 3];
+    let mut fb = [[0.0; LEGS]; 3];
+    let mut t0 = [0.0; 6];
+    let mut tu = [[0.0; LEGS]; 6];
+    let mut ts = [[0.0; LEGS]; 6];
+    let mut xa = [0.0; LEGS];
+    let mut xb = [0.0; LEGS];
+    for (i, k) in kin.legs.iter().enumerate() {
+        let rel = k.omega - kin.platform.omega;
+        u_visc[i] = -fr.u_viscous * k.omega;
+        u_dir[i] = -fr.u_coulomb * unit(&k.omega);
+        s_visc[i] = -fr.s_viscous * rel;
+        s_dir[i] = -fr.s_coulomb * unit(&rel);
+        let ni = &geo.n[i];
+        let c = &geo.c_scaled[i];
+        let inv_l = 1.0 / robot.legs()[i].link_length;
+        // F_B⊥ caused by the moment source w = -m: (1/l) n x (m - (n·m) c).
+        let resp = |m: Vector3<f64>| ni.cross(&(m - ni.dot(&m) * c)) * inv_l;
+        let (v0, vu, vs) = (resp(u_visc[i] + s_visc[i]), resp(u_dir[i]), resp(s_dir[i]));
+        let gb = &geo.gb[i];
+        let (m0, mu, ms) = (gb.cross(&v0) + s_visc[i], gb.cross(&vu), gb.cross(&vs) + s_dir[i]);
+        for r in 0..3 {
+            p0[r][i] = v0[r];
+            pu[r][i] = vu[r];
+            ps[r][i] = vs[r];
+            n[r][i] = ni[r];
+            fa[r][i] = out.f_a[i][r] - v0[r];
+            fb[r][i] = out.f_b[i][r] + v0[r];
+            t0[r] -= v0[r];
+            t0[3 + r] -= m0[r];
+            tu[r][i] = -vu[r];
+            tu[3 + r][i] = -mu[r];
+            ts[r][i] = -vs[r];
+            ts[3 + r][i] = -ms[r];
+        }
+        xa[i] = out.f_a[i].norm();
+        xb[i] = out.f_b[i].norm();
+    }
     let mut iterations = 0;
     loop {
         iterations += 1;
-        let mut terms = friction_terms(robot, kin, &mags);
-        let mut total = geo.respond(robot, &friction_sources(&terms, FRICTION));
-        total.add(&base);
-        let now = magnitudes(robot, &total);
+        let mut t = t0;
+        for r in 0..6 {
+            for i in 0..LEGS {
+                t[r] += tu[r][i] * xa[i] + ts[r][i] * xb[i];
+            }
+        }
+        let s = geo.lu.solve(&t);
+        // g(x): the magnitudes of F_A = F_A,0 - ΔF_B and F_B = F_B,0 + ΔF_B.
+        let mut ga2 = [0.0; LEGS];
+        let mut gb2 = [0.0; LEGS];
+        for r in 0..3 {
+            for i in 0..LEGS {
+                let e = xa[i] * pu[r][i] + xb[i] * ps[r][i] + s[i] * n[r][i];
+                let (ea, eb) = (fa[r][i] - e, fb[r][i] + e);
+                ga2[i] += ea * ea;
+                gb2[i] += eb * eb;
+            }
+        }
         let mut change = 0.0_f64;
-        for (m, v) in mags.iter().flatten().zip(now.iter().flatten()) {
-            change = change.max((v - m).abs());
+        let (mut ga, mut gb) = ([0.0; LEGS], [0.0; LEGS]);
+        for i in 0..LEGS {
+            ga[i] = ga2[i].sqrt();
+            gb[i] = gb2[i].sqrt();
+            let d = f64::max((ga[i] - xa[i]).abs(), (gb[i] - xb[i]).abs());
+            change = if d > change || d.is_nan() { d } else { change };
         }
-        mags = now;
         if !change.is_finite()
-            || (coulomb && change > tolerance && iterations >= opts.friction_max_iterations)
+            || (coulomb && change > opts.friction_tolerance && iterations >= opts.friction_max_iterations)
         {
-            return Err(DynamicsError::FrictionNotConverged { iterations, change, tolerance });
+            return Err(DynamicsError::FrictionNotConverged {
+                iterations,
+                change,
+                tolerance: opts.friction_tolerance,
+            });
         }
-        if !coulomb || change <= tolerance {
-            terms.iterations = iterations;
-            terms.change = if coulomb { change } else { 0.0 };
-            return Ok(total.into_dynamics(robot, terms));
+        if !coulomb || change <= opts.friction_tolerance {
+            for i in 0..LEGS {
+                let f_u = u_visc[i] + xa[i] * u_dir[i];
+                let f_p = s_visc[i] + xb[i] * s_dir[i];
+                let delta = Vector3::new(
+                    p0[0][i] + xa[i] * pu[0][i] + xb[i] * ps[0][i] + s[i] * n[0][i],
+                    p0[1][i] + xa[i] * pu[1][i] + xb[i] * ps[1][i] + s[i] * n[1][i],
+                    p0[2][i] + xa[i] * pu[2][i] + xb[i] * ps[2][i] + s[i] * n[2][i],
+                );
+                let w = -(f_u + f_p);
+                out.f_a[i] -= delta;
+                out.f_b[i] += delta;
+                out.u_moment[i] += geo.n[i].dot(&w) * geo.c_scaled[i];
+                out.force[i] -= robot.legs()[i].rail_axis.dot(&delta);
+                out.friction.u_joint[i] = f_u;
+                out.friction.s_joint[i] = f_p;
+            }
+            out.friction.iterations = iterations;
+            out.friction.change = if coulomb { change } else { 0.0 };
+            return Ok(());
         }
+        (xa, xb) = (ga, gb);
     }
 }
 
@@ -560,8 +658,16 @@ pub fn force_contributions(
     dynamics: &Dynamics,
 ) -> Result<Contributions, DynamicsError> {
     let geo = Geometry::new(robot, kin)?;
-    let motion = |parts| geo.respond(robot, &motion_sources(robot, kin, opts, parts)).force;
-    let friction = |parts| geo.respond(robot, &friction_sources(&dynamics.friction, parts)).force;
+    let mut scratch = Dynamics::default();
+    let mut motion = |parts| {
+        geo.respond(robot, &motion_sources(robot, kin, opts, parts), &mut scratch);
+        scratch.force
+    };
+    let mut scratch = Dynamics::default();
+    let mut friction = |parts| {
+        geo.respond(robot, &friction_sources(&dynamics.friction, parts), &mut scratch);
+        scratch.force
+    };
     Ok(Contributions {
         slider_inertia: motion(SLIDER_INERTIA),
         link_inertia: motion(LINK_INERTIA),

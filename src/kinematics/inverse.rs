@@ -150,6 +150,11 @@ pub fn angle_between(u: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
 }
 
 fn check_finite(s: &PoseState) -> Result<(), IkError> {
+    // Fast path: the sum of the magnitudes is finite exactly when every number is.
+    let sum: f64 = s.pose.iter().chain(&s.velocity).chain(&s.acceleration).map(|x| x.abs()).sum();
+    if sum.is_finite() {
+        return Ok(());
+    }
     for (field, v) in [("pose", &s.pose), ("velocity", &s.velocity), ("acceleration", &s.acceleration)] {
         for (index, &value) in v.iter().enumerate() {
             if !value.is_finite() {
@@ -209,7 +214,7 @@ impl Kinematics {
         self.link_model = link_model;
         let mut status = [LegStatus::Ok; LEGS];
         for (i, leg) in robot.legs().iter().enumerate() {
-            self.legs[i] = leg_motion(leg, &self.platform, link_model, &mut status[i]);
+            leg_motion_into(leg, &self.platform, link_model, &mut status[i], &mut self.legs[i]);
         }
         check_legs(&status, &self.legs)
     }
@@ -241,6 +246,39 @@ fn check_legs(status: &[LegStatus; LEGS], legs: &[LegMotion; LEGS]) -> Result<()
 /// One leg's motion. Always returns numbers (clamped where the leg fails) and sets `status`;
 /// the caller turns a failed status into an error, so the clamped numbers never escape.
 fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel, status: &mut LegStatus) -> LegMotion {
+    let mut out = LegMotion {
+        lambda: 0.0,
+        lambda_dot: 0.0,
+        lambda_ddot: 0.0,
+        discriminant: 0.0,
+        a: Vector3::zeros(),
+        b: PointMotion {
+            rel: Vector3::zeros(),
+            pos: Vector3::zeros(),
+            vel: Vector3::zeros(),
+            acc: Vector3::zeros(),
+        },
+        n: Vector3::zeros(),
+        n_dot: Vector3::zeros(),
+        n_ddot: Vector3::zeros(),
+        p_ddot: Vector3::zeros(),
+        link_frame: Matrix3::zeros(),
+        omega: Vector3::zeros(),
+        omega_dot: Vector3::zeros(),
+    };
+    leg_motion_into(leg, pm, model, status, &mut out);
+    out
+}
+
+/// [`leg_motion`] written into `out` (no 0.4 KB temporary to copy).
+#[inline]
+fn leg_motion_into(
+    leg: &Leg,
+    pm: &PlatformMotion,
+    model: LinkModel,
+    status: &mut LegStatus,
+    out: &mut LegMotion,
+) {
     let a = &leg.rail_axis;
     let l = leg.link_length;
     let b = pm.point(&leg.platform_joint);
@@ -299,7 +337,7 @@ fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel, status: &mut Leg
         omega += sigma * n;
         omega_dot += sigma_dot * n + sigma * n_dot;
     }
-    LegMotion {
+    *out = LegMotion {
         lambda,
         lambda_dot,
         lambda_ddot,
@@ -313,5 +351,5 @@ fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel, status: &mut Leg
         link_frame,
         omega,
         omega_dot,
-    }
+    };
 }

@@ -3,7 +3,7 @@
 //! (refined between samples) -> the violation policy (report, reject, slow down).
 
 use crate::checks::ViolationKind;
-use crate::dynamics::{DynamicsError, DynamicsOptions, inverse_dynamics_with_condition};
+use crate::dynamics::{Dynamics, DynamicsError, DynamicsOptions};
 use crate::kinematics::forward::singularity_from;
 use crate::kinematics::{
     IkError, Kinematics, LinkModel, PoseState, inverse_kinematics, inverse_kinematics_position,
@@ -297,11 +297,13 @@ struct Evaluator<'a> {
     opts: &'a PlanOptions,
     /// Reused between samples ([`Kinematics::update`]); `None` before the first.
     kin: Option<Kinematics>,
+    /// Reused between samples ([`Dynamics::update_with_condition`]).
+    dynamics: Dynamics,
 }
 
 impl<'a> Evaluator<'a> {
     fn new(robot: &'a Robot, trajectory: &'a Trajectory, opts: &'a PlanOptions) -> Self {
-        Self { robot, trajectory, opts, kin: None }
+        Self { robot, trajectory, opts, kin: None, dynamics: Dynamics::default() }
     }
 
     fn sample(&mut self, t: f64) -> Result<(PlanSample, Channels), PlanError> {
@@ -316,7 +318,9 @@ impl<'a> Evaluator<'a> {
                 .kin
                 .insert(inverse_kinematics(self.robot, &state, self.opts.link_model).map_err(unreachable)?),
         };
-        let (d, cond1) = inverse_dynamics_with_condition(self.robot, kin, &self.opts.dynamics)
+        let d = &mut self.dynamics;
+        let cond1 = d
+            .update_with_condition(self.robot, kin, &self.opts.dynamics)
             .map_err(|source| PlanError::Dynamics { t, source })?;
         let s = PlanSample {
             t,
@@ -440,9 +444,35 @@ fn check(
     for (kind, leg) in kinds.chain(std::iter::once((ViolationKind::Singularity, None))) {
         let l = leg.unwrap_or(0);
         let norm = Norm::new(robot, kind, l);
+        let mut max_load = f64::NEG_INFINITY;
         for ((v, ld), c) in series.iter_mut().zip(loads.iter_mut()).zip(ch) {
             *v = c.leg_value(kind, l);
             *ld = norm.load(*v);
+            max_load = max_load.max(*ld);
+        }
+        if max_load < REFINE_FRACTION {
+            // Nothing to refine and nothing broken (most channels): the statistics are plain
+            // extrema of the samples, exactly what the loop below finds without refinement.
+            let lim = robot.limits();
+            match kind {
+                ViolationKind::SliderSpeed => {
+                    peak_slider_speed[l] = series.iter().fold(peak_slider_speed[l], |m, v| m.max(v.abs()))
+                }
+                ViolationKind::Force => {
+                    peak_force[l] = series.iter().fold(peak_force[l], |m, v| m.max(v.abs()))
+                }
+                ViolationKind::Stroke => {
+                    let top = robot.legs()[l].stroke - lim.stroke_margin;
+                    min_stroke_margin[l] = series
+                        .iter()
+                        .fold(min_stroke_margin[l], |m, &v| m.min((v - lim.stroke_margin).min(top - v)));
+                }
+                ViolationKind::Singularity => {
+                    max_condition = series.iter().fold(max_condition, |m, &v| m.max(v))
+                }
+                _ => {}
+            }
+            continue;
         }
         let mut first = None;
         let (mut worst_t, mut worst_v, mut worst_load) = (0.0, 0.0, f64::NEG_INFINITY);

@@ -572,9 +572,11 @@ async fn samples_over_the_limit_are_refused_before_any_work() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_request_over_its_time_budget_is_504_or_deadline_exceeded() {
     let mut config = Config::default();
-    config.limits.timeout_ms = 20;
+    // Far more work than the budget in any build: a release build evaluates the 10,000 samples
+    // in about 15 ms, a debug build in over a second.
+    config.limits.timeout_ms = 5;
     let s = start(config).await;
-    let slow = format!(r#"{{"samples":[{}]}}"#, circle_samples(2000));
+    let slow = format!(r#"{{"link_model":"exact","samples":[{}]}}"#, circle_samples(10_000));
     let t0 = std::time::Instant::now();
     let reply = post(&s.url("/v1/evaluate"), &slow).await;
     assert_eq!(reply.status, 504, "{}", reply.text().chars().take(300).collect::<String>());
