@@ -31,12 +31,31 @@ pub struct Singular {
 
 impl Lu6 {
     /// Factors `a` (row-major, `a[row][col]`) by Gaussian elimination with partial pivoting.
-    pub fn factor(mut a: [[f64; 6]; 6]) -> Result<Self, Singular> {
+    pub fn factor(a: [[f64; 6]; 6]) -> Result<Self, Singular> {
+        let mut lu = Self { lu: a, inv_diag: [0.0; 6], piv: [0; 6] };
+        lu.factor_in_place()?;
+        Ok(lu)
+    }
+
+    /// An all-zero matrix to fill through [`Lu6::matrix_mut`] and factor with
+    /// [`Lu6::factor_in_place`]: the hot path builds its matrix where the factors will live.
+    pub fn zeroed() -> Self {
+        Self { lu: [[0.0; 6]; 6], inv_diag: [0.0; 6], piv: [0; 6] }
+    }
+
+    /// The matrix to be factored (row-major). Meaningless after [`Lu6::factor_in_place`].
+    pub fn matrix_mut(&mut self) -> &mut [[f64; 6]; 6] {
+        &mut self.lu
+    }
+
+    /// [`Lu6::factor`] of the matrix held, in place.
+    pub fn factor_in_place(&mut self) -> Result<(), Singular> {
+        let a = &mut self.lu;
         // Largest |entry| (branch-free, so it vectorises), and their sum, which is finite
         // exactly when every entry is.
         let mut scale = 0.0_f64;
         let mut sum = 0.0_f64;
-        for row in &a {
+        for row in a.iter() {
             for &x in row {
                 let m = x.abs();
                 scale = if m > scale { m } else { scale };
@@ -47,20 +66,34 @@ impl Lu6 {
             return Err(Singular { relative_pivot: 0.0 });
         }
         let tiny = PIVOT_EPS * scale;
-        let mut piv = [0u8; 6];
+        let piv = &mut self.piv;
         // One call per column with the column a constant, so that every loop below has
         // constant bounds and unrolls: this halves the cost against a runtime column index.
-        eliminate::<0>(&mut a, &mut piv, tiny)?;
-        eliminate::<1>(&mut a, &mut piv, tiny)?;
-        eliminate::<2>(&mut a, &mut piv, tiny)?;
-        eliminate::<3>(&mut a, &mut piv, tiny)?;
-        eliminate::<4>(&mut a, &mut piv, tiny)?;
-        eliminate::<5>(&mut a, &mut piv, tiny)?;
-        let inv_diag = std::array::from_fn(|k| 1.0 / a[k][k]);
-        Ok(Self { lu: a, inv_diag, piv })
+        eliminate::<0>(a, piv, tiny)?;
+        eliminate::<1>(a, piv, tiny)?;
+        eliminate::<2>(a, piv, tiny)?;
+        eliminate::<3>(a, piv, tiny)?;
+        eliminate::<4>(a, piv, tiny)?;
+        eliminate::<5>(a, piv, tiny)?;
+        for k in 0..6 {
+            self.inv_diag[k] = 1.0 / a[k][k];
+        }
+        Ok(())
+    }
+
+    /// ||A⁻¹||₁, the largest column sum of the inverse (six solves).
+    pub fn inverse_norm1(&self) -> f64 {
+        let mut best = 0.0_f64;
+        for j in 0..6 {
+            let mut e = [0.0; 6];
+            e[j] = 1.0;
+            best = best.max(self.solve(&e).iter().map(|x| x.abs()).sum());
+        }
+        best
     }
 
     /// Solves `A x = b`.
+    #[inline]
     pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
         let mut x = *b;
         for k in 0..6 {

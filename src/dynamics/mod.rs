@@ -199,21 +199,36 @@ struct Sources {
 }
 
 impl Geometry {
+    /// Zeros, to be filled by [`Geometry::fill`] where the geometry will live (a returned
+    /// `Result<Geometry>` would be copied into place).
+    fn zeroed() -> Self {
+        let z = [Vector3::zeros(); LEGS];
+        Self { n: z, c_scaled: z, gb: z, lu: Lu6::zeroed() }
+    }
+
+    fn fill(&mut self, robot: &Robot, kin: &Kinematics) -> Result<(), DynamicsError> {
+        for (i, leg) in kin.legs.iter().enumerate() {
+            let n = leg.n;
+            self.n[i] = n;
+            self.gb[i] = leg.b.pos - kin.g.pos;
+            self.c_scaled[i] = match kin.link_model {
+                LinkModel::Slender => n,
+                LinkModel::Exact => {
+                    // c ∝ alpha x beta ∝ n - (n·alpha) alpha, and n·(n - p alpha) = 1 - p².
+                    let alpha = robot.legs()[i].u_axis;
+                    let p = n.dot(&alpha);
+                    (n - p * alpha) / (1.0 - p * p)
+                }
+            };
+        }
+        *self.lu.matrix_mut() = t1_matrix(&self.n, &self.gb);
+        self.lu.factor_in_place().map_err(|s| DynamicsError::Singular { relative_pivot: s.relative_pivot })
+    }
+
     fn new(robot: &Robot, kin: &Kinematics) -> Result<Self, DynamicsError> {
-        let n = kin.legs.map(|l| l.n);
-        let gb = std::array::from_fn(|i| kin.legs[i].b.pos - kin.g.pos);
-        let c_scaled = std::array::from_fn(|i| match kin.link_model {
-            LinkModel::Slender => n[i],
-            LinkModel::Exact => {
-                // c ∝ alpha x beta ∝ n - (n·alpha) alpha, and n·(n - p alpha) = 1 - p².
-                let alpha = robot.legs()[i].u_axis;
-                let p = n[i].dot(&alpha);
-                (n[i] - p * alpha) / (1.0 - p * p)
-            }
-        });
-        let lu = Lu6::factor(t1_matrix(&n, &gb))
-            .map_err(|s| DynamicsError::Singular { relative_pivot: s.relative_pivot })?;
-        Ok(Self { n, c_scaled, gb, lu })
+        let mut geo = Self::zeroed();
+        geo.fill(robot, kin)?;
+        Ok(geo)
     }
 
     /// The linear map from sources to forces (Eqs. 23-29): fills `out.force`, `out.f_a`,
@@ -447,7 +462,8 @@ impl Dynamics {
         kin: &Kinematics,
         opts: &DynamicsOptions,
     ) -> Result<(), DynamicsError> {
-        let geo = Geometry::new(robot, kin)?;
+        let mut geo = Geometry::zeroed();
+        geo.fill(robot, kin)?;
         solve(robot, kin, opts, &geo, self)
     }
 
@@ -458,18 +474,15 @@ impl Dynamics {
         kin: &Kinematics,
         opts: &DynamicsOptions,
     ) -> Result<f64, DynamicsError> {
-        let geo = Geometry::new(robot, kin)?;
+        let mut geo = Geometry::zeroed();
+        geo.fill(robot, kin)?;
         solve(robot, kin, opts, &geo, self)?;
         let mut norm = 0.0_f64;
-        let mut inv_norm = 0.0_f64;
         for j in 0..LEGS {
             let m = geo.gb[j].cross(&geo.n[j]);
             norm = norm.max(geo.n[j].abs().sum() + m.abs().sum());
-            let mut e = [0.0; 6];
-            e[j] = 1.0;
-            inv_norm = inv_norm.max(geo.lu.solve(&e).iter().map(|x| x.abs()).sum());
         }
-        Ok(norm * inv_norm)
+        Ok(norm * geo.lu.inverse_norm1())
     }
 }
 
