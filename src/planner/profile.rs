@@ -236,13 +236,8 @@ fn normal_positive(q: f64) -> bool {
     (f64::MIN_POSITIVE..f64::INFINITY).contains(&q)
 }
 
-/// `min(x, y)` as one `minsd` (returns `y` if either is NaN).
-#[inline]
-fn min(x: f64, y: f64) -> f64 {
-    if x < y { x } else { y }
-}
-
-/// `max(x, y)` as one `maxsd` (returns `y` if either is NaN).
+/// `max(x, y)` as one `maxsd` (returns `y` if either is NaN). The fast
+/// path's lane-wise `min` is the same with `<` (`minsd` / `minpd`).
 #[inline]
 fn max(x: f64, y: f64) -> f64 {
     if x > y { x } else { y }
@@ -1113,67 +1108,102 @@ impl<const N: usize> Synchronized<N> {
     /// Fast path of [`Self::new`] when every axis is a trapezoid: the
     /// arithmetic of [`Trapezoid::min_duration_unchecked`],
     /// [`Trapezoid::optimal_unchecked`] and [`Trapezoid::stretch_unchecked`]
-    /// (same formulas, same results) written branch-free over arrays, with
-    /// validity accumulated in flags. On any invalid input, or whenever an
-    /// intermediate leaves the normal `f64` range, it defers to the general
-    /// path, which then handles the move (and reports the error, if any).
+    /// (same formulas, same results) written branch-free over pairs of axes
+    /// ([`lanes::F2`]: one SSE2 register on x86-64, so each division and
+    /// square root serves two axes), with validity accumulated in lane
+    /// masks. On any invalid input, or whenever an intermediate leaves the
+    /// normal `f64` range, it defers to the general path, which then handles
+    /// the move (and reports the error, if any).
     #[inline]
     fn new_trapezoids(distances: &[f64; N], limits: &[AxisLimits; N]) -> Result<Self, ProfileError> {
-        let mut ok = true;
-        let mut inv_a = [0.0; N];
-        let mut cruise = [false; N];
-        let mut min_durations = [0.0; N];
-        for i in 0..N {
-            let (dist, v, a) = (distances[i].abs(), limits[i].v_max, limits[i].a_max);
+        use lanes::F2;
+        let (zero, one, two, four) = (F2::splat(0.0), F2::splat(1.0), F2::splat(2.0), F2::splat(4.0));
+        let (inf, tiny) = (F2::splat(f64::INFINITY), F2::splat(f64::MIN_POSITIVE));
+        // Axes are processed in pairs (i, i + 1), one pair per `F2`; for an
+        // odd `N` the last pair repeats the last axis. Pair k lives at index
+        // k of the `[F2; N]` arrays (only the first ⌈N/2⌉ are used).
+        let pair = |k: usize| (2 * k, (2 * k + 1).min(N.saturating_sub(1)));
+        let pairs = N.div_ceil(2);
+        let mut ok = lanes::M2::all_true();
+        let mut dist = [zero; N];
+        let mut inv_a = [zero; N];
+        let mut t_v = [zero; N];
+        let mut t_min = [zero; N];
+        let mut v_max = [zero; N];
+        let mut a_max = [zero; N];
+        let mut longest = zero;
+        for k in 0..pairs {
+            let (i, j) = pair(k);
+            let d = F2::new(distances[i], distances[j]).abs();
+            let v = F2::new(limits[i].v_max, limits[j].v_max);
+            let a = F2::new(limits[i].a_max, limits[j].a_max);
+            let ia = one.div(a);
             // Limits > 0 (NaN fails) and, the terms being non-negative, all
-            // three finite iff their sum is.
-            ok &= (v > 0.0) & (a > 0.0) & finite(dist + v + a);
-            let ia = 1.0 / a;
-            let t_v = v * ia;
-            let q = dist * ia;
-            let c = dist >= v * t_v; // Trapezoid::cruises
-            let t = if c { dist / v + t_v } else { 2.0 * q.sqrt() };
-            // `sqrt_product` takes its plain branch iff q is normal or |d| = 0;
-            // a non-zero move must take a positive time.
-            ok &= c | normal_positive(q) | (dist == 0.0);
-            ok &= finite(ia) & ((t > 0.0) | (dist == 0.0));
-            (inv_a[i], cruise[i], min_durations[i]) = (ia, c, t);
+            // four finite iff their sum is (a sum that overflows merely
+            // sends the move to the general path).
+            ok = ok.and(zero.lt(v)).and(zero.lt(a)).and(d.add(v).add(a).add(ia).lt(inf));
+            let tv = v.mul(ia);
+            let q = d.mul(ia);
+            let c = v.mul(tv).le(d); // Trapezoid::cruises
+            let t = c.select(d.div(v).add(tv), two.mul(q.sqrt()));
+            // `sqrt_product` takes its plain branch iff q is normal or |d| = 0
+            // (an infinite q gives an infinite t, rejected below through
+            // `t_sq`); a non-zero move must take a positive time.
+            let still = d.eq(zero);
+            ok = ok.and(c.or(tiny.le(q)).or(still)).and(zero.lt(t).or(still));
+            longest = t.max(longest);
+            (dist[k], inv_a[k], t_v[k], t_min[k], v_max[k], a_max[k]) = (d, ia, tv, t, v, a);
         }
-        let mut duration = 0.0_f64;
-        for &t in &min_durations {
-            duration = if t > duration { t } else { duration };
-        }
+        // Unless `ok` is already false no minimum duration is NaN, so the
+        // maximum does not depend on the order of the comparisons.
+        let duration = max(longest.hi(), longest.lo());
         let t_sq = duration * duration;
-        ok &= finite(t_sq);
         let half = 0.5 * duration;
-        let mut profiles = [AxisProfile::Trapezoid(Trapezoid::STILL); N];
-        for i in 0..N {
-            let (d, v, a) = (distances[i], limits[i].v_max, limits[i].a_max);
-            let (dist, ia, t_min) = (d.abs(), inv_a[i], min_durations[i]);
+        let (big_t, big_t_sq, half_t) = (F2::splat(duration), F2::splat(t_sq), F2::splat(half));
+        ok = ok.and(big_t_sq.lt(inf));
+        // Every axis ends at `duration`: an axis that is not stretched has
+        // `t_min == duration`.
+        let mut t_acc = [0.0; N];
+        let mut v_peak = [0.0; N];
+        for k in 0..pairs {
+            let (d, ia, tv, t, v, a) = (dist[k], inv_a[k], t_v[k], t_min[k], v_max[k], a_max[k]);
             // Stretched.
-            let disc = t_sq - 4.0 * dist * ia;
-            ok &= finite(disc);
-            let v_s = min(2.0 * dist / (duration + max(disc, 0.0).sqrt()), v);
-            let t_s = min(v_s * ia, half);
+            let disc = big_t_sq.sub(four.mul(d).mul(ia));
+            // Never NaN; infinite only as −inf, when `4 |d| / a` overflowed.
+            ok = ok.and(F2::splat(f64::NEG_INFINITY).lt(disc));
+            let v_s = two.mul(d).div(big_t.add(disc.max(zero).sqrt())).min(v);
+            let t_s = v_s.mul(ia).min(half_t);
             // Optimal.
-            let t_tri = 0.5 * t_min;
-            let (t_o, v_o) = if cruise[i] { (v * ia, v) } else { (t_tri, min(a * t_tri, v)) };
-            let stretch = duration > t_min;
-            let v_peak = if stretch { v_s } else { v_o };
-            profiles[i] = AxisProfile::Trapezoid(Trapezoid {
-                distance: d,
-                accel: a,
-                t_acc: if stretch { t_s } else { t_o },
-                duration: if stretch { duration } else { t_min },
-                v_peak,
-            });
+            let t_tri = F2::splat(0.5).mul(t);
+            let c = v.mul(tv).le(d);
+            let t_o = c.select(tv, t_tri);
+            let v_o = c.select(v, a.mul(t_tri).min(v));
+            let stretch = t.lt(big_t);
+            let (ta, vp) = (stretch.select(t_s, t_o), stretch.select(v_s, v_o));
+            let (i, j) = pair(k);
+            (t_acc[i], v_peak[i], t_acc[j], v_peak[j]) = (ta.lo(), vp.lo(), ta.hi(), vp.hi());
         }
-        if !ok {
+        if !ok.all() {
             return Self::new_general_cold(distances, limits);
         }
+        let min_durations: [f64; N] =
+            core::array::from_fn(|i| if i % 2 == 0 { t_min[i / 2].lo() } else { t_min[i / 2].hi() });
         let limiting_axis =
             if duration > 0.0 { min_durations.iter().position(|&t| t == duration) } else { None };
-        Ok(Self { profiles, min_durations, duration, limiting_axis })
+        Ok(Self {
+            profiles: core::array::from_fn(|i| {
+                AxisProfile::Trapezoid(Trapezoid {
+                    distance: distances[i],
+                    accel: limits[i].a_max,
+                    t_acc: t_acc[i],
+                    duration,
+                    v_peak: v_peak[i],
+                })
+            }),
+            min_durations,
+            duration,
+            limiting_axis,
+        })
     }
 
     #[cold]
@@ -1245,5 +1275,304 @@ impl<const N: usize> Synchronized<N> {
     #[inline]
     pub fn profiles(&self) -> &[AxisProfile; N] {
         &self.profiles
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Two f64 lanes for the all-trapezoid fast path
+// ---------------------------------------------------------------------------
+
+/// Two `f64` lanes ([`F2`]) and lane masks ([`M2`]) for the all-trapezoid
+/// fast path of [`Synchronized::new`].
+///
+/// On x86-64 an `F2` is one SSE2 register and every method one SSE2
+/// instruction (`divpd`, `sqrtpd`, `minpd`, `cmpltpd`, ...). SSE2 is part of
+/// the x86-64 baseline, so this needs no target flags. Elsewhere the same
+/// methods work on two scalars. Either way each operation is the scalar IEEE
+/// operation lane by lane (division and square root are correctly rounded
+/// in both forms), so results are bit-identical to the scalar formulas;
+/// `F2::min(x, y)` / `F2::max(x, y)` are `if x < y { x } else { y }` /
+/// `if x > y { x } else { y }` (the `minpd` / `maxpd` semantics, as the
+/// crate's scalar `max`). Writing the lanes out (rather than leaving
+/// it to the auto-vectoriser) keeps the validity masks in vector registers:
+/// left to itself LLVM turns the flag logic back into scalar compares and
+/// branches.
+mod lanes {
+    #[cfg(target_arch = "x86_64")]
+    mod imp {
+        use core::arch::x86_64::*;
+
+        /// Two `f64` lanes in one SSE2 register.
+        #[derive(Clone, Copy)]
+        pub(in super::super) struct F2(__m128d);
+
+        /// Lane mask: all ones (true) or all zeros (false), as `cmppd` makes.
+        #[derive(Clone, Copy)]
+        pub(in super::super) struct M2(__m128d);
+
+        // SAFETY (every `unsafe` block below): the intrinsics only require
+        // the `sse2` target feature, which every x86-64 target has; none of
+        // them touches memory.
+        impl F2 {
+            #[inline(always)]
+            pub(in super::super) fn new(lo: f64, hi: f64) -> Self {
+                Self(unsafe { _mm_set_pd(hi, lo) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn splat(x: f64) -> Self {
+                Self(unsafe { _mm_set1_pd(x) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn lo(self) -> f64 {
+                unsafe { _mm_cvtsd_f64(self.0) }
+            }
+            #[inline(always)]
+            pub(in super::super) fn hi(self) -> f64 {
+                unsafe { _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0)) }
+            }
+            #[inline(always)]
+            pub(in super::super) fn add(self, o: Self) -> Self {
+                Self(unsafe { _mm_add_pd(self.0, o.0) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn sub(self, o: Self) -> Self {
+                Self(unsafe { _mm_sub_pd(self.0, o.0) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn mul(self, o: Self) -> Self {
+                Self(unsafe { _mm_mul_pd(self.0, o.0) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn div(self, o: Self) -> Self {
+                Self(unsafe { _mm_div_pd(self.0, o.0) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn sqrt(self) -> Self {
+                Self(unsafe { _mm_sqrt_pd(self.0) })
+            }
+            /// `if x < y { x } else { y }` per lane (`minpd`).
+            #[inline(always)]
+            pub(in super::super) fn min(self, o: Self) -> Self {
+                Self(unsafe { _mm_min_pd(self.0, o.0) })
+            }
+            /// `if x > y { x } else { y }` per lane (`maxpd`).
+            #[inline(always)]
+            pub(in super::super) fn max(self, o: Self) -> Self {
+                Self(unsafe { _mm_max_pd(self.0, o.0) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn abs(self) -> Self {
+                Self(unsafe { _mm_andnot_pd(_mm_set1_pd(-0.0), self.0) })
+            }
+            /// Mask of `self < o` (false for NaN).
+            #[inline(always)]
+            pub(in super::super) fn lt(self, o: Self) -> M2 {
+                M2(unsafe { _mm_cmplt_pd(self.0, o.0) })
+            }
+            /// Mask of `self <= o` (false for NaN).
+            #[inline(always)]
+            pub(in super::super) fn le(self, o: Self) -> M2 {
+                M2(unsafe { _mm_cmple_pd(self.0, o.0) })
+            }
+            /// Mask of `self == o` (false for NaN).
+            #[inline(always)]
+            pub(in super::super) fn eq(self, o: Self) -> M2 {
+                M2(unsafe { _mm_cmpeq_pd(self.0, o.0) })
+            }
+        }
+
+        impl M2 {
+            #[inline(always)]
+            pub(in super::super) fn all_true() -> Self {
+                let zero = F2::splat(0.0);
+                zero.eq(zero)
+            }
+            #[inline(always)]
+            pub(in super::super) fn and(self, o: Self) -> Self {
+                Self(unsafe { _mm_and_pd(self.0, o.0) })
+            }
+            #[inline(always)]
+            pub(in super::super) fn or(self, o: Self) -> Self {
+                Self(unsafe { _mm_or_pd(self.0, o.0) })
+            }
+            /// `if mask { a } else { b }` per lane.
+            #[inline(always)]
+            pub(in super::super) fn select(self, a: F2, b: F2) -> F2 {
+                F2(unsafe { _mm_or_pd(_mm_and_pd(self.0, a.0), _mm_andnot_pd(self.0, b.0)) })
+            }
+            /// `true` if both lanes are set.
+            #[inline(always)]
+            pub(in super::super) fn all(self) -> bool {
+                unsafe { _mm_movemask_pd(self.0) == 0b11 }
+            }
+        }
+    }
+
+    #[cfg(not(target_arch = "x86_64"))]
+    mod imp {
+        /// Two `f64` lanes.
+        #[derive(Clone, Copy)]
+        pub(in super::super) struct F2([f64; 2]);
+
+        /// Lane mask.
+        #[derive(Clone, Copy)]
+        pub(in super::super) struct M2([bool; 2]);
+
+        impl F2 {
+            #[inline(always)]
+            fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+                Self([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+            }
+            #[inline(always)]
+            fn cmp(self, o: Self, f: impl Fn(f64, f64) -> bool) -> M2 {
+                M2([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+            }
+            #[inline(always)]
+            pub(in super::super) fn new(lo: f64, hi: f64) -> Self {
+                Self([lo, hi])
+            }
+            #[inline(always)]
+            pub(in super::super) fn splat(x: f64) -> Self {
+                Self([x, x])
+            }
+            #[inline(always)]
+            pub(in super::super) fn lo(self) -> f64 {
+                self.0[0]
+            }
+            #[inline(always)]
+            pub(in super::super) fn hi(self) -> f64 {
+                self.0[1]
+            }
+            #[inline(always)]
+            pub(in super::super) fn add(self, o: Self) -> Self {
+                self.zip(o, |x, y| x + y)
+            }
+            #[inline(always)]
+            pub(in super::super) fn sub(self, o: Self) -> Self {
+                self.zip(o, |x, y| x - y)
+            }
+            #[inline(always)]
+            pub(in super::super) fn mul(self, o: Self) -> Self {
+                self.zip(o, |x, y| x * y)
+            }
+            #[inline(always)]
+            pub(in super::super) fn div(self, o: Self) -> Self {
+                self.zip(o, |x, y| x / y)
+            }
+            #[inline(always)]
+            pub(in super::super) fn sqrt(self) -> Self {
+                Self([self.0[0].sqrt(), self.0[1].sqrt()])
+            }
+            #[inline(always)]
+            pub(in super::super) fn min(self, o: Self) -> Self {
+                self.zip(o, |x, y| if x < y { x } else { y })
+            }
+            #[inline(always)]
+            pub(in super::super) fn max(self, o: Self) -> Self {
+                self.zip(o, |x, y| if x > y { x } else { y })
+            }
+            #[inline(always)]
+            pub(in super::super) fn abs(self) -> Self {
+                Self([self.0[0].abs(), self.0[1].abs()])
+            }
+            #[inline(always)]
+            pub(in super::super) fn lt(self, o: Self) -> M2 {
+                self.cmp(o, |x, y| x < y)
+            }
+            #[inline(always)]
+            pub(in super::super) fn le(self, o: Self) -> M2 {
+                self.cmp(o, |x, y| x <= y)
+            }
+            #[inline(always)]
+            pub(in super::super) fn eq(self, o: Self) -> M2 {
+                self.cmp(o, |x, y| x == y)
+            }
+        }
+
+        impl M2 {
+            #[inline(always)]
+            pub(in super::super) fn all_true() -> Self {
+                Self([true; 2])
+            }
+            #[inline(always)]
+            pub(in super::super) fn and(self, o: Self) -> Self {
+                Self([self.0[0] & o.0[0], self.0[1] & o.0[1]])
+            }
+            #[inline(always)]
+            pub(in super::super) fn or(self, o: Self) -> Self {
+                Self([self.0[0] | o.0[0], self.0[1] | o.0[1]])
+            }
+            #[inline(always)]
+            pub(in super::super) fn select(self, a: F2, b: F2) -> F2 {
+                F2([if self.0[0] { a.0[0] } else { b.0[0] }, if self.0[1] { a.0[1] } else { b.0[1] }])
+            }
+            #[inline(always)]
+            pub(in super::super) fn all(self) -> bool {
+                self.0[0] & self.0[1]
+            }
+        }
+    }
+
+    pub(super) use imp::{F2, M2};
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// xorshift64*: deterministic inputs without a dev-dependency.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+        }
+
+        /// Mostly ordinary magnitudes, sometimes extreme, zero, subnormal,
+        /// negative or non-finite ones.
+        fn value(&mut self, signed: bool) -> f64 {
+            let r = self.next();
+            let u = (r >> 11) as f64 / (1u64 << 53) as f64;
+            let x = match r % 128 {
+                0..=3 => 0.0,
+                4 => 1e-320,
+                5 => f64::INFINITY,
+                6 => f64::NAN,
+                7..=14 => 10f64.powf(u * 640.0 - 320.0),
+                _ => 10f64.powf(u * 8.0 - 4.0),
+            };
+            if (signed || r.is_multiple_of(251)) && (r >> 7) & 1 == 1 { -x } else { x }
+        }
+    }
+
+    fn fast_matches_general<const N: usize>(rng: &mut Rng) {
+        let d: [f64; N] = core::array::from_fn(|_| rng.value(true));
+        let lim: [AxisLimits; N] =
+            core::array::from_fn(|_| AxisLimits::trapezoid(rng.value(false), rng.value(false)));
+        let fast = Synchronized::<N>::new_trapezoids(&d, &lim);
+        let general = Synchronized::<N>::new_general(&d, &lim);
+        // Debug strings: errors may carry NaN, which never compares equal;
+        // `f64` Debug output round-trips, so this is bit-exact otherwise
+        // (it even tells 0.0 from -0.0).
+        assert_eq!(format!("{fast:?}"), format!("{general:?}"), "d = {d:?}, limits = {lim:?}");
+    }
+
+    /// The all-trapezoid fast path (pairs of lanes, the last one repeated
+    /// for an odd N) gives exactly the general path's result, errors
+    /// included, for every axis count.
+    #[test]
+    fn trapezoid_fast_path_matches_general_path() {
+        let mut rng = Rng(0x5eed_0003);
+        for _ in 0..20_000 {
+            fast_matches_general::<1>(&mut rng);
+            fast_matches_general::<2>(&mut rng);
+            fast_matches_general::<3>(&mut rng);
+            fast_matches_general::<5>(&mut rng);
+            fast_matches_general::<6>(&mut rng);
+            fast_matches_general::<7>(&mut rng);
+        }
     }
 }
