@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::platform::{PlatformMotion, PointMotion, PoseState};
-use crate::model::{LEGS, Leg, Pose, Robot};
+use crate::model::{LEGS, Pose, Robot};
 
 /// Smallest discriminant k (m²) treated as reachable. At k = 0 the link is perpendicular to the
 /// rail (a serial singularity: lambdadot = .../sqrt(k) is unbounded); below this the pose is
@@ -71,7 +71,7 @@ fn describe(legs: &[UnreachableLeg]) -> String {
 }
 
 /// The motion of one leg.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LegMotion {
     /// lambda: slider position along the rail from A0 (m).
     pub lambda: f64,
@@ -102,7 +102,7 @@ pub struct LegMotion {
 }
 
 /// The whole machine's motion at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Kinematics {
     /// The platform.
     pub platform: PlatformMotion,
@@ -196,12 +196,9 @@ pub fn inverse_kinematics(
     state: &PoseState,
     link_model: LinkModel,
 ) -> Result<Kinematics, IkError> {
-    check_finite(state)?;
-    let platform = PlatformMotion::new(state);
-    let mut status = [LegStatus::Ok; LEGS];
-    let legs = std::array::from_fn(|i| leg_motion(&robot.legs()[i], &platform, link_model, &mut status[i]));
-    check_legs(&status, &legs)?;
-    Ok(Kinematics { platform, g: platform.point(&robot.platform().cg), legs, link_model })
+    let mut kin = Kinematics::default();
+    kin.update(robot, state, link_model)?;
+    Ok(kin)
 }
 
 impl Kinematics {
@@ -212,10 +209,7 @@ impl Kinematics {
         self.platform = PlatformMotion::new(state);
         self.g = self.platform.point(&robot.platform().cg);
         self.link_model = link_model;
-        let mut status = [LegStatus::Ok; LEGS];
-        for (i, leg) in robot.legs().iter().enumerate() {
-            leg_motion_into(leg, &self.platform, link_model, &mut status[i], &mut self.legs[i]);
-        }
+        let status = legs_motion(robot, &self.platform, link_model, &mut self.legs);
         check_legs(&status, &self.legs)
     }
 }
@@ -242,114 +236,107 @@ fn check_legs(status: &[LegStatus; LEGS], legs: &[LegMotion; LEGS]) -> Result<()
     Err(IkError::UJointLocked { leg })
 }
 
+/// The six legs' motion (Eqs. 4, 6-13, 19), in three stages over all legs with the square
+/// roots and divisions of the six legs between them: each stage's long-latency operations
+/// are then independent of one another and overlap, where one leg after the other would wait
+/// for each in turn. Always computes numbers (clamped where a leg fails) and returns each
+/// leg's status; the caller turns a failed status into an error, so the clamped numbers never
+/// escape.
 #[inline]
-/// One leg's motion. Always returns numbers (clamped where the leg fails) and sets `status`;
-/// the caller turns a failed status into an error, so the clamped numbers never escape.
-fn leg_motion(leg: &Leg, pm: &PlatformMotion, model: LinkModel, status: &mut LegStatus) -> LegMotion {
-    let mut out = LegMotion {
-        lambda: 0.0,
-        lambda_dot: 0.0,
-        lambda_ddot: 0.0,
-        discriminant: 0.0,
-        a: Vector3::zeros(),
-        b: PointMotion {
-            rel: Vector3::zeros(),
-            pos: Vector3::zeros(),
-            vel: Vector3::zeros(),
-            acc: Vector3::zeros(),
-        },
-        n: Vector3::zeros(),
-        n_dot: Vector3::zeros(),
-        n_ddot: Vector3::zeros(),
-        p_ddot: Vector3::zeros(),
-        link_frame: Matrix3::zeros(),
-        omega: Vector3::zeros(),
-        omega_dot: Vector3::zeros(),
-    };
-    leg_motion_into(leg, pm, model, status, &mut out);
-    out
-}
-
-/// [`leg_motion`] written into `out` (no 0.4 KB temporary to copy).
-#[inline]
-fn leg_motion_into(
-    leg: &Leg,
+fn legs_motion(
+    robot: &Robot,
     pm: &PlatformMotion,
     model: LinkModel,
-    status: &mut LegStatus,
-    out: &mut LegMotion,
-) {
-    let a = &leg.rail_axis;
-    let l = leg.link_length;
-    let b = pm.point(&leg.platform_joint);
-    // Eqs. 6-10 with d = B - A0 (the rail start is fixed, so ddot = Bdot and dddot = Bddot).
-    let d = b.pos - leg.rail_start;
-    let (dd, ddd) = (b.vel, b.acc);
-    let ad = a.dot(&d);
-    let k = ad * ad - d.dot(&d) + l * l;
-    if !(k > MIN_DISCRIMINANT) {
-        *status = LegStatus::Unreachable;
+    out: &mut [LegMotion; LEGS],
+) -> [LegStatus; LEGS] {
+    let legs = robot.legs();
+    let mut status = [LegStatus::Ok; LEGS];
+    // Stage 1, Eqs. 4 and 8: B and the discriminant k = (a·d)² - d·d + l² with d = B - A0.
+    for (leg, o) in legs.iter().zip(out.iter_mut()) {
+        o.b = pm.point(&leg.platform_joint);
+        let d = o.b.pos - leg.rail_start;
+        let ad = leg.rail_axis.dot(&d);
+        o.discriminant = ad * ad - d.dot(&d) + leg.link_length * leg.link_length;
     }
-    let kc = k.max(MIN_DISCRIMINANT);
-    let sk = kc.sqrt();
-    let a_dd = a.dot(&dd);
-    let a_ddd = a.dot(&ddd);
-    let k_dot = 2.0 * ad * a_dd - 2.0 * d.dot(&dd);
-    let k_ddot = 2.0 * a_dd * a_dd + 2.0 * ad * a_ddd - 2.0 * dd.dot(&dd) - 2.0 * d.dot(&ddd);
-    let lambda = ad - sk;
-    // Eq. 10 as corrected, lambdaddot = a·dddot - (2 kddot k - kdot²) / (4 k sqrt(k)), written
-    // with one division.
-    let inv_sk = 1.0 / sk;
-    let lambda_dot = a_dd - 0.5 * k_dot * inv_sk;
-    let lambda_ddot = a_ddd - 0.5 * k_ddot * inv_sk + 0.25 * k_dot * k_dot * inv_sk * inv_sk * inv_sk;
-    // Link direction and its derivatives: l n = d - lambda a.
-    let inv_l = 1.0 / l;
-    let n = (d - lambda * a) * inv_l;
-    let n_dot = (dd - lambda_dot * a) * inv_l;
-    let n_ddot = (ddd - lambda_ddot * a) * inv_l;
-    // Eq. 12.
-    let p_ddot = lambda_ddot * a + (0.5 * l) * n_ddot;
-    // Eq. 13: y = unit(n x alpha), x = y x n, z = n.
-    let u = n.cross(&leg.u_axis);
-    let s2 = u.norm_squared();
-    if !(s2 > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE) && *status == LegStatus::Ok {
-        *status = LegStatus::Locked;
+    let mut sk = [0.0; LEGS];
+    let mut inv_sk = [0.0; LEGS];
+    for i in 0..LEGS {
+        let k = out[i].discriminant;
+        if !(k > MIN_DISCRIMINANT) {
+            status[i] = LegStatus::Unreachable;
+        }
+        sk[i] = k.max(MIN_DISCRIMINANT).sqrt();
+        inv_sk[i] = 1.0 / sk[i];
     }
-    let s2 = s2.max(MIN_U_JOINT_SINE * MIN_U_JOINT_SINE);
-    let inv_s = 1.0 / s2.sqrt();
-    let y = u * inv_s;
-    let x = y.cross(&n);
-    let link_frame = Matrix3::from_columns(&[x, y, n]);
-    // Eq. 19: the part of omega_l normal to the link.
-    let mut omega = n.cross(&n_dot);
-    let mut omega_dot = n.cross(&n_ddot);
-    if model == LinkModel::Exact {
-        // Spin about n imposed by the universal joint. With p = n·alpha, u = n x alpha,
-        // w = u·ndot: sigma = x·ydot... = -p w / |u|², and its derivative follows from
-        // pdot = ndot·alpha, wdot = u·nddot (because (ndot x alpha)·ndot = 0), d|u|²/dt = -2 p pdot.
-        let p = n.dot(&leg.u_axis);
-        let p_dot = n_dot.dot(&leg.u_axis);
-        let w = u.dot(&n_dot);
-        let w_dot = u.dot(&n_ddot);
-        let inv_s2 = inv_s * inv_s;
-        let sigma = -p * w * inv_s2;
-        let sigma_dot = -(p_dot * w + p * w_dot) * inv_s2 - 2.0 * p * p * p_dot * w * inv_s2 * inv_s2;
-        omega += sigma * n;
-        omega_dot += sigma_dot * n + sigma * n_dot;
+    // Stage 2, Eqs. 9-12: the slider's motion, the link direction and its derivatives.
+    let mut u = [Vector3::zeros(); LEGS];
+    let mut s2 = [0.0; LEGS];
+    for i in 0..LEGS {
+        let (leg, o) = (&legs[i], &mut out[i]);
+        let a = &leg.rail_axis;
+        let l = leg.link_length;
+        // The rail start is fixed, so ddot = Bdot and dddot = Bddot.
+        let d = o.b.pos - leg.rail_start;
+        let (dd, ddd) = (o.b.vel, o.b.acc);
+        let ad = a.dot(&d);
+        let a_dd = a.dot(&dd);
+        let a_ddd = a.dot(&ddd);
+        let k_dot = 2.0 * ad * a_dd - 2.0 * d.dot(&dd);
+        let k_ddot = 2.0 * a_dd * a_dd + 2.0 * ad * a_ddd - 2.0 * dd.dot(&dd) - 2.0 * d.dot(&ddd);
+        let lambda = ad - sk[i];
+        // Eq. 10 as corrected, lambdaddot = a·dddot - (2 kddot k - kdot²) / (4 k sqrt(k)), written
+        // with one division.
+        let inv = inv_sk[i];
+        let lambda_dot = a_dd - 0.5 * k_dot * inv;
+        let lambda_ddot = a_ddd - 0.5 * k_ddot * inv + 0.25 * k_dot * k_dot * inv * inv * inv;
+        // Link direction and its derivatives: l n = d - lambda a.
+        let inv_l = 1.0 / l;
+        o.lambda = lambda;
+        o.lambda_dot = lambda_dot;
+        o.lambda_ddot = lambda_ddot;
+        o.a = leg.rail_start + lambda * a;
+        o.n = (d - lambda * a) * inv_l;
+        o.n_dot = (dd - lambda_dot * a) * inv_l;
+        o.n_ddot = (ddd - lambda_ddot * a) * inv_l;
+        // Eq. 12.
+        o.p_ddot = lambda_ddot * a + (0.5 * l) * o.n_ddot;
+        u[i] = o.n.cross(&leg.u_axis);
+        s2[i] = u[i].norm_squared();
     }
-    *out = LegMotion {
-        lambda,
-        lambda_dot,
-        lambda_ddot,
-        discriminant: k,
-        a: leg.rail_start + lambda * a,
-        b,
-        n,
-        n_dot,
-        n_ddot,
-        p_ddot,
-        link_frame,
-        omega,
-        omega_dot,
-    };
+    let mut inv_s = [0.0; LEGS];
+    for i in 0..LEGS {
+        if !(s2[i] > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE) && status[i] == LegStatus::Ok {
+            status[i] = LegStatus::Locked;
+        }
+        inv_s[i] = 1.0 / s2[i].max(MIN_U_JOINT_SINE * MIN_U_JOINT_SINE).sqrt();
+    }
+    // Stage 3, Eqs. 13 and 19: the link frame and the link's angular motion.
+    for i in 0..LEGS {
+        let (leg, o) = (&legs[i], &mut out[i]);
+        let (n, n_dot, n_ddot) = (o.n, o.n_dot, o.n_ddot);
+        // Eq. 13: y = unit(n x alpha), x = y x n, z = n.
+        let y = u[i] * inv_s[i];
+        let x = y.cross(&n);
+        o.link_frame = Matrix3::from_columns(&[x, y, n]);
+        // Eq. 19: the part of omega_l normal to the link.
+        let mut omega = n.cross(&n_dot);
+        let mut omega_dot = n.cross(&n_ddot);
+        if model == LinkModel::Exact {
+            // Spin about n imposed by the universal joint. With p = n·alpha, u = n x alpha,
+            // w = u·ndot: sigma = x·ydot... = -p w / |u|², and its derivative follows from
+            // pdot = ndot·alpha, wdot = u·nddot (because (ndot x alpha)·ndot = 0), d|u|²/dt = -2 p pdot.
+            let p = n.dot(&leg.u_axis);
+            let p_dot = n_dot.dot(&leg.u_axis);
+            let w = u[i].dot(&n_dot);
+            let w_dot = u[i].dot(&n_ddot);
+            let inv_s2 = inv_s[i] * inv_s[i];
+            let sigma = -p * w * inv_s2;
+            let sigma_dot = -(p_dot * w + p * w_dot) * inv_s2 - 2.0 * p * p * p_dot * w * inv_s2 * inv_s2;
+            omega += sigma * n;
+            omega_dot += sigma_dot * n + sigma * n_dot;
+        }
+        o.omega = omega;
+        o.omega_dot = omega_dot;
+    }
+    status
 }

@@ -52,7 +52,7 @@ pub fn euler_rate_matrix(psi: f64, theta: f64) -> Matrix3<f64> {
 }
 
 /// Everything about the platform's motion that the legs and the dynamics need.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PlatformMotion {
     /// Tool point C (base frame, m) and its velocity and acceleration.
     pub c: Vector3<f64>,
@@ -125,7 +125,7 @@ impl PlatformMotion {
 }
 
 /// Motion of a point fixed to the platform (base frame).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PointMotion {
     /// R p: the point relative to C.
     pub rel: Vector3<f64>,
