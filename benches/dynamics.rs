@@ -5,21 +5,23 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hexaslide::dynamics::{DynamicsOptions, force_contributions, inverse_dynamics};
+use hexaslide::dynamics::{Dynamics, DynamicsOptions, force_contributions, inverse_dynamics};
 use hexaslide::kinematics::{Kinematics, LinkModel, PoseState, inverse_kinematics};
 use hexaslide::model::Robot;
 use hexaslide::trajectories::circle;
 
-/// IK in place (as the planner's sampling loop does) and inverse dynamics.
+/// IK and inverse dynamics in place, as the planner's sampling loop does.
 fn sample(
     robot: &Robot,
     kin: &mut Kinematics,
+    dynamics: &mut Dynamics,
     state: &PoseState,
     model: LinkModel,
     opts: &DynamicsOptions,
 ) -> [f64; 6] {
     kin.update(robot, state, model).unwrap();
-    inverse_dynamics(robot, kin, opts).unwrap().force
+    dynamics.update(robot, kin, opts).unwrap();
+    dynamics.force
 }
 
 fn per_sample(c: &mut Criterion) {
@@ -28,11 +30,12 @@ fn per_sample(c: &mut Criterion) {
     let no_friction = DynamicsOptions { friction: false, ..Default::default() };
     let friction = DynamicsOptions::default();
     let mut kin = inverse_kinematics(&robot, &state, LinkModel::Slender).unwrap();
+    let mut d = Dynamics::default();
     c.bench_function("ik+id slender, no friction", |b| {
-        b.iter(|| sample(&robot, &mut kin, black_box(&state), LinkModel::Slender, &no_friction))
+        b.iter(|| sample(&robot, &mut kin, &mut d, black_box(&state), LinkModel::Slender, &no_friction))
     });
     c.bench_function("ik+id exact, friction", |b| {
-        b.iter(|| sample(&robot, &mut kin, black_box(&state), LinkModel::Exact, &friction))
+        b.iter(|| sample(&robot, &mut kin, &mut d, black_box(&state), LinkModel::Exact, &friction))
     });
     c.bench_function("ik+id slender, no friction, by value", |b| {
         b.iter(|| {
@@ -58,6 +61,7 @@ fn trajectory(c: &mut Criterion) {
     let no_friction = DynamicsOptions { friction: false, ..Default::default() };
     let friction = DynamicsOptions::default();
     let mut kin = inverse_kinematics(&robot, &states[0], LinkModel::Slender).unwrap();
+    let mut d = Dynamics::default();
     for (name, model, opts) in [
         ("paper circle 601 samples, slender, no friction", LinkModel::Slender, &no_friction),
         ("paper circle 601 samples, slender, friction", LinkModel::Slender, &friction),
@@ -67,7 +71,7 @@ fn trajectory(c: &mut Criterion) {
             b.iter(|| {
                 let mut acc = 0.0;
                 for s in black_box(&states) {
-                    acc += sample(&robot, &mut kin, s, model, opts)[0];
+                    acc += sample(&robot, &mut kin, &mut d, s, model, opts)[0];
                 }
                 acc
             })

@@ -51,17 +51,19 @@ impl Lu6 {
     /// [`Lu6::factor`] of the matrix held, in place.
     pub fn factor_in_place(&mut self) -> Result<(), Singular> {
         let a = &mut self.lu;
-        // Largest |entry| (branch-free, so it vectorises), and their sum, which is finite
-        // exactly when every entry is.
-        let mut scale = 0.0_f64;
-        let mut sum = 0.0_f64;
-        for row in a.iter() {
-            for &x in row {
-                let m = x.abs();
-                scale = if m > scale { m } else { scale };
-                sum += m;
-            }
+        // Largest |entry|, and the sum of the magnitudes, which is finite exactly when every
+        // entry is: row by row, then across the rows, so that no chain of 36 dependent
+        // operations holds everything up.
+        let mut row_max = [0.0_f64; 6];
+        let mut row_sum = [0.0_f64; 6];
+        for (r, row) in a.iter().enumerate() {
+            let m = row.map(f64::abs);
+            row_max[r] = max(max(max(m[0], m[1]), max(m[2], m[3])), max(m[4], m[5]));
+            row_sum[r] = ((m[0] + m[1]) + (m[2] + m[3])) + (m[4] + m[5]);
         }
+        let scale =
+            max(max(max(row_max[0], row_max[1]), max(row_max[2], row_max[3])), max(row_max[4], row_max[5]));
+        let sum = ((row_sum[0] + row_sum[1]) + (row_sum[2] + row_sum[3])) + (row_sum[4] + row_sum[5]);
         if !(scale > 0.0 && sum.is_finite()) {
             return Err(Singular { relative_pivot: 0.0 });
         }
@@ -115,6 +117,12 @@ impl Lu6 {
         }
         x
     }
+}
+
+/// The larger of two numbers known not to be NaN, as a compare and a select.
+#[inline(always)]
+fn max(x: f64, y: f64) -> f64 {
+    if y > x { y } else { x }
 }
 
 /// Step K of the elimination: pick the pivot of column K, swap it up, eliminate below it.
