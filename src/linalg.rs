@@ -108,9 +108,12 @@ impl Lu6 {
             }
             x[i] = s;
         }
+        // Each row subtracts its terms in the order their unknowns became known, the one just
+        // found last: the chain from one unknown to the next is then one product and one
+        // subtraction long.
         for i in (0..6).rev() {
             let mut s = x[i];
-            for j in i + 1..6 {
+            for j in (i + 1..6).rev() {
                 s -= self.lu[i][j] * x[j];
             }
             x[i] = s * self.inv_diag[i];

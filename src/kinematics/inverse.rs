@@ -150,8 +150,11 @@ pub fn angle_between(u: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
 }
 
 fn check_finite(s: &PoseState) -> Result<(), IkError> {
-    // Fast path: the sum of the magnitudes is finite exactly when every number is.
-    let sum: f64 = s.pose.iter().chain(&s.velocity).chain(&s.acceleration).map(|x| x.abs()).sum();
+    // Fast path: the sum of the magnitudes is finite exactly when every number is (summed in
+    // pairs: a chain of 18 dependent additions would hold up what follows).
+    let pairs =
+        |v: &[f64; 6]| (v[0].abs() + v[1].abs()) + (v[2].abs() + v[3].abs()) + (v[4].abs() + v[5].abs());
+    let sum = pairs(&s.pose) + pairs(&s.velocity) + pairs(&s.acceleration);
     if sum.is_finite() {
         return Ok(());
     }
