@@ -12,7 +12,7 @@ use hexaslide::planner::plan::{PlanOptions, plan};
 use hexaslide::planner::trajectory::{Move, PathInput, PathLimits, Waypoint, plan_trajectory};
 use hexaslide::planner::{AxisLimits, Synchronized6};
 
-/// Ten waypoints around home, nine linear moves of about 1.1 s each.
+/// Ten waypoints around home, nine linear moves of about 1.1 s each: 9.7 s in all.
 fn ten_waypoints(robot: &Robot) -> PathInput {
     let z = PAPER_HOME_Z;
     let pts = [
@@ -31,7 +31,7 @@ fn ten_waypoints(robot: &Robot) -> PathInput {
         waypoints: pts.iter().map(|&pose| Waypoint { pose, motion: Move::Linear }).collect(),
         limits: PathLimits::new(
             robot,
-            [0.05, 0.05, 0.05, 0.1, 0.1, 0.1],
+            [0.04, 0.04, 0.04, 0.1, 0.1, 0.1],
             [0.5, 0.5, 0.5, 1.0, 1.0, 1.0],
             None,
         ),

@@ -83,15 +83,46 @@ impl Lu6 {
         Ok(())
     }
 
-    /// ||A⁻¹||₁, the largest column sum of the inverse (six solves).
+    /// ||A⁻¹||₁, the largest column sum of the inverse. The six columns of A⁻¹ are solved
+    /// for together, a row operation at a time on all six at once: six independent chains
+    /// instead of six solves one after the other.
     pub fn inverse_norm1(&self) -> f64 {
-        let mut best = 0.0_f64;
-        for j in 0..6 {
-            let mut e = [0.0; 6];
-            e[j] = 1.0;
-            best = best.max(self.solve(&e).iter().map(|x| x.abs()).sum());
+        let mut x = [[0.0; 6]; 6];
+        for (i, row) in x.iter_mut().enumerate() {
+            row[i] = 1.0;
         }
-        best
+        for k in 0..6 {
+            x.swap(k, self.piv[k] as usize);
+        }
+        for i in 1..6 {
+            for j in 0..i {
+                let f = self.lu[i][j];
+                let xj = x[j];
+                for (v, w) in x[i].iter_mut().zip(xj) {
+                    *v -= f * w;
+                }
+            }
+        }
+        for i in (0..6).rev() {
+            for j in (i + 1..6).rev() {
+                let f = self.lu[i][j];
+                let xj = x[j];
+                for (v, w) in x[i].iter_mut().zip(xj) {
+                    *v -= f * w;
+                }
+            }
+            let d = self.inv_diag[i];
+            for v in x[i].iter_mut() {
+                *v *= d;
+            }
+        }
+        let mut sums = [0.0_f64; 6];
+        for row in &x {
+            for (s, v) in sums.iter_mut().zip(row) {
+                *s += v.abs();
+            }
+        }
+        sums.iter().fold(0.0, |m, &s| max(m, s))
     }
 
     /// Solves `A x = b`.
@@ -187,6 +218,31 @@ mod tests {
         for i in 0..6 {
             assert!((got[i] - x[i]).abs() < 1e-12, "{got:?}");
         }
+    }
+
+    #[test]
+    fn inverse_norm1_is_the_largest_column_sum_of_the_inverse() {
+        // Columns of the inverse from A x = e_j, checked by multiplication; the norm from them.
+        let mut a = [[0.0; 6]; 6];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = ((i * 5 + j * 7) % 13) as f64 - 6.0 + if i == j { 4.0 } else { 0.0 };
+            }
+        }
+        let lu = Lu6::factor(a).unwrap();
+        let mut expected = 0.0_f64;
+        for j in 0..6 {
+            let mut e = [0.0; 6];
+            e[j] = 1.0;
+            let x = lu.solve(&e);
+            let back = matmul(&a, &x);
+            for i in 0..6 {
+                assert!((back[i] - e[i]).abs() < 1e-12, "column {j}: A x = {back:?}");
+            }
+            expected = expected.max(x.iter().map(|v| v.abs()).sum());
+        }
+        let got = lu.inverse_norm1();
+        assert!((got - expected).abs() <= 1e-12 * expected, "{got} vs {expected}");
     }
 
     #[test]

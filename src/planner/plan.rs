@@ -444,13 +444,14 @@ fn check(
     for (kind, leg) in kinds.chain(std::iter::once((ViolationKind::Singularity, None))) {
         let l = leg.unwrap_or(0);
         let norm = Norm::new(robot, kind, l);
-        let mut max_load = f64::NEG_INFINITY;
-        for ((v, ld), c) in series.iter_mut().zip(loads.iter_mut()).zip(ch) {
+        // The largest |value - offset| first (no division per sample): most channels stay far
+        // from their limits and need nothing else.
+        let mut max_dev = 0.0_f64;
+        for (v, c) in series.iter_mut().zip(ch) {
             *v = c.leg_value(kind, l);
-            *ld = norm.load(*v);
-            max_load = max_load.max(*ld);
+            max_dev = max_dev.max((*v - norm.offset).abs());
         }
-        if max_load < REFINE_FRACTION {
+        if norm.load(norm.offset + max_dev) < REFINE_FRACTION {
             // Nothing to refine and nothing broken (most channels): the statistics are plain
             // extrema of the samples, exactly what the loop below finds without refinement.
             let lim = robot.limits();
@@ -473,6 +474,9 @@ fn check(
                 _ => {}
             }
             continue;
+        }
+        for (ld, v) in loads.iter_mut().zip(&series) {
+            *ld = norm.load(*v);
         }
         let mut first = None;
         let (mut worst_t, mut worst_v, mut worst_load) = (0.0, 0.0, f64::NEG_INFINITY);
