@@ -12,7 +12,7 @@ use hexaslide_proto::v1::hexaslide_server::Hexaslide;
 use tonic::{Request, Response, Status};
 
 use super::convert;
-use super::state::AppState;
+use super::state::{AppState, INLINE_SAMPLES};
 use super::telemetry;
 
 /// Samples per PlanStream chunk unless the request says (about 70 kB per chunk).
@@ -116,9 +116,10 @@ impl Hexaslide for GrpcService {
         let req = req.into_inner();
         // Refused before any work, conversion included.
         self.state.check_samples(req.samples.len())?;
+        let small = req.samples.len() <= INLINE_SAMPLES;
         let resp = self
             .state
-            .run(deadline, move |state, deadline| {
+            .run_small(small, deadline, move |state, deadline| {
                 let req = convert::evaluate_request(&req)?;
                 let resp = state.evaluate(req, deadline)?;
                 Ok(convert::evaluate_response(&resp))

@@ -15,7 +15,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{MethodRouter, get, post};
 
 use super::error::ServiceError;
-use super::state::AppState;
+use super::state::{AppState, INLINE_BODY_BYTES};
 use super::telemetry;
 use crate::api::{self, ApiError, EvaluateRequest, FkRequest, RobotFile};
 
@@ -154,8 +154,9 @@ async fn evaluate(State(state): State<AppState>, body: Result<Bytes, BytesReject
         Ok(b) => b,
         Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
     };
+    let small = body.len() <= INLINE_BODY_BYTES;
     let answer = state
-        .run(state.deadline(), move |state, deadline| {
+        .run_small(small, state.deadline(), move |state, deadline| {
             let req: EvaluateRequest = parse(&body)?;
             let resp = state.evaluate(req, deadline)?;
             Ok((to_json(&resp, false)?, resp.samples.len()))

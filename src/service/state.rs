@@ -1,7 +1,10 @@
 //! The state both listeners share, and the bounded runner of CPU-bound work.
 //!
 //! Every computation runs on tokio's blocking pool behind a semaphore of `limits.workers`
-//! permits, so the async threads only move bytes. Admission is bounded too
+//! permits, so the async threads only move bytes; the one exception is a tiny evaluate (at
+//! most [`INLINE_SAMPLES`] samples, or an HTTP body of at most [`INLINE_BODY_BYTES`]), whose few
+//! microseconds of work cost less than the hand-off to a worker and back, and which is
+//! computed on the async thread that received it ([`AppState::run_small`]). Admission is bounded too
 //! (`limits.max_pending`), and each request has a deadline that covers queueing and
 //! computing; a long evaluate checks it between chunks of samples, so a timed-out request also
 //! stops using its worker soon after.
@@ -19,6 +22,14 @@ use crate::api::{self, ApiError, EvaluateRequest, EvaluateResponse, FkRequest, F
 
 /// Samples per chunk of a long evaluate: the deadline is checked between chunks.
 const CHUNK_SAMPLES: usize = 256;
+
+/// An evaluate of at most this many samples is computed on the async thread (tens of
+/// microseconds at most, exact model, friction and contributions included).
+pub const INLINE_SAMPLES: usize = 8;
+
+/// An HTTP evaluate body of at most this many bytes is computed on the async thread (it
+/// cannot hold more than about ten samples).
+pub const INLINE_BODY_BYTES: usize = 2048;
 
 /// What every handler sees. Cheap to clone.
 #[derive(Clone, Debug)]
@@ -148,6 +159,20 @@ impl AppState {
             Ok(Err(e)) => Err(ServiceError::Internal(format!("computation failed: {e}"))),
             Err(_) => Err(ServiceError::Timeout(deadline.budget)),
         }
+    }
+
+    /// [`AppState::run`], or, when `small`, `f` at once on this thread (admission and the
+    /// deadline still apply): for requests whose work is shorter than a worker hand-off.
+    pub async fn run_small<T, F>(&self, small: bool, deadline: Deadline, f: F) -> Result<T, ServiceError>
+    where
+        T: Send + 'static,
+        F: FnOnce(&AppState, &Deadline) -> Result<T, ServiceError> + Send + 'static,
+    {
+        if !small {
+            return self.run(deadline, f).await;
+        }
+        let _admitted = self.0.pending.clone().try_acquire_owned().map_err(|_| ServiceError::Overloaded)?;
+        deadline.check().and_then(|()| f(self, &deadline))
     }
 
     /// `api::evaluate` within the limits and the deadline. The samples are computed in chunks

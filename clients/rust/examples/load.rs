@@ -1,7 +1,7 @@
 //! A small, bounded gRPC load generator for a HexaSlide server on this machine: `CONC`
 //! concurrent callers send one-sample Evaluate requests for `SECONDS` (at most 60), then it
 //! prints the rate and the latency percentiles, and times one `SAMPLES`-sample Evaluate round
-//! trip and a ten-waypoint Plan (and PlanStream) round trip.
+//! trip and a ten-waypoint Plan (and PlanStream) round trip of about 10,000 samples.
 //!
 //! ```sh
 //! cargo run --release -- serve &
@@ -96,7 +96,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("gRPC evaluate, {samples} samples: best of 5 round trips {best:?}");
 
-    // A plan through ten waypoints at 1 kHz (about 8,600 samples), unary and streamed.
+    // A plan through ten waypoints at 1 kHz (about 10,000 samples), unary and streamed.
     let corners = [
         (0.0, 0.0),
         (0.05, 0.0),
@@ -115,7 +115,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|&(x, y)| pb::Waypoint { pose: vec![x, y, 0.93, 0.0, 0.0, 0.0], ..Default::default() })
             .collect(),
         limits: Some(pb::PoseLimits {
-            velocity: vec![0.06, 0.06, 0.06, 1.0, 1.0, 1.0],
+            velocity: vec![0.049, 0.049, 0.049, 1.0, 1.0, 1.0],
             acceleration: vec![0.5, 0.5, 0.5, 5.0, 5.0, 5.0],
             ..Default::default()
         }),
