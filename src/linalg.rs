@@ -162,13 +162,18 @@ fn max(x: f64, y: f64) -> f64 {
 /// Step K of the elimination: pick the pivot of column K, swap it up, eliminate below it.
 #[inline(always)]
 fn eliminate<const K: usize>(a: &mut [[f64; 6]; 6], piv: &mut [u8; 6], tiny: f64) -> Result<(), Singular> {
+    // The reciprocals of every candidate are computed beside the search, so that the division
+    // does not wait for the choice.
+    let recip: [f64; 6] = std::array::from_fn(|r| if r >= K { 1.0 / a[r][K] } else { 0.0 });
     let mut p = K;
     let mut best = a[K][K].abs();
+    let mut inv = recip[K];
     for (r, row) in a.iter().enumerate().skip(K + 1) {
         let v = row[K].abs();
         if v > best {
             best = v;
             p = r;
+            inv = recip[r];
         }
     }
     if !(best > tiny) {
@@ -178,7 +183,6 @@ fn eliminate<const K: usize>(a: &mut [[f64; 6]; 6], piv: &mut [u8; 6], tiny: f64
     a.swap(p, K);
     let (top, bottom) = a.split_at_mut(K + 1);
     let pivot = &top[K];
-    let inv = 1.0 / pivot[K];
     for row in bottom.iter_mut() {
         let f = row[K] * inv;
         row[K] = f;

@@ -1250,7 +1250,7 @@ fn wire_sizes_and_encode_times_of_a_10000_sample_answer() {
     let plan_text = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.05,0,0.93,0,0,0]},{"pose":[0.05,0.05,0.93,0,0,0]},
         {"pose":[0,0.05,0.93,0,0,0]},{"pose":[-0.05,0.05,0.93,0,0,0]},{"pose":[-0.05,0,0.93,0,0,0]},{"pose":[-0.05,-0.05,0.93,0,0,0]},
         {"pose":[0,-0.05,0.93,0,0,0]},{"pose":[0.05,-0.05,0.93,0,0,0]},{"pose":[0.05,0,0.93,0,0,0]}],
-        "limits":{"velocity":[0.06,0.06,0.06,1,1,1],"acceleration":[0.5,0.5,0.5,5,5,5]}}"#;
+        "limits":{"velocity":[0.049,0.049,0.049,1,1,1],"acceleration":[0.5,0.5,0.5,5,5,5]}}"#;
     let plan_req: api::plan::PlanRequest = api::from_json(plan_text).unwrap();
     let mut plan = None;
     let plan_compute =
