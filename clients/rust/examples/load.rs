@@ -6,7 +6,13 @@
 //! ```sh
 //! cargo run --release -- serve &
 //! cargo run --release -p hexaslide-client --example load -- http://127.0.0.1:50051 64 10 10000
+//! # the same at a fixed offered rate of 15,000 requests/s (latency from each request's
+//! # scheduled start, so a stall is not hidden by the callers waiting):
+//! cargo run --release -p hexaslide-client --example load -- http://127.0.0.1:50051 64 10 10000 15000
 //! ```
+//!
+//! Arguments: URL, CONC callers, SECONDS, SAMPLES of the long request, and RATE (requests/s
+//! over all callers; 0 or absent: each caller sends as fast as answers come back).
 
 use std::time::{Duration, Instant};
 
@@ -19,7 +25,10 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     let concurrency: usize = args.get(2).map_or(Ok(64), |s| s.parse())?;
     let seconds: u64 = args.get(3).map_or(Ok(10), |s| s.parse())?;
     let samples: usize = args.get(4).map_or(Ok(10_000), |s| s.parse())?;
+    let rate: f64 = args.get(5).map_or(Ok(0.0), |s| s.parse())?;
     let seconds = seconds.clamp(1, 60);
+    // Each caller's period at a fixed offered rate.
+    let period = (rate > 0.0).then(|| Duration::from_secs_f64(concurrency as f64 / rate));
 
     // A few HTTP/2 connections, callers spread over them.
     let mut clients = Vec::new();
@@ -37,8 +46,22 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
         tasks.push(tokio::spawn(async move {
             let mut latencies = Vec::new();
             let mut errors = 0u64;
-            while Instant::now() < end {
-                let t = Instant::now();
+            // Callers start spread over one period.
+            let mut next =
+                Instant::now() + period.map_or(Duration::ZERO, |p| p.mul_f64(i as f64 / concurrency as f64));
+            while next < end {
+                let t = match period {
+                    Some(p) => {
+                        tokio::time::sleep_until(next.into()).await;
+                        let t = next;
+                        next += p;
+                        t
+                    }
+                    None => {
+                        next = Instant::now();
+                        next
+                    }
+                };
                 match client.evaluate(request.clone()).await {
                     Ok(_) => latencies.push(t.elapsed()),
                     Err(_) => errors += 1,
@@ -61,7 +84,8 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap_or_default()
     };
     println!(
-        "gRPC evaluate, 1 sample, {concurrency} callers, {seconds} s: {:.0} requests/s, {errors} errors, p50 {:?}, p99 {:?}, max {:?}",
+        "gRPC evaluate, 1 sample, {concurrency} callers, {seconds} s{}: {:.0} requests/s, {errors} errors, p50 {:?}, p99 {:?}, max {:?}",
+        if rate > 0.0 { format!(", offered {rate:.0} requests/s") } else { String::new() },
         all.len() as f64 / seconds as f64,
         pct(0.50),
         pct(0.99),
