@@ -51,9 +51,10 @@ impl Lu6 {
     /// [`Lu6::factor`] of the matrix held, in place.
     pub fn factor_in_place(&mut self) -> Result<(), Singular> {
         let a = &mut self.lu;
-        // Largest |entry|, and the sum of the magnitudes, which is finite exactly when every
-        // entry is: row by row, then across the rows, so that no chain of 36 dependent
-        // operations holds everything up.
+        // Largest |entry|, and the sum of the magnitudes, which is finite when every entry is
+        // (a matrix whose magnitudes overflow when added, entries beyond about 1e306, is
+        // refused as well): row by row, then across the rows, so that no chain of 36
+        // dependent operations holds everything up.
         let mut row_max = [0.0_f64; 6];
         let mut row_sum = [0.0_f64; 6];
         for (r, row) in a.iter().enumerate() {

@@ -24,11 +24,11 @@
 //! * then `F_A = Q - F_B` (Eq. 28) and tau from the slider equation (Eq. 29).
 //!
 //! Everything is linear in the sources (inertia, gravity, wrench, friction) once the Coulomb
-//! friction magnitudes are fixed; the joints' depend on |F_A| and |F_B| and are found by
-//! fixed-point iteration ([`DynamicsOptions::friction_tolerance`]; `friction_fixed_point` below);
-//! the slider's depends on |N| and moves no reaction, so it is evaluated once, from the final
-//! N. Linearity gives the
-//! contributions ([`force_contributions`]) exactly: they add up to the total.
+//! friction magnitudes are fixed. The joints' depend on |F_A| and |F_B| and are found by
+//! fixed-point iteration (`friction_fixed_point` below, to
+//! [`DynamicsOptions::friction_tolerance`]); the slider's depends on |N| and moves no
+//! reaction, so it is evaluated once, from the final N. Linearity gives the contributions
+//! ([`force_contributions`]) exactly: they add up to the total.
 
 // The per-leg loops index several parallel arrays at once: index arithmetic is the clearest form.
 #![allow(clippy::needless_range_loop)]

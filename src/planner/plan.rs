@@ -451,7 +451,7 @@ fn check(
             *v = c.leg_value(kind, l);
             max_dev = max_dev.max((*v - norm.offset).abs());
         }
-        if norm.load(norm.offset + max_dev) < REFINE_FRACTION {
+        if max_dev / norm.scale < REFINE_FRACTION {
             // Nothing to refine and nothing broken (most channels): the statistics are plain
             // extrema of the samples, exactly what the loop below finds without refinement.
             let lim = robot.limits();
