@@ -70,17 +70,15 @@ impl Lu6 {
         }
         let tiny = PIVOT_EPS * scale;
         let piv = &mut self.piv;
+        let inv_diag = &mut self.inv_diag;
         // One call per column with the column a constant, so that every loop below has
         // constant bounds and unrolls: this halves the cost against a runtime column index.
-        eliminate::<0>(a, piv, tiny)?;
-        eliminate::<1>(a, piv, tiny)?;
-        eliminate::<2>(a, piv, tiny)?;
-        eliminate::<3>(a, piv, tiny)?;
-        eliminate::<4>(a, piv, tiny)?;
-        eliminate::<5>(a, piv, tiny)?;
-        for k in 0..6 {
-            self.inv_diag[k] = 1.0 / a[k][k];
-        }
+        eliminate::<0>(a, piv, inv_diag, tiny)?;
+        eliminate::<1>(a, piv, inv_diag, tiny)?;
+        eliminate::<2>(a, piv, inv_diag, tiny)?;
+        eliminate::<3>(a, piv, inv_diag, tiny)?;
+        eliminate::<4>(a, piv, inv_diag, tiny)?;
+        eliminate::<5>(a, piv, inv_diag, tiny)?;
         Ok(())
     }
 
@@ -162,7 +160,12 @@ fn max(x: f64, y: f64) -> f64 {
 
 /// Step K of the elimination: pick the pivot of column K, swap it up, eliminate below it.
 #[inline(always)]
-fn eliminate<const K: usize>(a: &mut [[f64; 6]; 6], piv: &mut [u8; 6], tiny: f64) -> Result<(), Singular> {
+fn eliminate<const K: usize>(
+    a: &mut [[f64; 6]; 6],
+    piv: &mut [u8; 6],
+    inv_diag: &mut [f64; 6],
+    tiny: f64,
+) -> Result<(), Singular> {
     // The reciprocals of every candidate are computed beside the search, so that the division
     // does not wait for the choice.
     let recip: [f64; 6] = std::array::from_fn(|r| if r >= K { 1.0 / a[r][K] } else { 0.0 });
@@ -184,6 +187,7 @@ fn eliminate<const K: usize>(a: &mut [[f64; 6]; 6], piv: &mut [u8; 6], tiny: f64
     a.swap(p, K);
     let (top, bottom) = a.split_at_mut(K + 1);
     let pivot = &top[K];
+    inv_diag[K] = inv;
     for row in bottom.iter_mut() {
         let f = row[K] * inv;
         row[K] = f;
