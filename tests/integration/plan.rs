@@ -116,6 +116,42 @@ fn samples_are_periodic_and_the_last_lands_on_the_end() {
     assert_eq!(n, (duration / period).ceil() as usize + 1);
 }
 
+/// Far from every limit nothing is refined, so the summary is the samples' own extrema,
+/// worked out here from the returned samples and the robot's stroke and margin.
+#[test]
+fn summary_of_a_plan_far_from_its_limits_is_the_samples_extrema() {
+    let robot = Robot::paper();
+    let input = PathInput {
+        waypoints: vec![
+            Waypoint { pose: home(), motion: Move::Linear },
+            Waypoint { pose: [0.03, -0.02, ZH + 0.01, 0.02, 0.0, -0.03], motion: Move::Linear },
+            Waypoint { pose: [-0.02, 0.03, ZH - 0.01, 0.0, 0.02, 0.0], motion: Move::Linear },
+        ],
+        limits: limits(0.05, 0.5),
+        blend_tolerance: 0.0,
+    };
+    let tr = plan_trajectory(&robot, &input, &[]).unwrap();
+    let opts = PlanOptions { sample_period: 0.01, ..Default::default() };
+    let (samples, report) = sample_trajectory(&robot, &tr, &opts).unwrap();
+    assert!(report.ok && report.violations.is_empty(), "{:?}", report.violations);
+    let lim = robot.limits();
+    for leg in 0..6 {
+        let speed = samples.iter().map(|s| s.slider_velocity[leg].abs()).fold(0.0, f64::max);
+        let force = samples.iter().map(|s| s.force[leg].abs()).fold(0.0, f64::max);
+        let margin = samples
+            .iter()
+            .map(|s| {
+                let x = s.slider_position[leg];
+                (x - lim.stroke_margin).min(robot.legs()[leg].stroke - lim.stroke_margin - x)
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(speed < 0.9 * lim.slider_speed && force < 0.9 * lim.force, "leg {leg}: too close to a limit");
+        assert_eq!(report.peak_slider_speed[leg], speed, "leg {leg}: peak slider speed");
+        assert_eq!(report.peak_force[leg], force, "leg {leg}: peak force");
+        assert_eq!(report.min_stroke_margin[leg], margin, "leg {leg}: least stroke margin");
+    }
+}
+
 /// A slider-speed peak between coarse samples must be found: the reported peak equals the
 /// maximum of a dense sampling written here (1e-5 s steps), and exceeds the coarse samples'.
 #[test]
