@@ -13,8 +13,9 @@ pub mod path;
 pub mod plan;
 pub mod profile;
 pub mod rapid;
-pub mod topp;
+pub mod timing;
 pub mod trajectory;
+pub mod types;
 
 pub use profile::{
     AxisLimits, AxisProfile, JerkLimited, Limit, MotionProfile, ProfileError, STRETCH_REL_TOL, State,

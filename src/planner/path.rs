@@ -40,7 +40,7 @@ use crate::kinematics::PoseState;
 use crate::model::Pose;
 
 use super::profile::{AxisLimits, AxisProfile, Limit};
-use super::trajectory::{ARC_TOLERANCE, LimitSource, MinLimit, PathLimits, ProfileBindings};
+use super::types::{ARC_TOLERANCE, LimitSource, MinLimit, PathLimits, ProfileBindings};
 
 /// Golden-section steps of the arc speed search (the bracket shrinks to 0.618^n).
 const ARC_SEARCH_STEPS: usize = 90;

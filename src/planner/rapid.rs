@@ -18,7 +18,7 @@ use crate::linalg::Lu6;
 use crate::model::{LEGS, Pose, Robot};
 
 use super::profile::{AxisLimits, AxisProfile, Limit, Synchronized6};
-use super::trajectory::{
+use super::types::{
     Binding, LimitSource, LocalPhases, PathLimits, ProfileBindings, TrajectoryError, profile_phases,
 };
 use crate::kinematics::ForwardKinematicsError;

@@ -39,9 +39,9 @@ use core::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::kinematics::PoseState;
 
-use super::blend::{BlendedPath, Segment};
-use super::profile::Limit;
-use super::trajectory::{Binding, LimitSource, LocalPhases, MinLimit, PathLimits, PhaseKind};
+use super::super::blend::{BlendedPath, Segment};
+use super::super::profile::Limit;
+use super::super::types::{Binding, LimitSource, LocalPhases, MinLimit, PathLimits, PhaseKind};
 
 /// Largest turning angle (rad) of one cell on a blend arc.
 pub const CELL_ANGLE: f64 = 0.01;

@@ -1,0 +1,428 @@
+//! The planner's shared vocabulary: waypoints, moves, limits, the description of a planned
+//! trajectory (pieces, phases, bindings) and the errors, used by the geometry ([`super::path`],
+//! [`super::blend`]), the timings ([`super::timing`], [`super::rapid`]) and the assembly
+//! ([`super::trajectory`]). It depends on none of them.
+
+use core::fmt;
+
+use crate::kinematics::{ForwardKinematicsError, IkError};
+use crate::model::{Pose, Robot};
+
+use super::profile::{AxisProfile, Limit, ProfileError};
+/// Two consecutive poses closer than this in every coordinate (m or rad) are coincident.
+pub const MIN_MOVE: f64 = 1e-12;
+/// Largest accepted magnitude of a pose coordinate, an arc centre coordinate or a blend
+/// tolerance (m or rad): anything larger is a unit mistake.
+pub const MAX_COORDINATE: f64 = 1e6;
+/// Largest accepted limit (any unit): anything larger is a unit mistake (use a large but
+/// sensible number for "unlimited").
+pub const MAX_LIMIT: f64 = 1e12;
+/// Tolerance (m) of the arc checks: start and end on one circle (same radius, same plane).
+pub const ARC_TOLERANCE: f64 = 1e-6;
+
+// ---------------------------------------------------------------------------
+// Input
+// ---------------------------------------------------------------------------
+
+/// How the platform gets from the previous waypoint to this one.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Move {
+    /// Straight line in pose space (G1).
+    #[default]
+    Linear,
+    /// Circular arc of the tool point C (G2/G3), orientation linear in the Euler angles.
+    Arc {
+        /// A point on the circle's axis (m, base frame); normally the circle's centre.
+        center: [f64; 3],
+        /// Axis direction; the arc turns about it by the right-hand rule (any length > 0).
+        normal: [f64; 3],
+        /// Extra full turns beyond the arc from start to end (a full circle when the start and
+        /// end points coincide and `turns >= 1`).
+        turns: u32,
+    },
+    /// Slider-space move (G0): each slider on its own profile, all synchronised.
+    Rapid,
+}
+
+/// One waypoint and the move that reaches it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    /// Pose `[x, y, z, psi, theta, phi]` (m, rad).
+    pub pose: Pose,
+    /// How to get here from the previous waypoint (ignored for the first one).
+    pub motion: Move,
+}
+
+/// Limits of a path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathLimits {
+    /// Per pose coordinate velocity limits (m/s, rad/s), finite and > 0.
+    pub velocity: [f64; 6],
+    /// Per pose coordinate acceleration limits (m/s², rad/s²), finite and > 0.
+    pub acceleration: [f64; 6],
+    /// Per pose coordinate jerk limits (m/s³, rad/s³); `None`: acceleration-limited profiles.
+    pub jerk: Option<[f64; 6]>,
+    /// Path speed of the tool point C on linear and arc moves (m/s).
+    pub feed: Option<f64>,
+    /// Slider speed limit for rapid moves (m/s).
+    pub slider_velocity: f64,
+    /// Slider acceleration limit for rapid moves (m/s²).
+    pub slider_acceleration: f64,
+    /// Slider jerk limit for rapid moves (m/s³); `None`: trapezoidal slider profiles.
+    pub slider_jerk: Option<f64>,
+}
+
+impl PathLimits {
+    /// Pose limits as given, no feed, slider limits from the robot's defaults
+    /// ([`crate::model::LimitsSpec`]), jerk-limited sliders only if `jerk` is given.
+    pub fn new(robot: &Robot, velocity: [f64; 6], acceleration: [f64; 6], jerk: Option<[f64; 6]>) -> Self {
+        let l = robot.limits();
+        Self {
+            velocity,
+            acceleration,
+            jerk,
+            feed: None,
+            slider_velocity: l.slider_speed,
+            slider_acceleration: l.slider_acceleration,
+            slider_jerk: jerk.map(|_| l.slider_jerk),
+        }
+    }
+}
+
+/// Everything [`plan_trajectory`] needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathInput {
+    /// At least two waypoints.
+    pub waypoints: Vec<Waypoint>,
+    /// Limits.
+    pub limits: PathLimits,
+    /// Corner rounding of consecutive linear moves: the largest distance of the blended path
+    /// from the corner point, in pose space (m and rad as their own units, see
+    /// [`crate::planner::blend`]). 0: exact stop at every waypoint (G61).
+    pub blend_tolerance: f64,
+}
+
+// ---------------------------------------------------------------------------
+// Output description
+// ---------------------------------------------------------------------------
+
+/// What a piece is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PieceKind {
+    /// One linear move.
+    Linear,
+    /// One arc.
+    Arc,
+    /// One rapid (slider-space) move.
+    Rapid,
+    /// Several linear moves with rounded corners, timed as one.
+    Blended,
+}
+
+impl PieceKind {
+    /// Lower-case name: "linear", "arc", "rapid", "blended".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Linear => "linear",
+            Self::Arc => "arc",
+            Self::Rapid => "rapid",
+            Self::Blended => "blended",
+        }
+    }
+}
+
+/// What the path speed does during a phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PhaseKind {
+    /// Speed rising (for a jerk-limited profile, each of its three acceleration sub-phases).
+    Accelerate,
+    /// Speed constant, or held on a velocity limit curve (blended pieces).
+    Cruise,
+    /// Speed falling.
+    Decelerate,
+}
+
+impl PhaseKind {
+    /// Lower-case name: "accelerate", "cruise", "decelerate".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Accelerate => "accelerate",
+            Self::Cruise => "cruise",
+            Self::Decelerate => "decelerate",
+        }
+    }
+}
+
+/// Which limit a binding refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LimitSource {
+    /// Pose coordinate `0..6` (x, y, z, psi, theta, phi).
+    Coordinate(usize),
+    /// The path feed of C.
+    Feed,
+    /// Slider (leg) `0..6`, for rapid moves.
+    Slider(usize),
+}
+
+impl fmt::Display for LimitSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Coordinate(k) => write!(f, "coordinate {k}"),
+            Self::Feed => f.write_str("feed"),
+            Self::Slider(i) => write!(f, "slider {i}"),
+        }
+    }
+}
+
+/// The limit that bounds a phase: its source and whether it is a velocity, acceleration or
+/// jerk limit. For a time-scaled piece the same limit scaled by `1/k`, `1/k²`, `1/k³` binds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Binding {
+    /// Which coordinate, feed or slider.
+    pub source: LimitSource,
+    /// Velocity, acceleration or jerk.
+    pub limit: Limit,
+}
+
+/// One phase of a piece's timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phase {
+    /// Start time (s, trajectory clock).
+    pub t_start: f64,
+    /// End time (s).
+    pub t_end: f64,
+    /// What the speed does.
+    pub kind: PhaseKind,
+    /// The limit that is active: for a jerk-limited profile the jerk limit in the ramps of
+    /// the acceleration and the acceleration limit between them; for an arc a coordinate's
+    /// acceleration limit may bound the cruise (the centripetal acceleration). `None` when no
+    /// limit is active (a blended piece's last approach to rest may be bounded only by the
+    /// stop itself).
+    pub binding: Option<Binding>,
+}
+
+/// One independently timed piece: starts and ends at rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Piece {
+    /// Position in [`Trajectory::pieces`].
+    pub index: usize,
+    /// Start time (s).
+    pub t_start: f64,
+    /// End time (s).
+    pub t_end: f64,
+    /// Index of the waypoint the piece starts at.
+    pub first_waypoint: usize,
+    /// Index of the waypoint the piece ends at.
+    pub last_waypoint: usize,
+    /// What kind of piece.
+    pub kind: PieceKind,
+    /// Time stretch factor applied (1 = time-optimal).
+    pub time_scale: f64,
+    /// `true` if the jerk limits are enforced on this piece (jerk limits given and the piece is
+    /// not blended: blended chains are time-optimal under velocity and acceleration only).
+    pub jerk_limited: bool,
+    /// The phases, in time order, covering `[t_start, t_end]`.
+    pub phases: Vec<Phase>,
+}
+
+impl Piece {
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.t_end - self.t_start
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Errors
+// ---------------------------------------------------------------------------
+
+/// Why no trajectory was planned. Every variant names the offending field of the input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrajectoryError {
+    /// Fewer than two waypoints.
+    #[error("{field}: at least two waypoints are needed, got {count}")]
+    TooFewWaypoints {
+        /// "waypoints".
+        field: String,
+        /// How many were given.
+        count: usize,
+    },
+    /// A NaN or infinite number.
+    #[error("{field}: must be a finite number, got {value}")]
+    NotFinite {
+        /// Field path, e.g. `waypoints[2].pose[1]`.
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A number too large to be meant (a unit mistake).
+    #[error("{field}: magnitude must be at most {limit}, got {value}")]
+    OutOfRange {
+        /// Field path.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The largest accepted magnitude.
+        limit: f64,
+    },
+    /// A limit that is zero, negative or not finite.
+    #[error("{field}: limit must be finite and > 0, got {value}")]
+    InvalidLimit {
+        /// Field path, e.g. `limits.velocity[2]`.
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A negative blend tolerance.
+    #[error("{field}: must be >= 0, got {value}")]
+    Negative {
+        /// "blend_tolerance".
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A waypoint equal to the previous one: the move has no length.
+    #[error("{field}: coincides with the previous waypoint (the move has zero length)")]
+    CoincidentWaypoints {
+        /// `waypoints[i].pose`.
+        field: String,
+        /// Index of the waypoint.
+        index: usize,
+    },
+    /// An arc that is not one: zero normal, start and end not on one circle about the axis,
+    /// start on the axis.
+    #[error("{field}: {reason}")]
+    InvalidArc {
+        /// `waypoints[i]` (the arc's end waypoint) or one of its fields.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A rapid move whose end pose the machine cannot take.
+    #[error("{field}: {source}")]
+    Unreachable {
+        /// `waypoints[i].pose`.
+        field: String,
+        /// Why the inverse kinematics failed.
+        source: IkError,
+    },
+    /// Forward kinematics failed along a rapid move (near a singularity or out of reach).
+    #[error("{field}: forward kinematics failed at t = {t} s of the rapid move: {source}")]
+    ForwardKinematics {
+        /// `waypoints[i]` (the move's end waypoint).
+        field: String,
+        /// Time (s) from the start of the move.
+        t: f64,
+        /// Why.
+        source: ForwardKinematicsError,
+    },
+    /// Wrong number of time-scale factors.
+    #[error("{field}: expected {expected} factors (one per piece) or none, got {got}")]
+    TimeScaleCount {
+        /// "time_scale".
+        field: String,
+        /// Number of pieces.
+        expected: usize,
+        /// Number given.
+        got: usize,
+    },
+    /// A time-scale factor below 1 or not finite.
+    #[error("{field}: a time-scale factor must be finite and >= 1, got {value}")]
+    InvalidTimeScale {
+        /// `time_scale[i]`.
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// The inputs are valid one by one but their combination leaves the range of `f64`
+    /// (e.g. a limit of 1e-300 with a move of 1e6).
+    #[error("{field}: {source}")]
+    Profile {
+        /// The move's end waypoint, `waypoints[i]`.
+        field: String,
+        /// What the profile calculator said.
+        source: ProfileError,
+    },
+}
+
+impl TrajectoryError {
+    /// The path of the offending field.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::TooFewWaypoints { field, .. }
+            | Self::NotFinite { field, .. }
+            | Self::OutOfRange { field, .. }
+            | Self::InvalidLimit { field, .. }
+            | Self::Negative { field, .. }
+            | Self::CoincidentWaypoints { field, .. }
+            | Self::InvalidArc { field, .. }
+            | Self::Unreachable { field, .. }
+            | Self::ForwardKinematics { field, .. }
+            | Self::TimeScaleCount { field, .. }
+            | Self::InvalidTimeScale { field, .. }
+            | Self::Profile { field, .. } => field,
+        }
+    }
+}
+
+/// Phase list in piece-local unscaled time: (start, end, kind, binding).
+pub(crate) type LocalPhases = Vec<(f64, f64, PhaseKind, Option<Binding>)>;
+
+
+/// Which limit binds each derived limit of a path-parameter profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileBindings {
+    /// What bounds the path speed.
+    pub velocity: Option<Binding>,
+    /// What bounds the path acceleration.
+    pub acceleration: Option<Binding>,
+    /// What bounds the path jerk.
+    pub jerk: Option<Binding>,
+}
+
+/// The phases of a rest-to-rest profile with the bindings of its limits.
+pub(crate) fn profile_phases(p: &AxisProfile, b: &ProfileBindings) -> LocalPhases {
+    let mut out: LocalPhases = Vec::with_capacity(7);
+    let mut push = |a: f64, e: f64, kind, binding| {
+        if e > a {
+            out.push((a, e, kind, binding));
+        }
+    };
+    use PhaseKind::{Accelerate as A, Cruise as C, Decelerate as D};
+    match p {
+        AxisProfile::Trapezoid(tp) => {
+            let t = tp.phase_boundaries();
+            push(t[0], t[1], A, b.acceleration);
+            push(t[1], t[2], C, b.velocity);
+            push(t[2], t[3], D, b.acceleration);
+        }
+        AxisProfile::JerkLimited(jp) => {
+            let t = jp.phase_boundaries();
+            let kinds = [A, A, A, C, D, D, D];
+            let binds = [b.jerk, b.acceleration, b.jerk, b.velocity, b.jerk, b.acceleration, b.jerk];
+            for i in 0..7 {
+                push(t[i], t[i + 1], kinds[i], binds[i]);
+            }
+        }
+    }
+    out
+}
+
+/// Keeps the smallest candidate and its binding.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MinLimit {
+    pub value: f64,
+    pub binding: Option<Binding>,
+}
+
+impl MinLimit {
+    pub const NONE: Self = Self { value: f64::INFINITY, binding: None };
+
+    pub fn offer(&mut self, value: f64, source: LimitSource, limit: Limit) {
+        if value < self.value {
+            self.value = value;
+            self.binding = Some(Binding { source, limit });
+        }
+    }
+}
