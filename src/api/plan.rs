@@ -318,6 +318,7 @@ pub fn to_core(
         slider_velocity: sl.velocity.unwrap_or(lim.slider_speed),
         slider_acceleration: sl.acceleration.unwrap_or(lim.slider_acceleration),
         slider_jerk: sl.jerk,
+        slider_force: lim.force,
     };
     if !(req.blend_tolerance.is_finite() && req.blend_tolerance >= 0.0) {
         return Err(ApiError::invalid(
@@ -343,6 +344,7 @@ pub fn to_core(
             OnViolationDto::SlowDown => ViolationPolicy::SlowDown,
         },
         max_samples,
+        timing: crate::planner::types::TimingMode::Coordinate,
     };
     Ok((p, input, opts))
 }
@@ -437,6 +439,7 @@ fn piece_json(p: &crate::planner::trajectory::Piece) -> serde_json::Value {
                     Limit::Velocity => "velocity",
                     Limit::Acceleration => "acceleration",
                     Limit::Jerk => "jerk",
+                    Limit::Force => "force",
                 };
                 serde_json::json!({ "source": source, "index": index, "limit": limit })
             });

@@ -11,6 +11,7 @@ use crate::kinematics::{
 use crate::model::{LEGS, Robot};
 
 use super::trajectory::{PathInput, Trajectory, TrajectoryError, plan_trajectory};
+use super::types::TimingMode;
 
 /// Default sample period (s).
 pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
@@ -60,6 +61,9 @@ pub struct PlanOptions {
     pub policy: ViolationPolicy,
     /// Largest number of samples accepted.
     pub max_samples: usize,
+    /// How the path is timed: at the machine's own limits (the default) or at the
+    /// per-coordinate limits of the input.
+    pub timing: TimingMode,
 }
 
 impl Default for PlanOptions {
@@ -70,6 +74,7 @@ impl Default for PlanOptions {
             sample_period: DEFAULT_SAMPLE_PERIOD,
             policy: ViolationPolicy::Report,
             max_samples: DEFAULT_MAX_SAMPLES,
+            timing: TimingMode::Machine,
         }
     }
 }

@@ -104,6 +104,8 @@ pub enum Limit {
     Acceleration,
     /// Maximum jerk `j_max` (u/s³).
     Jerk,
+    /// An actuator force limit (N): named by machine timing's bindings, never by a profile.
+    Force,
 }
 
 impl fmt::Display for Limit {
@@ -112,6 +114,7 @@ impl fmt::Display for Limit {
             Self::Velocity => "v_max",
             Self::Acceleration => "a_max",
             Self::Jerk => "j_max",
+            Self::Force => "f_max",
         })
     }
 }

@@ -62,7 +62,6 @@ use super::rapid::RapidMotion;
 use super::timing::coordinate::Timing;
 pub use super::types::*;
 
-
 fn check_finite(field: impl Fn() -> String, value: f64, max: f64) -> Result<(), TrajectoryError> {
     if !value.is_finite() {
         return Err(TrajectoryError::NotFinite { field: field(), value });
@@ -470,7 +469,6 @@ fn layout(input: &PathInput) -> Vec<(usize, usize)> {
     }
     out
 }
-
 
 fn profile_err(last: usize) -> impl Fn(ProfileError) -> TrajectoryError {
     move |source| TrajectoryError::Profile { field: format!("waypoints[{last}]"), source }

@@ -56,20 +56,67 @@ pub struct Waypoint {
 /// Limits of a path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathLimits {
-    /// Per pose coordinate velocity limits (m/s, rad/s), finite and > 0.
+    /// Per pose coordinate velocity limits (m/s, rad/s), > 0; finite for coordinate timing,
+    /// `f64::INFINITY` (no limit) accepted by machine timing.
     pub velocity: [f64; 6],
-    /// Per pose coordinate acceleration limits (m/s², rad/s²), finite and > 0.
+    /// Per pose coordinate acceleration limits (m/s², rad/s²), > 0; finite for coordinate
+    /// timing, `f64::INFINITY` (no limit) accepted by machine timing.
     pub acceleration: [f64; 6],
     /// Per pose coordinate jerk limits (m/s³, rad/s³); `None`: acceleration-limited profiles.
     pub jerk: Option<[f64; 6]>,
     /// Path speed of the tool point C on linear and arc moves (m/s).
     pub feed: Option<f64>,
-    /// Slider speed limit for rapid moves (m/s).
+    /// Slider speed limit (m/s): rapid moves, and every move under machine timing.
     pub slider_velocity: f64,
-    /// Slider acceleration limit for rapid moves (m/s²).
+    /// Slider acceleration limit (m/s²): rapid moves, and every move under machine timing.
     pub slider_acceleration: f64,
     /// Slider jerk limit for rapid moves (m/s³); `None`: trapezoidal slider profiles.
     pub slider_jerk: Option<f64>,
+    /// Actuator force limit (N) of machine timing (|τᵢ| from the full inverse dynamics), and of
+    /// rapid moves under machine timing.
+    pub slider_force: f64,
+}
+
+impl PathLimits {
+    /// Machine timing's limits: no coordinate limits and no feed, the slider limits of the
+    /// robot (speed, acceleration, force), no jerk limit.
+    pub fn machine(robot: &Robot) -> Self {
+        let l = robot.limits();
+        Self {
+            velocity: [f64::INFINITY; 6],
+            acceleration: [f64::INFINITY; 6],
+            jerk: None,
+            feed: None,
+            slider_velocity: l.slider_speed,
+            slider_acceleration: l.slider_acceleration,
+            slider_jerk: None,
+            slider_force: l.force,
+        }
+    }
+}
+
+/// How a plan is timed along its path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimingMode {
+    /// Time-optimal under the machine's own limits: slider speed, slider acceleration and
+    /// actuator force from the full inverse dynamics, plus the feed and any coordinate limits
+    /// given ([`crate::planner::timing::machine`]).
+    #[default]
+    Machine,
+    /// Time-optimal under the per-pose-coordinate limits and the feed (closed forms on lines
+    /// and arcs, [`crate::planner::timing::coordinate`] on blended chains); the machine's
+    /// limits are only checked afterwards.
+    Coordinate,
+}
+
+impl TimingMode {
+    /// "machine" or "coordinate".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Machine => "machine",
+            Self::Coordinate => "coordinate",
+        }
+    }
 }
 
 impl PathLimits {
@@ -85,6 +132,7 @@ impl PathLimits {
             slider_velocity: l.slider_speed,
             slider_acceleration: l.slider_acceleration,
             slider_jerk: jerk.map(|_| l.slider_jerk),
+            slider_force: l.force,
         }
     }
 }
@@ -368,7 +416,6 @@ impl TrajectoryError {
 
 /// Phase list in piece-local unscaled time: (start, end, kind, binding).
 pub(crate) type LocalPhases = Vec<(f64, f64, PhaseKind, Option<Binding>)>;
-
 
 /// Which limit binds each derived limit of a path-parameter profile.
 #[derive(Debug, Clone, Copy, PartialEq)]

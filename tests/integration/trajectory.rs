@@ -47,6 +47,7 @@ fn limits() -> PathLimits {
         slider_velocity: 1.5,
         slider_acceleration: 20.0,
         slider_jerk: None,
+        slider_force: 400.0,
     }
 }
 
