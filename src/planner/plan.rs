@@ -10,7 +10,8 @@ use crate::kinematics::{
 };
 use crate::model::{LEGS, Robot};
 
-use super::trajectory::{PathInput, Trajectory, TrajectoryError, plan_trajectory};
+use super::timing::machine::MachineModel;
+use super::trajectory::{PathInput, Trajectory, TrajectoryError, plan_trajectory, plan_trajectory_machine};
 use super::types::TimingMode;
 
 /// Default sample period (s).
@@ -599,6 +600,9 @@ pub fn plan(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan
                 .map_err(|source| PlanError::UnreachableWaypoint { index, source })?;
         }
     }
+    if opts.timing == TimingMode::Machine {
+        return plan_machine(robot, input, opts);
+    }
     let trajectory = plan_trajectory(robot, input, &[])?;
     let pieces = trajectory.piece_count();
     let (samples, checks) = sample_and_check(robot, &trajectory, opts, None)?;
@@ -610,16 +614,33 @@ pub fn plan(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan
             if checks.ok {
                 return Ok(Plan { trajectory, time_scale: vec![1.0; pieces], samples, checks });
             }
-            slow_down(robot, input, opts, trajectory, checks)
+            slow_down(robot, opts, &trajectory, checks)
         }
     }
 }
 
+/// Machine timing: plan, sample, check; refuse what time cannot fix; stretch what still
+/// breaks a limit (a rapid move's force, or a machine-timed piece whose rounds did not settle).
+fn plan_machine(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan, PlanError> {
+    let model = MachineModel { link_model: opts.link_model, dynamics: opts.dynamics };
+    let trajectory = plan_trajectory_machine(robot, input, &model)?;
+    let pieces = trajectory.piece_count();
+    let (samples, checks) = sample_and_check(robot, &trajectory, opts, None)?;
+    if checks.ok {
+        return Ok(Plan { trajectory, time_scale: vec![1.0; pieces], samples, checks });
+    }
+    slow_down(robot, opts, &trajectory, checks)
+}
+
+/// Stretches, piece by piece, every piece that breaks a speed, acceleration or force limit,
+/// each by the smallest factor (within [`SLOW_DOWN_RESOLUTION`]) that makes it keep them; the
+/// checks are repeated on the result until no piece breaks a limit (a check names only the
+/// first and the worst instance of each limit, so a piece that breaks a limit no worse than
+/// another one is found in a later round).
 fn slow_down(
     robot: &Robot,
-    input: &PathInput,
     opts: &PlanOptions,
-    trajectory: Trajectory,
+    base: &Trajectory,
     checks: CheckReport,
 ) -> Result<Plan, PlanError> {
     if let Some(v) = checks.violations.iter().find(|v| !time_fixable(v.kind)) {
@@ -633,63 +654,87 @@ fn slow_down(
             violations: checks.violations,
         });
     }
-    let n = trajectory.piece_count();
+    let n = base.piece_count();
     let mut scale = vec![1.0; n];
-    // Pieces are separated by stops, so each piece's limits depend on its own stretch only:
-    // find each one's smallest feasible stretch by bracketing and bisection.
-    let mut bad: Vec<bool> = vec![false; n];
-    for v in &checks.violations {
-        bad[trajectory.piece_at(v.first_time)] = true;
-        bad[trajectory.piece_at(v.worst_time)] = true;
+    let mut stretched = vec![false; n];
+    let mut current = base.with_time_scale(&scale)?;
+    let mut checks = checks;
+    loop {
+        // Pieces are separated by stops, so each piece's limits depend on its own stretch only.
+        let mut bad: Vec<usize> = Vec::new();
+        for v in &checks.violations {
+            for t in [v.first_time, v.worst_time] {
+                let p = current.piece_at(t);
+                if !stretched[p] && !bad.contains(&p) {
+                    bad.push(p);
+                }
+            }
+        }
+        if bad.is_empty() {
+            return Err(PlanError::Unfixable {
+                reason: "the limits after stretching every piece (the stretched plan still breaks them)"
+                    .into(),
+                violations: checks.violations,
+            });
+        }
+        for piece in bad {
+            scale[piece] = stretch_piece(robot, opts, base, &mut scale, piece)?;
+            stretched[piece] = true;
+        }
+        current = base.with_time_scale(&scale)?;
+        let (samples, c) = sample_and_check(robot, &current, opts, None)?;
+        if c.ok {
+            return Ok(Plan { trajectory: current, time_scale: scale, samples, checks: c });
+        }
+        checks = c;
     }
-    for piece in (0..n).filter(|&p| bad[p]) {
-        let feasible =
-            |k: f64, scale: &mut Vec<f64>| -> Result<(bool, Vec<TrajectoryViolation>), PlanError> {
-                scale[piece] = k;
-                let tr = plan_trajectory(robot, input, scale)?;
-                let p = &tr.pieces()[piece];
-                let (_, rep) = sample_and_check(robot, &tr, opts, Some((p.t_start, p.t_end)))?;
-                let mine: Vec<_> = rep.violations.into_iter().filter(|v| time_fixable(v.kind)).collect();
-                Ok((mine.is_empty(), mine))
-            };
-        let (mut lo, mut hi) = (1.0, 1.0);
-        let mut last = Vec::new();
-        loop {
-            let k = hi * 2.0;
-            if k > MAX_STRETCH {
-                return Err(PlanError::Unfixable {
-                    reason: format!(
-                        "the limits of piece {piece} even when it is stretched {MAX_STRETCH}x in time (a force gravity alone exceeds?)"
-                    ),
-                    violations: last,
-                });
-            }
-            let (ok, v) = feasible(k, &mut scale)?;
-            if ok {
-                hi = k;
-                break;
-            }
-            lo = k;
+}
+
+/// The smallest stretch of one piece (the others as in `scale`) that keeps its speed,
+/// acceleration and force limits: bracketing by doubling, then bisection.
+fn stretch_piece(
+    robot: &Robot,
+    opts: &PlanOptions,
+    base: &Trajectory,
+    scale: &mut [f64],
+    piece: usize,
+) -> Result<f64, PlanError> {
+    let feasible = |k: f64, scale: &mut [f64]| -> Result<(bool, Vec<TrajectoryViolation>), PlanError> {
+        scale[piece] = k;
+        let tr = base.with_time_scale(scale)?;
+        let p = &tr.pieces()[piece];
+        let (_, rep) = sample_and_check(robot, &tr, opts, Some((p.t_start, p.t_end)))?;
+        let mine: Vec<_> = rep.violations.into_iter().filter(|v| time_fixable(v.kind)).collect();
+        Ok((mine.is_empty(), mine))
+    };
+    let (mut lo, mut hi) = (1.0, 1.0);
+    let mut last = Vec::new();
+    loop {
+        let k = hi * 2.0;
+        if k > MAX_STRETCH {
+            return Err(PlanError::Unfixable {
+                reason: format!(
+                    "the limits of piece {piece} even when it is stretched {MAX_STRETCH}x in time (a force gravity alone exceeds?)"
+                ),
+                violations: last,
+            });
+        }
+        let (ok, v) = feasible(k, scale)?;
+        if ok {
             hi = k;
-            last = v;
+            break;
         }
-        while hi / lo > 1.0 + SLOW_DOWN_RESOLUTION {
-            let mid = (lo * hi).sqrt();
-            if feasible(mid, &mut scale)?.0 {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
+        lo = k;
+        hi = k;
+        last = v;
+    }
+    while hi / lo > 1.0 + SLOW_DOWN_RESOLUTION {
+        let mid = (lo * hi).sqrt();
+        if feasible(mid, scale)?.0 {
+            hi = mid;
+        } else {
+            lo = mid;
         }
-        scale[piece] = hi;
     }
-    let trajectory = plan_trajectory(robot, input, &scale)?;
-    let (samples, checks) = sample_and_check(robot, &trajectory, opts, None)?;
-    if !checks.ok {
-        return Err(PlanError::Unfixable {
-            reason: "the limits after stretching every piece (the stretched plan still breaks them)".into(),
-            violations: checks.violations,
-        });
-    }
-    Ok(Plan { trajectory, time_scale: scale, samples, checks })
+    Ok(hi)
 }

@@ -56,10 +56,12 @@ use crate::kinematics::PoseState;
 use crate::model::{Pose, Robot};
 
 use super::blend::{BlendedPath, build_blended_path};
+use super::geometry::PathGeom;
 use super::path::{ArcPath, ArcSpec};
 use super::profile::{AxisLimits, AxisProfile, Limit, MotionProfile, ProfileError};
 use super::rapid::RapidMotion;
 use super::timing::coordinate::Timing;
+use super::timing::machine::{MachineModel, MachineTiming, time_path};
 pub use super::types::*;
 
 fn check_finite(field: impl Fn() -> String, value: f64, max: f64) -> Result<(), TrajectoryError> {
@@ -83,6 +85,14 @@ fn check_limit(field: impl Fn() -> String, value: f64) -> Result<(), TrajectoryE
 }
 
 fn validate(input: &PathInput) -> Result<(), TrajectoryError> {
+    validate_for(input, TimingMode::Coordinate)
+}
+
+/// Checks the input for a timing: machine timing accepts `f64::INFINITY` (no limit) for the
+/// coordinate limits, needs the slider limits (force included) on every path and refuses jerk
+/// limits (it does not enforce them: nothing a client sends is silently dropped).
+fn validate_for(input: &PathInput, mode: TimingMode) -> Result<(), TrajectoryError> {
+    let machine = mode == TimingMode::Machine;
     let wps = &input.waypoints;
     if wps.len() < 2 {
         return Err(TrajectoryError::TooFewWaypoints { field: "waypoints".into(), count: wps.len() });
@@ -102,17 +112,37 @@ fn validate(input: &PathInput) -> Result<(), TrajectoryError> {
     }
     let l = &input.limits;
     for k in 0..6 {
-        check_limit(|| format!("limits.velocity[{k}]"), l.velocity[k])?;
-        check_limit(|| format!("limits.acceleration[{k}]"), l.acceleration[k])?;
+        for (name, v) in [("velocity", l.velocity[k]), ("acceleration", l.acceleration[k])] {
+            if !(machine && v == f64::INFINITY) {
+                check_limit(|| format!("limits.{name}[{k}]"), v)?;
+            }
+        }
         if let Some(j) = &l.jerk {
             check_limit(|| format!("limits.jerk[{k}]"), j[k])?;
         }
+    }
+    if machine {
+        if l.jerk.is_some() {
+            return Err(TrajectoryError::Unsupported {
+                field: "limits.jerk".into(),
+                reason: "jerk limits are not enforced by timing \"machine\" yet: leave them out, or use timing \"coordinate\"".into(),
+            });
+        }
+        if l.slider_jerk.is_some() {
+            return Err(TrajectoryError::Unsupported {
+                field: "slider_limits.jerk".into(),
+                reason: "slider jerk limits are not enforced by timing \"machine\" yet: leave them out, or use timing \"coordinate\"".into(),
+            });
+        }
+        check_limit(|| "slider_limits.velocity".into(), l.slider_velocity)?;
+        check_limit(|| "slider_limits.acceleration".into(), l.slider_acceleration)?;
+        check_limit(|| "slider_limits.force".into(), l.slider_force)?;
     }
     if let Some(f) = l.feed {
         check_limit(|| "limits.feed".into(), f)?;
     }
     let rapid = wps.iter().skip(1).any(|w| w.motion == Move::Rapid);
-    if rapid {
+    if rapid && !machine {
         check_limit(|| "slider_limits.velocity".into(), l.slider_velocity)?;
         check_limit(|| "slider_limits.acceleration".into(), l.slider_acceleration)?;
         if let Some(j) = l.slider_jerk {
@@ -165,6 +195,8 @@ pub(crate) enum Motion {
     Arc(Box<ArcMotion>),
     Blended(Box<(BlendedPath, Timing)>),
     Rapid(Box<RapidMotion>),
+    /// Machine timing of a line, an arc or a blended chain.
+    Machine(Box<(PathGeom, MachineTiming)>),
 }
 
 /// One planned piece before time scaling.
@@ -237,6 +269,7 @@ impl Trajectory {
             Motion::Line(m) => Ok(m.state(tau)),
             Motion::Arc(m) => Ok(m.state(tau)),
             Motion::Blended(b) => Ok(b.1.state(&b.0, tau)),
+            Motion::Machine(m) => Ok(m.1.state(&m.0, tau)),
             Motion::Rapid(r) => {
                 r.state(robot, tau).map_err(|(tt, source)| TrajectoryError::ForwardKinematics {
                     field: format!("waypoints[{}]", piece.last_waypoint),
@@ -316,6 +349,79 @@ pub fn plan_trajectory(
         })
         .collect();
     assemble(units, wps[0].pose, wps[wps.len() - 1].pose, time_scale)
+}
+
+/// Plans the trajectory through `input.waypoints` with machine timing
+/// ([`crate::planner::timing::machine`]): every linear move, arc and blended chain is timed
+/// time-optimally under the slider speed, acceleration and force limits of `input.limits`
+/// (the force from the full inverse dynamics of `model`), the feed and any coordinate limits
+/// given; rapid moves keep their per-slider profiles (the planner stretches one that breaks
+/// the force limit). A blended chain is never slower than its moves with exact stops.
+pub fn plan_trajectory_machine(
+    robot: &Robot,
+    input: &PathInput,
+    model: &MachineModel,
+) -> Result<Trajectory, TrajectoryError> {
+    validate_for(input, TimingMode::Machine)?;
+    let wps = &input.waypoints;
+    let lim = &input.limits;
+    let timed = |geom: PathGeom, kind: PieceKind, last: usize| -> Result<Planned, TrajectoryError> {
+        let timing = time_path(robot, &geom, lim, model).map_err(|e| TrajectoryError::Infeasible {
+            field: format!("waypoints[{last}]"),
+            reason: e.reason,
+            percent: 100.0 * e.fraction,
+            pose: e.pose,
+        })?;
+        let phases = timing.phases();
+        Ok((kind, Motion::Machine(Box::new((geom, timing))), phases, false))
+    };
+    let single = |last: usize| -> Result<Planned, TrajectoryError> {
+        let first = last - 1;
+        match wps[last].motion {
+            Move::Linear => timed(PathGeom::line(&wps[first].pose, &wps[last].pose), PieceKind::Linear, last),
+            Move::Arc { center, normal, turns } => {
+                let spec = ArcSpec { start: wps[first].pose, end: wps[last].pose, center, normal, turns };
+                let path = ArcPath::new(&spec).map_err(|reason| TrajectoryError::InvalidArc {
+                    field: format!("waypoints[{last}]"),
+                    reason,
+                })?;
+                timed(PathGeom::Arc(path), PieceKind::Arc, last)
+            }
+            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, last),
+        }
+    };
+    let mut built = Vec::new();
+    for (first, last) in layout(input) {
+        if last - first >= 2 {
+            let mut exact = Vec::with_capacity(last - first);
+            let mut t_exact = 0.0;
+            for i in first + 1..=last {
+                let p = single(i)?;
+                t_exact += motion_duration(&p.1);
+                exact.push((i - 1, i, p));
+            }
+            let poses: Vec<Pose> = wps[first..=last].iter().map(|w| w.pose).collect();
+            let path = build_blended_path(&poses, input.blend_tolerance);
+            match timed(PathGeom::Blended(path), PieceKind::Blended, last) {
+                Ok(p) if motion_duration(&p.1) <= t_exact => built.push((first, last, p)),
+                _ => built.extend(exact),
+            }
+        } else {
+            built.push((first, last, single(last)?));
+        }
+    }
+    let units = built
+        .into_iter()
+        .map(|(first, last, (kind, motion, phases, jerk_limited))| Unit {
+            first,
+            last,
+            kind,
+            motion,
+            phases,
+            jerk_limited,
+        })
+        .collect();
+    assemble(units, wps[0].pose, wps[wps.len() - 1].pose, &[])
 }
 
 impl Trajectory {
@@ -426,6 +532,7 @@ impl Motion {
             Self::Arc(a) => a.path.end_pose(),
             Self::Blended(b) => b.0.end(),
             Self::Rapid(r) => r.end_pose(),
+            Self::Machine(m) => m.0.end_pose(),
         }
     }
 }
@@ -436,6 +543,7 @@ fn motion_duration(m: &Motion) -> f64 {
         Motion::Arc(a) => a.profile.duration(),
         Motion::Blended(b) => b.1.duration(),
         Motion::Rapid(r) => r.duration(),
+        Motion::Machine(m) => m.1.duration(),
     }
 }
 

@@ -365,6 +365,27 @@ pub enum TrajectoryError {
         /// Why.
         source: ForwardKinematicsError,
     },
+    /// Machine timing found no admissible motion along a move (a limit that time cannot
+    /// satisfy, the path leaving the workspace or meeting a singularity), at the named place.
+    #[error("{field}: machine timing: {reason} at {percent:.1}% of the piece, pose {pose:?}")]
+    Infeasible {
+        /// `waypoints[i]`: the end waypoint of the piece.
+        field: String,
+        /// What is wrong.
+        reason: String,
+        /// Where on the piece (percent of its path parameter).
+        percent: f64,
+        /// The pose there.
+        pose: Pose,
+    },
+    /// A valid option that the chosen timing does not support.
+    #[error("{field}: {reason}")]
+    Unsupported {
+        /// The option.
+        field: String,
+        /// Why, and what to do instead.
+        reason: String,
+    },
     /// Wrong number of time-scale factors.
     #[error("{field}: expected {expected} factors (one per piece) or none, got {got}")]
     TimeScaleCount {
@@ -409,7 +430,9 @@ impl TrajectoryError {
             | Self::ForwardKinematics { field, .. }
             | Self::TimeScaleCount { field, .. }
             | Self::InvalidTimeScale { field, .. }
-            | Self::Profile { field, .. } => field,
+            | Self::Profile { field, .. }
+            | Self::Infeasible { field, .. }
+            | Self::Unsupported { field, .. } => field,
         }
     }
 }

@@ -6,6 +6,7 @@ mod architecture;
 mod cli;
 mod dynamics;
 mod kinematics;
+mod machine;
 mod model;
 mod plan;
 mod profile;

@@ -10,3 +10,5 @@
 //!   with Coulomb friction handled by linearise-solve-verify rounds.
 
 pub mod coordinate;
+pub mod machine;
+pub mod reachability;

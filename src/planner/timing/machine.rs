@@ -1,0 +1,668 @@
+//! Machine timing: the time-optimal speed along a fixed path under the machine's own limits.
+//!
+//! Along a path `q(s)` ([`PathGeom`]) moving at `ṡ`, `s̈` (with `x = ṡ²`, `u = s̈`):
+//!
+//! ```text
+//! q̇ = q' ṡ,   q̈ = q' u + q'' x,   λ̇ᵢ = λ'ᵢ ṡ,   λ̈ᵢ = λ'ᵢ u + λ''ᵢ x,
+//! τᵢ = Aᵢ u + Bᵢ x + Cᵢ + Φᵢ
+//! ```
+//!
+//! The decomposition of the actuator force is exact without friction: the Newton-Euler
+//! inverse dynamics is affine in the accelerations and quadratic in the velocities, so three
+//! evaluations per grid point give its coefficients, `C = τ(q, 0, 0)` (gravity, payload,
+//! wrench), `A = τ(q, 0, q') − C` and `B = τ(q, q', q'') − C` (friction off); `λ'` and `λ''` are
+//! the slider accelerations of the same two states. `Φ` is the joint friction (Coulomb terms
+//! that depend on the reaction magnitudes, viscous terms ∝ ṡ): it is not affine in (u, x), so it
+//! enters as an offset evaluated with the full inverse dynamics on the previous profile
+//! (linearise, solve, verify, repeat).
+//!
+//! Constraints (each limit lowered by [`MARGIN`]; the feed is not):
+//! `|λ'ᵢ| ṡ ≤ v`, `|λ'ᵢ u + λ''ᵢ x| ≤ a`, `|τᵢ| ≤ F`, `|C'| ṡ ≤ feed`, and any per-coordinate
+//! `|q'_k| ṡ ≤ v_k`, `|q'_k u + q''_k x| ≤ a_k`. They are imposed at both ends of every grid
+//! interval ([`super::reachability`], first-order interpolation) and the profile is solved by
+//! TOPP-RA.
+//!
+//! **Rounds.** After each solve the full model (friction included) is evaluated at both ends
+//! and the middle of every interval of the new profile. The friction offsets are replaced by
+//! the new values; an interval whose middle comes within half the margin of a limit is split
+//! in two. The profile is accepted when every end and middle keeps a quarter of the margin
+//! with the full model: the limits then hold on the grid, at the middles and, by the
+//! smoothness of the rows on a fine grid, between them (the plan's own checks confirm it at
+//! every sample and refine around every peak). At most [`MAX_ROUNDS`] rounds; a profile not
+//! accepted by then is returned as it is, and the planner's slow-down fallback stretches it.
+//!
+//! **Grid.** Knots at segment junctions; intervals of at most [`GRID_STEP`] of pose-space
+//! length and [`GRID_TURN`] of tangent turning, at least [`MIN_INTERVALS`] per segment; then
+//! the splits of the rounds.
+
+#![allow(clippy::needless_range_loop)] // index arithmetic over the six legs is the clearest form here
+
+use core::sync::atomic::{AtomicUsize, Ordering};
+
+use crate::dynamics::{Dynamics, DynamicsError, DynamicsOptions};
+use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState};
+use crate::model::{LEGS, Pose, Robot};
+
+use super::super::geometry::{Derivs, PathGeom};
+use super::super::profile::Limit;
+use super::super::types::{Binding, LimitSource, LocalPhases, PathLimits, PhaseKind};
+use super::reachability::{self, Active, Infeasible, Problem, Row, SetBound};
+
+/// Fraction by which the slider, force and coordinate limits are lowered for the solve: room
+/// for the change of friction between rounds and for the rows between grid points.
+pub const MARGIN: f64 = 3e-3;
+/// Largest pose-space length (m, rad) of one initial grid interval.
+pub const GRID_STEP: f64 = 5e-3;
+/// Largest turning (rad) of the path's tangent over one initial grid interval.
+pub const GRID_TURN: f64 = 0.02;
+/// Fewest intervals per segment.
+pub const MIN_INTERVALS: usize = 8;
+/// Largest number of linearise-solve-verify rounds.
+pub const MAX_ROUNDS: usize = 8;
+/// Largest number of grid intervals of one piece (splitting stops there).
+pub const MAX_INTERVALS: usize = 200_000;
+/// Slider speed (m/s) at which the friction of a point at rest is evaluated: Coulomb friction
+/// acts as soon as the motion starts, so a point at rest is judged by its first motion.
+const CREEP_SPEED: f64 = 1e-6;
+
+/// The model of the dynamics used by machine timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MachineModel {
+    /// Link model of the kinematics and dynamics.
+    pub link_model: LinkModel,
+    /// What the dynamics includes (friction, link inertia, wrench, friction tolerance).
+    pub dynamics: DynamicsOptions,
+}
+
+/// Why a path cannot be timed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimingError {
+    /// Path parameter where it happens, as a fraction of the piece (0..1).
+    pub fraction: f64,
+    /// Pose there.
+    pub pose: Pose,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// What a constraint row or cap stands for (its tag: kind << 8 | index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+enum Kind {
+    SliderVelocity = 1,
+    SliderAcceleration = 2,
+    Force = 3,
+    CoordinateVelocity = 4,
+    CoordinateAcceleration = 5,
+    Feed = 6,
+}
+
+const fn tag(kind: Kind, index: usize) -> u32 {
+    ((kind as u32) << 8) | index as u32
+}
+
+fn binding(tag: u32) -> Option<Binding> {
+    let i = (tag & 0xff) as usize;
+    let (source, limit) = match tag >> 8 {
+        1 => (LimitSource::Slider(i), Limit::Velocity),
+        2 => (LimitSource::Slider(i), Limit::Acceleration),
+        3 => (LimitSource::Slider(i), Limit::Force),
+        4 => (LimitSource::Coordinate(i), Limit::Velocity),
+        5 => (LimitSource::Coordinate(i), Limit::Acceleration),
+        6 => (LimitSource::Feed, Limit::Velocity),
+        _ => return None,
+    };
+    Some(Binding { source, limit })
+}
+
+/// The rows' coefficients at one grid point, for one segment.
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    s: f64,
+    d: Derivs,
+    /// λ', λ''.
+    lam1: [f64; LEGS],
+    lam2: [f64; LEGS],
+    /// τ = A u + B x + C without friction.
+    a: [f64; LEGS],
+    b: [f64; LEGS],
+    c: [f64; LEGS],
+    /// |C'| (the tool point's speed per unit ṡ).
+    dc: f64,
+}
+
+/// One grid interval: its segment, its two ends and their friction offsets.
+#[derive(Debug, Clone, Copy)]
+struct Interval {
+    seg: usize,
+    a: Point,
+    b: Point,
+    fa: [f64; LEGS],
+    fb: [f64; LEGS],
+}
+
+/// Evaluates the model along one path.
+struct Model<'a> {
+    robot: &'a Robot,
+    geom: &'a PathGeom,
+    model: &'a MachineModel,
+    no_friction: DynamicsOptions,
+    kin: Kinematics,
+    dynamics: Dynamics,
+}
+
+/// The full model at one state: slider velocity, acceleration and force.
+struct Loads {
+    lambda_dot: [f64; LEGS],
+    lambda_ddot: [f64; LEGS],
+    force: [f64; LEGS],
+}
+
+impl<'a> Model<'a> {
+    fn new(robot: &'a Robot, geom: &'a PathGeom, model: &'a MachineModel) -> Self {
+        let no_friction = DynamicsOptions { friction: false, ..model.dynamics };
+        Self { robot, geom, model, no_friction, kin: Kinematics::default(), dynamics: Dynamics::default() }
+    }
+
+    fn error(&self, s: f64, seg: usize, reason: String) -> TimingError {
+        error_at(self.geom, s, seg, reason)
+    }
+
+    /// τ and λ̈ without friction at pose q with velocity v and acceleration w.
+    fn no_friction(
+        &mut self,
+        q: &Pose,
+        v: &Pose,
+        w: &Pose,
+        s: f64,
+        seg: usize,
+    ) -> Result<([f64; LEGS], [f64; LEGS]), TimingError> {
+        let st = PoseState { pose: *q, velocity: *v, acceleration: *w };
+        let geom = self.geom;
+        self.kin.update(self.robot, &st, self.model.link_model).map_err(ik_err(geom, s, seg))?;
+        self.dynamics.update(self.robot, &self.kin, &self.no_friction).map_err(dyn_err(geom, s, seg))?;
+        Ok((self.dynamics.force, self.kin.lambda_ddot()))
+    }
+
+    fn point(&mut self, seg: usize, s: f64) -> Result<Point, TimingError> {
+        let d = self.geom.derivs(seg, s);
+        let zero = [0.0; 6];
+        let (c, _) = self.no_friction(&d.0, &zero, &zero, s, seg)?;
+        let (fa, lam1) = self.no_friction(&d.0, &zero, &d.1, s, seg)?;
+        let (fb, lam2) = self.no_friction(&d.0, &d.1, &d.2, s, seg)?;
+        let a = core::array::from_fn(|i| fa[i] - c[i]);
+        let b = core::array::from_fn(|i| fb[i] - c[i]);
+        let dc = (d.1[0] * d.1[0] + d.1[1] * d.1[1] + d.1[2] * d.1[2]).sqrt();
+        Ok(Point { s, d, lam1, lam2, a, b, c, dc })
+    }
+
+    /// The full model (friction included) at a point moving with (x, u).
+    fn full(&mut self, seg: usize, p: &Point, x: f64, u: f64) -> Result<Loads, TimingError> {
+        let sd = x.max(0.0).sqrt();
+        let st = PoseState {
+            pose: p.d.0,
+            velocity: core::array::from_fn(|k| p.d.1[k] * sd),
+            acceleration: core::array::from_fn(|k| p.d.1[k] * u + p.d.2[k] * x),
+        };
+        let geom = self.geom;
+        self.kin.update(self.robot, &st, self.model.link_model).map_err(ik_err(geom, p.s, seg))?;
+        self.dynamics.update(self.robot, &self.kin, &self.model.dynamics).map_err(dyn_err(geom, p.s, seg))?;
+        Ok(Loads {
+            lambda_dot: self.kin.lambda_dot(),
+            lambda_ddot: self.kin.lambda_ddot(),
+            force: self.dynamics.force,
+        })
+    }
+
+    /// The friction offset Φ = τ_full − (A u + B x + C) at a point moving with (x, u); a point
+    /// at rest is judged at a creeping speed (Coulomb friction acts as soon as it moves).
+    fn friction(
+        &mut self,
+        seg: usize,
+        p: &Point,
+        x: f64,
+        u: f64,
+    ) -> Result<([f64; LEGS], Loads), TimingError> {
+        if !self.model.dynamics.friction {
+            let l = self.full(seg, p, x, u)?;
+            return Ok(([0.0; LEGS], l));
+        }
+        let lmax = p.lam1.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let creep = if lmax > 0.0 { (CREEP_SPEED / lmax).powi(2) } else { 0.0 };
+        let xe = x.max(creep);
+        let l = self.full(seg, p, xe, u)?;
+        let f = core::array::from_fn(|i| l.force[i] - (p.a[i] * u + p.b[i] * xe + p.c[i]));
+        Ok((f, l))
+    }
+}
+
+fn error_at(geom: &PathGeom, s: f64, seg: usize, reason: String) -> TimingError {
+    let len = geom.length();
+    TimingError { fraction: (s / len).clamp(0.0, 1.0), pose: geom.derivs(seg, s).0, reason }
+}
+
+fn ik_err(geom: &PathGeom, s: f64, seg: usize) -> impl Fn(IkError) -> TimingError + '_ {
+    move |e| error_at(geom, s, seg, format!("the path leaves the workspace: {e}"))
+}
+
+fn dyn_err(geom: &PathGeom, s: f64, seg: usize) -> impl Fn(DynamicsError) -> TimingError + '_ {
+    move |e| error_at(geom, s, seg, format!("the inverse dynamics has no answer: {e}"))
+}
+
+/// Limits of one solve, margins applied.
+struct Bounds {
+    v: f64,
+    a: f64,
+    f: f64,
+    feed: Option<f64>,
+    cv: [f64; 6],
+    ca: [f64; 6],
+}
+
+impl Bounds {
+    fn new(lim: &PathLimits, factor: f64) -> Self {
+        Self {
+            v: lim.slider_velocity * factor,
+            a: lim.slider_acceleration * factor,
+            f: lim.slider_force * factor,
+            feed: lim.feed,
+            cv: core::array::from_fn(|k| lim.velocity[k] * factor),
+            ca: core::array::from_fn(|k| lim.acceleration[k] * factor),
+        }
+    }
+
+    /// The cap of x at a point and its tag.
+    fn cap(&self, p: &Point) -> (f64, u32) {
+        let (mut cap, mut t) = (f64::INFINITY, 0);
+        let mut offer = |value: f64, tg: u32| {
+            if value < cap {
+                (cap, t) = (value, tg);
+            }
+        };
+        for i in 0..LEGS {
+            let l = p.lam1[i].abs();
+            if l > 0.0 {
+                offer((self.v / l).powi(2), tag(Kind::SliderVelocity, i));
+            }
+        }
+        if let Some(f) = self.feed
+            && p.dc > 0.0
+        {
+            offer((f / p.dc).powi(2), tag(Kind::Feed, 0));
+        }
+        for k in 0..6 {
+            let d = p.d.1[k].abs();
+            if d > 0.0 && self.cv[k].is_finite() {
+                offer((self.cv[k] / d).powi(2), tag(Kind::CoordinateVelocity, k));
+            }
+        }
+        (cap, t)
+    }
+
+    /// The rows of an interval.
+    fn rows(&self, iv: &Interval, out: &mut Vec<Row>) {
+        let two_d = 2.0 * (iv.b.s - iv.a.s);
+        for (p, f, k2) in [(&iv.a, &iv.fa, 0.0), (&iv.b, &iv.fb, two_d)] {
+            for i in 0..LEGS {
+                out.push(Row {
+                    p: p.lam1[i] + k2 * p.lam2[i],
+                    q: p.lam2[i],
+                    lo: -self.a,
+                    hi: self.a,
+                    tag: tag(Kind::SliderAcceleration, i),
+                });
+                let off = p.c[i] + f[i];
+                out.push(Row {
+                    p: p.a[i] + k2 * p.b[i],
+                    q: p.b[i],
+                    lo: -self.f - off,
+                    hi: self.f - off,
+                    tag: tag(Kind::Force, i),
+                });
+            }
+            for k in 0..6 {
+                if self.ca[k].is_finite() {
+                    out.push(Row {
+                        p: p.d.1[k] + k2 * p.d.2[k],
+                        q: p.d.2[k],
+                        lo: -self.ca[k],
+                        hi: self.ca[k],
+                        tag: tag(Kind::CoordinateAcceleration, k),
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// The largest load (value over limit, unmargined) of the full model's answer at a state.
+fn load(l: &Loads, p: &Point, sd: f64, lim: &PathLimits) -> f64 {
+    let mut m = 0.0_f64;
+    for i in 0..LEGS {
+        m = m.max(l.lambda_dot[i].abs() / lim.slider_velocity);
+        m = m.max(l.lambda_ddot[i].abs() / lim.slider_acceleration);
+        m = m.max(l.force[i].abs() / lim.slider_force);
+    }
+    for k in 0..6 {
+        if lim.velocity[k].is_finite() {
+            m = m.max((p.d.1[k] * sd).abs() / lim.velocity[k]);
+        }
+    }
+    m
+}
+
+/// The coordinate accelerations' load (not part of [`Loads`]).
+fn coord_load(p: &Point, x: f64, u: f64, lim: &PathLimits) -> f64 {
+    (0..6)
+        .filter(|&k| lim.acceleration[k].is_finite())
+        .map(|k| (p.d.1[k] * u + p.d.2[k] * x).abs() / lim.acceleration[k])
+        .fold(0.0, f64::max)
+}
+
+/// The timed path: constant s̈ on each grid interval.
+#[derive(Debug)]
+pub struct MachineTiming {
+    grid: Vec<f64>,
+    seg: Vec<u32>,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    /// Start time of each interval, and the duration at the end.
+    times: Vec<f64>,
+    phases: LocalPhases,
+    hint: AtomicUsize,
+    rounds: usize,
+}
+
+impl Clone for MachineTiming {
+    fn clone(&self) -> Self {
+        Self {
+            grid: self.grid.clone(),
+            seg: self.seg.clone(),
+            x: self.x.clone(),
+            u: self.u.clone(),
+            times: self.times.clone(),
+            phases: self.phases.clone(),
+            hint: AtomicUsize::new(self.hint.load(Ordering::Relaxed)),
+            rounds: self.rounds,
+        }
+    }
+}
+
+impl PartialEq for MachineTiming {
+    fn eq(&self, o: &Self) -> bool {
+        self.grid == o.grid && self.x == o.x && self.u == o.u && self.seg == o.seg
+    }
+}
+
+impl MachineTiming {
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.times[self.times.len() - 1]
+    }
+
+    /// Phases (piece-local time).
+    pub fn phases(&self) -> LocalPhases {
+        self.phases.clone()
+    }
+
+    /// Number of grid intervals.
+    pub fn intervals(&self) -> usize {
+        self.u.len()
+    }
+
+    /// Linearise-solve-verify rounds taken.
+    pub fn rounds(&self) -> usize {
+        self.rounds
+    }
+
+    /// The grid, squared speeds at its points and the accelerations of its intervals.
+    pub fn profile(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.grid, &self.x, &self.u)
+    }
+
+    /// `(s, ṡ, s̈, segment)` at piece time `tau`.
+    #[inline]
+    pub fn parameter(&self, tau: f64) -> (f64, f64, f64, usize) {
+        let n = self.u.len();
+        let inside = |i: usize| i < n && self.times[i] <= tau && (i + 1 == n || tau < self.times[i + 1]);
+        let h = self.hint.load(Ordering::Relaxed);
+        let i = if inside(h) {
+            h
+        } else if inside(h + 1) {
+            h + 1
+        } else {
+            self.times[1..n].partition_point(|&t| t <= tau)
+        };
+        self.hint.store(i, Ordering::Relaxed);
+        let dt = (tau - self.times[i]).max(0.0);
+        let v0 = self.x[i].max(0.0).sqrt();
+        let u = self.u[i];
+        let s = (self.grid[i] + dt * (v0 + 0.5 * u * dt)).clamp(self.grid[i], self.grid[i + 1]);
+        let v = (v0 + u * dt).max(0.0);
+        (s, v, u, self.seg[i] as usize)
+    }
+
+    /// Pose state at piece time `tau` on `geom`.
+    #[inline]
+    pub fn state(&self, geom: &PathGeom, tau: f64) -> PoseState {
+        if tau >= self.duration() {
+            return PoseState::at_rest(geom.end_pose());
+        }
+        let (s, v, a, seg) = self.parameter(tau);
+        geom.state(seg, s, v, a)
+    }
+}
+
+/// The initial grid: per segment, equal intervals.
+fn initial_grid(geom: &PathGeom, model: &mut Model<'_>) -> Result<Vec<Interval>, TimingError> {
+    let mut out = Vec::new();
+    for seg in 0..geom.segment_count() {
+        let (s0, s1) = geom.segment_range(seg);
+        if !(s1 > s0) {
+            continue;
+        }
+        let mid = geom.derivs(seg, 0.5 * (s0 + s1)).1;
+        let speed = mid.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let len = speed * (s1 - s0);
+        let n = ((len / GRID_STEP).ceil().max((geom.segment_turning(seg) / GRID_TURN).ceil()) as usize)
+            .max(MIN_INTERVALS)
+            .min(MAX_INTERVALS);
+        let mut prev = model.point(seg, s0)?;
+        for k in 1..=n {
+            let s = if k == n { s1 } else { s0 + (s1 - s0) * k as f64 / n as f64 };
+            let p = model.point(seg, s)?;
+            out.push(Interval { seg, a: prev, b: p, fa: [0.0; LEGS], fb: [0.0; LEGS] });
+            prev = p;
+        }
+    }
+    Ok(out)
+}
+
+/// Times `geom` at rest at both ends under `lim` with `model`.
+pub fn time_path(
+    robot: &Robot,
+    geom: &PathGeom,
+    lim: &PathLimits,
+    model: &MachineModel,
+) -> Result<MachineTiming, TimingError> {
+    let mut m = Model::new(robot, geom, model);
+    let mut ivs = initial_grid(geom, &mut m)?;
+    if ivs.is_empty() {
+        return Err(m.error(0.0, 0, "the path has no length".into()));
+    }
+    // Holding the end poses at rest (gravity, payload and wrench alone) must be possible.
+    let bounds = Bounds::new(lim, 1.0 - MARGIN);
+    for (p, seg) in [(ivs[0].a, ivs[0].seg), (ivs[ivs.len() - 1].b, ivs[ivs.len() - 1].seg)] {
+        for i in 0..LEGS {
+            if !(p.c[i].abs() <= bounds.f) {
+                return Err(m.error(
+                    p.s,
+                    seg,
+                    format!(
+                        "holding this pose at rest takes {:.1} N on leg {i} (gravity, payload and wrench alone), over the force limit {} N",
+                        p.c[i].abs(),
+                        lim.slider_force
+                    ),
+                ));
+            }
+        }
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    let mut last: Option<(reachability::Solution, Vec<Interval>)> = None;
+    let mut rounds = 0;
+    for round in 0..MAX_ROUNDS {
+        rounds = round + 1;
+        let n = ivs.len();
+        let mut grid = Vec::with_capacity(n + 1);
+        let mut cap = Vec::with_capacity(n + 1);
+        let mut cap_tag = Vec::with_capacity(n + 1);
+        let mut row_start = Vec::with_capacity(n + 1);
+        rows.clear();
+        for (k, iv) in ivs.iter().enumerate() {
+            grid.push(iv.a.s);
+            let (ca, ta) = bounds.cap(&iv.a);
+            let (cb, tb) = if k > 0 { bounds.cap(&ivs[k - 1].b) } else { (f64::INFINITY, 0) };
+            let (c, t) = if ca <= cb { (ca, ta) } else { (cb, tb) };
+            cap.push(c);
+            cap_tag.push(t);
+            row_start.push(rows.len());
+            bounds.rows(iv, &mut rows);
+        }
+        grid.push(ivs[n - 1].b.s);
+        let (c, t) = bounds.cap(&ivs[n - 1].b);
+        cap.push(c);
+        cap_tag.push(t);
+        row_start.push(rows.len());
+        let pb = Problem {
+            grid: &grid,
+            rows: &rows,
+            row_start: &row_start,
+            cap: &cap,
+            cap_tag: &cap_tag,
+            x_start: 0.0,
+            x_end: 0.0,
+        };
+        let sol = reachability::solve(&pb).map_err(|e| infeasible(&m, &ivs, e, lim))?;
+        // Verify with the full model; new friction offsets; splits.
+        let mut worst = 0.0_f64;
+        let mut split = Vec::new();
+        for (k, iv) in ivs.iter_mut().enumerate() {
+            let (xa, xb, u) = (sol.x[k], sol.x[k + 1], sol.u[k]);
+            let (fa, la) = m.friction(iv.seg, &iv.a, xa, u)?;
+            let (fb, lb) = m.friction(iv.seg, &iv.b, xb, u)?;
+            worst = worst
+                .max(load(&la, &iv.a, xa.sqrt(), lim))
+                .max(load(&lb, &iv.b, xb.sqrt(), lim))
+                .max(coord_load(&iv.a, xa, u, lim))
+                .max(coord_load(&iv.b, xb, u, lim));
+            iv.fa = fa;
+            iv.fb = fb;
+            let sm = 0.5 * (iv.a.s + iv.b.s);
+            let xm = 0.5 * (xa + xb);
+            let pm = m.point(iv.seg, sm)?;
+            let (fm, lm) = m.friction(iv.seg, &pm, xm, u)?;
+            let lm_load = load(&lm, &pm, xm.sqrt(), lim).max(coord_load(&pm, xm, u, lim));
+            worst = worst.max(lm_load);
+            if lm_load > 1.0 - 0.5 * MARGIN && iv.b.s - iv.a.s > 1e-9 * geom.length() {
+                split.push((k, pm, fm));
+            }
+        }
+        let accepted = split.is_empty() && worst <= 1.0 - 0.25 * MARGIN;
+        last = Some((sol, ivs.clone()));
+        if accepted || ivs.len() + split.len() > MAX_INTERVALS {
+            break;
+        }
+        // Split (in reverse, so that the indices stay valid).
+        for (k, pm, fm) in split.into_iter().rev() {
+            let iv = ivs[k];
+            ivs[k] = Interval { b: pm, fb: fm, ..iv };
+            ivs.insert(k + 1, Interval { a: pm, fa: fm, ..iv });
+        }
+    }
+    let (sol, ivs) = last.expect("at least one round");
+    Ok(finish(sol, &ivs, rounds))
+}
+
+/// Names an infeasibility.
+fn infeasible(m: &Model<'_>, ivs: &[Interval], e: Infeasible, lim: &PathLimits) -> TimingError {
+    let describe = |t: u32| match binding(t) {
+        Some(Binding { source: LimitSource::Slider(i), limit: Limit::Force }) => {
+            format!("the force limit of leg {i} ({} N)", lim.slider_force)
+        }
+        Some(Binding { source: LimitSource::Slider(i), limit: Limit::Acceleration }) => {
+            format!("the acceleration limit of slider {i} ({} m/s²)", lim.slider_acceleration)
+        }
+        Some(b) => format!("the {} limit of {}", b.limit, b.source),
+        None => "the path's end at rest".into(),
+    };
+    let at = |k: usize| {
+        let k = k.min(ivs.len() - 1);
+        (ivs[k].a.s, ivs[k].seg)
+    };
+    match e {
+        Infeasible::Stuck { point, rows } => {
+            let (s, seg) = at(point);
+            let why = match rows {
+                Some((a, b)) if a != b => format!("{} and {} cannot both hold", describe(a), describe(b)),
+                Some((a, _)) => format!("{} cannot hold", describe(a)),
+                None => "the limits leave no admissible motion".into(),
+            };
+            m.error(s, seg, format!("no speed along the path keeps the limits: {why} (even at rest or creeping)"))
+        }
+        Infeasible::Start { lo, .. } => m.error(
+            0.0,
+            0,
+            format!("the limits cannot be kept when starting from rest (the path needs a squared speed of at least {lo:.3e} there)"),
+        ),
+        Infeasible::Halt { interval } => {
+            let (s, seg) = at(interval);
+            m.error(s, seg, "the limits stop the motion on the path (no admissible speed above zero)".into())
+        }
+    }
+}
+
+/// Times and phases of a solution.
+fn finish(sol: reachability::Solution, ivs: &[Interval], rounds: usize) -> MachineTiming {
+    let n = ivs.len();
+    let mut grid: Vec<f64> = ivs.iter().map(|iv| iv.a.s).collect();
+    grid.push(ivs[n - 1].b.s);
+    let dts = reachability::interval_times(&grid, &sol.x);
+    let mut times = Vec::with_capacity(n + 1);
+    let mut t = 0.0;
+    for dt in &dts {
+        times.push(t);
+        t += dt;
+    }
+    times.push(t);
+    let mut phases: LocalPhases = Vec::new();
+    for k in 0..n {
+        let u = sol.u[k];
+        let (kind, b) = match sol.active[k] {
+            Active::Row(tg) => {
+                (if u >= 0.0 { PhaseKind::Accelerate } else { PhaseKind::Decelerate }, binding(tg))
+            }
+            Active::Follow(SetBound::Cap(tg)) => (PhaseKind::Cruise, binding(tg)),
+            Active::Follow(SetBound::Rows(tg)) => (PhaseKind::Cruise, binding(tg)),
+            Active::Follow(SetBound::Decelerate(tg)) => (PhaseKind::Decelerate, binding(tg)),
+            Active::Follow(SetBound::End) => (PhaseKind::Decelerate, None),
+        };
+        let (t0, t1) = (times[k], times[k + 1]);
+        if !(t1 > t0) {
+            continue;
+        }
+        match phases.last_mut() {
+            Some(last) if last.2 == kind && last.3 == b => last.1 = t1,
+            _ => phases.push((t0, t1, kind, b)),
+        }
+    }
+    MachineTiming {
+        grid,
+        seg: ivs.iter().map(|iv| iv.seg as u32).collect(),
+        x: sol.x,
+        u: sol.u,
+        times,
+        phases,
+        hint: AtomicUsize::new(0),
+        rounds,
+    }
+}
