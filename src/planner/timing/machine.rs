@@ -453,6 +453,34 @@ impl MachineTiming {
     }
 }
 
+/// The coefficients of machine timing's rows at one point of a path (friction off):
+/// `λ̇ = λ' ṡ`, `λ̈ = λ' s̈ + λ'' ṡ²`, `τ = A s̈ + B ṡ² + C`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathRows {
+    /// λ' (m per unit of the path parameter).
+    pub lambda1: [f64; LEGS],
+    /// λ''.
+    pub lambda2: [f64; LEGS],
+    /// A (N per unit of s̈).
+    pub a: [f64; LEGS],
+    /// B (N per unit of ṡ²).
+    pub b: [f64; LEGS],
+    /// C (N): gravity, payload and wrench at rest.
+    pub c: [f64; LEGS],
+}
+
+/// [`PathRows`] at parameter `s` of segment `seg` of `geom`.
+pub fn path_rows(
+    robot: &Robot,
+    geom: &PathGeom,
+    seg: usize,
+    s: f64,
+    model: &MachineModel,
+) -> Result<PathRows, TimingError> {
+    let p = Model::new(robot, geom, model).point(seg, s)?;
+    Ok(PathRows { lambda1: p.lam1, lambda2: p.lam2, a: p.a, b: p.b, c: p.c })
+}
+
 /// The initial grid: per segment, equal intervals.
 fn initial_grid(geom: &PathGeom, model: &mut Model<'_>) -> Result<Vec<Interval>, TimingError> {
     let mut out = Vec::new();
@@ -542,9 +570,18 @@ pub fn time_path(
             x_start: 0.0,
             x_end: 0.0,
         };
-        let sol = reachability::solve(&pb).map_err(|e| infeasible(&m, &ivs, e, lim))?;
+        let sol = match reachability::solve(&pb) {
+            Ok(sol) => sol,
+            // A later round's friction offsets (evaluated on the previous profile, e.g. with
+            // the Coulomb sign of a slider that reverses at a grid point) can leave no
+            // admissible speed where the previous round had one: keep the previous profile
+            // (the planner's checks verify it and stretch it if it breaks a limit).
+            Err(_) if last.is_some() => break,
+            Err(e) => return Err(infeasible(&m, &ivs, e, lim)),
+        };
         // Verify with the full model; new friction offsets; splits.
         let mut worst = 0.0_f64;
+        let mut change = 0.0_f64;
         let mut split = Vec::new();
         for (k, iv) in ivs.iter_mut().enumerate() {
             let (xa, xb, u) = (sol.x[k], sol.x[k + 1], sol.u[k]);
@@ -555,6 +592,9 @@ pub fn time_path(
                 .max(load(&lb, &iv.b, xb.sqrt(), lim))
                 .max(coord_load(&iv.a, xa, u, lim))
                 .max(coord_load(&iv.b, xb, u, lim));
+            for i in 0..LEGS {
+                change = change.max((fa[i] - iv.fa[i]).abs()).max((fb[i] - iv.fb[i]).abs());
+            }
             iv.fa = fa;
             iv.fb = fb;
             let sm = 0.5 * (iv.a.s + iv.b.s);
@@ -567,7 +607,11 @@ pub fn time_path(
                 split.push((k, pm, fm));
             }
         }
-        let accepted = split.is_empty() && worst <= 1.0 - 0.25 * MARGIN;
+        // Accepted when the full model keeps a quarter of the margin everywhere checked and the
+        // friction offsets the profile was solved with are those of the profile (to a quarter
+        // of the force margin): then the binding limits are reached, not only kept.
+        let accepted =
+            split.is_empty() && worst <= 1.0 - 0.25 * MARGIN && change <= 0.25 * MARGIN * lim.slider_force;
         last = Some((sol, ivs.clone()));
         if accepted || ivs.len() + split.len() > MAX_INTERVALS {
             break;
