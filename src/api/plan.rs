@@ -13,6 +13,7 @@ use crate::planner::plan::{
     ViolationPolicy, plan, sample_count,
 };
 use crate::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
+use crate::planner::types::TimingMode;
 
 fn zero() -> f64 {
     0.0
@@ -56,14 +57,57 @@ pub struct WaypointDto {
     pub turns: Option<u32>,
 }
 
-/// Pose-coordinate limits.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// How the path is timed (`timing`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimingDto {
+    /// Time-optimal under the machine's own limits: slider speed, slider acceleration and
+    /// actuator force (the default), plus the feed and any coordinate limits given.
+    #[default]
+    Machine,
+    /// Time-optimal under the per-coordinate limits (`limits.velocity` and
+    /// `limits.acceleration`, then required) and the feed; the machine's limits are only
+    /// checked afterwards.
+    Coordinate,
+}
+
+impl TimingDto {
+    /// "machine" or "coordinate".
+    pub fn name(self) -> &'static str {
+        TimingMode::from(self).name()
+    }
+}
+
+impl From<TimingDto> for TimingMode {
+    fn from(t: TimingDto) -> Self {
+        match t {
+            TimingDto::Machine => TimingMode::Machine,
+            TimingDto::Coordinate => TimingMode::Coordinate,
+        }
+    }
+}
+
+impl From<TimingMode> for TimingDto {
+    fn from(t: TimingMode) -> Self {
+        match t {
+            TimingMode::Machine => TimingDto::Machine,
+            TimingMode::Coordinate => TimingDto::Coordinate,
+        }
+    }
+}
+
+/// Pose-coordinate limits. Under `"timing": "coordinate"` `velocity` and `acceleration` are
+/// required; under `"timing": "machine"` each is optional (absent: no limit on any coordinate)
+/// and, when given, an extra limit on top of the machine's.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsDto {
     /// Per coordinate (m/s, rad/s).
-    pub velocity: [f64; 6],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 6]>,
     /// Per coordinate (m/s², rad/s²).
-    pub acceleration: [f64; 6],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<[f64; 6]>,
     /// Per coordinate (m/s³, rad/s³); selects jerk-limited profiles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jerk: Option<[f64; 6]>,
@@ -72,7 +116,8 @@ pub struct LimitsDto {
     pub feed: Option<f64>,
 }
 
-/// Slider limits of rapid moves (default: the robot's).
+/// Slider limits (default: the robot's): of every move under machine timing (at most the
+/// robot's own), of rapid moves only under coordinate timing.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SliderLimitsDto {
@@ -85,6 +130,9 @@ pub struct SliderLimitsDto {
     /// m/s³; selects jerk-limited profiles for rapid moves.
     #[serde(default)]
     pub jerk: Option<f64>,
+    /// Actuator force limit (N) of machine timing; unused under coordinate timing.
+    #[serde(default)]
+    pub force: Option<f64>,
 }
 
 /// `on_violation`.
@@ -109,9 +157,14 @@ pub struct PlanRequest {
     pub robot: RobotRef,
     /// At least two waypoints.
     pub waypoints: Vec<WaypointDto>,
-    /// Pose-coordinate limits.
-    pub limits: LimitsDto,
-    /// Slider limits of rapid moves.
+    /// "machine" (default) or "coordinate".
+    #[serde(default)]
+    pub timing: TimingDto,
+    /// Pose-coordinate limits: required under coordinate timing, optional extra limits under
+    /// machine timing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<LimitsDto>,
+    /// Slider limits.
     #[serde(default)]
     pub slider_limits: Option<SliderLimitsDto>,
     /// Corner-rounding tolerance between consecutive linear moves (0, the default: exact stop).
@@ -227,6 +280,8 @@ pub struct TrajectoryOut {
 pub struct PlanResponse {
     /// Robot name.
     pub robot: String,
+    /// The timing used: "machine" or "coordinate".
+    pub timing: TimingDto,
     /// Duration (s).
     pub duration: f64,
     /// Sample period used (s).
@@ -256,6 +311,108 @@ fn finite_all(field: &str, v: &[f64]) -> Result<(), ApiError> {
         }
     }
     Ok(())
+}
+
+/// Each of `v` finite and > 0 (the words of the core's own check).
+fn positive_all(field: &str, v: &[f64]) -> Result<(), ApiError> {
+    for (i, &x) in v.iter().enumerate() {
+        if !(x.is_finite() && x > 0.0) {
+            return Err(ApiError::invalid(
+                format!("{field}[{i}]"),
+                format!("limit must be finite and > 0, got {x}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A given slider limit: finite, > 0 and, under machine timing, at most the robot's own limit
+/// (the checks of the plan use the robot's limits, so a larger one could only give a plan that
+/// breaks them).
+fn slider_limit(
+    field: &str,
+    value: Option<f64>,
+    unit: &str,
+    robot_limit: (&str, f64),
+    timing: TimingDto,
+) -> Result<Option<f64>, ApiError> {
+    let Some(x) = value else { return Ok(None) };
+    if !(x.is_finite() && x > 0.0) {
+        return Err(ApiError::invalid(field, format!("limit must be finite and > 0, got {x}")));
+    }
+    let (what, limit) = robot_limit;
+    if timing == TimingDto::Machine && x > limit {
+        return Err(ApiError::invalid(
+            field,
+            format!(
+                "{x} {unit} exceeds the robot's {what} limit {limit} {unit} (the checks use the robot's limits)"
+            ),
+        ));
+    }
+    Ok(Some(x))
+}
+
+/// A per-coordinate limit array: as given (validated), or under machine timing when absent no
+/// limit (infinity in every entry); under coordinate timing it is required.
+fn coordinate_limits(field: &str, value: Option<[f64; 6]>, timing: TimingDto) -> Result<[f64; 6], ApiError> {
+    match value {
+        Some(v) => {
+            positive_all(field, &v)?;
+            Ok(v)
+        }
+        None if timing == TimingDto::Machine => Ok([f64::INFINITY; 6]),
+        None => Err(ApiError::invalid(field, "required with \"timing\": \"coordinate\"")),
+    }
+}
+
+/// The path limits of a request (validated where the core does not: presence by timing, slider
+/// limits against the robot's).
+fn path_limits(req: &PlanRequest, robot: &crate::model::LimitsSpec) -> Result<PathLimits, ApiError> {
+    let timing = req.timing;
+    let none = LimitsDto::default();
+    let l = match (&req.limits, timing) {
+        (Some(l), _) => l,
+        (None, TimingDto::Machine) => &none,
+        (None, TimingDto::Coordinate) => {
+            return Err(ApiError::invalid("limits", "required with \"timing\": \"coordinate\""));
+        }
+    };
+    let velocity = coordinate_limits("limits.velocity", l.velocity, timing)?;
+    let acceleration = coordinate_limits("limits.acceleration", l.acceleration, timing)?;
+    let sl = req.slider_limits.clone().unwrap_or_default();
+    let slider_velocity = slider_limit(
+        "slider_limits.velocity",
+        sl.velocity,
+        "m/s",
+        ("slider speed", robot.slider_speed),
+        timing,
+    )?;
+    let slider_acceleration = slider_limit(
+        "slider_limits.acceleration",
+        sl.acceleration,
+        "m/s²",
+        ("slider acceleration", robot.slider_acceleration),
+        timing,
+    )?;
+    let slider_force = slider_limit("slider_limits.force", sl.force, "N", ("force", robot.force), timing)?;
+    if let Some(j) = sl.jerk
+        && !(j.is_finite() && j > 0.0)
+    {
+        return Err(ApiError::invalid(
+            "slider_limits.jerk",
+            format!("limit must be finite and > 0, got {j}"),
+        ));
+    }
+    Ok(PathLimits {
+        velocity,
+        acceleration,
+        jerk: l.jerk,
+        feed: l.feed,
+        slider_velocity: slider_velocity.unwrap_or(robot.slider_speed),
+        slider_acceleration: slider_acceleration.unwrap_or(robot.slider_acceleration),
+        slider_jerk: sl.jerk,
+        slider_force: slider_force.unwrap_or(robot.force),
+    })
 }
 
 /// Converts a request into the core's inputs (validated).
@@ -308,18 +465,7 @@ pub fn to_core(
         };
         waypoints.push(Waypoint { pose: w.pose, motion });
     }
-    let lim = p.robot.limits();
-    let sl = req.slider_limits.clone().unwrap_or_default();
-    let limits = PathLimits {
-        velocity: req.limits.velocity,
-        acceleration: req.limits.acceleration,
-        jerk: req.limits.jerk,
-        feed: req.limits.feed,
-        slider_velocity: sl.velocity.unwrap_or(lim.slider_speed),
-        slider_acceleration: sl.acceleration.unwrap_or(lim.slider_acceleration),
-        slider_jerk: sl.jerk,
-        slider_force: lim.force,
-    };
+    let limits = path_limits(req, p.robot.limits())?;
     if !(req.blend_tolerance.is_finite() && req.blend_tolerance >= 0.0) {
         return Err(ApiError::invalid(
             "blend_tolerance",
@@ -344,7 +490,7 @@ pub fn to_core(
             OnViolationDto::SlowDown => ViolationPolicy::SlowDown,
         },
         max_samples,
-        timing: crate::planner::types::TimingMode::Coordinate,
+        timing: req.timing.into(),
     };
     Ok((p, input, opts))
 }
@@ -382,16 +528,17 @@ pub fn plan_error(e: PlanError) -> ApiError {
 pub fn run_plan(robots: &Robots, req: &PlanRequest, max_samples: usize) -> Result<PlanResponse, ApiError> {
     let (p, input, opts) = to_core(robots, req, max_samples)?;
     let result = plan(&p.robot, &input, &opts).map_err(plan_error)?;
-    Ok(response(p.robot.name(), &result, opts.sample_period))
+    Ok(response(p.robot.name(), &result, &opts))
 }
 
-/// Builds the answer.
-pub fn response(robot: &str, plan: &Plan, sample_period: f64) -> PlanResponse {
+/// Builds the answer (`opts`: the options it was planned with).
+pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions) -> PlanResponse {
     let c = &plan.checks;
     PlanResponse {
         robot: robot.to_string(),
+        timing: opts.timing.into(),
         duration: plan.trajectory.duration(),
-        sample_period,
+        sample_period: opts.sample_period,
         sample_count: plan.samples.len(),
         samples: plan
             .samples

@@ -14,7 +14,7 @@ use crate::api::model_file::{
     BodyFile, FrictionFile, InertiaFile, LegFile, LimitsFile, LinkFile, SliderFile,
 };
 use crate::api::plan::{
-    LimitsDto, MoveDto, OnViolationDto, PlanRequest, PlanResponse, SliderLimitsDto, WaypointDto,
+    LimitsDto, MoveDto, OnViolationDto, PlanRequest, PlanResponse, SliderLimitsDto, TimingDto, WaypointDto,
 };
 use crate::api::{ApiError, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, RobotFile, RobotRef};
 
@@ -368,7 +368,23 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequest, ApiError> {
             })
         })
         .collect::<Result<Vec<_>, ApiError>>()?;
-    let limits = required(&r.limits, "", "limits")?;
+    let timing = match pb::Timing::try_from(r.timing) {
+        Ok(pb::Timing::Unspecified | pb::Timing::Machine) => TimingDto::Machine,
+        Ok(pb::Timing::Coordinate) => TimingDto::Coordinate,
+        Err(_) => return Err(ApiError::invalid("timing", format!("unknown timing {}", r.timing))),
+    };
+    let limits = r
+        .limits
+        .as_ref()
+        .map(|l| {
+            Ok::<_, ApiError>(LimitsDto {
+                velocity: optional_fixed(&l.velocity, "limits.velocity")?,
+                acceleration: optional_fixed(&l.acceleration, "limits.acceleration")?,
+                jerk: optional_fixed(&l.jerk, "limits.jerk")?,
+                feed: l.feed,
+            })
+        })
+        .transpose()?;
     let on_violation = match pb::OnViolation::try_from(r.on_violation) {
         Ok(pb::OnViolation::Unspecified | pb::OnViolation::Report) => OnViolationDto::Report,
         Ok(pb::OnViolation::Reject) => OnViolationDto::Reject,
@@ -380,16 +396,13 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequest, ApiError> {
     Ok(PlanRequest {
         robot: robot_ref(&r.robot)?,
         waypoints,
-        limits: LimitsDto {
-            velocity: fixed(&limits.velocity, "limits.velocity")?,
-            acceleration: fixed(&limits.acceleration, "limits.acceleration")?,
-            jerk: optional_fixed(&limits.jerk, "limits.jerk")?,
-            feed: limits.feed,
-        },
+        timing,
+        limits,
         slider_limits: r.slider_limits.as_ref().map(|s| SliderLimitsDto {
             velocity: s.velocity,
             acceleration: s.acceleration,
             jerk: s.jerk,
+            force: s.force,
         }),
         blend_tolerance: r.blend_tolerance.unwrap_or(0.0),
         sample_period: r.sample_period,
@@ -454,6 +467,13 @@ fn plan_checks(r: &PlanResponse) -> pb::PlanChecks {
     }
 }
 
+fn timing_out(t: TimingDto) -> i32 {
+    match t {
+        TimingDto::Machine => pb::Timing::Machine as i32,
+        TimingDto::Coordinate => pb::Timing::Coordinate as i32,
+    }
+}
+
 fn plan_trajectory(r: &PlanResponse) -> pb::PlanTrajectory {
     pb::PlanTrajectory {
         pieces_json: serde_json::to_string(&r.trajectory.pieces).unwrap_or_default(),
@@ -471,6 +491,7 @@ pub fn plan_response(r: &PlanResponse) -> pb::PlanResponse {
         samples: Some(plan_columns(r, 0..r.samples.len())),
         checks: Some(plan_checks(r)),
         trajectory: Some(plan_trajectory(r)),
+        timing: timing_out(r.timing),
     }
 }
 
@@ -483,6 +504,7 @@ pub fn plan_header(r: &PlanResponse) -> pb::PlanHeader {
         sample_count: r.sample_count as u64,
         checks: Some(plan_checks(r)),
         trajectory: Some(plan_trajectory(r)),
+        timing: timing_out(r.timing),
     }
 }
 

@@ -235,7 +235,7 @@ impl AppState {
             },
             other => api::plan::plan_error(other).into(),
         })?;
-        let resp = api::plan::response(p.robot.name(), &plan, opts.sample_period);
+        let resp = api::plan::response(p.robot.name(), &plan, &opts);
         metrics::counter!("hexaslide_samples_total", "call" => "plan").increment(resp.samples.len() as u64);
         for v in &resp.checks.violations {
             metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
