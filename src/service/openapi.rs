@@ -12,6 +12,16 @@ fn number(description: &str) -> Value {
     json!({ "type": "number", "description": description })
 }
 
+/// A number > 0.
+fn positive(description: &str) -> Value {
+    json!({ "type": "number", "exclusiveMinimum": 0, "description": description })
+}
+
+/// `n` numbers, each > 0.
+fn positive_numbers(n: usize, description: &str) -> Value {
+    json!({ "type": "array", "items": { "type": "number", "exclusiveMinimum": 0 }, "minItems": n, "maxItems": n, "description": description })
+}
+
 fn numbers(n: usize, description: &str) -> Value {
     json!({ "type": "array", "items": { "type": "number" }, "minItems": n, "maxItems": n, "description": description })
 }
@@ -169,7 +179,7 @@ fn schemas() -> Value {
             "residual": number("m"),
             "singularity": reference("Singularity")
         }), false),
-        "PlanRequest": object("Waypoints to plan through (the input of `hexaslide plan`).", &["waypoints", "limits"], json!({
+        "PlanRequest": object("Waypoints to plan through (the input of `hexaslide plan`).", &["waypoints"], json!({
             "robot": reference("RobotRef"),
             "waypoints": { "type": "array", "minItems": 2, "items": object("One waypoint.", &["pose"], json!({
                 "pose": numbers(6, "[x, y, z, psi, theta, phi] (m, rad)"),
@@ -178,13 +188,21 @@ fn schemas() -> Value {
                 "normal": numbers(3, "arc only: normal of the arc's plane; default [0, 0, 1]"),
                 "turns": { "type": "integer", "minimum": 0, "description": "arc only: extra full turns" }
             }), true) },
-            "limits": object("Pose-coordinate limits.", &["velocity", "acceleration"], json!({
-                "velocity": numbers(6, "m/s, rad/s"), "acceleration": numbers(6, "m/s², rad/s²"),
-                "jerk": numbers(6, "m/s³, rad/s³; selects jerk-limited profiles"),
-                "feed": number("path speed of C for linear and arc moves (m/s)")
+            "timing": {
+                "type": "string", "enum": ["machine", "coordinate"], "default": "machine",
+                "description": "how the path is timed. \"machine\": time-optimal under the machine's own limits (slider speed, slider acceleration, actuator force from the full inverse dynamics), plus the feed and any coordinate limits given; the plan keeps those limits by construction. \"coordinate\": time-optimal under limits.velocity and limits.acceleration (then required) and the feed; the machine's limits are only checked afterwards"
+            },
+            "limits": object("Pose-coordinate limits: required with \"timing\": \"coordinate\" (velocity and acceleration too); optional with \"timing\": \"machine\", where an absent velocity or acceleration means no limit on any coordinate and given values are extra limits.", &[], json!({
+                "velocity": positive_numbers(6, "m/s, rad/s; required with \"timing\": \"coordinate\""),
+                "acceleration": positive_numbers(6, "m/s², rad/s²; required with \"timing\": \"coordinate\""),
+                "jerk": positive_numbers(6, "m/s³, rad/s³; selects jerk-limited profiles"),
+                "feed": positive("path speed of C for linear and arc moves (m/s)")
             }), true),
-            "slider_limits": object("Slider limits of rapid moves; default the robot's.", &[], json!({
-                "velocity": number("m/s"), "acceleration": number("m/s²"), "jerk": number("m/s³")
+            "slider_limits": object("Slider limits; default the robot's (slider_speed, slider_acceleration, force, no jerk limit). With \"timing\": \"machine\" they bound every move and may not exceed the robot's own limits (the checks use the robot's limits); with \"timing\": \"coordinate\" they bound rapid moves only and force is unused.", &[], json!({
+                "velocity": positive("m/s; at most the robot's slider_speed under machine timing"),
+                "acceleration": positive("m/s²; at most the robot's slider_acceleration under machine timing"),
+                "jerk": positive("m/s³; selects jerk-limited profiles for rapid moves"),
+                "force": positive("actuator force limit (N) of machine timing; at most the robot's force limit")
             }), true),
             "blend_tolerance": { "type": "number", "minimum": 0, "default": 0, "description": "corner rounding (m); 0: exact stop" },
             "sample_period": { "type": "number", "exclusiveMinimum": 0, "default": 0.001, "description": "s" },
@@ -197,8 +215,9 @@ fn schemas() -> Value {
             "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 }
         }), true),
         "PlanResponse": object("The output of `hexaslide plan`.",
-            &["robot", "duration", "sample_period", "sample_count", "samples", "checks", "trajectory"], json!({
+            &["robot", "timing", "duration", "sample_period", "sample_count", "samples", "checks", "trajectory"], json!({
             "robot": { "type": "string" },
+            "timing": { "type": "string", "enum": ["machine", "coordinate"], "description": "the timing used" },
             "duration": number("s"),
             "sample_period": number("s"),
             "sample_count": { "type": "integer", "minimum": 0 },
@@ -223,9 +242,31 @@ fn schemas() -> Value {
                 "max_condition": { "type": ["number", "null"] }
             }), false),
             "trajectory": object("The trajectory's description, to re-evaluate it at another rate.", &["pieces", "time_scale"], json!({
-                "pieces": { "type": "array", "items": { "type": "object" } },
+                "pieces": { "type": "array", "items": reference("Piece") },
                 "time_scale": { "type": "array", "items": { "type": "number" } }
             }), false)
+        }), false),
+        "Piece": object("An independently timed piece (starts and ends at rest).",
+            &["index", "kind", "t_start", "t_end", "first_waypoint", "last_waypoint", "time_scale", "jerk_limited", "phases"], json!({
+            "index": { "type": "integer", "minimum": 0 },
+            "kind": { "type": "string", "enum": ["linear", "arc", "rapid", "blended"] },
+            "t_start": number("s"),
+            "t_end": number("s"),
+            "first_waypoint": { "type": "integer", "minimum": 0 },
+            "last_waypoint": { "type": "integer", "minimum": 0 },
+            "time_scale": { "type": "number", "minimum": 1, "description": "time stretch (1 = time-optimal)" },
+            "jerk_limited": { "type": "boolean" },
+            "phases": { "type": "array", "items": object("One phase of the piece's timing.", &["t_start", "t_end", "kind", "binding"], json!({
+                "t_start": number("s"),
+                "t_end": number("s"),
+                "kind": { "type": "string", "enum": ["accelerate", "cruise", "decelerate"] },
+                "binding": { "oneOf": [{ "type": "null" }, reference("Binding")], "description": "the limit that bounds the phase; null when none does" }
+            }), false) }
+        }), false),
+        "Binding": object("The limit that bounds a phase.", &["source", "index", "limit"], json!({
+            "source": { "type": "string", "enum": ["coordinate", "feed", "slider"], "description": "a pose coordinate's limit, the feed, or a slider's (leg's) limit" },
+            "index": { "type": ["integer", "null"], "minimum": 0, "maximum": 5, "description": "the coordinate (0..5: x, y, z, psi, theta, phi) or the slider (leg, 0-based); null for the feed" },
+            "limit": { "type": "string", "enum": ["velocity", "acceleration", "jerk", "force"], "description": "\"force\" only with \"source\": \"slider\" (the actuator force limit of machine timing)" }
         }), false),
         "TrajectoryViolation": object("A broken limit over the trajectory.", &["kind", "first_time", "worst_time", "worst_value", "limit"], json!({
             "kind": { "type": "string", "enum": ["stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint", "singularity"] },
