@@ -10,6 +10,7 @@ use hexaslide::kinematics::{LinkModel, inverse_kinematics};
 use hexaslide::model::{PAPER_HOME_Z, Robot};
 use hexaslide::planner::plan::{PlanError, PlanOptions, ViolationPolicy, plan, sample_trajectory};
 use hexaslide::planner::trajectory::{Move, PathInput, PathLimits, PhaseKind, Waypoint, plan_trajectory};
+use hexaslide::planner::types::TimingMode;
 use hexaslide::trajectories::circle;
 
 const ZH: f64 = PAPER_HOME_Z;
@@ -61,7 +62,7 @@ fn paper_circle_plan_matches_the_analytic_circle() {
         limits: lim,
         blend_tolerance: 0.0,
     };
-    let opts = PlanOptions { sample_period: 0.005, ..Default::default() };
+    let opts = PlanOptions { sample_period: 0.005, timing: TimingMode::Coordinate, ..Default::default() };
     let p = plan(&robot, &input, &opts).unwrap();
     let piece = &p.trajectory.pieces()[0];
     let cruise = piece.phases.iter().find(|ph| ph.kind == PhaseKind::Cruise).expect("a cruise phase");
@@ -224,7 +225,9 @@ fn fast_input() -> PathInput {
 fn policies_report_reject_and_slow_down() {
     let robot = Robot::paper();
     let input = fast_input();
-    let report = plan(&robot, &input, &PlanOptions::default()).unwrap();
+    // Coordinate timing: the machine's limits are only checked, so this fast input breaks them.
+    let coordinate = PlanOptions { timing: TimingMode::Coordinate, ..Default::default() };
+    let report = plan(&robot, &input, &coordinate).unwrap();
     assert!(!report.checks.ok && !report.checks.violations.is_empty());
     let kinds: Vec<_> = report.checks.violations.iter().map(|v| v.kind.as_str()).collect();
     assert!(kinds.iter().all(|k| ["slider_speed", "slider_acceleration", "force"].contains(k)), "{kinds:?}");
@@ -232,12 +235,12 @@ fn policies_report_reject_and_slow_down() {
         assert!(v.first_time <= v.worst_time + 1e-12 || v.first_time >= 0.0);
         assert!(v.worst_value.abs() > v.limit, "{v:?}");
     }
-    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Reject, ..Default::default() }) {
+    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Reject, ..coordinate }) {
         Err(PlanError::Rejected { violations }) => assert_eq!(violations, report.checks.violations),
         other => panic!("reject: {other:?}"),
     }
-    let slow = plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..Default::default() })
-        .unwrap();
+    let slow =
+        plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate }).unwrap();
     assert!(slow.checks.ok, "slow_down left {:?}", slow.checks.violations);
     assert!(slow.trajectory.duration() > report.trajectory.duration());
     // No slower than needed: shrinking any stretched piece's factor by 1% breaks a limit.
@@ -245,7 +248,7 @@ fn policies_report_reject_and_slow_down() {
         let mut scale = slow.time_scale.clone();
         scale[i] = (k * 0.99).max(1.0);
         let tr = plan_trajectory(&robot, &input, &scale).unwrap();
-        let (_, rep) = sample_trajectory(&robot, &tr, &PlanOptions::default()).unwrap();
+        let (_, rep) = sample_trajectory(&robot, &tr, &coordinate).unwrap();
         assert!(!rep.ok, "piece {i}: a 1% smaller stretch ({}) still satisfies every limit", scale[i]);
     }
     assert!(slow.time_scale.iter().any(|&k| k > 1.0));
@@ -280,14 +283,15 @@ fn slow_down_refuses_what_time_cannot_fix() {
         limits: limits(0.1, 1.0),
         blend_tolerance: 0.0,
     };
-    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..Default::default() }) {
+    let coordinate = PlanOptions { timing: TimingMode::Coordinate, ..Default::default() };
+    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate }) {
         Err(PlanError::Unfixable { reason, violations }) => {
             assert!(reason.contains("stroke"), "{reason}");
             assert!(violations.iter().any(|v| v.kind.as_str() == "stroke"));
         }
         other => panic!("expected Unfixable, got {other:?}"),
     }
-    let reported = plan(&robot, &input, &PlanOptions::default()).unwrap();
+    let reported = plan(&robot, &input, &coordinate).unwrap();
     let v = reported.checks.violations.iter().find(|v| v.kind.as_str() == "stroke").unwrap();
     let leg = v.leg.unwrap();
     assert!(reported.checks.min_stroke_margin[leg] < 0.0);
@@ -304,7 +308,7 @@ fn slow_down_refuses_what_time_cannot_fix() {
 #[test]
 fn cli_plan_json_csv_and_errors() {
     let req = r#"{"waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0.02,0,0.930172230640337,0,0,0]}],
-                 "limits":{"velocity":[0.1,0.1,0.1,0.5,0.5,0.5],"acceleration":[1,1,1,2,2,2]},"sample_period":0.01}"#;
+                 "timing":"coordinate","limits":{"velocity":[0.1,0.1,0.1,0.5,0.5,0.5],"acceleration":[1,1,1,2,2,2]},"sample_period":0.01}"#;
     let (code, out, err) = run_cli(&["plan", "--input", "-"], req);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -396,7 +400,7 @@ fn cli_plan_json_csv_and_errors() {
     assert!(err.starts_with("error: waypoints[1].pose: pose unreachable for leg 0"), "{err}");
     // Reject: exit 3 and the violations as details.
     let fast = r#"{"waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0.1,0,0.930172230640337,0,0,0]}],
-                  "limits":{"velocity":[3,3,3,3,3,3],"acceleration":[60,60,60,60,60,60]},"on_violation":"reject"}"#;
+                  "timing":"coordinate","limits":{"velocity":[3,3,3,3,3,3],"acceleration":[60,60,60,60,60,60]},"on_violation":"reject"}"#;
     let (code, _, err) = run_cli(&["plan", "--input", "-"], fast);
     assert_eq!(code, 3, "{err}");
     assert!(err.contains("details: [") && err.contains("\"kind\""), "{err}");
@@ -421,4 +425,222 @@ fn readme_plan_example_runs() {
     let arc = &v["trajectory"]["pieces"][0];
     let t_arc = arc["t_end"].as_f64().unwrap() - arc["t_start"].as_f64().unwrap();
     assert!(t_arc > 4.0 * std::f64::consts::PI * 0.1 / 0.41887902047863906);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The plan options of the wire: `timing`, optional `limits`, `slider_limits.force`
+// ---------------------------------------------------------------------------------------------
+
+const LINE: &str =
+    r#""waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0.02,0,0.930172230640337,0,0,0]}]"#;
+const LIMITS: &str = r#""limits":{"velocity":[0.1,0.1,0.1,0.5,0.5,0.5],"acceleration":[1,1,1,2,2,2]}"#;
+
+/// A plan request: the 20 mm line, a 10 ms period and `rest` (more members, or nothing).
+fn line_request(rest: &str) -> String {
+    let sep = if rest.is_empty() { "" } else { "," };
+    format!(r#"{{{LINE},"sample_period":0.01{sep}{rest}}}"#)
+}
+
+/// `hexaslide plan` on `body` fails with exit 2 and exactly this first line on stderr.
+fn cli_refuses(body: &str, expected: &str) {
+    let (code, out, err) = run_cli(&["plan", "--input", "-"], body);
+    assert_eq!(code, 2, "{body}: exit {code}, stderr {err}");
+    assert!(out.is_empty(), "{body}: a partial answer {out}");
+    assert_eq!(err.lines().next(), Some(expected), "{body}");
+}
+
+/// `hexaslide plan` on `body` fails with exit 2 and a first line on stderr starting with
+/// `prefix`.
+fn cli_refuses_with(body: &str, prefix: &str) {
+    let (code, out, err) = run_cli(&["plan", "--input", "-"], body);
+    assert_eq!(code, 2, "{body}: exit {code}, stderr {err}");
+    assert!(out.is_empty(), "{body}: a partial answer {out}");
+    assert!(err.lines().next().is_some_and(|l| l.starts_with(prefix)), "{body}: {err:?} vs {prefix:?}");
+}
+
+/// `hexaslide plan` on `body` succeeds; its JSON answer.
+fn cli_plans(body: &str) -> serde_json::Value {
+    let (code, out, err) = run_cli(&["plan", "--input", "-"], body);
+    assert_eq!(code, 0, "{body}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn cli_plan_timing_limits_and_slider_force_are_validated_naming_the_field() {
+    let required = r#"required with "timing": "coordinate""#;
+    // timing: only "machine" or "coordinate".
+    // (serde's words, then " at line L column C").
+    cli_refuses_with(
+        &line_request(&format!(r#""timing":"fast",{LIMITS}"#)),
+        "error: timing: unknown variant `fast`, expected `machine` or `coordinate` at line 1",
+    );
+    cli_refuses_with(&line_request(&format!(r#""timing":1,{LIMITS}"#)), "error: timing: ");
+    cli_refuses_with(&line_request(r#""timing":"Machine""#), "error: timing: unknown variant `Machine`");
+    // Unknown members of limits and slider_limits are refused as before.
+    cli_refuses_with(
+        &line_request(r#""slider_limits":{"forces":100}"#),
+        "error: slider_limits.forces: unknown field",
+    );
+    cli_refuses_with(
+        &line_request(r#""limits":{"speed":[1,1,1,1,1,1]}"#),
+        "error: limits.speed: unknown field",
+    );
+    // Coordinate timing needs its limits: the whole object, and velocity and acceleration.
+    cli_refuses(&line_request(r#""timing":"coordinate""#), &format!("error: limits: {required}"));
+    cli_refuses(
+        &line_request(r#""timing":"coordinate","limits":{"acceleration":[1,1,1,2,2,2]}"#),
+        &format!("error: limits.velocity: {required}"),
+    );
+    cli_refuses(
+        &line_request(r#""timing":"coordinate","limits":{"velocity":[1,1,1,2,2,2],"feed":0.1}"#),
+        &format!("error: limits.acceleration: {required}"),
+    );
+    // Given coordinate limits are checked under machine timing too.
+    cli_refuses(
+        &line_request(r#""limits":{"velocity":[1,1,1,0,1,1]}"#),
+        "error: limits.velocity[3]: limit must be finite and > 0, got 0",
+    );
+    cli_refuses(
+        &line_request(r#""limits":{"acceleration":[1,1,1,1,1,-2]}"#),
+        "error: limits.acceleration[5]: limit must be finite and > 0, got -2",
+    );
+    // slider_limits.force: finite and > 0, and (machine timing) at most the robot's 400 N.
+    for (force, expected) in [
+        ("0", "limit must be finite and > 0, got 0"),
+        ("-1", "limit must be finite and > 0, got -1"),
+        ("-0.0", "limit must be finite and > 0, got -0"),
+        ("400.5", "400.5 N exceeds the robot's force limit 400 N (the checks use the robot's limits)"),
+        ("500", "500 N exceeds the robot's force limit 400 N (the checks use the robot's limits)"),
+    ] {
+        cli_refuses(
+            &line_request(&format!(r#"{LIMITS},"slider_limits":{{"force":{force}}}"#)),
+            &format!("error: slider_limits.force: {expected}"),
+        );
+        // Without any coordinate limit the same.
+        cli_refuses(
+            &line_request(&format!(r#""timing":"machine","slider_limits":{{"force":{force}}}"#)),
+            &format!("error: slider_limits.force: {expected}"),
+        );
+    }
+    // JSON has no NaN or infinity: an overflowing literal is a parse error naming the field.
+    cli_refuses_with(&line_request(r#""slider_limits":{"force":1e999}"#), "error: slider_limits.force: ");
+    // The slider speed and acceleration alike, against the robot's 1.5 m/s and 20 m/s².
+    cli_refuses(
+        &line_request(r#""slider_limits":{"velocity":1.6}"#),
+        "error: slider_limits.velocity: 1.6 m/s exceeds the robot's slider speed limit 1.5 m/s (the checks use the robot's limits)",
+    );
+    cli_refuses(
+        &line_request(r#""slider_limits":{"acceleration":20.001}"#),
+        "error: slider_limits.acceleration: 20.001 m/s² exceeds the robot's slider acceleration limit 20 m/s² (the checks use the robot's limits)",
+    );
+    cli_refuses(
+        &line_request(&format!(r#""timing":"coordinate",{LIMITS},"slider_limits":{{"velocity":0}}"#)),
+        "error: slider_limits.velocity: limit must be finite and > 0, got 0",
+    );
+    // The robot's limit is the request's robot's: an inline robot with a 250 N force limit.
+    let (code, robot, err) = run_cli(&["robot", "--format", "json"], "");
+    assert_eq!(code, 0, "{err}");
+    let mut robot: serde_json::Value = serde_json::from_str(&robot).unwrap();
+    robot["name"] = "weak".into();
+    robot["limits"]["force"] = 250.0.into();
+    cli_refuses(
+        &line_request(&format!(r#""robot":{robot},"slider_limits":{{"force":300}}"#)),
+        "error: slider_limits.force: 300 N exceeds the robot's force limit 250 N (the checks use the robot's limits)",
+    );
+    let v = cli_plans(&line_request(&format!(r#""robot":{robot},{LIMITS},"slider_limits":{{"force":250}}"#)));
+    assert_eq!(v["robot"], "weak");
+}
+
+#[test]
+fn cli_plan_answer_names_the_timing_used() {
+    // Default: machine.
+    let v = cli_plans(&line_request(LIMITS));
+    assert_eq!(v["timing"], "machine");
+    let v =
+        cli_plans(&line_request(&format!(r#""timing":"machine",{LIMITS},"slider_limits":{{"force":399}}"#)));
+    assert_eq!(v["timing"], "machine");
+    let v = cli_plans(&line_request(&format!(r#""timing":"coordinate",{LIMITS}"#)));
+    assert_eq!(v["timing"], "coordinate");
+    // Coordinate timing does not use slider_limits.force, nor bound slider limits by the robot's:
+    // a larger value is accepted, and the trajectory is the one without it.
+    let with = cli_plans(&line_request(&format!(
+        r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":500}}"#
+    )));
+    assert_eq!(with["timing"], "coordinate");
+    assert_eq!(with["duration"], v["duration"]);
+    assert_eq!(with["trajectory"], v["trajectory"]);
+    // The CSV takes the same options.
+    let (code, csv, err) = run_cli(
+        &["plan", "--input", "-", "--csv"],
+        &line_request(&format!(r#""timing":"coordinate",{LIMITS}"#)),
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(csv.lines().count(), v["samples"].as_array().unwrap().len() + 1);
+}
+
+/// Needs the core's machine timing: today's core refuses the infinite coordinate limits that
+/// stand for "no limit" (`limits.velocity[0]: limit must be finite and > 0, got inf`).
+#[test]
+#[ignore = "needs the core's machine timing (infinite coordinate limits accepted)"]
+fn cli_plan_machine_timing_needs_no_limits() {
+    let v = cli_plans(&line_request(""));
+    assert_eq!(v["timing"], "machine");
+    assert_eq!(v["checks"]["ok"], true, "{}", v["checks"]);
+    let v = cli_plans(&line_request(r#""timing":"machine","limits":{"feed":0.05}"#));
+    assert_eq!(v["timing"], "machine");
+}
+
+/// The request's fields reach the core's inputs: the timing, infinite coordinate limits for
+/// absent arrays under machine timing, the slider limits with the robot's as defaults.
+#[test]
+fn plan_options_map_onto_the_core_inputs() {
+    use hexaslide::api::{Robots, from_json, plan::PlanRequest, plan::to_core};
+    let robots = Robots::builtin();
+    let core = |body: &str| {
+        let req: PlanRequest = from_json(body).unwrap_or_else(|e| panic!("{body}: {e}"));
+        let (_, input, opts) = to_core(&robots, &req, 1_000_000).unwrap_or_else(|e| panic!("{body}: {e}"));
+        (input.limits, opts.timing)
+    };
+    let robot = Robot::paper();
+    let lim = robot.limits();
+
+    let (l, timing) = core(&line_request(""));
+    assert_eq!(timing, TimingMode::Machine);
+    assert_eq!(
+        (l.velocity, l.acceleration, l.jerk, l.feed),
+        ([f64::INFINITY; 6], [f64::INFINITY; 6], None, None)
+    );
+    assert_eq!(
+        (l.slider_velocity, l.slider_acceleration, l.slider_jerk, l.slider_force),
+        (lim.slider_speed, lim.slider_acceleration, None, lim.force)
+    );
+    assert_eq!(
+        (lim.slider_speed, lim.slider_acceleration, lim.force),
+        (1.5, 20.0, 400.0),
+        "the paper machine"
+    );
+
+    let (l, timing) = core(&line_request(
+        r#""timing":"machine","limits":{"velocity":[1,2,3,4,5,6],"feed":0.2},"slider_limits":{"velocity":1,"acceleration":10,"jerk":300,"force":350}"#,
+    ));
+    assert_eq!(timing, TimingMode::Machine);
+    assert_eq!(
+        (l.velocity, l.acceleration, l.feed),
+        ([1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [f64::INFINITY; 6], Some(0.2))
+    );
+    assert_eq!(
+        (l.slider_velocity, l.slider_acceleration, l.slider_jerk, l.slider_force),
+        (1.0, 10.0, Some(300.0), 350.0)
+    );
+
+    let (l, timing) = core(&line_request(&format!(r#""timing":"coordinate",{LIMITS}"#)));
+    assert_eq!(timing, TimingMode::Coordinate);
+    assert_eq!(
+        (l.velocity, l.acceleration),
+        ([0.1, 0.1, 0.1, 0.5, 0.5, 0.5], [1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
+    );
+    assert_eq!(l.slider_force, lim.force);
+    let (l, _) =
+        core(&line_request(&format!(r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":900}}"#)));
+    assert_eq!(l.slider_force, 900.0);
 }
