@@ -71,13 +71,6 @@ pub enum TimingDto {
     Coordinate,
 }
 
-impl TimingDto {
-    /// "machine" or "coordinate".
-    pub fn name(self) -> &'static str {
-        TimingMode::from(self).name()
-    }
-}
-
 impl From<TimingDto> for TimingMode {
     fn from(t: TimingDto) -> Self {
         match t {

@@ -521,6 +521,28 @@ mod tests {
     }
 
     #[test]
+    fn plan_timing_limits_and_force_map_onto_the_json_request() {
+        let waypoint = pb::Waypoint { pose: vec![0.0; 6], ..Default::default() };
+        let req = pb::PlanRequest { waypoints: vec![waypoint.clone(), waypoint], ..Default::default() };
+        let json = plan_request(&req).unwrap();
+        assert_eq!((json.timing, json.limits, json.slider_limits), (TimingDto::Machine, None, None));
+        let req = pb::PlanRequest {
+            timing: pb::Timing::Coordinate as i32,
+            limits: Some(pb::PoseLimits { acceleration: vec![2.0; 6], ..Default::default() }),
+            slider_limits: Some(pb::SliderLimits { force: Some(300.0), ..Default::default() }),
+            ..req
+        };
+        let json = plan_request(&req).unwrap();
+        assert_eq!(json.timing, TimingDto::Coordinate);
+        assert_eq!(json.limits, Some(LimitsDto { acceleration: Some([2.0; 6]), ..Default::default() }));
+        assert_eq!(json.slider_limits, Some(SliderLimitsDto { force: Some(300.0), ..Default::default() }));
+        let req = pb::PlanRequest { timing: pb::Timing::Machine as i32, ..req };
+        assert_eq!(plan_request(&req).unwrap().timing, TimingDto::Machine);
+        let e = plan_request(&pb::PlanRequest { timing: 3, ..req }).unwrap_err();
+        assert_eq!((e.field.as_str(), e.message.as_str()), ("timing", "unknown timing 3"));
+    }
+
+    #[test]
     fn wrong_lengths_name_the_json_path() {
         let req = pb::EvaluateRequest {
             samples: vec![pb::SampleIn { pose: vec![0.0; 5], ..Default::default() }],
