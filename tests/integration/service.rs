@@ -750,12 +750,17 @@ async fn plan_errors_on_both_wires() {
         (Code::InvalidArgument, Some("waypoints"))
     );
     let mut req = pb_plan();
+    req.timing = pb::Timing::Coordinate as i32;
     req.limits = None;
     let st = status_of(client.plan(req).await);
-    assert_eq!((st.code(), st.message()), (Code::InvalidArgument, "missing field `limits`"));
+    assert_eq!(
+        (st.code(), st.message(), hexaslide_client::bad_field(&st).as_deref()),
+        (Code::InvalidArgument, r#"limits: required with "timing": "coordinate""#, Some("limits"))
+    );
 
-    // Rejected under "reject": 422 / FAILED_PRECONDITION carrying the violations.
-    let fast = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0.5]}],
+    // Rejected under "reject": 422 / FAILED_PRECONDITION carrying the violations (coordinate
+    // timing: the machine's limits are only checked, and this plan breaks them).
+    let fast = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0.5]}],"timing":"coordinate",
         "limits":{"velocity":[0.1,0.1,0.1,100,100,100],"acceleration":[1,1,1,1000,1000,1000]},"on_violation":"reject"}"#;
     let reply = post(&s.url("/v1/plan"), fast).await;
     assert_eq!(reply.status, 422, "{}", reply.text());
@@ -774,6 +779,7 @@ async fn plan_errors_on_both_wires() {
         ..Default::default()
     });
     req.sample_period = None;
+    req.timing = pb::Timing::Coordinate as i32;
     req.on_violation = pb::OnViolation::Reject as i32;
     let st = status_of(client.plan(req.clone()).await);
     assert_eq!((st.code(), st.message()), (Code::FailedPrecondition, p.detail.as_str()));
@@ -794,6 +800,183 @@ async fn plan_errors_on_both_wires() {
     req.sample_period = Some(0.0001);
     let st = status_of(client.plan(req).await);
     assert_eq!((st.code(), st.message()), (Code::ResourceExhausted, p.detail.as_str()));
+    s.stop().await;
+}
+
+/// `PLAN` with `extra` members added at its end (`extra` starts with a comma) and, when
+/// `limits` is false, without its limits.
+fn plan_with(extra: &str, limits: bool) -> String {
+    let mut text = PLAN.trim_end().trim_end_matches('}').to_string();
+    if !limits {
+        text =
+            text.replace(r#""limits":{"velocity":[0.1,0.1,0.1,1,1,1],"acceleration":[1,1,1,10,10,10]},"#, "");
+        assert!(!text.contains("limits"), "{text}");
+    }
+    format!("{text}{extra}}}")
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plan_timing_limits_and_slider_force_on_both_wires() {
+    let s = start_default().await;
+    let client = s.client().await;
+    let url = s.url("/v1/plan");
+    let refused = |reply: Reply| {
+        assert_eq!(reply.status, 400, "{}", reply.text());
+        let p = reply.problem();
+        assert_eq!(p.kind, "urn:hexaslide:problem:invalid-input");
+        (p.field, p.detail)
+    };
+    let required = r#"required with "timing": "coordinate""#;
+
+    // HTTP: the timing is "machine" or "coordinate" and nothing else.
+    let (field, detail) = refused(post(&url, &plan_with(r#","timing":"fastest""#, true)).await);
+    assert_eq!(field, "timing");
+    assert!(
+        detail.starts_with("timing: unknown variant `fastest`, expected `machine` or `coordinate`"),
+        "{detail}"
+    );
+    let (field, _) = refused(post(&url, &plan_with(r#","timing":null"#, true)).await);
+    assert_eq!(field, "timing");
+    // Coordinate timing needs its limits.
+    let (field, detail) = refused(post(&url, &plan_with(r#","timing":"coordinate""#, false)).await);
+    assert_eq!((field.as_str(), detail), ("limits", format!("limits: {required}")));
+    let only_acceleration = r#","timing":"coordinate","limits":{"acceleration":[1,1,1,10,10,10]}"#;
+    let (field, detail) = refused(post(&url, &plan_with(only_acceleration, false)).await);
+    assert_eq!((field.as_str(), detail), ("limits.velocity", format!("limits.velocity: {required}")));
+    let only_velocity =
+        r#","timing":"coordinate","limits":{"velocity":[0.1,0.1,0.1,1,1,1],"jerk":[9,9,9,9,9,9]}"#;
+    let (field, detail) = refused(post(&url, &plan_with(only_velocity, false)).await);
+    assert_eq!((field.as_str(), detail), ("limits.acceleration", format!("limits.acceleration: {required}")));
+    // slider_limits.force: > 0, and under machine timing at most the robot's 400 N.
+    for (force, message) in [
+        ("0", "limit must be finite and > 0, got 0".to_string()),
+        ("-1", "limit must be finite and > 0, got -1".to_string()),
+        ("-0.5", "limit must be finite and > 0, got -0.5".to_string()),
+        (
+            "401",
+            "401 N exceeds the robot's force limit 400 N (the checks use the robot's limits)".to_string(),
+        ),
+    ] {
+        for timing in ["", r#","timing":"machine""#] {
+            let body = plan_with(&format!(r#"{timing},"slider_limits":{{"force":{force}}}"#), true);
+            let (field, detail) = refused(post(&url, &body).await);
+            assert_eq!(
+                (field.as_str(), detail),
+                ("slider_limits.force", format!("slider_limits.force: {message}"))
+            );
+        }
+    }
+    let (field, _) = refused(post(&url, &plan_with(r#","slider_limits":{"force":"strong"}"#, true)).await);
+    assert_eq!(field, "slider_limits.force");
+    let (field, _) =
+        refused(post(&url, &plan_with(r#","slider_limits":{"velocity":1.5000001}"#, true)).await);
+    assert_eq!(field, "slider_limits.velocity");
+    let (field, _) = refused(post(&url, &plan_with(r#","slider_limits":{"acceleration":25}"#, true)).await);
+    assert_eq!(field, "slider_limits.acceleration");
+
+    // Accepted: the answer names the timing used (default machine).
+    for (extra, timing) in [
+        ("", "machine"),
+        (r#","timing":"machine""#, "machine"),
+        (r#","timing":"machine","slider_limits":{"velocity":1.5,"acceleration":20,"force":400}"#, "machine"),
+        (r#","timing":"coordinate""#, "coordinate"),
+        // Coordinate timing leaves force unused: a value above the robot's is no error.
+        (r#","timing":"coordinate","slider_limits":{"force":401}"#, "coordinate"),
+    ] {
+        let reply = post(&url, &plan_with(extra, true)).await;
+        assert_eq!(reply.status, 200, "{extra}: {}", reply.text());
+        let v = reply.json();
+        assert_eq!(v["timing"], timing, "{extra}");
+        assert!(v["sample_count"].as_u64().unwrap() > 2, "{extra}");
+    }
+
+    // gRPC: the same fields, the same errors.
+    let bad = |st: hexaslide_client::Status| {
+        assert_eq!(st.code(), Code::InvalidArgument, "{}", st.message());
+        (hexaslide_client::bad_field(&st), st.message().to_string())
+    };
+    let mut req = pb_plan();
+    req.timing = pb::Timing::Coordinate as i32;
+    req.limits.as_mut().unwrap().velocity.clear();
+    let (field, message) = bad(status_of(client.plan(req).await));
+    assert_eq!(
+        (field.as_deref(), message),
+        (Some("limits.velocity"), format!("limits.velocity: {required}"))
+    );
+    let mut req = pb_plan();
+    req.timing = pb::Timing::Coordinate as i32;
+    req.limits.as_mut().unwrap().acceleration.clear();
+    let (field, _) = bad(status_of(client.plan_stream(req).await));
+    assert_eq!(field.as_deref(), Some("limits.acceleration"));
+    let mut req = pb_plan();
+    req.limits.as_mut().unwrap().velocity.truncate(5);
+    let (field, _) = bad(status_of(client.plan(req).await));
+    assert_eq!(field.as_deref(), Some("limits.velocity"), "a wrong length is still an error");
+    let mut req = pb_plan();
+    req.timing = 7;
+    let (field, message) = bad(status_of(client.plan(req).await));
+    assert_eq!((field.as_deref(), message.as_str()), (Some("timing"), "timing: unknown timing 7"));
+    for force in [0.0, -1.0, f64::NAN, f64::INFINITY, 400.5] {
+        let mut req = pb_plan();
+        req.slider_limits = Some(pb::SliderLimits { force: Some(force), ..Default::default() });
+        let (field, message) = bad(status_of(client.plan(req).await));
+        assert_eq!(field.as_deref(), Some("slider_limits.force"), "{force}: {message}");
+    }
+    let mut req = pb_plan();
+    req.slider_limits = Some(pb::SliderLimits { force: Some(500.0), ..Default::default() });
+    let (_, message) = bad(status_of(client.plan(req).await));
+    assert_eq!(
+        message,
+        "slider_limits.force: 500 N exceeds the robot's force limit 400 N (the checks use the robot's limits)"
+    );
+    let mut req = pb_plan();
+    req.limits.as_mut().unwrap().velocity[2] = f64::INFINITY;
+    let (field, _) = bad(status_of(client.plan(req).await));
+    assert_eq!(field.as_deref(), Some("limits.velocity[2]"), "an explicit infinity is no \"absent\"");
+
+    // The answers carry the timing used, and equal the JSON's.
+    let json = post(&url, &plan_with(r#","timing":"coordinate""#, true)).await.json();
+    for (timing, want) in [
+        (pb::Timing::Unspecified, pb::Timing::Machine),
+        (pb::Timing::Machine, pb::Timing::Machine),
+        (pb::Timing::Coordinate, pb::Timing::Coordinate),
+    ] {
+        let mut req = pb_plan();
+        req.timing = timing as i32;
+        req.slider_limits = Some(pb::SliderLimits { force: Some(399.0), ..Default::default() });
+        let got = client.plan(req.clone()).await.expect("gRPC plan");
+        assert_eq!(got.timing, want as i32, "{timing:?}");
+        let (header, _) =
+            hexaslide_client::collect_plan(client.plan_stream(req).await.unwrap()).await.unwrap();
+        assert_eq!(header.timing, want as i32, "{timing:?} (PlanStream header)");
+        if want == pb::Timing::Coordinate {
+            assert_eq!(got.duration, json["duration"].as_f64().unwrap());
+            assert_eq!(got.sample_count, json["sample_count"].as_u64().unwrap());
+        }
+    }
+    s.stop().await;
+}
+
+/// Needs the core's machine timing: today's core refuses the infinite coordinate limits that
+/// stand for "no limit".
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the core's machine timing (infinite coordinate limits accepted)"]
+async fn plan_machine_timing_without_limits_on_both_wires() {
+    let s = start_default().await;
+    let reply = post(&s.url("/v1/plan"), &plan_with("", false)).await;
+    assert_eq!(reply.status, 200, "{}", reply.text());
+    let v = reply.json();
+    assert_eq!(
+        (v["timing"].as_str(), v["checks"]["ok"].as_bool()),
+        (Some("machine"), Some(true)),
+        "{}",
+        v["checks"]
+    );
+    let mut req = pb_plan();
+    req.limits = None;
+    let got = s.client().await.plan(req).await.expect("gRPC plan without limits");
+    assert_eq!(got.timing, pb::Timing::Machine as i32);
+    assert_eq!(got.duration, v["duration"].as_f64().unwrap());
     s.stop().await;
 }
 
@@ -1036,8 +1219,38 @@ async fn openapi_documents_exactly_the_served_routes() {
     let plan_sample = &schemas["PlanResponse"]["properties"]["samples"]["items"]["properties"];
     assert_eq!(keys(plan_sample), keys(&plan["samples"][0]));
     assert_eq!(keys(&schemas["PlanResponse"]["properties"]["checks"]["properties"]), keys(&plan["checks"]));
+    let piece = &plan["trajectory"]["pieces"][0];
+    assert_eq!(keys(&schemas["Piece"]["properties"]), keys(piece));
+    let phase_schema = &schemas["Piece"]["properties"]["phases"]["items"];
+    assert_eq!(keys(&phase_schema["properties"]), keys(&piece["phases"][0]));
+    let binding = piece["phases"].as_array().unwrap().iter().find_map(|p| p["binding"].as_object()).unwrap();
+    assert_eq!(keys(&schemas["Binding"]["properties"]), binding.keys().cloned().collect());
+    // The documented enums hold the values the answers and the wire types use.
+    let plan_request = &schemas["PlanRequest"]["properties"];
+    assert_eq!(plan_request["timing"]["enum"], serde_json::json!(["machine", "coordinate"]));
+    assert_eq!(plan_request["timing"]["default"], "machine");
+    assert_eq!(
+        schemas["PlanResponse"]["properties"]["timing"]["enum"],
+        serde_json::json!(["machine", "coordinate"])
+    );
+    assert!(plan_request["limits"]["required"].as_array().unwrap().is_empty(), "limits' fields are optional");
+    assert!(
+        !schemas["PlanRequest"]["required"].as_array().unwrap().contains(&serde_json::json!("limits")),
+        "limits is optional"
+    );
+    assert_eq!(plan_request["slider_limits"]["properties"]["force"]["exclusiveMinimum"], 0);
+    assert_eq!(
+        keys(&plan_request["slider_limits"]["properties"]),
+        ["acceleration", "force", "jerk", "velocity"].map(String::from).into()
+    );
+    let limit_enum = &schemas["Binding"]["properties"]["limit"]["enum"];
+    assert_eq!(*limit_enum, serde_json::json!(["velocity", "acceleration", "jerk", "force"]));
+    assert_eq!(
+        schemas["Binding"]["properties"]["source"]["enum"],
+        serde_json::json!(["coordinate", "feed", "slider"])
+    );
     // A problem with every member: a plan rejected for its violations.
-    let reject = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0.5]}],
+    let reject = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0.5]}],"timing":"coordinate",
         "limits":{"velocity":[0.1,0.1,0.1,100,100,100],"acceleration":[1,1,1,1000,1000,1000]},"on_violation":"reject"}"#;
     let problem = post(&s.url("/v1/plan"), reject).await.json();
     assert_eq!(keys(&schemas["Problem"]["properties"]), keys(&problem));
@@ -1250,7 +1463,7 @@ fn wire_sizes_and_encode_times_of_a_10000_sample_answer() {
     let plan_text = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.05,0,0.93,0,0,0]},{"pose":[0.05,0.05,0.93,0,0,0]},
         {"pose":[0,0.05,0.93,0,0,0]},{"pose":[-0.05,0.05,0.93,0,0,0]},{"pose":[-0.05,0,0.93,0,0,0]},{"pose":[-0.05,-0.05,0.93,0,0,0]},
         {"pose":[0,-0.05,0.93,0,0,0]},{"pose":[0.05,-0.05,0.93,0,0,0]},{"pose":[0.05,0,0.93,0,0,0]}],
-        "limits":{"velocity":[0.049,0.049,0.049,1,1,1],"acceleration":[0.5,0.5,0.5,5,5,5]}}"#;
+        "timing":"coordinate","limits":{"velocity":[0.049,0.049,0.049,1,1,1],"acceleration":[0.5,0.5,0.5,5,5,5]}}"#;
     let plan_req: api::plan::PlanRequest = api::from_json(plan_text).unwrap();
     let mut plan = None;
     let plan_compute =
