@@ -143,6 +143,8 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
             acceleration: vec![0.5, 0.5, 0.5, 5.0, 5.0, 5.0],
             ..Default::default()
         }),
+        // The README's figures are of this plan under coordinate timing.
+        timing: pb::Timing::Coordinate as i32,
         ..Default::default()
     };
     let (mut unary, mut streamed) = (Duration::MAX, Duration::MAX);
