@@ -7,9 +7,13 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hexaslide::dynamics::DynamicsOptions;
+use hexaslide::kinematics::LinkModel;
 use hexaslide::model::{PAPER_HOME_Z, Robot};
+use hexaslide::planner::geometry::PathGeom;
 use hexaslide::planner::plan::{PlanOptions, plan};
+use hexaslide::planner::timing::machine::{MachineModel, time_path};
 use hexaslide::planner::trajectory::{Move, PathInput, PathLimits, Waypoint, plan_trajectory};
+use hexaslide::planner::types::TimingMode;
 use hexaslide::planner::{AxisLimits, Synchronized6};
 
 /// Ten waypoints around home, nine linear moves of about 1.1 s each: 9.7 s in all.
@@ -50,9 +54,35 @@ fn planning(c: &mut Criterion) {
     );
     let no_friction = PlanOptions {
         dynamics: DynamicsOptions { friction: false, ..Default::default() },
+        timing: TimingMode::Coordinate,
         ..Default::default()
     };
-    let friction = PlanOptions::default();
+    let friction = PlanOptions { timing: TimingMode::Coordinate, ..Default::default() };
+    // Machine timing of the same path with the same coordinate limits as extra constraints:
+    // the same duration (the coordinate limits bind), so the same samples.
+    let machine = PlanOptions { timing: TimingMode::Machine, ..Default::default() };
+    let machine_plan = plan(&robot, &input, &machine).unwrap();
+    // The machine's own limits only: a much shorter plan.
+    let mut own = input.clone();
+    own.limits = PathLimits::machine(&robot);
+    let own_plan = plan(&robot, &own, &machine).unwrap();
+    let model = MachineModel { link_model: LinkModel::Slender, dynamics: DynamicsOptions::default() };
+    let intervals: usize = own
+        .waypoints
+        .windows(2)
+        .map(|w| {
+            time_path(&robot, &PathGeom::line(&w[0].pose, &w[1].pose), &own.limits, &model)
+                .unwrap()
+                .intervals()
+        })
+        .sum();
+    eprintln!(
+        "machine timing: {:.3} s with the coordinate limits ({} samples), {:.3} s at the machine's own limits ({} samples, {intervals} grid intervals)",
+        machine_plan.trajectory.duration(),
+        machine_plan.samples.len(),
+        own_plan.trajectory.duration(),
+        own_plan.samples.len()
+    );
     let mut g = c.benchmark_group("plan");
     g.sample_size(20);
     g.bench_function("10 waypoints, 1 kHz, IK+dynamics slender, no friction", |b| {
@@ -60,6 +90,24 @@ fn planning(c: &mut Criterion) {
     });
     g.bench_function("10 waypoints, 1 kHz, IK+dynamics slender, friction", |b| {
         b.iter(|| plan(&robot, black_box(&input), &friction).unwrap().samples.len())
+    });
+    g.bench_function("10 waypoints, 1 kHz, machine timing, slender, friction", |b| {
+        b.iter(|| plan(&robot, black_box(&input), &machine).unwrap().samples.len())
+    });
+    g.bench_function("10 waypoints, machine's own limits, machine timing, slender, friction", |b| {
+        b.iter(|| plan(&robot, black_box(&own), &machine).unwrap().samples.len())
+    });
+    g.bench_function("10 waypoints, machine timing only (time_path of the nine lines), friction", |b| {
+        b.iter(|| {
+            own.waypoints
+                .windows(2)
+                .map(|w| {
+                    time_path(&robot, &PathGeom::line(&w[0].pose, &w[1].pose), black_box(&own.limits), &model)
+                        .unwrap()
+                        .duration()
+                })
+                .sum::<f64>()
+        })
     });
     g.bench_function("10 waypoints, planner only: plan_trajectory + state_at at 1 kHz", |b| {
         b.iter(|| {

@@ -12,7 +12,7 @@ use crate::planner::plan::{
     DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, Plan, PlanError, PlanOptions, TrajectoryViolation,
     ViolationPolicy, plan, sample_count,
 };
-use crate::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
+use crate::planner::trajectory::{Move, PathInput, PathLimits, TrajectoryError, Waypoint};
 use crate::planner::types::TimingMode;
 
 fn zero() -> f64 {
@@ -491,6 +491,9 @@ pub fn to_core(
 /// Maps a core planning error onto the wire error.
 pub fn plan_error(e: PlanError) -> ApiError {
     match e {
+        PlanError::Trajectory(ref t @ TrajectoryError::Infeasible { .. }) => {
+            ApiError::infeasible(t.field().to_string(), t.to_string())
+        }
         PlanError::Trajectory(t) => {
             let (field, full) = (t.field().to_string(), t.to_string());
             let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();

@@ -581,7 +581,6 @@ fn cli_plan_answer_names_the_timing_used() {
 /// Needs the core's machine timing: today's core refuses the infinite coordinate limits that
 /// stand for "no limit" (`limits.velocity[0]: limit must be finite and > 0, got inf`).
 #[test]
-#[ignore = "needs the core's machine timing (infinite coordinate limits accepted)"]
 fn cli_plan_machine_timing_needs_no_limits() {
     let v = cli_plans(&line_request(""));
     assert_eq!(v["timing"], "machine");

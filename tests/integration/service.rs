@@ -960,7 +960,6 @@ async fn plan_timing_limits_and_slider_force_on_both_wires() {
 /// Needs the core's machine timing: today's core refuses the infinite coordinate limits that
 /// stand for "no limit".
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "needs the core's machine timing (infinite coordinate limits accepted)"]
 async fn plan_machine_timing_without_limits_on_both_wires() {
     let s = start_default().await;
     let reply = post(&s.url("/v1/plan"), &plan_with("", false)).await;

@@ -493,8 +493,7 @@ fn initial_grid(geom: &PathGeom, model: &mut Model<'_>) -> Result<Vec<Interval>,
         let speed = mid.iter().map(|v| v * v).sum::<f64>().sqrt();
         let len = speed * (s1 - s0);
         let n = ((len / GRID_STEP).ceil().max((geom.segment_turning(seg) / GRID_TURN).ceil()) as usize)
-            .max(MIN_INTERVALS)
-            .min(MAX_INTERVALS);
+            .clamp(MIN_INTERVALS, MAX_INTERVALS);
         let mut prev = model.point(seg, s0)?;
         for k in 1..=n {
             let s = if k == n { s1 } else { s0 + (s1 - s0) * k as f64 / n as f64 };

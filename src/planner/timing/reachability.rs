@@ -206,7 +206,8 @@ fn max_root(b: &[Band], xa: f64, xb: f64) -> Option<(f64, Option<(usize, usize)>
         }
         let next = x - (hi - lo) / s;
         if !(next < x) {
-            return None;
+            // The step is below the resolution of x: x is the root up to rounding.
+            return Some((x, Some((lj, hj))));
         }
         if next < xa {
             let (hi, _, lo, _) = envelope(b, xa);
@@ -234,8 +235,11 @@ fn min_root(b: &[Band], xa: f64, xb: f64) -> Option<f64> {
             return None;
         }
         let next = x - (hi - lo) / s;
-        if !(next > x) || next > xb {
+        if next > xb {
             return None;
+        }
+        if !(next > x) {
+            return Some(x);
         }
         x = next;
     }
