@@ -4,6 +4,8 @@
 //! checks) and a second TOPP method written here (numerical integration of the phase plane on
 //! a fine grid, its admissible accelerations found from IK + ID calls, not from rows).
 
+#![allow(clippy::needless_range_loop)] // index arithmetic over the six legs
+
 use hexaslide::dynamics::{DynamicsOptions, inverse_dynamics};
 use hexaslide::kinematics::{LinkModel, inverse_kinematics, inverse_kinematics_position};
 use hexaslide::model::{LEGS, PAPER_HOME_Z, Pose, Robot};
@@ -449,4 +451,33 @@ fn slow_down_stretches_every_piece_that_breaks_a_limit() {
     let p = plan(&robot, &input, &opts).unwrap();
     assert!(p.checks.ok);
     assert!(p.time_scale.iter().all(|&k| k > 1.0), "{:?}", p.time_scale);
+}
+
+/// The square pocket of the README: 80 mm at z = 0.93, 0.5 mm corner tolerance, feed 1 m/s,
+/// generous Cartesian limits. Coordinate timing breaks the machine's limits, slow_down
+/// stretches whole pieces, machine timing slows down only where a limit binds: it is the
+/// fastest plan that keeps every limit.
+#[test]
+fn square_pocket_machine_timing_beats_slow_down() {
+    let robot = Robot::paper();
+    let (h, z) = (0.04, 0.93);
+    let mut input = lines(&[at(-h, -h, z), at(h, -h, z), at(h, h, z), at(-h, h, z), at(-h, -h, z)], 5e-4);
+    input.limits.feed = Some(1.0);
+    input.limits.velocity = [2.0, 2.0, 2.0, 10.0, 10.0, 10.0];
+    input.limits.acceleration = [50.0, 50.0, 50.0, 500.0, 500.0, 500.0];
+    let coordinate = PlanOptions { timing: TimingMode::Coordinate, ..machine(true) };
+    let report = plan(&robot, &input, &coordinate).unwrap();
+    let slow =
+        plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate }).unwrap();
+    let mut own = input.clone();
+    own.limits = PathLimits { feed: Some(1.0), ..PathLimits::machine(&robot) };
+    let fast = plan(&robot, &own, &machine(true)).unwrap();
+    let (tc, ts, tm) = (report.trajectory.duration(), slow.trajectory.duration(), fast.trajectory.duration());
+    println!(
+        "square pocket: coordinate {tc:.3} s (ok {}), slow_down {ts:.3} s, machine {tm:.3} s",
+        report.checks.ok
+    );
+    assert!(!report.checks.ok, "the generous Cartesian limits should break the machine's");
+    assert!(slow.checks.ok && fast.checks.ok);
+    assert!(tm < ts, "machine {tm} s not faster than slow_down {ts} s");
 }
