@@ -59,6 +59,8 @@ pub const GRID_TURN: f64 = 0.02;
 pub const MIN_INTERVALS: usize = 8;
 /// Largest number of linearise-solve-verify rounds.
 pub const MAX_ROUNDS: usize = 8;
+/// Intervals at a switch of the profile are halved while they last longer than this (s).
+pub const SWITCH_TIME: f64 = 2e-3;
 /// Largest number of grid intervals of one piece (splitting stops there).
 pub const MAX_INTERVALS: usize = 200_000;
 /// Slider speed (m/s) at which the friction of a point at rest is evaluated: Coulomb friction
@@ -609,6 +611,29 @@ pub fn time_path(
         // Accepted when the full model keeps a quarter of the margin everywhere checked and the
         // friction offsets the profile was solved with are those of the profile (to a quarter
         // of the force margin): then the binding limits are reached, not only kept.
+        // Intervals where the profile switches (from a limited acceleration to a cruise or a
+        // braking, or back) hold the switch somewhere inside: halve them while they last more
+        // than SWITCH_TIME, so that the constant s̈ of an interval does not smear the switch.
+        let dts = reachability::interval_times(&grid, &sol.x);
+        let class = |a: &Active| match a {
+            Active::Row(_) => 0,
+            Active::Follow(SetBound::Cap(_) | SetBound::Rows(_)) => 1,
+            Active::Follow(_) => 2,
+        };
+        for k in 0..n {
+            let c = class(&sol.active[k]);
+            let switch =
+                (k > 0 && class(&sol.active[k - 1]) != c) || (k + 1 < n && class(&sol.active[k + 1]) != c);
+            if switch && dts[k] > SWITCH_TIME && !split.iter().any(|(j, _, _)| *j == k) {
+                let iv = &ivs[k];
+                let sm = 0.5 * (iv.a.s + iv.b.s);
+                let pm = m.point(iv.seg, sm)?;
+                let xm = 0.5 * (sol.x[k] + sol.x[k + 1]);
+                let (fm, _) = m.friction(iv.seg, &pm, xm, sol.u[k])?;
+                split.push((k, pm, fm));
+            }
+        }
+        split.sort_by_key(|(k, _, _)| *k);
         let accepted =
             split.is_empty() && worst <= 1.0 - 0.25 * MARGIN && change <= 0.25 * MARGIN * lim.slider_force;
         last = Some((sol, ivs.clone()));
