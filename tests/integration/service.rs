@@ -707,7 +707,11 @@ async fn plan_gives_the_library_numbers_over_http_and_grpc() {
     assert_eq!((checks.ok, checks.violations.len()), (lib.checks.ok, lib.checks.violations.len()));
     assert_eq!(bits(&checks.peak_force), bits(&lib.checks.peak_force));
     let pieces: Value = serde_json::from_str(&got.trajectory.as_ref().unwrap().pieces_json).unwrap();
-    assert_eq!(pieces, serde_json::to_value(&lib.trajectory.pieces).unwrap());
+    // Both sides through the same text round trip (serde_json's float parsing may differ from
+    // the value by one ulp).
+    let lib_pieces: Value =
+        serde_json::from_str(&serde_json::to_string(&lib.trajectory.pieces).unwrap()).unwrap();
+    assert_eq!(pieces, lib_pieces);
 
     // PlanStream: a header, then chunks that join up to the same columns.
     let mut req = pb_plan();
