@@ -491,13 +491,15 @@ pub fn to_core(
 /// Maps a core planning error onto the wire error.
 pub fn plan_error(e: PlanError) -> ApiError {
     match e {
-        PlanError::Trajectory(ref t @ TrajectoryError::Infeasible { .. }) => {
-            ApiError::infeasible(t.field().to_string(), t.to_string())
-        }
         PlanError::Trajectory(t) => {
             let (field, full) = (t.field().to_string(), t.to_string());
             let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();
-            ApiError::invalid(field, message)
+            // Machine timing finding no admissible motion is infeasible, not invalid input.
+            if matches!(t, TrajectoryError::Infeasible { .. }) {
+                ApiError::infeasible(field, message)
+            } else {
+                ApiError::invalid(field, message)
+            }
         }
         PlanError::InvalidOption { field, reason } => ApiError::invalid(field, reason),
         PlanError::TooManySamples { samples, duration, limit } => ApiError::invalid(

@@ -58,7 +58,9 @@ pub struct PlanOptions {
     pub dynamics: DynamicsOptions,
     /// Sample period (s), > 0.
     pub sample_period: f64,
-    /// Violation policy.
+    /// Violation policy of coordinate timing. Machine timing keeps the speed, acceleration and
+    /// force limits by construction (stretching a piece whose timing did not settle) and
+    /// refuses what time cannot fix, whatever the policy.
     pub policy: ViolationPolicy,
     /// Largest number of samples accepted.
     pub max_samples: usize,
@@ -584,7 +586,8 @@ fn time_fixable(kind: ViolationKind) -> bool {
     matches!(kind, ViolationKind::SliderSpeed | ViolationKind::SliderAcceleration | ViolationKind::Force)
 }
 
-/// Plans, samples and checks, applying the violation policy.
+/// Plans, samples and checks: with machine timing, refusing what time cannot fix; with
+/// coordinate timing, applying the violation policy.
 pub fn plan(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opts.sample_period.is_finite() && opts.sample_period > 0.0) {
         return Err(PlanError::InvalidOption {
@@ -657,7 +660,7 @@ fn slow_down(
     let n = base.piece_count();
     let mut scale = vec![1.0; n];
     let mut stretched = vec![false; n];
-    let mut current = base.with_time_scale(&scale)?;
+    let mut current = base.clone();
     let mut checks = checks;
     loop {
         // Pieces are separated by stops, so each piece's limits depend on its own stretch only.

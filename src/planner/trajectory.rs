@@ -121,33 +121,29 @@ fn validate_for(input: &PathInput, mode: TimingMode) -> Result<(), TrajectoryErr
             check_limit(|| format!("limits.jerk[{k}]"), j[k])?;
         }
     }
-    if machine {
-        if l.jerk.is_some() {
-            return Err(TrajectoryError::Unsupported {
-                field: "limits.jerk".into(),
-                reason: "jerk limits are not enforced by timing \"machine\" yet: leave them out, or use timing \"coordinate\"".into(),
-            });
-        }
-        if l.slider_jerk.is_some() {
-            return Err(TrajectoryError::Unsupported {
-                field: "slider_limits.jerk".into(),
-                reason: "slider jerk limits are not enforced by timing \"machine\" yet: leave them out, or use timing \"coordinate\"".into(),
-            });
-        }
-        check_limit(|| "slider_limits.velocity".into(), l.slider_velocity)?;
-        check_limit(|| "slider_limits.acceleration".into(), l.slider_acceleration)?;
-        check_limit(|| "slider_limits.force".into(), l.slider_force)?;
-    }
     if let Some(f) = l.feed {
         check_limit(|| "limits.feed".into(), f)?;
     }
+    // The slider limits bound rapid moves, and every move under machine timing.
     let rapid = wps.iter().skip(1).any(|w| w.motion == Move::Rapid);
-    if rapid && !machine {
+    if rapid || machine {
         check_limit(|| "slider_limits.velocity".into(), l.slider_velocity)?;
         check_limit(|| "slider_limits.acceleration".into(), l.slider_acceleration)?;
-        if let Some(j) = l.slider_jerk {
-            check_limit(|| "slider_limits.jerk".into(), j)?;
+    }
+    if machine {
+        check_limit(|| "slider_limits.force".into(), l.slider_force)?;
+        for (field, given) in
+            [("limits.jerk", l.jerk.is_some()), ("slider_limits.jerk", l.slider_jerk.is_some())]
+        {
+            if given {
+                return Err(TrajectoryError::Unsupported {
+                    field: field.into(),
+                    reason: "jerk limits are not enforced by timing \"machine\" yet: leave them out, or use timing \"coordinate\"".into(),
+                });
+            }
         }
+    } else if let Some(j) = l.slider_jerk.filter(|_| rapid) {
+        check_limit(|| "slider_limits.jerk".into(), j)?;
     }
     let tol = input.blend_tolerance;
     check_finite(|| "blend_tolerance".into(), tol, MAX_COORDINATE)?;
@@ -337,17 +333,20 @@ pub fn plan_trajectory(
 ) -> Result<Trajectory, TrajectoryError> {
     validate(input)?;
     let wps = &input.waypoints;
-    let units = build_pieces(robot, input)?
-        .into_iter()
-        .map(|(first, last, (kind, motion, phases, jerk_limited))| Unit {
-            first,
-            last,
-            kind,
-            motion,
-            phases,
-            jerk_limited,
-        })
-        .collect();
+    let lim = &input.limits;
+    let single = |last: usize| -> Result<Planned, TrajectoryError> {
+        let first = last - 1;
+        match wps[last].motion {
+            Move::Linear => plan_line(&wps[first].pose, &wps[last].pose, lim, last),
+            Move::Arc { center, normal, turns } => {
+                let spec = ArcSpec { start: wps[first].pose, end: wps[last].pose, center, normal, turns };
+                plan_arc(&spec, lim, last)
+            }
+            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, last),
+        }
+    };
+    let blended = |first: usize, last: usize| plan_blended(wps, first, last, lim, input.blend_tolerance);
+    let units = build_units(input, single, blended)?;
     assemble(units, wps[0].pose, wps[wps.len() - 1].pose, time_scale)
 }
 
@@ -381,46 +380,17 @@ pub fn plan_trajectory_machine(
             Move::Linear => timed(PathGeom::line(&wps[first].pose, &wps[last].pose), PieceKind::Linear, last),
             Move::Arc { center, normal, turns } => {
                 let spec = ArcSpec { start: wps[first].pose, end: wps[last].pose, center, normal, turns };
-                let path = ArcPath::new(&spec).map_err(|reason| TrajectoryError::InvalidArc {
-                    field: format!("waypoints[{last}]"),
-                    reason,
-                })?;
-                timed(PathGeom::Arc(path), PieceKind::Arc, last)
+                timed(PathGeom::Arc(arc_path(&spec, last)?), PieceKind::Arc, last)
             }
             Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, last),
         }
     };
-    let mut built = Vec::new();
-    for (first, last) in layout(input) {
-        if last - first >= 2 {
-            let mut exact = Vec::with_capacity(last - first);
-            let mut t_exact = 0.0;
-            for i in first + 1..=last {
-                let p = single(i)?;
-                t_exact += motion_duration(&p.1);
-                exact.push((i - 1, i, p));
-            }
-            let poses: Vec<Pose> = wps[first..=last].iter().map(|w| w.pose).collect();
-            let path = build_blended_path(&poses, input.blend_tolerance);
-            match timed(PathGeom::Blended(path), PieceKind::Blended, last) {
-                Ok(p) if motion_duration(&p.1) <= t_exact => built.push((first, last, p)),
-                _ => built.extend(exact),
-            }
-        } else {
-            built.push((first, last, single(last)?));
-        }
-    }
-    let units = built
-        .into_iter()
-        .map(|(first, last, (kind, motion, phases, jerk_limited))| Unit {
-            first,
-            last,
-            kind,
-            motion,
-            phases,
-            jerk_limited,
-        })
-        .collect();
+    let blended = |first: usize, last: usize| {
+        let poses: Vec<Pose> = wps[first..=last].iter().map(|w| w.pose).collect();
+        let path = build_blended_path(&poses, input.blend_tolerance);
+        timed(PathGeom::Blended(path), PieceKind::Blended, last).ok()
+    };
+    let units = build_units(input, single, blended)?;
     assemble(units, wps[0].pose, wps[wps.len() - 1].pose, &[])
 }
 
@@ -488,25 +458,17 @@ fn assemble(
 
 type Planned = (PieceKind, Motion, LocalPhases, bool);
 
-/// The unscaled pieces: `(first waypoint, last waypoint, plan)`.
-fn build_pieces(robot: &Robot, input: &PathInput) -> Result<Vec<(usize, usize, Planned)>, TrajectoryError> {
-    let wps = &input.waypoints;
-    let lim = &input.limits;
-    let single = |last: usize| -> Result<Planned, TrajectoryError> {
-        let first = last - 1;
-        match wps[last].motion {
-            Move::Linear => plan_line(&wps[first].pose, &wps[last].pose, lim, last),
-            Move::Arc { center, normal, turns } => {
-                let spec = ArcSpec { start: wps[first].pose, end: wps[last].pose, center, normal, turns };
-                plan_arc(&spec, lim, last)
-            }
-            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, last),
-        }
-    };
+/// The unscaled pieces of `input`: each move planned by `single(last waypoint)`, each blended
+/// chain by `blended(first, last)` unless that fails or is slower than the chain's moves with
+/// exact stops (a blended chain is never slower than G61).
+fn build_units(
+    input: &PathInput,
+    single: impl Fn(usize) -> Result<Planned, TrajectoryError>,
+    blended: impl Fn(usize, usize) -> Option<Planned>,
+) -> Result<Vec<Unit>, TrajectoryError> {
     let mut built = Vec::new();
     for (first, last) in layout(input) {
         if last - first >= 2 {
-            // A blended chain, unless exact stops are faster (never slower than G61).
             let mut exact = Vec::with_capacity(last - first);
             let mut t_exact = 0.0;
             for i in first + 1..=last {
@@ -514,7 +476,7 @@ fn build_pieces(robot: &Robot, input: &PathInput) -> Result<Vec<(usize, usize, P
                 t_exact += motion_duration(&p.1);
                 exact.push((i - 1, i, p));
             }
-            match plan_blended(wps, first, last, lim, input.blend_tolerance) {
+            match blended(first, last) {
                 Some(p) if motion_duration(&p.1) <= t_exact => built.push((first, last, p)),
                 _ => built.extend(exact),
             }
@@ -522,7 +484,17 @@ fn build_pieces(robot: &Robot, input: &PathInput) -> Result<Vec<(usize, usize, P
             built.push((first, last, single(last)?));
         }
     }
-    Ok(built)
+    Ok(built
+        .into_iter()
+        .map(|(first, last, (kind, motion, phases, jerk_limited))| Unit {
+            first,
+            last,
+            kind,
+            motion,
+            phases,
+            jerk_limited,
+        })
+        .collect())
 }
 
 impl Motion {
@@ -611,9 +583,14 @@ fn plan_line(start: &Pose, end: &Pose, lim: &PathLimits, last: usize) -> Result<
     Ok((PieceKind::Linear, motion, phases, lim.jerk.is_some()))
 }
 
+/// The arc of the move ending at waypoint `last`.
+fn arc_path(spec: &ArcSpec, last: usize) -> Result<ArcPath, TrajectoryError> {
+    ArcPath::new(spec)
+        .map_err(|reason| TrajectoryError::InvalidArc { field: format!("waypoints[{last}]"), reason })
+}
+
 fn plan_arc(spec: &ArcSpec, lim: &PathLimits, last: usize) -> Result<Planned, TrajectoryError> {
-    let path = ArcPath::new(spec)
-        .map_err(|reason| TrajectoryError::InvalidArc { field: format!("waypoints[{last}]"), reason })?;
+    let path = arc_path(spec, last)?;
     let (limits, bindings) = path.profile_limits(lim);
     let profile = AxisProfile::new(path.angle(), &limits).map_err(profile_err(last))?;
     let phases = profile_phases(&profile, &bindings);

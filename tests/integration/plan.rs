@@ -643,3 +643,17 @@ fn plan_options_map_onto_the_core_inputs() {
         core(&line_request(&format!(r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":900}}"#)));
     assert_eq!(l.slider_force, 900.0);
 }
+
+/// Machine timing's refusals are infeasible requests (exit 3, HTTP 422), named once: a force
+/// limit below what holding the start pose takes (about 40 N per leg at home).
+#[test]
+fn cli_machine_timing_infeasible_is_exit_3_with_the_place() {
+    let req = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.05,0,0.93,0,0,0]}],"slider_limits":{"force":20}}"#;
+    let (code, _, err) = run_cli(&["plan", "--input", "-"], req);
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.starts_with("error: waypoints[1]: machine timing: holding this pose at rest takes "),
+        "{err}"
+    );
+    assert!(err.contains("over the force limit 20 N at 0.0% of the piece"), "{err}");
+}

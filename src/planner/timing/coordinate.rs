@@ -35,13 +35,12 @@
 
 #![allow(clippy::needless_range_loop)] // index arithmetic over parallel arrays is the clearest form here
 
-use core::sync::atomic::{AtomicUsize, Ordering};
-
 use crate::kinematics::PoseState;
 
 use super::super::blend::{BlendedPath, Segment};
 use super::super::profile::Limit;
 use super::super::types::{Binding, LimitSource, LocalPhases, MinLimit, PathLimits, PhaseKind};
+use super::Hint;
 
 /// Largest turning angle (rad) of one cell on a blend arc.
 pub const CELL_ANGLE: f64 = 0.01;
@@ -177,23 +176,6 @@ pub struct Timing {
     /// The cell of the previous query: sequential queries check it and its successor before
     /// searching.
     hint: Hint,
-}
-
-/// A cell index remembered between queries (any value is valid: it is checked before use).
-/// Relaxed atomics keep [`Timing`] `Sync`; clones copy it, comparisons ignore it.
-#[derive(Debug, Default)]
-struct Hint(AtomicUsize);
-
-impl Clone for Hint {
-    fn clone(&self) -> Self {
-        Self(AtomicUsize::new(self.0.load(Ordering::Relaxed)))
-    }
-}
-
-impl PartialEq for Hint {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
 }
 
 fn coord_bind(k: usize, limit: Limit) -> Option<Binding> {
@@ -365,18 +347,7 @@ impl Timing {
     /// Path parameter s, ṡ, s̈ and the segment index at `tau` (clamped to the cells).
     #[inline]
     pub fn parameter(&self, tau: f64) -> (f64, f64, f64, usize) {
-        let n = self.cells.len();
-        // Cell i covers [times[i], times[i + 1]); the last one everything after its start.
-        let inside = |i: usize| i < n && self.times[i] <= tau && (i + 1 == n || tau < self.times[i + 1]);
-        let h = self.hint.0.load(Ordering::Relaxed);
-        let i = if inside(h) {
-            h
-        } else if inside(h + 1) {
-            h + 1
-        } else {
-            self.times[1..n].partition_point(|&t| t <= tau)
-        };
-        self.hint.0.store(i, Ordering::Relaxed);
+        let i = self.hint.locate(&self.times, tau);
         let c = &self.cells[i];
         let dt = (tau - self.times[i]).max(0.0);
         let s = (c.s0 + dt * (c.v0 + 0.5 * c.u * dt)).min(c.s1);

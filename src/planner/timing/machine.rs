@@ -37,8 +37,6 @@
 
 #![allow(clippy::needless_range_loop)] // index arithmetic over the six legs is the clearest form here
 
-use core::sync::atomic::{AtomicUsize, Ordering};
-
 use crate::dynamics::{Dynamics, DynamicsError, DynamicsOptions};
 use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState};
 use crate::model::{LEGS, Pose, Robot};
@@ -46,6 +44,7 @@ use crate::model::{LEGS, Pose, Robot};
 use super::super::geometry::{Derivs, PathGeom};
 use super::super::profile::Limit;
 use super::super::types::{Binding, LimitSource, LocalPhases, PathLimits, PhaseKind};
+use super::Hint;
 use super::reachability::{self, Active, Infeasible, Problem, Row, SetBound};
 
 /// Fraction by which the slider, force and coordinate limits are lowered for the solve: room
@@ -362,7 +361,7 @@ fn coord_load(p: &Point, x: f64, u: f64, lim: &PathLimits) -> f64 {
 }
 
 /// The timed path: constant s̈ on each grid interval.
-#[derive(Debug)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MachineTiming {
     grid: Vec<f64>,
     seg: Vec<u32>,
@@ -371,29 +370,7 @@ pub struct MachineTiming {
     /// Start time of each interval, and the duration at the end.
     times: Vec<f64>,
     phases: LocalPhases,
-    hint: AtomicUsize,
-    rounds: usize,
-}
-
-impl Clone for MachineTiming {
-    fn clone(&self) -> Self {
-        Self {
-            grid: self.grid.clone(),
-            seg: self.seg.clone(),
-            x: self.x.clone(),
-            u: self.u.clone(),
-            times: self.times.clone(),
-            phases: self.phases.clone(),
-            hint: AtomicUsize::new(self.hint.load(Ordering::Relaxed)),
-            rounds: self.rounds,
-        }
-    }
-}
-
-impl PartialEq for MachineTiming {
-    fn eq(&self, o: &Self) -> bool {
-        self.grid == o.grid && self.x == o.x && self.u == o.u && self.seg == o.seg
-    }
+    hint: Hint,
 }
 
 impl MachineTiming {
@@ -412,30 +389,10 @@ impl MachineTiming {
         self.u.len()
     }
 
-    /// Linearise-solve-verify rounds taken.
-    pub fn rounds(&self) -> usize {
-        self.rounds
-    }
-
-    /// The grid, squared speeds at its points and the accelerations of its intervals.
-    pub fn profile(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.grid, &self.x, &self.u)
-    }
-
     /// `(s, ṡ, s̈, segment)` at piece time `tau`.
     #[inline]
     pub fn parameter(&self, tau: f64) -> (f64, f64, f64, usize) {
-        let n = self.u.len();
-        let inside = |i: usize| i < n && self.times[i] <= tau && (i + 1 == n || tau < self.times[i + 1]);
-        let h = self.hint.load(Ordering::Relaxed);
-        let i = if inside(h) {
-            h
-        } else if inside(h + 1) {
-            h + 1
-        } else {
-            self.times[1..n].partition_point(|&t| t <= tau)
-        };
-        self.hint.store(i, Ordering::Relaxed);
+        let i = self.hint.locate(&self.times, tau);
         let dt = (tau - self.times[i]).max(0.0);
         let v0 = self.x[i].max(0.0).sqrt();
         let u = self.u[i];
@@ -537,10 +494,9 @@ pub fn time_path(
         }
     }
     let mut rows: Vec<Row> = Vec::new();
-    let mut last: Option<(reachability::Solution, Vec<Interval>)> = None;
-    let mut rounds = 0;
-    for round in 0..MAX_ROUNDS {
-        rounds = round + 1;
+    // The last solution and the grid and segments it was solved on.
+    let mut last: Option<(reachability::Solution, Vec<f64>, Vec<u32>)> = None;
+    for _ in 0..MAX_ROUNDS {
         let n = ivs.len();
         let mut grid = Vec::with_capacity(n + 1);
         let mut cap = Vec::with_capacity(n + 1);
@@ -580,7 +536,14 @@ pub fn time_path(
             Err(_) if last.is_some() => break,
             Err(e) => return Err(infeasible(&m, &ivs, e, lim)),
         };
-        // Verify with the full model; new friction offsets; splits.
+        // Verify with the full model at both ends and the middle of every interval; the new
+        // friction offsets; the intervals to split.
+        let dts = reachability::interval_times(&grid, &sol.x);
+        let class = |k: usize| match sol.active[k] {
+            Active::Row(_) => 0,
+            Active::Follow(SetBound::Cap(_) | SetBound::Rows(_)) => 1,
+            Active::Follow(_) => 2,
+        };
         let mut worst = 0.0_f64;
         let mut change = 0.0_f64;
         let mut split = Vec::new();
@@ -604,39 +567,24 @@ pub fn time_path(
             let (fm, lm) = m.friction(iv.seg, &pm, xm, u)?;
             let lm_load = load(&lm, &pm, xm.sqrt(), lim).max(coord_load(&pm, xm, u, lim));
             worst = worst.max(lm_load);
-            if lm_load > 1.0 - 0.5 * MARGIN && iv.b.s - iv.a.s > 1e-9 * geom.length() {
+            // Split where the middle comes near a limit, and where the profile switches (from
+            // a limited acceleration to a cruise or a braking, or back): the switch lies
+            // somewhere inside, so halve the interval while it lasts more than SWITCH_TIME,
+            // so that the constant s̈ of an interval does not smear the switch.
+            let near = lm_load > 1.0 - 0.5 * MARGIN && iv.b.s - iv.a.s > 1e-9 * geom.length();
+            let switch = (k > 0 && class(k - 1) != class(k)) || (k + 1 < n && class(k + 1) != class(k));
+            if near || (switch && dts[k] > SWITCH_TIME) {
                 split.push((k, pm, fm));
             }
         }
-        // Accepted when the full model keeps a quarter of the margin everywhere checked and the
-        // friction offsets the profile was solved with are those of the profile (to a quarter
-        // of the force margin): then the binding limits are reached, not only kept.
-        // Intervals where the profile switches (from a limited acceleration to a cruise or a
-        // braking, or back) hold the switch somewhere inside: halve them while they last more
-        // than SWITCH_TIME, so that the constant s̈ of an interval does not smear the switch.
-        let dts = reachability::interval_times(&grid, &sol.x);
-        let class = |a: &Active| match a {
-            Active::Row(_) => 0,
-            Active::Follow(SetBound::Cap(_) | SetBound::Rows(_)) => 1,
-            Active::Follow(_) => 2,
-        };
-        for k in 0..n {
-            let c = class(&sol.active[k]);
-            let switch =
-                (k > 0 && class(&sol.active[k - 1]) != c) || (k + 1 < n && class(&sol.active[k + 1]) != c);
-            if switch && dts[k] > SWITCH_TIME && !split.iter().any(|(j, _, _)| *j == k) {
-                let iv = &ivs[k];
-                let sm = 0.5 * (iv.a.s + iv.b.s);
-                let pm = m.point(iv.seg, sm)?;
-                let xm = 0.5 * (sol.x[k] + sol.x[k + 1]);
-                let (fm, _) = m.friction(iv.seg, &pm, xm, sol.u[k])?;
-                split.push((k, pm, fm));
-            }
-        }
-        split.sort_by_key(|(k, _, _)| *k);
+        // Accepted when nothing is split, the full model keeps a quarter of the margin
+        // everywhere checked, and the friction offsets the profile was solved with are those
+        // of the profile (to a quarter of the force margin): then the binding limits are
+        // reached, not only kept.
         let accepted =
             split.is_empty() && worst <= 1.0 - 0.25 * MARGIN && change <= 0.25 * MARGIN * lim.slider_force;
-        last = Some((sol, ivs.clone()));
+        let segs = ivs.iter().map(|iv| iv.seg as u32).collect();
+        last = Some((sol, grid, segs));
         if accepted || ivs.len() + split.len() > MAX_INTERVALS {
             break;
         }
@@ -647,8 +595,8 @@ pub fn time_path(
             ivs.insert(k + 1, Interval { a: pm, fa: fm, ..iv });
         }
     }
-    let (sol, ivs) = last.expect("at least one round");
-    Ok(finish(sol, &ivs, rounds))
+    let (sol, grid, seg) = last.expect("at least one round");
+    Ok(finish(sol, grid, seg))
 }
 
 /// Names an infeasibility.
@@ -690,10 +638,8 @@ fn infeasible(m: &Model<'_>, ivs: &[Interval], e: Infeasible, lim: &PathLimits) 
 }
 
 /// Times and phases of a solution.
-fn finish(sol: reachability::Solution, ivs: &[Interval], rounds: usize) -> MachineTiming {
-    let n = ivs.len();
-    let mut grid: Vec<f64> = ivs.iter().map(|iv| iv.a.s).collect();
-    grid.push(ivs[n - 1].b.s);
+fn finish(sol: reachability::Solution, grid: Vec<f64>, seg: Vec<u32>) -> MachineTiming {
+    let n = seg.len();
     let dts = reachability::interval_times(&grid, &sol.x);
     let mut times = Vec::with_capacity(n + 1);
     let mut t = 0.0;
@@ -723,14 +669,5 @@ fn finish(sol: reachability::Solution, ivs: &[Interval], rounds: usize) -> Machi
             _ => phases.push((t0, t1, kind, b)),
         }
     }
-    MachineTiming {
-        grid,
-        seg: ivs.iter().map(|iv| iv.seg as u32).collect(),
-        x: sol.x,
-        u: sol.u,
-        times,
-        phases,
-        hint: AtomicUsize::new(0),
-        rounds,
-    }
+    MachineTiming { grid, seg, x: sol.x, u: sol.u, times, phases, hint: Hint::default() }
 }

@@ -12,3 +12,44 @@
 pub mod coordinate;
 pub mod machine;
 pub mod reachability;
+
+use core::sync::atomic::{AtomicUsize, Ordering};
+
+/// The interval of the previous query of a timing, remembered so that sequential queries (the
+/// planner samples in time order) check it and its successor before searching. Any value is
+/// valid: it is checked before use. Relaxed atomics keep the timings `Sync`; clones copy it,
+/// comparisons ignore it.
+#[derive(Debug, Default)]
+pub(crate) struct Hint(AtomicUsize);
+
+impl Clone for Hint {
+    fn clone(&self) -> Self {
+        Self(AtomicUsize::new(self.0.load(Ordering::Relaxed)))
+    }
+}
+
+impl PartialEq for Hint {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl Hint {
+    /// The interval `i` of `times` (start times of n intervals, then the end) that holds
+    /// `tau`: `times[i] <= tau < times[i + 1]`, the last one everything after its start.
+    #[inline]
+    pub(crate) fn locate(&self, times: &[f64], tau: f64) -> usize {
+        let n = times.len() - 1;
+        let inside = |i: usize| i < n && times[i] <= tau && (i + 1 == n || tau < times[i + 1]);
+        let h = self.0.load(Ordering::Relaxed);
+        let i = if inside(h) {
+            h
+        } else if inside(h + 1) {
+            h + 1
+        } else {
+            times[1..n].partition_point(|&t| t <= tau)
+        };
+        self.0.store(i, Ordering::Relaxed);
+        i
+    }
+}

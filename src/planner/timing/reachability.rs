@@ -88,8 +88,6 @@ pub struct Solution {
     pub u: Vec<f64>,
     /// Why each `u` (N).
     pub active: Vec<Active>,
-    /// The controllable sets' upper ends (N + 1).
-    pub k_hi: Vec<f64>,
 }
 
 /// Why the problem has no solution.
@@ -136,12 +134,11 @@ struct Band {
 /// The tag of the controllable-set band of the backward pass (never a caller's tag).
 const K_TAG: u32 = u32::MAX;
 
-/// The bands of interval `rows` (rows with p ≈ 0 become bounds on x); `None` if a row with
-/// p = q = 0 excludes every state.
-fn bands(rows: &[Row], out: &mut Vec<Band>) -> Option<(f64, f64, u32, u32)> {
-    out.clear();
-    let (mut xlo, mut xhi) = (0.0_f64, f64::INFINITY);
-    let (mut xlo_tag, mut xhi_tag) = (K_TAG, K_TAG);
+/// Appends the bands of one interval's `rows` to `out`; rows with p ≈ 0 become bounds on x,
+/// returned as `(x_lo, x_hi, tag of the row that sets x_hi)`. `None` if a row with p = q = 0
+/// excludes every state.
+fn bands(rows: &[Row], out: &mut Vec<Band>) -> Option<(f64, f64, u32)> {
+    let (mut xlo, mut xhi, mut xhi_tag) = (0.0_f64, f64::INFINITY, K_TAG);
     for r in rows {
         if r.p.abs() > 1e-9 * r.q.abs() && r.p != 0.0 {
             let ip = 1.0 / r.p;
@@ -150,9 +147,7 @@ fn bands(rows: &[Row], out: &mut Vec<Band>) -> Option<(f64, f64, u32, u32)> {
         } else if r.q != 0.0 {
             let iq = 1.0 / r.q;
             let (lo, hi) = if r.q > 0.0 { (r.lo * iq, r.hi * iq) } else { (r.hi * iq, r.lo * iq) };
-            if lo > xlo {
-                (xlo, xlo_tag) = (lo, r.tag);
-            }
+            xlo = xlo.max(lo);
             if hi < xhi {
                 (xhi, xhi_tag) = (hi, r.tag);
             }
@@ -160,7 +155,7 @@ fn bands(rows: &[Row], out: &mut Vec<Band>) -> Option<(f64, f64, u32, u32)> {
             return None;
         }
     }
-    Some((xlo, xhi, xlo_tag, xhi_tag))
+    Some((xlo, xhi, xhi_tag))
 }
 
 /// `U_hi(x)`, `U_lo(x)` and the bands that set them.
@@ -254,14 +249,21 @@ pub fn solve(pb: &Problem<'_>) -> Result<Solution, Infeasible> {
     let mut bound = vec![SetBound::End; n + 1];
     k_lo[n] = pb.x_end;
     k_hi[n] = pb.x_end;
-    let mut scratch: Vec<Band> = Vec::with_capacity(64);
-    let mut x_bounds = vec![(0.0, f64::INFINITY); n];
-    for i in (0..n).rev() {
+    // Every interval's bands, once (both passes use them).
+    let mut all: Vec<Band> = Vec::with_capacity(pb.rows.len());
+    let mut band_start = Vec::with_capacity(n + 1);
+    let mut x_bounds = Vec::with_capacity(n);
+    for i in 0..n {
+        band_start.push(all.len());
         let rows = &pb.rows[pb.row_start[i]..pb.row_start[i + 1]];
-        let Some((xlo, xhi, _, _)) = bands(rows, &mut scratch) else {
-            return Err(Infeasible::Stuck { point: i, rows: None });
-        };
-        x_bounds[i] = (xlo, xhi);
+        x_bounds.push(bands(rows, &mut all).ok_or(Infeasible::Stuck { point: i, rows: None })?);
+    }
+    band_start.push(all.len());
+    let mut scratch: Vec<Band> = Vec::with_capacity(64);
+    for i in (0..n).rev() {
+        let (xlo, xhi, xhi_tag) = x_bounds[i];
+        scratch.clear();
+        scratch.extend_from_slice(&all[band_start[i]..band_start[i + 1]]);
         let two_d = 2.0 * (pb.grid[i + 1] - pb.grid[i]);
         scratch.push(Band {
             slope: -1.0 / two_d,
@@ -284,7 +286,8 @@ pub fn solve(pb: &Problem<'_>) -> Result<Solution, Infeasible> {
         k_hi[i] = top;
         bound[i] = match meet {
             None if xb == pb.cap[i] => SetBound::Cap(pb.cap_tag[i]),
-            None => SetBound::Rows(K_TAG),
+            // Bounded by a row that constrains x alone (its u-coefficient vanishes).
+            None => SetBound::Rows(xhi_tag),
             Some((lj, hj)) => {
                 let (lt, ht) = (scratch[lj].tag, scratch[hj].tag);
                 if ht == K_TAG {
@@ -307,13 +310,12 @@ pub fn solve(pb: &Problem<'_>) -> Result<Solution, Infeasible> {
     for i in 0..n {
         xi = xi.clamp(k_lo[i], k_hi[i]);
         x[i] = xi;
-        let rows = &pb.rows[pb.row_start[i]..pb.row_start[i + 1]];
-        let _ = bands(rows, &mut scratch);
+        let band = &all[band_start[i]..band_start[i + 1]];
         let two_d = 2.0 * (pb.grid[i + 1] - pb.grid[i]);
-        let (hi, hj, _, _) = envelope(&scratch, xi);
+        let (hi, hj, _, _) = envelope(band, xi);
         let follow = (k_hi[i + 1] - xi) / two_d;
         let (mut ui, act) = if hj != usize::MAX && hi <= follow {
-            (hi, Active::Row(scratch[hj].tag))
+            (hi, Active::Row(band[hj].tag))
         } else {
             (follow, Active::Follow(bound[i + 1]))
         };
@@ -327,7 +329,7 @@ pub fn solve(pb: &Problem<'_>) -> Result<Solution, Infeasible> {
         xi = xn;
     }
     x[n] = xi;
-    Ok(Solution { x, u, active, k_hi })
+    Ok(Solution { x, u, active })
 }
 
 /// Durations of the intervals of a solution: `2 Δ_i / (√x_i + √x_{i+1})`.
