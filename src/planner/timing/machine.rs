@@ -132,7 +132,8 @@ struct Point {
     dc: f64,
 }
 
-/// One grid interval: its segment, its two ends and their friction offsets.
+/// One grid interval: its segment, its two ends and their friction offsets, and its middle
+/// (the rows there do not change between rounds: computed once, when first checked).
 #[derive(Debug, Clone, Copy)]
 struct Interval {
     seg: usize,
@@ -140,6 +141,7 @@ struct Interval {
     b: Point,
     fa: [f64; LEGS],
     fb: [f64; LEGS],
+    mid: Option<Point>,
 }
 
 /// Evaluates the model along one path.
@@ -457,7 +459,7 @@ fn initial_grid(geom: &PathGeom, model: &mut Model<'_>) -> Result<Vec<Interval>,
         for k in 1..=n {
             let s = if k == n { s1 } else { s0 + (s1 - s0) * k as f64 / n as f64 };
             let p = model.point(seg, s)?;
-            out.push(Interval { seg, a: prev, b: p, fa: [0.0; LEGS], fb: [0.0; LEGS] });
+            out.push(Interval { seg, a: prev, b: p, fa: [0.0; LEGS], fb: [0.0; LEGS], mid: None });
             prev = p;
         }
     }
@@ -561,9 +563,11 @@ pub fn time_path(
             }
             iv.fa = fa;
             iv.fb = fb;
-            let sm = 0.5 * (iv.a.s + iv.b.s);
+            let pm = match iv.mid {
+                Some(p) => p,
+                None => *iv.mid.insert(m.point(iv.seg, 0.5 * (iv.a.s + iv.b.s))?),
+            };
             let xm = 0.5 * (xa + xb);
-            let pm = m.point(iv.seg, sm)?;
             let (fm, lm) = m.friction(iv.seg, &pm, xm, u)?;
             let lm_load = load(&lm, &pm, xm.sqrt(), lim).max(coord_load(&pm, xm, u, lim));
             worst = worst.max(lm_load);
@@ -591,8 +595,8 @@ pub fn time_path(
         // Split (in reverse, so that the indices stay valid).
         for (k, pm, fm) in split.into_iter().rev() {
             let iv = ivs[k];
-            ivs[k] = Interval { b: pm, fb: fm, ..iv };
-            ivs.insert(k + 1, Interval { a: pm, fa: fm, ..iv });
+            ivs[k] = Interval { b: pm, fb: fm, mid: None, ..iv };
+            ivs.insert(k + 1, Interval { a: pm, fa: fm, mid: None, ..iv });
         }
     }
     let (sol, grid, seg) = last.expect("at least one round");
