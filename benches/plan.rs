@@ -32,7 +32,7 @@ fn ten_waypoints(robot: &Robot) -> PathInput {
         [0.0, 0.0, z, 0.0, 0.0, 0.0],
     ];
     PathInput {
-        waypoints: pts.iter().map(|&pose| Waypoint { pose, motion: Move::Linear }).collect(),
+        waypoints: pts.iter().map(|&pose| Waypoint::new(pose, Move::Linear)).collect(),
         limits: PathLimits::new(
             robot,
             [0.04, 0.04, 0.04, 0.1, 0.1, 0.1],

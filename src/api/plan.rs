@@ -55,6 +55,21 @@ pub struct WaypointDto {
     /// Arc only: extra full turns (a full circle when start = end and turns >= 1). Default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turns: Option<u32>,
+    /// Arc only: radius tolerance t (m) of LinuxCNC's rule for the start and end radii:
+    /// accepted if they differ by at most t, or by at most 100 t and 0.1% of the radius.
+    /// Default 2.83e-5 (LinuxCNC's for mm programs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_tolerance: Option<f64>,
+    /// Feed (m/s) of the linear or arc move that reaches this waypoint, in place of
+    /// `limits.feed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feed: Option<f64>,
+    /// Corner tolerance (m) at this waypoint, in place of the request's `blend_tolerance`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blend_tolerance: Option<f64>,
+    /// Rest here (s) before the next move: an exact stop. Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dwell: Option<f64>,
 }
 
 /// How the path is timed (`timing`).
@@ -259,6 +274,17 @@ pub struct ChecksOut {
     pub max_condition: Option<f64>,
 }
 
+/// Something the planner changed in the request, or chose for it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WarningOut {
+    /// Machine-readable: "duplicate_waypoint".
+    pub code: String,
+    /// The field it concerns, e.g. "waypoints[3]".
+    pub field: String,
+    /// What happened.
+    pub message: String,
+}
+
 /// The trajectory's description: enough to re-evaluate it at another rate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryOut {
@@ -287,6 +313,9 @@ pub struct PlanResponse {
     pub checks: ChecksOut,
     /// The trajectory.
     pub trajectory: TrajectoryOut,
+    /// What the planner changed in the request (e.g. a dropped coincident waypoint); empty
+    /// when nothing.
+    pub warnings: Vec<WarningOut>,
 }
 
 /// Violations as a JSON array, for error details.
@@ -436,12 +465,13 @@ pub fn to_core(
     for (i, w) in req.waypoints.iter().enumerate() {
         let f = format!("waypoints[{i}]");
         finite_all(&format!("{f}.pose"), &w.pose)?;
-        let arc_fields = w.center.is_some() || w.normal.is_some() || w.turns.is_some();
+        let arc_fields =
+            w.center.is_some() || w.normal.is_some() || w.turns.is_some() || w.radius_tolerance.is_some();
         let motion = match w.motion {
             MoveDto::Linear | MoveDto::Rapid if arc_fields => {
                 return Err(ApiError::invalid(
                     format!("{f}.move"),
-                    "center, normal and turns belong to \"arc\" moves only",
+                    "center, normal, turns and radius_tolerance belong to \"arc\" moves only",
                 ));
             }
             MoveDto::Linear => Move::Linear,
@@ -456,7 +486,27 @@ pub fn to_core(
                 Move::Arc { center, normal, turns: w.turns.unwrap_or(0) }
             }
         };
-        waypoints.push(Waypoint { pose: w.pose, motion });
+        for (name, v) in [
+            ("feed", w.feed),
+            ("blend_tolerance", w.blend_tolerance),
+            ("dwell", w.dwell),
+            ("radius_tolerance", w.radius_tolerance),
+        ] {
+            if let Some(x) = v.filter(|x| !x.is_finite()) {
+                return Err(ApiError::invalid(
+                    format!("{f}.{name}"),
+                    format!("must be a finite number, got {x}"),
+                ));
+            }
+        }
+        waypoints.push(Waypoint {
+            pose: w.pose,
+            motion,
+            feed: w.feed,
+            blend_tolerance: w.blend_tolerance,
+            dwell: w.dwell.unwrap_or(0.0),
+            radius_tolerance: w.radius_tolerance,
+        });
     }
     let limits = path_limits(req, p.robot.limits())?;
     if !(req.blend_tolerance.is_finite() && req.blend_tolerance >= 0.0) {
@@ -564,7 +614,17 @@ pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions) -> PlanResponse {
             pieces: plan.trajectory.pieces().iter().map(piece_json).collect(),
             time_scale: plan.time_scale.clone(),
         },
+        warnings: warnings(plan),
     }
+}
+
+/// The plan's warnings on the wire.
+pub fn warnings(plan: &Plan) -> Vec<WarningOut> {
+    plan.trajectory
+        .warnings()
+        .iter()
+        .map(|w| WarningOut { code: w.code.to_string(), field: w.field.clone(), message: w.message.clone() })
+        .collect()
 }
 
 fn piece_json(p: &crate::planner::trajectory::Piece) -> serde_json::Value {

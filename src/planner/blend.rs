@@ -5,25 +5,27 @@
 //! The chain of straight lines through the waypoints (in the six-dimensional pose space, with
 //! metres and radians as their own units, Euclidean norm) gets a circular arc at every interior
 //! corner, tangent to both lines. At a corner with turning angle α between the unit directions
-//! y₁ (in) and y₂ (out), the arc starts and ends at the distance
+//! y₁ (in) and y₂ (out), the arc starts and ends at the distance ℓ from the corner along the
+//! lines and has the radius r = ℓ / tan(α/2).
+//!
+//! **Tolerance definition** (CNC's, LinuxCNC's `G64 P`): the tolerance δ of a corner is the
+//! largest distance of the blended path from the programmed polyline. Over the arc the
+//! distance to the nearer line grows from 0 at the tangent points to r (1 − cos(α/2)) at the
+//! arc's middle, so δ allows
 //!
 //! ```text
-//! ℓ = min(L₁/2, L₂/2, δ)
+//! ℓ = min(L₁/2, L₂/2, δ / (tan(α/4) cos(α/2)))        (r (1 − cos(α/2)) = ℓ tan(α/4) cos(α/2))
 //! ```
 //!
-//! from the corner along the lines (L₁, L₂ the line lengths, δ the blend tolerance: halving
-//! the lines keeps neighbouring blends apart); its radius is r = ℓ / tan(α/2).
+//! (L₁, L₂ the line lengths: halving the lines keeps neighbouring blends apart). The distance
+//! of the arc's middle from the corner point itself is larger, r (1/cos(α/2) − 1) = ℓ tan(α/4)
+//! (δ / cos(α/2) when δ sets ℓ: the blend cuts the corner). Outside the blends the path is the polyline. The 6-D
+//! distance bounds both the deviation of the tool point C (m) and that of every Euler angle
+//! (rad) by δ; when the orientation does not change it is the distance of C. Each corner has
+//! its own δ (a waypoint's `blend_tolerance`, else the path's).
 //!
-//! **Tolerance definition**: δ is the largest distance of any point of a blend from its corner
-//! point, in pose space (the 6-D Euclidean distance, metres and radians as their own units), so
-//! the whole blend stays inside the ball of radius δ about the corner (the distance of an arc
-//! point from the corner grows from the arc's middle to its ends, where it is ℓ ≤ δ). Outside
-//! the blends the path is the original polyline, so the blended path never deviates from the
-//! programmed one by more than δ either (the largest deviation, at the arc's middle, is
-//! r (1/cos(α/2) − 1) < ℓ). The 6-D distance bounds both the deviation of the tool point C (m)
-//! and that of every Euler angle (rad) by δ; when the orientation does not change it is the
-//! distance of C. (Kunz & Stilman bound only the deviation at the arc's middle; this is the
-//! stricter "rounding clearance" of CNC controllers.)
+//! **Feed**: each line segment keeps the feed of its move; a blend arc takes the smaller of
+//! its two moves' feeds.
 //!
 //! A corner is not rounded (the chain is split there, with an exact stop) when the path
 //! reverses (α within [`REVERSAL_ANGLE`] of π). A corner with α below [`STRAIGHT_ANGLE`]
@@ -71,6 +73,8 @@ pub struct PathSegment {
     pub geom: Segment,
     /// For a blend arc, the index (into the chain's poses) of the corner it rounds.
     pub corner: Option<usize>,
+    /// Feed (path speed cap of C, m/s) on this segment; `None`: no feed.
+    pub feed: Option<f64>,
 }
 
 /// A chain of linear moves with rounded corners, parametrised by arc length.
@@ -168,10 +172,24 @@ impl BlendedPath {
     }
 }
 
+/// The distance ℓ from a corner at which its blend arc starts, for turning angle `alpha`
+/// (rad, in (0, π)) and tolerance `tolerance` (the largest distance from the polyline), before
+/// the cap by the half line lengths: `δ / (tan(α/4) cos(α/2))`.
+pub fn blend_distance(alpha: f64, tolerance: f64) -> f64 {
+    tolerance / ((0.25 * alpha).tan() * (0.5 * alpha).cos())
+}
+
 /// Builds the blended path through `poses` (at least two, consecutive ones distinct, no
-/// reversal at an interior corner: see [`can_blend`]) with tolerance `tolerance` (> 0).
-pub fn build_blended_path(poses: &[Pose], tolerance: f64) -> BlendedPath {
+/// reversal at an interior corner: see [`can_blend`]); `tolerance[c]` (> 0) is the tolerance
+/// of corner `c` (entries 0 and the last are unused), `feed[i]` the feed of the move from
+/// pose `i` to pose `i + 1`.
+pub fn build_blended_path(poses: &[Pose], tolerance: &[f64], feed: &[Option<f64>]) -> BlendedPath {
     let m = poses.len() - 1;
+    debug_assert!(tolerance.len() == m + 1 && feed.len() == m);
+    let min_feed = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(x), Some(y)) => Some(x.min(y)),
+        (x, None) | (None, x) => x,
+    };
     let dirs: Vec<(Pose, f64)> = (0..m).map(|i| direction(&poses[i], &poses[i + 1])).collect();
     // Blend distance ℓ, radius and angle at each corner 1..m-1 (index = pose index).
     let mut ell = vec![0.0; m + 1];
@@ -181,7 +199,7 @@ pub fn build_blended_path(poses: &[Pose], tolerance: f64) -> BlendedPath {
         if !(alpha >= STRAIGHT_ANGLE) {
             continue;
         }
-        let l = (0.5 * dirs[c - 1].1).min(0.5 * dirs[c].1).min(tolerance);
+        let l = (0.5 * dirs[c - 1].1).min(0.5 * dirs[c].1).min(blend_distance(alpha, tolerance[c]));
         let r = l / (0.5 * alpha).tan();
         if l > 0.0 && r > 0.0 && r.is_finite() {
             ell[c] = l;
@@ -202,6 +220,7 @@ pub fn build_blended_path(poses: &[Pose], tolerance: f64) -> BlendedPath {
                 len: line_len,
                 geom: Segment::Line { p0, dir },
                 corner: None,
+                feed: feed[i],
             });
             s += line_len;
         }
@@ -221,6 +240,7 @@ pub fn build_blended_path(poses: &[Pose], tolerance: f64) -> BlendedPath {
                 len,
                 geom: Segment::Circle { center, x, y, r },
                 corner: Some(c),
+                feed: min_feed(feed[i], feed[c]),
             });
             s += len;
         }

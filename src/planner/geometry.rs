@@ -84,6 +84,15 @@ impl PathGeom {
         }
     }
 
+    /// The feed of segment `seg`: a blended chain's segments carry their own (their moves'),
+    /// a line or an arc has the path's `path_feed`.
+    pub fn segment_feed(&self, seg: usize, path_feed: Option<f64>) -> Option<f64> {
+        match self {
+            Self::Blended(b) => b.segments()[seg].feed,
+            _ => path_feed,
+        }
+    }
+
     /// `q, q', q''` at `s` on segment `seg` (`s` clamped to the segment).
     #[inline]
     pub fn derivs(&self, seg: usize, s: f64) -> Derivs {

@@ -3,12 +3,18 @@
 //! An arc turns the tool point C about an axis (a point `center` on it and the direction
 //! `normal`, right-hand rule) from the start waypoint to the end waypoint, plus `turns` full
 //! turns. The circle lies in the plane through the start point normal to the axis; its centre
-//! is the axis' point in that plane, so `center` may be any point of the axis. The end point
-//! must lie on the same circle within [`ARC_TOLERANCE`] (same height along the axis, same
-//! radius). The remaining sub-tolerance differences of radius and height are spread linearly
-//! over the turning angle, so the path ends exactly at the end waypoint (for an end on the
-//! circle, as given with exact numbers, the path is exactly the circle). The orientation is
-//! linear in the Euler angles with the same parameter.
+//! is the axis' point in that plane, so `center` may be any point of the axis.
+//!
+//! * **Helix**: an end whose height along the axis differs from the start's rises linearly
+//!   with the turning angle (G2/G3 with the third axis word).
+//! * **Radius mismatch**: the end's distance from the axis may differ from the start's by
+//!   LinuxCNC's rule ([`radius_mismatch_accepted`]: `e ≤ t`, or `e ≤ 100 t` and within 0.1% of
+//!   the radius; `t` the waypoint's `radius_tolerance`, by default LinuxCNC's value for mm
+//!   programs, [`DEFAULT_RADIUS_TOLERANCE`](super::types::DEFAULT_RADIUS_TOLERANCE)); as in
+//!   LinuxCNC the centre is kept and the radius varies linearly with the turning angle (a
+//!   spiral), so the path ends exactly at the end waypoint.
+//!
+//! The orientation is linear in the Euler angles with the same parameter.
 //!
 //! With the turning angle θ ∈ [0, Θ] as path parameter, radius ρ(θ), height h(θ) (both linear)
 //! and the in-plane unit vectors r̂ = cos θ e₁ + sin θ e₂, t̂ = −sin θ e₁ + cos θ e₂:
@@ -58,6 +64,8 @@ pub struct ArcSpec {
     pub normal: [f64; 3],
     /// Extra full turns.
     pub turns: u32,
+    /// The radius tolerance `t` (m) of LinuxCNC's rule (module docs).
+    pub radius_tolerance: f64,
 }
 
 type V3 = [f64; 3];
@@ -72,6 +80,14 @@ fn cross(a: &V3, b: &V3) -> V3 {
 
 fn norm(a: &V3) -> f64 {
     dot(a, a).sqrt()
+}
+
+/// LinuxCNC's rule for the radii `r1`, `r2` of an arc's start and end about its centre, with
+/// tolerance `t`: the difference `e = |r1 − r2|` is accepted if `e ≤ t`, or if `e ≤ 100 t` and
+/// `e ≤ 0.001 max(r1, r2)`.
+pub fn radius_mismatch_accepted(r1: f64, r2: f64, t: f64) -> bool {
+    let e = (r1 - r2).abs();
+    e <= t || (e <= 100.0 * t && e <= 1e-3 * r1.max(r2))
 }
 
 /// An arc path, parametrised by its turning angle θ ∈ [0, Θ].
@@ -117,15 +133,17 @@ impl ArcPath {
                 "the start point is on the arc's axis (radius {rho_s:.3e} m): no circle is defined"
             ));
         }
-        if !((he - hs).abs() <= ARC_TOLERANCE) {
+        if !(rho_e > ARC_TOLERANCE) {
             return Err(format!(
-                "start and end are not in one plane normal to the axis: heights along the normal differ by {:.3e} m (tolerance {ARC_TOLERANCE:e} m)",
-                he - hs
+                "the end point is on the arc's axis (radius {rho_e:.3e} m): no circle is defined"
             ));
         }
-        if !((rho_e - rho_s).abs() <= ARC_TOLERANCE) {
+        if !radius_mismatch_accepted(rho_s, rho_e, spec.radius_tolerance) {
+            let t = spec.radius_tolerance;
             return Err(format!(
-                "start and end are not on one circle about the centre: radii {rho_s} m and {rho_e} m differ by more than {ARC_TOLERANCE:e} m"
+                "start and end are not on one circle about the centre: radii {rho_s} m and {rho_e} m differ by {:.3e} m, more than the radius tolerance {t:.3e} m (or more than 0.1% of the larger radius and up to {:.3e} m)",
+                (rho_e - rho_s).abs(),
+                100.0 * t
             ));
         }
         let e1: V3 = core::array::from_fn(|k| ps[k] / rho_s);

@@ -12,7 +12,7 @@ use crate::model::{LEGS, Robot};
 
 use super::timing::machine::MachineModel;
 use super::trajectory::{PathInput, Trajectory, TrajectoryError, plan_trajectory, plan_trajectory_machine};
-use super::types::TimingMode;
+use super::types::{PieceKind, TimingMode};
 
 /// Default sample period (s).
 pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
@@ -681,6 +681,16 @@ fn slow_down(
             });
         }
         for piece in bad {
+            let p = &base.pieces()[piece];
+            if p.kind == PieceKind::Dwell {
+                return Err(PlanError::Unfixable {
+                    reason: format!(
+                        "the limits during the dwell at waypoint {} (at rest: time does not change them)",
+                        p.last_waypoint
+                    ),
+                    violations: checks.violations,
+                });
+            }
             scale[piece] = stretch_piece(robot, opts, base, &mut scale, piece)?;
             stretched[piece] = true;
         }

@@ -150,18 +150,129 @@ fn validate_for(input: &PathInput, mode: TimingMode) -> Result<(), TrajectoryErr
     if tol < 0.0 {
         return Err(TrajectoryError::Negative { field: "blend_tolerance".into(), value: tol });
     }
-    for i in 1..wps.len() {
-        let (a, b) = (&wps[i - 1].pose, &wps[i].pose);
-        let same = (0..6).all(|k| (b[k] - a[k]).abs() <= MIN_MOVE);
-        let full_circle = matches!(wps[i].motion, Move::Arc { turns, .. } if turns > 0);
-        if same && !full_circle {
-            return Err(TrajectoryError::CoincidentWaypoints {
-                field: format!("waypoints[{i}].pose"),
-                index: i,
-            });
-        }
+    for (i, w) in wps.iter().enumerate() {
+        validate_waypoint_options(i, w)?;
     }
     Ok(())
+}
+
+/// The per-waypoint options: feed, corner tolerance, dwell, radius tolerance.
+fn validate_waypoint_options(i: usize, w: &Waypoint) -> Result<(), TrajectoryError> {
+    let misplaced = |name: &str, reason: &str| TrajectoryError::Misplaced {
+        field: format!("waypoints[{i}].{name}"),
+        reason: reason.into(),
+    };
+    if let Some(f) = w.feed {
+        if i == 0 {
+            return Err(misplaced("feed", "the first waypoint has no move to feed (set it on the next)"));
+        }
+        if w.motion == Move::Rapid {
+            return Err(misplaced(
+                "feed",
+                "a rapid move has no feed (its sliders run on their own profiles): leave it out, or use a linear move",
+            ));
+        }
+        check_limit(|| format!("waypoints[{i}].feed"), f)?;
+    }
+    if let Some(t) = w.blend_tolerance {
+        check_finite(|| format!("waypoints[{i}].blend_tolerance"), t, MAX_COORDINATE)?;
+        if t < 0.0 {
+            return Err(TrajectoryError::Negative {
+                field: format!("waypoints[{i}].blend_tolerance"),
+                value: t,
+            });
+        }
+        if t > 0.0 && w.dwell > 0.0 {
+            return Err(misplaced(
+                "blend_tolerance",
+                "a waypoint with a dwell is an exact stop: its corner cannot be rounded (leave blend_tolerance out or 0)",
+            ));
+        }
+    }
+    check_finite(|| format!("waypoints[{i}].dwell"), w.dwell, MAX_DWELL)?;
+    if w.dwell < 0.0 {
+        return Err(TrajectoryError::Negative { field: format!("waypoints[{i}].dwell"), value: w.dwell });
+    }
+    if let Some(t) = w.radius_tolerance {
+        if i == 0 || !matches!(w.motion, Move::Arc { .. }) {
+            return Err(misplaced("radius_tolerance", "belongs to arc moves only"));
+        }
+        check_limit(|| format!("waypoints[{i}].radius_tolerance"), t)?;
+        check_finite(|| format!("waypoints[{i}].radius_tolerance"), t, MAX_COORDINATE)?;
+    }
+    Ok(())
+}
+
+/// The waypoints that are planned: the input's, without each one that coincides with the one
+/// kept before it (a zero-length move, not a full circle), with the input index of each.
+#[derive(Debug, Clone)]
+struct Kept {
+    wps: Vec<Waypoint>,
+    index: Vec<usize>,
+    warnings: Vec<PlanWarning>,
+}
+
+/// Drops coincident waypoints, each with a warning; a dropped waypoint's dwell is added to the
+/// kept one's.
+fn keep_distinct(input: &PathInput) -> Kept {
+    let mut kept =
+        Kept { wps: Vec::with_capacity(input.waypoints.len()), index: Vec::new(), warnings: Vec::new() };
+    for (i, w) in input.waypoints.iter().enumerate() {
+        let Some(prev) = kept.wps.last_mut() else {
+            kept.wps.push(*w);
+            kept.index.push(i);
+            continue;
+        };
+        let same = (0..6).all(|k| (w.pose[k] - prev.pose[k]).abs() <= MIN_MOVE);
+        let full_circle = matches!(w.motion, Move::Arc { turns, .. } if turns > 0);
+        if !same || full_circle {
+            kept.wps.push(*w);
+            kept.index.push(i);
+            continue;
+        }
+        let k = kept.index[kept.index.len() - 1];
+        let mut message = format!("coincides with waypoints[{k}] (a move of zero length): dropped");
+        if w.dwell > 0.0 {
+            prev.dwell += w.dwell;
+            message.push_str(&format!("; its dwell of {} s is added to waypoints[{k}]", w.dwell));
+        }
+        let unused: Vec<&str> = [
+            ("feed", w.feed.is_some()),
+            ("blend_tolerance", w.blend_tolerance.is_some()),
+            ("radius_tolerance", w.radius_tolerance.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(n, given)| given.then_some(n))
+        .collect();
+        if !unused.is_empty() {
+            message.push_str(&format!("; its {} had no move to apply to", unused.join(" and ")));
+        }
+        kept.warnings.push(PlanWarning {
+            code: "duplicate_waypoint",
+            field: format!("waypoints[{i}]"),
+            message,
+        });
+    }
+    kept
+}
+
+/// The corner tolerance at a waypoint: 0 at a dwell, else its own or the path's.
+fn corner_tolerance(w: &Waypoint, path: f64) -> f64 {
+    if w.dwell > 0.0 { 0.0 } else { w.blend_tolerance.unwrap_or(path) }
+}
+
+/// The limits of the move that reaches `w`: the path's with the waypoint's feed, if it has one.
+fn move_limits(w: &Waypoint, lim: &PathLimits) -> PathLimits {
+    PathLimits { feed: w.feed.or(lim.feed), ..*lim }
+}
+
+/// The poses, corner tolerances and move feeds of the chain `first..=last` of `wps`.
+fn chain(wps: &[Waypoint], first: usize, last: usize, input: &PathInput) -> BlendedPath {
+    let part = &wps[first..=last];
+    let poses: Vec<Pose> = part.iter().map(|w| w.pose).collect();
+    let tolerance: Vec<f64> = part.iter().map(|w| corner_tolerance(w, input.blend_tolerance)).collect();
+    let feed: Vec<Option<f64>> = part[1..].iter().map(|w| w.feed.or(input.limits.feed)).collect();
+    build_blended_path(&poses, &tolerance, &feed)
 }
 
 // ---------------------------------------------------------------------------
@@ -193,6 +304,8 @@ pub(crate) enum Motion {
     Rapid(Box<RapidMotion>),
     /// Machine timing of a line, an arc or a blended chain.
     Machine(Box<(PathGeom, MachineTiming)>),
+    /// At rest at a pose for a time (s).
+    Dwell(Pose, f64),
 }
 
 /// One planned piece before time scaling.
@@ -217,9 +330,15 @@ pub struct Trajectory {
     start: Pose,
     end: Pose,
     duration: f64,
+    warnings: Vec<PlanWarning>,
 }
 
 impl Trajectory {
+    /// What the planner changed in the input (e.g. a dropped coincident waypoint).
+    pub fn warnings(&self) -> &[PlanWarning] {
+        &self.warnings
+    }
+
     /// Total duration (s).
     pub fn duration(&self) -> f64 {
         self.duration
@@ -266,6 +385,7 @@ impl Trajectory {
             Motion::Arc(m) => Ok(m.state(tau)),
             Motion::Blended(b) => Ok(b.1.state(&b.0, tau)),
             Motion::Machine(m) => Ok(m.1.state(&m.0, tau)),
+            Motion::Dwell(pose, _) => Ok(PoseState::at_rest(*pose)),
             Motion::Rapid(r) => {
                 r.state(robot, tau).map_err(|(tt, source)| TrajectoryError::ForwardKinematics {
                     field: format!("waypoints[{}]", piece.last_waypoint),
@@ -332,22 +452,34 @@ pub fn plan_trajectory(
     time_scale: &[f64],
 ) -> Result<Trajectory, TrajectoryError> {
     validate(input)?;
-    let wps = &input.waypoints;
-    let lim = &input.limits;
+    let kept = keep_distinct(input);
+    let (wps, lim) = (&kept.wps, &input.limits);
     let single = |last: usize| -> Result<Planned, TrajectoryError> {
-        let first = last - 1;
+        let (first, name) = (last - 1, kept.index[last]);
+        let lim = &move_limits(&wps[last], lim);
         match wps[last].motion {
-            Move::Linear => plan_line(&wps[first].pose, &wps[last].pose, lim, last),
+            Move::Linear => plan_line(&wps[first].pose, &wps[last].pose, lim, name),
             Move::Arc { center, normal, turns } => {
-                let spec = ArcSpec { start: wps[first].pose, end: wps[last].pose, center, normal, turns };
-                plan_arc(&spec, lim, last)
+                plan_arc(&arc_spec(wps, last, center, normal, turns), lim, name)
             }
-            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, last),
+            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, name),
         }
     };
-    let blended = |first: usize, last: usize| plan_blended(wps, first, last, lim, input.blend_tolerance);
-    let units = build_units(input, single, blended)?;
-    assemble(units, wps[0].pose, wps[wps.len() - 1].pose, time_scale)
+    let blended = |first: usize, last: usize| plan_blended(chain(wps, first, last, input), lim);
+    let units = build_units(input, &kept, single, blended)?;
+    assemble(units, kept, time_scale)
+}
+
+/// The arc move that reaches waypoint `last` of `wps`.
+fn arc_spec(wps: &[Waypoint], last: usize, center: [f64; 3], normal: [f64; 3], turns: u32) -> ArcSpec {
+    ArcSpec {
+        start: wps[last - 1].pose,
+        end: wps[last].pose,
+        center,
+        normal,
+        turns,
+        radius_tolerance: wps[last].radius_tolerance.unwrap_or(DEFAULT_RADIUS_TOLERANCE),
+    }
 }
 
 /// Plans the trajectory through `input.waypoints` with machine timing
@@ -362,11 +494,15 @@ pub fn plan_trajectory_machine(
     model: &MachineModel,
 ) -> Result<Trajectory, TrajectoryError> {
     validate_for(input, TimingMode::Machine)?;
-    let wps = &input.waypoints;
-    let lim = &input.limits;
-    let timed = |geom: PathGeom, kind: PieceKind, last: usize| -> Result<Planned, TrajectoryError> {
+    let kept = keep_distinct(input);
+    let (wps, lim) = (&kept.wps, &input.limits);
+    let timed = |geom: PathGeom,
+                 kind: PieceKind,
+                 last: usize,
+                 lim: &PathLimits|
+     -> Result<Planned, TrajectoryError> {
         let timing = time_path(robot, &geom, lim, model).map_err(|e| TrajectoryError::Infeasible {
-            field: format!("waypoints[{last}]"),
+            field: format!("waypoints[{}]", kept.index[last]),
             reason: e.reason,
             percent: 100.0 * e.fraction,
             pose: e.pose,
@@ -375,23 +511,24 @@ pub fn plan_trajectory_machine(
         Ok((kind, Motion::Machine(Box::new((geom, timing))), phases, false))
     };
     let single = |last: usize| -> Result<Planned, TrajectoryError> {
-        let first = last - 1;
+        let (first, name) = (last - 1, kept.index[last]);
+        let lim = &move_limits(&wps[last], lim);
         match wps[last].motion {
-            Move::Linear => timed(PathGeom::line(&wps[first].pose, &wps[last].pose), PieceKind::Linear, last),
-            Move::Arc { center, normal, turns } => {
-                let spec = ArcSpec { start: wps[first].pose, end: wps[last].pose, center, normal, turns };
-                timed(PathGeom::Arc(arc_path(&spec, last)?), PieceKind::Arc, last)
+            Move::Linear => {
+                timed(PathGeom::line(&wps[first].pose, &wps[last].pose), PieceKind::Linear, last, lim)
             }
-            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, last),
+            Move::Arc { center, normal, turns } => {
+                let path = arc_path(&arc_spec(wps, last, center, normal, turns), name)?;
+                timed(PathGeom::Arc(path), PieceKind::Arc, last, lim)
+            }
+            Move::Rapid => plan_rapid(robot, &wps[first].pose, &wps[last].pose, lim, name),
         }
     };
     let blended = |first: usize, last: usize| {
-        let poses: Vec<Pose> = wps[first..=last].iter().map(|w| w.pose).collect();
-        let path = build_blended_path(&poses, input.blend_tolerance);
-        timed(PathGeom::Blended(path), PieceKind::Blended, last).ok()
+        timed(PathGeom::Blended(chain(wps, first, last, input)), PieceKind::Blended, last, lim).ok()
     };
-    let units = build_units(input, single, blended)?;
-    assemble(units, wps[0].pose, wps[wps.len() - 1].pose, &[])
+    let units = build_units(input, &kept, single, blended)?;
+    assemble(units, kept, &[])
 }
 
 impl Trajectory {
@@ -399,12 +536,23 @@ impl Trajectory {
     /// all 1), relative to the time-optimal timing: equal to [`plan_trajectory`] with that
     /// `time_scale`, without planning again (for the slow-down loop).
     pub fn with_time_scale(&self, time_scale: &[f64]) -> Result<Trajectory, TrajectoryError> {
-        assemble(self.units.clone(), self.start, self.end, time_scale)
+        let mut t = assemble_units(self.units.clone(), self.start, self.end, time_scale)?;
+        t.warnings = self.warnings.clone();
+        Ok(t)
     }
 }
 
-/// Applies the time scaling and lays the pieces out in time.
-fn assemble(
+/// Lays the pieces of `kept` out in time, with its warnings.
+fn assemble(units: Vec<Unit>, kept: Kept, time_scale: &[f64]) -> Result<Trajectory, TrajectoryError> {
+    let (start, end) = (kept.wps[0].pose, kept.wps[kept.wps.len() - 1].pose);
+    let mut t = assemble_units(units, start, end, time_scale)?;
+    t.warnings = kept.warnings;
+    Ok(t)
+}
+
+/// Applies the time scaling (not to dwells: their time is the client's) and lays the pieces
+/// out in time.
+fn assemble_units(
     units: Vec<Unit>,
     start: Pose,
     end: Pose,
@@ -426,7 +574,7 @@ fn assemble(
     let mut ends = Vec::with_capacity(units.len());
     let mut t = 0.0;
     for (index, u) in units.iter().enumerate() {
-        let k = time_scale.get(index).copied().unwrap_or(1.0);
+        let k = if u.kind == PieceKind::Dwell { 1.0 } else { time_scale.get(index).copied().unwrap_or(1.0) };
         let t0 = t;
         let phases = u
             .phases
@@ -453,21 +601,33 @@ fn assemble(
         });
         ends.push(t);
     }
-    Ok(Trajectory { units, pieces, ends, start, end, duration: t })
+    Ok(Trajectory { units, pieces, ends, start, end, duration: t, warnings: Vec::new() })
 }
 
 type Planned = (PieceKind, Motion, LocalPhases, bool);
 
-/// The unscaled pieces of `input`: each move planned by `single(last waypoint)`, each blended
-/// chain by `blended(first, last)` unless that fails or is slower than the chain's moves with
-/// exact stops (a blended chain is never slower than G61).
+/// The unscaled pieces of `kept` (the distinct waypoints of `input`): each move planned by
+/// `single(last waypoint)`, each blended chain by `blended(first, last)` unless that fails or
+/// is slower than the chain's moves with exact stops (a blended chain is never slower than
+/// G61), and a dwell piece after every waypoint with a dwell (the first one included). Piece
+/// waypoint indices are the input's.
 fn build_units(
     input: &PathInput,
+    kept: &Kept,
     single: impl Fn(usize) -> Result<Planned, TrajectoryError>,
     blended: impl Fn(usize, usize) -> Option<Planned>,
 ) -> Result<Vec<Unit>, TrajectoryError> {
+    let wps = &kept.wps;
     let mut built = Vec::new();
-    for (first, last) in layout(input) {
+    let dwell = |i: usize, built: &mut Vec<(usize, usize, Planned)>| {
+        let d = wps[i].dwell;
+        if d > 0.0 {
+            let phases = vec![(0.0, d, PhaseKind::Dwell, None)];
+            built.push((i, i, (PieceKind::Dwell, Motion::Dwell(wps[i].pose, d), phases, false)));
+        }
+    };
+    dwell(0, &mut built);
+    for (first, last) in layout(wps, input.blend_tolerance) {
         if last - first >= 2 {
             let mut exact = Vec::with_capacity(last - first);
             let mut t_exact = 0.0;
@@ -483,12 +643,16 @@ fn build_units(
         } else {
             built.push((first, last, single(last)?));
         }
+        dwell(last, &mut built);
+    }
+    if built.is_empty() {
+        return Err(TrajectoryError::NoMotion { field: "waypoints".into() });
     }
     Ok(built
         .into_iter()
         .map(|(first, last, (kind, motion, phases, jerk_limited))| Unit {
-            first,
-            last,
+            first: kept.index[first],
+            last: kept.index[last],
             kind,
             motion,
             phases,
@@ -505,6 +669,7 @@ impl Motion {
             Self::Blended(b) => b.0.end(),
             Self::Rapid(r) => r.end_pose(),
             Self::Machine(m) => m.0.end_pose(),
+            Self::Dwell(pose, _) => *pose,
         }
     }
 }
@@ -516,36 +681,30 @@ fn motion_duration(m: &Motion) -> f64 {
         Motion::Blended(b) => b.1.duration(),
         Motion::Rapid(r) => r.duration(),
         Motion::Machine(m) => m.1.duration(),
+        Motion::Dwell(_, d) => *d,
     }
 }
 
-/// The pieces as waypoint ranges `(first, last)`: a blended chain spans several moves, every
-/// other piece one.
-fn layout(input: &PathInput) -> Vec<(usize, usize)> {
-    let wps = &input.waypoints;
+/// The pieces as waypoint ranges `(first, last)` of `wps`: a blended chain spans several
+/// linear moves whose corners have a positive tolerance (`path_tolerance` unless the waypoint
+/// sets its own; 0 at a dwell) and can be rounded; every other piece is one move.
+fn layout(wps: &[Waypoint], path_tolerance: f64) -> Vec<(usize, usize)> {
     let n = wps.len();
     let mut out = Vec::new();
     let mut i = 1;
     while i < n {
-        if input.blend_tolerance > 0.0 && wps[i].motion == Move::Linear {
-            let mut j = i;
-            while j + 1 < n && wps[j + 1].motion == Move::Linear {
+        let mut j = i;
+        if wps[i].motion == Move::Linear {
+            while j + 1 < n
+                && wps[j + 1].motion == Move::Linear
+                && corner_tolerance(&wps[j], path_tolerance) > 0.0
+                && super::blend::can_blend(&wps[j - 1].pose, &wps[j].pose, &wps[j + 1].pose)
+            {
                 j += 1;
             }
-            // Moves i..=j are linear: split the chain where a corner cannot be rounded.
-            let mut first = i - 1;
-            for c in i..j {
-                if !super::blend::can_blend(&wps[c - 1].pose, &wps[c].pose, &wps[c + 1].pose) {
-                    out.push((first, c));
-                    first = c;
-                }
-            }
-            out.push((first, j));
-            i = j + 1;
-        } else {
-            out.push((i - 1, i));
-            i += 1;
         }
+        out.push((i - 1, j));
+        i = j + 1;
     }
     out
 }
@@ -611,15 +770,7 @@ fn plan_rapid(
 }
 
 /// A blended chain; `None` if its timing fails (then the chain is planned with exact stops).
-fn plan_blended(
-    wps: &[Waypoint],
-    first: usize,
-    last: usize,
-    lim: &PathLimits,
-    tolerance: f64,
-) -> Option<Planned> {
-    let poses: Vec<Pose> = wps[first..=last].iter().map(|w| w.pose).collect();
-    let path = build_blended_path(&poses, tolerance);
+fn plan_blended(path: BlendedPath, lim: &PathLimits) -> Option<Planned> {
     let timing = Timing::new(&path, lim)?;
     let phases = timing.phases();
     Some((PieceKind::Blended, Motion::Blended(Box::new((path, timing))), phases, false))

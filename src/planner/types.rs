@@ -17,8 +17,13 @@ pub const MAX_COORDINATE: f64 = 1e6;
 /// Largest accepted limit (any unit): anything larger is a unit mistake (use a large but
 /// sensible number for "unlimited").
 pub const MAX_LIMIT: f64 = 1e12;
-/// Tolerance (m) of the arc checks: start and end on one circle (same radius, same plane).
+/// Smallest radius (m) of an arc: a start point closer to the axis defines no circle.
 pub const ARC_TOLERANCE: f64 = 1e-6;
+/// Default of [`Waypoint::radius_tolerance`] (m): LinuxCNC's rule for programs in mm,
+/// `2 × 0.01 mm × √2`.
+pub const DEFAULT_RADIUS_TOLERANCE: f64 = 2.0 * 1e-5 * core::f64::consts::SQRT_2;
+/// Largest accepted dwell (s): about eleven days; anything longer is a unit mistake.
+pub const MAX_DWELL: f64 = 1e6;
 
 // ---------------------------------------------------------------------------
 // Input
@@ -44,13 +49,46 @@ pub enum Move {
     Rapid,
 }
 
-/// One waypoint and the move that reaches it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One waypoint, the move that reaches it and what happens there.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Waypoint {
     /// Pose `[x, y, z, psi, theta, phi]` (m, rad).
     pub pose: Pose,
     /// How to get here from the previous waypoint (ignored for the first one).
     pub motion: Move,
+    /// Feed (path speed cap of C, m/s) of the linear or arc move that reaches this waypoint,
+    /// in place of [`PathLimits::feed`]; `None`: the path's. Not on the first waypoint nor on a
+    /// rapid move (neither has a feed).
+    pub feed: Option<f64>,
+    /// Corner tolerance at this waypoint (m, pose space, see [`crate::planner::blend`]) in
+    /// place of [`PathInput::blend_tolerance`]; `None`: the path's. It rounds a corner only
+    /// between two linear moves; 0 is an exact stop (G61).
+    pub blend_tolerance: Option<f64>,
+    /// Rest at this waypoint (s, >= 0) before the next move: an exact stop. 0: no dwell.
+    pub dwell: f64,
+    /// Arc moves only: the largest accepted difference `e` of the start and end radii about
+    /// the centre (m), by LinuxCNC's rule: accepted if `e ≤ t`, or if `e ≤ 100 t` and `e` is at
+    /// most 0.1% of the larger radius. `None`: [`DEFAULT_RADIUS_TOLERANCE`]. An accepted
+    /// difference is spread linearly over the turning angle (the centre is kept).
+    pub radius_tolerance: Option<f64>,
+}
+
+impl Waypoint {
+    /// A waypoint with the path's feed and corner tolerance, no dwell.
+    pub fn new(pose: Pose, motion: Move) -> Self {
+        Self { pose, motion, ..Self::default() }
+    }
+}
+
+/// Something the planner changed in the request, or chose for it, that the client should know.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanWarning {
+    /// Machine-readable: "duplicate_waypoint".
+    pub code: &'static str,
+    /// The field it concerns, e.g. `waypoints[3]`.
+    pub field: String,
+    /// What happened.
+    pub message: String,
 }
 
 /// Limits of a path.
@@ -145,8 +183,9 @@ pub struct PathInput {
     /// Limits.
     pub limits: PathLimits,
     /// Corner rounding of consecutive linear moves: the largest distance of the blended path
-    /// from the corner point, in pose space (m and rad as their own units, see
-    /// [`crate::planner::blend`]). 0: exact stop at every waypoint (G61).
+    /// from the programmed polyline, in pose space (m and rad as their own units, see
+    /// [`crate::planner::blend`]), at every waypoint that sets none of its own
+    /// ([`Waypoint::blend_tolerance`]). 0: exact stop (G61).
     pub blend_tolerance: f64,
 }
 
@@ -165,16 +204,19 @@ pub enum PieceKind {
     Rapid,
     /// Several linear moves with rounded corners, timed as one.
     Blended,
+    /// A rest at a waypoint ([`Waypoint::dwell`]); never time-scaled.
+    Dwell,
 }
 
 impl PieceKind {
-    /// Lower-case name: "linear", "arc", "rapid", "blended".
+    /// Lower-case name: "linear", "arc", "rapid", "blended", "dwell".
     pub fn name(self) -> &'static str {
         match self {
             Self::Linear => "linear",
             Self::Arc => "arc",
             Self::Rapid => "rapid",
             Self::Blended => "blended",
+            Self::Dwell => "dwell",
         }
     }
 }
@@ -188,15 +230,18 @@ pub enum PhaseKind {
     Cruise,
     /// Speed falling.
     Decelerate,
+    /// At rest (a dwell piece).
+    Dwell,
 }
 
 impl PhaseKind {
-    /// Lower-case name: "accelerate", "cruise", "decelerate".
+    /// Lower-case name: "accelerate", "cruise", "decelerate", "dwell".
     pub fn name(self) -> &'static str {
         match self {
             Self::Accelerate => "accelerate",
             Self::Cruise => "cruise",
             Self::Decelerate => "decelerate",
+            Self::Dwell => "dwell",
         }
     }
 }
@@ -330,13 +375,21 @@ pub enum TrajectoryError {
         /// The value.
         value: f64,
     },
-    /// A waypoint equal to the previous one: the move has no length.
-    #[error("{field}: coincides with the previous waypoint (the move has zero length)")]
-    CoincidentWaypoints {
-        /// `waypoints[i].pose`.
+    /// Every waypoint coincides with the first and none dwells: nothing to plan (coincident
+    /// waypoints are otherwise dropped with a [`PlanWarning`]).
+    #[error("{field}: every waypoint coincides with the first and none has a dwell: nothing to plan")]
+    NoMotion {
+        /// "waypoints".
         field: String,
-        /// Index of the waypoint.
-        index: usize,
+    },
+    /// A field on a waypoint whose move cannot use it (a feed on a rapid move or on the first
+    /// waypoint, a radius tolerance off an arc, a corner tolerance on a dwell).
+    #[error("{field}: {reason}")]
+    Misplaced {
+        /// `waypoints[i].<field>`.
+        field: String,
+        /// Why it does not apply.
+        reason: String,
     },
     /// An arc that is not one: zero normal, start and end not on one circle about the axis,
     /// start on the axis.
@@ -424,7 +477,8 @@ impl TrajectoryError {
             | Self::OutOfRange { field, .. }
             | Self::InvalidLimit { field, .. }
             | Self::Negative { field, .. }
-            | Self::CoincidentWaypoints { field, .. }
+            | Self::NoMotion { field, .. }
+            | Self::Misplaced { field, .. }
             | Self::InvalidArc { field, .. }
             | Self::Unreachable { field, .. }
             | Self::ForwardKinematics { field, .. }

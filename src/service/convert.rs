@@ -365,6 +365,10 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequest, ApiError> {
                 center: optional_fixed(&w.center, &join(&f, "center"))?,
                 normal: optional_fixed(&w.normal, &join(&f, "normal"))?,
                 turns: w.turns,
+                radius_tolerance: w.radius_tolerance,
+                feed: w.feed,
+                blend_tolerance: w.blend_tolerance,
+                dwell: w.dwell,
             })
         })
         .collect::<Result<Vec<_>, ApiError>>()?;
@@ -481,6 +485,13 @@ fn plan_trajectory(r: &PlanResponse) -> pb::PlanTrajectory {
     }
 }
 
+fn plan_warnings(r: &PlanResponse) -> Vec<pb::PlanWarning> {
+    r.warnings
+        .iter()
+        .map(|w| pb::PlanWarning { code: w.code.clone(), field: w.field.clone(), message: w.message.clone() })
+        .collect()
+}
+
 /// A plan answer as one protobuf message.
 pub fn plan_response(r: &PlanResponse) -> pb::PlanResponse {
     pb::PlanResponse {
@@ -492,6 +503,7 @@ pub fn plan_response(r: &PlanResponse) -> pb::PlanResponse {
         checks: Some(plan_checks(r)),
         trajectory: Some(plan_trajectory(r)),
         timing: timing_out(r.timing),
+        warnings: plan_warnings(r),
     }
 }
 
@@ -505,6 +517,7 @@ pub fn plan_header(r: &PlanResponse) -> pb::PlanHeader {
         checks: Some(plan_checks(r)),
         trajectory: Some(plan_trajectory(r)),
         timing: timing_out(r.timing),
+        warnings: plan_warnings(r),
     }
 }
 

@@ -186,7 +186,11 @@ fn schemas() -> Value {
                 "move": { "type": "string", "enum": ["linear", "arc", "rapid"], "default": "linear", "description": "the move that reaches this waypoint" },
                 "center": numbers(3, "arc only: centre of the circle of C (base frame, m)"),
                 "normal": numbers(3, "arc only: normal of the arc's plane; default [0, 0, 1]"),
-                "turns": { "type": "integer", "minimum": 0, "description": "arc only: extra full turns" }
+                "turns": { "type": "integer", "minimum": 0, "description": "arc only: extra full turns" },
+                "radius_tolerance": positive("arc only: radius tolerance t (m) of LinuxCNC's rule; the start and end radii may differ by at most t, or by at most 100 t and 0.1% of the radius (the radius then varies linearly with the angle); default 2.83e-5"),
+                "feed": positive("feed (m/s) of the linear or arc move that reaches this waypoint, in place of limits.feed; not on the first waypoint nor on a rapid move"),
+                "blend_tolerance": { "type": "number", "minimum": 0, "description": "corner tolerance (m) at this waypoint, in place of the request's blend_tolerance; must be 0 or absent with a dwell" },
+                "dwell": { "type": "number", "minimum": 0, "maximum": 1e6, "default": 0, "description": "rest here (s) before the next move: an exact stop" }
             }), true) },
             "timing": {
                 "type": "string", "enum": ["machine", "coordinate"], "default": "machine",
@@ -204,7 +208,7 @@ fn schemas() -> Value {
                 "jerk": positive("m/s³; selects jerk-limited profiles for rapid moves"),
                 "force": positive("actuator force limit (N) of machine timing; at most the robot's force limit")
             }), true),
-            "blend_tolerance": { "type": "number", "minimum": 0, "default": 0, "description": "corner rounding (m); 0: exact stop" },
+            "blend_tolerance": { "type": "number", "minimum": 0, "default": 0, "description": "corner tolerance (m) between consecutive linear moves: the largest distance of the blended path from the programmed polyline (LinuxCNC's G64 P), at every waypoint that sets none of its own; 0: exact stop" },
             "sample_period": { "type": "number", "exclusiveMinimum": 0, "default": 0.001, "description": "s" },
             "on_violation": { "type": "string", "enum": ["report", "reject", "slow_down"], "default": "report" },
             "link_model": { "type": "string", "enum": ["slender", "exact"], "default": "slender" },
@@ -215,7 +219,7 @@ fn schemas() -> Value {
             "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 }
         }), true),
         "PlanResponse": object("The output of `hexaslide plan`.",
-            &["robot", "timing", "duration", "sample_period", "sample_count", "samples", "checks", "trajectory"], json!({
+            &["robot", "timing", "duration", "sample_period", "sample_count", "samples", "checks", "trajectory", "warnings"], json!({
             "robot": { "type": "string" },
             "timing": { "type": "string", "enum": ["machine", "coordinate"], "description": "the timing used" },
             "duration": number("s"),
@@ -244,12 +248,17 @@ fn schemas() -> Value {
             "trajectory": object("The trajectory's description, to re-evaluate it at another rate.", &["pieces", "time_scale"], json!({
                 "pieces": { "type": "array", "items": reference("Piece") },
                 "time_scale": { "type": "array", "items": { "type": "number" } }
-            }), false)
+            }), false),
+            "warnings": { "type": "array", "description": "what the planner changed in the request; empty when nothing", "items": object("A change the planner made.", &["code", "field", "message"], json!({
+                "code": { "type": "string", "enum": ["duplicate_waypoint"], "description": "duplicate_waypoint: a waypoint equal to the previous one was dropped (its dwell added to the previous one)" },
+                "field": { "type": "string", "description": "e.g. waypoints[3]" },
+                "message": { "type": "string" }
+            }), false) }
         }), false),
         "Piece": object("An independently timed piece (starts and ends at rest).",
             &["index", "kind", "t_start", "t_end", "first_waypoint", "last_waypoint", "time_scale", "jerk_limited", "phases"], json!({
             "index": { "type": "integer", "minimum": 0 },
-            "kind": { "type": "string", "enum": ["linear", "arc", "rapid", "blended"] },
+            "kind": { "type": "string", "enum": ["linear", "arc", "rapid", "blended", "dwell"] },
             "t_start": number("s"),
             "t_end": number("s"),
             "first_waypoint": { "type": "integer", "minimum": 0 },
@@ -259,7 +268,7 @@ fn schemas() -> Value {
             "phases": { "type": "array", "items": object("One phase of the piece's timing.", &["t_start", "t_end", "kind", "binding"], json!({
                 "t_start": number("s"),
                 "t_end": number("s"),
-                "kind": { "type": "string", "enum": ["accelerate", "cruise", "decelerate"] },
+                "kind": { "type": "string", "enum": ["accelerate", "cruise", "decelerate", "dwell"] },
                 "binding": { "oneOf": [{ "type": "null" }, reference("Binding")], "description": "the limit that bounds the phase; null when none does" }
             }), false) }
         }), false),

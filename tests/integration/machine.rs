@@ -18,7 +18,7 @@ use hexaslide::planner::timing::machine::{MachineModel, path_rows};
 use hexaslide::planner::trajectory::{
     LimitSource, Move, PathInput, PathLimits, PhaseKind, TrajectoryError, Waypoint,
 };
-use hexaslide::planner::types::TimingMode;
+use hexaslide::planner::types::{DEFAULT_RADIUS_TOLERANCE, TimingMode};
 use rand::{Rng, SeedableRng};
 
 const ZH: f64 = PAPER_HOME_Z;
@@ -29,7 +29,7 @@ fn at(x: f64, y: f64, z: f64) -> Pose {
 
 fn lines(poses: &[Pose], blend: f64) -> PathInput {
     PathInput {
-        waypoints: poses.iter().map(|&pose| Waypoint { pose, motion: Move::Linear }).collect(),
+        waypoints: poses.iter().map(|&pose| Waypoint::new(pose, Move::Linear)).collect(),
         limits: PathLimits::machine(&Robot::paper()),
         blend_tolerance: blend,
     }
@@ -49,10 +49,11 @@ fn arc_input() -> PathInput {
     let b = [-0.06, 0.0, ZH, 0.1, 0.0, 0.0];
     PathInput {
         waypoints: vec![
-            Waypoint { pose: a, motion: Move::Linear },
+            Waypoint::new(a, Move::Linear),
             Waypoint {
                 pose: b,
                 motion: Move::Arc { center: [0.0, 0.0, ZH], normal: [0.0, 0.0, 1.0], turns: 0 },
+                ..Default::default()
             },
         ],
         limits: PathLimits::machine(&Robot::paper()),
@@ -84,21 +85,14 @@ fn test_paths() -> Vec<(&'static str, PathInput)> {
 #[test]
 fn force_decomposition_matches_the_inverse_dynamics() {
     let robot = Robot::paper();
+    // A helix: the end 10 mm above the start's plane, 20 µm off its radius.
     let arc = ArcPath::new(&ArcSpec {
         start: [0.06, 0.0, ZH, 0.0, 0.0, 0.0],
-        end: [-0.06, 0.0, ZH + 0.01, 0.1, -0.05, 0.2],
+        end: [-0.06002, 0.0, ZH + 0.01, 0.1, -0.05, 0.2],
         center: [0.0, 0.0, ZH],
         normal: [0.0, 0.0, 1.0],
         turns: 0,
-    });
-    // The end is 10 mm off the circle's plane: not an arc; use one in the plane.
-    assert!(arc.is_err());
-    let arc = ArcPath::new(&ArcSpec {
-        start: [0.06, 0.0, ZH, 0.0, 0.0, 0.0],
-        end: [-0.06, 0.0, ZH, 0.1, -0.05, 0.2],
-        center: [0.0, 0.0, ZH],
-        normal: [0.0, 0.0, 1.0],
-        turns: 0,
+        radius_tolerance: DEFAULT_RADIUS_TOLERANCE,
     })
     .unwrap();
     let geoms = [
@@ -106,7 +100,8 @@ fn force_decomposition_matches_the_inverse_dynamics() {
         PathGeom::Arc(arc),
         PathGeom::Blended(build_blended_path(
             &[at(-0.04, -0.04, 0.93), at(0.04, -0.04, 0.93), at(0.04, 0.04, 0.95)],
-            0.01,
+            &[0.0, 0.01, 0.0],
+            &[None, None],
         )),
     ];
     let mut rng = rand::rngs::StdRng::seed_from_u64(9);
@@ -146,18 +141,43 @@ fn trapezoid_time(d: f64, v: f64, a: f64) -> f64 {
     if d * a <= v * v { 2.0 * (d / a).sqrt() } else { d / v + v / a }
 }
 
-/// A lower bound of any timing: each slider must travel at least |λ(end) − λ(start)| at rest at
-/// both ends under its speed and acceleration limits.
+/// Least time to cover `d` from rest with no condition on the end speed.
+fn free_end_time(d: f64, v: f64, a: f64) -> f64 {
+    if 2.0 * d * a <= v * v { (2.0 * d / a).sqrt() } else { d / v + v / (2.0 * a) }
+}
+
+/// A lower bound of any timing. With exact stops, each slider must travel at least
+/// |λ(end) − λ(start)| of every move, at rest at both ends, under its speed and acceleration
+/// limits. A blended chain passes through the start, the middle of every programmed line (a
+/// blend takes at most half of a line) and the end, at rest only at the ends: slider i needs at
+/// least the free-end time of its first leg, |Δλ|/v on every middle leg and the free-end time
+/// of the last (time reversed).
 fn slider_lower_bound(robot: &Robot, input: &PathInput) -> f64 {
     let l = robot.limits();
-    let mut t = 0.0;
-    for w in input.waypoints.windows(2) {
-        let a = inverse_kinematics_position(robot, &w[0].pose).unwrap();
-        let b = inverse_kinematics_position(robot, &w[1].pose).unwrap();
-        let piece = (0..LEGS)
-            .map(|i| trapezoid_time((b.0[i] - a.0[i]).abs(), l.slider_speed, l.slider_acceleration))
+    let (v, a) = (l.slider_speed, l.slider_acceleration);
+    let lam = |p: &Pose| inverse_kinematics_position(robot, p).unwrap().0;
+    let wps = &input.waypoints;
+    if input.blend_tolerance > 0.0 {
+        let mut pts = vec![wps[0].pose];
+        for w in wps.windows(2) {
+            pts.push(core::array::from_fn(|k| 0.5 * (w[0].pose[k] + w[1].pose[k])));
+        }
+        pts.push(wps[wps.len() - 1].pose);
+        let lams: Vec<[f64; LEGS]> = pts.iter().map(lam).collect();
+        let m = lams.len() - 1;
+        return (0..LEGS)
+            .map(|i| {
+                let d = |k: usize| (lams[k + 1][i] - lams[k][i]).abs();
+                free_end_time(d(0), v, a)
+                    + (1..m - 1).map(|k| d(k) / v).sum::<f64>()
+                    + free_end_time(d(m - 1), v, a)
+            })
             .fold(0.0, f64::max);
-        t += piece;
+    }
+    let mut t = 0.0;
+    for w in wps.windows(2) {
+        let (la, lb) = (lam(&w[0].pose), lam(&w[1].pose));
+        t += (0..LEGS).map(|i| trapezoid_time((lb[i] - la[i]).abs(), v, a)).fold(0.0, f64::max);
     }
     t
 }

@@ -12,3 +12,4 @@ mod plan;
 mod profile;
 mod service;
 mod trajectory;
+mod waypoints;

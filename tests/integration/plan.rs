@@ -53,10 +53,11 @@ fn paper_circle_plan_matches_the_analytic_circle() {
     lim.feed = Some(r * w);
     let input = PathInput {
         waypoints: vec![
-            Waypoint { pose: start, motion: Move::Linear },
+            Waypoint::new(start, Move::Linear),
             Waypoint {
                 pose: start,
                 motion: Move::Arc { center: [0.0, 0.0, ZH], normal: [0.0, 0.0, 1.0], turns: 2 },
+                ..Default::default()
             },
         ],
         limits: lim,
@@ -99,8 +100,8 @@ fn samples_are_periodic_and_the_last_lands_on_the_end() {
     let robot = Robot::paper();
     let input = PathInput {
         waypoints: vec![
-            Waypoint { pose: home(), motion: Move::Linear },
-            Waypoint { pose: [0.03, 0.01, ZH, 0.0, 0.0, 0.05], motion: Move::Linear },
+            Waypoint::new(home(), Move::Linear),
+            Waypoint::new([0.03, 0.01, ZH, 0.0, 0.0, 0.05], Move::Linear),
         ],
         limits: limits(0.1, 0.5),
         blend_tolerance: 0.0,
@@ -124,9 +125,9 @@ fn summary_of_a_plan_far_from_its_limits_is_the_samples_extrema() {
     let robot = Robot::paper();
     let input = PathInput {
         waypoints: vec![
-            Waypoint { pose: home(), motion: Move::Linear },
-            Waypoint { pose: [0.03, -0.02, ZH + 0.01, 0.02, 0.0, -0.03], motion: Move::Linear },
-            Waypoint { pose: [-0.02, 0.03, ZH - 0.01, 0.0, 0.02, 0.0], motion: Move::Linear },
+            Waypoint::new(home(), Move::Linear),
+            Waypoint::new([0.03, -0.02, ZH + 0.01, 0.02, 0.0, -0.03], Move::Linear),
+            Waypoint::new([-0.02, 0.03, ZH - 0.01, 0.0, 0.02, 0.0], Move::Linear),
         ],
         limits: limits(0.05, 0.5),
         blend_tolerance: 0.0,
@@ -160,8 +161,8 @@ fn peaks_between_samples_are_refined() {
     let robot = Robot::paper();
     let input = PathInput {
         waypoints: vec![
-            Waypoint { pose: home(), motion: Move::Linear },
-            Waypoint { pose: [0.08, -0.05, ZH + 0.03, 0.0, 0.0, 0.0], motion: Move::Linear },
+            Waypoint::new(home(), Move::Linear),
+            Waypoint::new([0.08, -0.05, ZH + 0.03, 0.0, 0.0, 0.0], Move::Linear),
         ],
         limits: limits(0.3, 3.0),
         blend_tolerance: 0.0,
@@ -212,9 +213,9 @@ fn peaks_between_samples_are_refined() {
 fn fast_input() -> PathInput {
     PathInput {
         waypoints: vec![
-            Waypoint { pose: home(), motion: Move::Linear },
-            Waypoint { pose: [0.1, 0.0, ZH, 0.0, 0.0, 0.0], motion: Move::Linear },
-            Waypoint { pose: [0.1, 0.08, ZH + 0.02, 0.0, 0.05, 0.0], motion: Move::Linear },
+            Waypoint::new(home(), Move::Linear),
+            Waypoint::new([0.1, 0.0, ZH, 0.0, 0.0, 0.0], Move::Linear),
+            Waypoint::new([0.1, 0.08, ZH + 0.02, 0.0, 0.05, 0.0], Move::Linear),
         ],
         limits: limits(3.0, 60.0),
         blend_tolerance: 0.0,
@@ -276,10 +277,7 @@ fn slow_down_refuses_what_time_cannot_fix() {
     }
     assert!(found, "no reachable pose outside the stroke found");
     let input = PathInput {
-        waypoints: vec![
-            Waypoint { pose: home(), motion: Move::Linear },
-            Waypoint { pose: target, motion: Move::Linear },
-        ],
+        waypoints: vec![Waypoint::new(home(), Move::Linear), Waypoint::new(target, Move::Linear)],
         limits: limits(0.1, 1.0),
         blend_tolerance: 0.0,
     };
@@ -347,7 +345,23 @@ fn cli_plan_json_csv_and_errors() {
         ),
         (
             r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0]}],"limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,
-            "waypoints[1]",
+            "waypoints: every waypoint coincides",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0],"feed":0}]}"#,
+            "waypoints[1].feed",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0],"dwell":-1},{"pose":[0.01,0,0.93,0,0,0]}]}"#,
+            "waypoints[0].dwell",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0],"move":"rapid","feed":0.1}]}"#,
+            "waypoints[1].feed",
+        ),
+        (
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0],"dwell":1,"blend_tolerance":0.001}]}"#,
+            "waypoints[1].blend_tolerance",
         ),
         (
             r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"limits":{"velocity":[1,0,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#,

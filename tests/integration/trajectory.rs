@@ -25,20 +25,20 @@ use hexaslide::planner::{
 
 static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::paper);
 
-fn robot() -> &'static Robot {
+pub(crate) fn robot() -> &'static Robot {
     &ROBOT
 }
 
-fn home() -> Pose {
+pub(crate) fn home() -> Pose {
     [0.0, 0.0, PAPER_HOME_Z, 0.0, 0.0, 0.0]
 }
 
-fn offset(d: [f64; 6]) -> Pose {
+pub(crate) fn offset(d: [f64; 6]) -> Pose {
     let h = home();
     std::array::from_fn(|k| h[k] + d[k])
 }
 
-fn limits() -> PathLimits {
+pub(crate) fn limits() -> PathLimits {
     PathLimits {
         velocity: [0.3, 0.25, 0.2, 0.6, 0.5, 0.8],
         acceleration: [2.0, 1.5, 1.8, 3.0, 2.5, 4.0],
@@ -51,30 +51,30 @@ fn limits() -> PathLimits {
     }
 }
 
-fn wp(pose: Pose, motion: Move) -> Waypoint {
-    Waypoint { pose, motion }
+pub(crate) fn wp(pose: Pose, motion: Move) -> Waypoint {
+    Waypoint::new(pose, motion)
 }
 
-fn input(waypoints: Vec<Waypoint>, limits: PathLimits, blend_tolerance: f64) -> PathInput {
+pub(crate) fn input(waypoints: Vec<Waypoint>, limits: PathLimits, blend_tolerance: f64) -> PathInput {
     PathInput { waypoints, limits, blend_tolerance }
 }
 
-fn plan(inp: &PathInput) -> Trajectory {
+pub(crate) fn plan(inp: &PathInput) -> Trajectory {
     plan_trajectory(robot(), inp, &[]).expect("plan")
 }
 
-fn state(tr: &Trajectory, t: f64) -> PoseState {
+pub(crate) fn state(tr: &Trajectory, t: f64) -> PoseState {
     tr.state_at(robot(), t).expect("state")
 }
 
 /// `n + 1` evenly spaced times over [0, T].
-fn times(tr: &Trajectory, n: usize) -> impl Iterator<Item = f64> + '_ {
+pub(crate) fn times(tr: &Trajectory, n: usize) -> impl Iterator<Item = f64> + '_ {
     let big_t = tr.duration();
     (0..=n).map(move |i| big_t * i as f64 / n as f64)
 }
 
 /// Time-optimal trapezoid duration over distance d.
-fn trap_t(d: f64, v: f64, a: f64) -> f64 {
+pub(crate) fn trap_t(d: f64, v: f64, a: f64) -> f64 {
     if d >= v * v / a { d / v + v / a } else { 2.0 * (d / a).sqrt() }
 }
 
@@ -94,7 +94,7 @@ fn jerk_t(d: f64, v: f64, a: f64, j: f64) -> f64 {
 }
 
 /// Path limits of a linear move in the normalised parameter, as the issue defines them.
-fn line_limits(delta: &[f64; 6], lim: &PathLimits) -> (f64, f64, Option<f64>) {
+pub(crate) fn line_limits(delta: &[f64; 6], lim: &PathLimits) -> (f64, f64, Option<f64>) {
     let mut v = f64::INFINITY;
     let mut a = f64::INFINITY;
     let mut j = f64::INFINITY;
@@ -114,12 +114,12 @@ fn line_limits(delta: &[f64; 6], lim: &PathLimits) -> (f64, f64, Option<f64>) {
     (v, a, lim.jerk.map(|_| j))
 }
 
-fn close(a: f64, b: f64, rel: f64) -> bool {
+pub(crate) fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-300)
 }
 
 /// Every sample within the limits (relative slack `eps`): velocity, acceleration, feed.
-fn assert_within_limits(tr: &Trajectory, lim: &PathLimits, n: usize, eps: f64) {
+pub(crate) fn assert_within_limits(tr: &Trajectory, lim: &PathLimits, n: usize, eps: f64) {
     let mut worst = [0.0_f64; 13];
     for t in times(tr, n) {
         let s = state(tr, t);
@@ -184,11 +184,11 @@ fn assert_jerk_within(tr: &Trajectory, jl: &[f64; 6]) {
     }
 }
 
-fn norm(a: &[f64]) -> f64 {
+pub(crate) fn norm(a: &[f64]) -> f64 {
     a.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-fn sub(a: &Pose, b: &Pose) -> Pose {
+pub(crate) fn sub(a: &Pose, b: &Pose) -> Pose {
     std::array::from_fn(|k| a[k] - b[k])
 }
 
@@ -384,7 +384,7 @@ fn binding_limits_are_reported() {
 // ---------------------------------------------------------------------------
 
 /// Unwrapped angle of the tool point about the axis z through (cx, cy).
-fn polar_angle(p: &Pose, cx: f64, cy: f64) -> f64 {
+pub(crate) fn polar_angle(p: &Pose, cx: f64, cy: f64) -> f64 {
     (p[1] - cy).atan2(p[0] - cx)
 }
 
@@ -524,12 +524,12 @@ fn zigzag() -> Vec<Pose> {
 
 /// The blended path rebuilt from its definition: lines, and at each corner an arc tangent to
 /// both lines whose ends are at ℓ = min(L₁/2, L₂/2, δ) from the corner.
-enum RefSeg {
+pub(crate) enum RefSeg {
     Line { p0: Pose, dir: Pose, len: f64 },
     Arc { c: Pose, x: Pose, y: Pose, r: f64, angle: f64 },
 }
 
-fn reference_path(poses: &[Pose], tol: f64) -> Vec<RefSeg> {
+pub(crate) fn reference_path(poses: &[Pose], tol: f64) -> Vec<RefSeg> {
     let m = poses.len() - 1;
     let dirs: Vec<(Pose, f64)> = (0..m)
         .map(|i| {
@@ -543,7 +543,12 @@ fn reference_path(poses: &[Pose], tol: f64) -> Vec<RefSeg> {
     for c in 1..m {
         let cs: f64 = (0..6).map(|k| dirs[c - 1].0[k] * dirs[c].0[k]).sum();
         angle[c] = cs.clamp(-1.0, 1.0).acos();
-        ell[c] = (dirs[c - 1].1 / 2.0).min(dirs[c].1 / 2.0).min(tol);
+        // The tolerance is the arc middle's distance from the polyline, r (1 − cos(α/2)):
+        // the largest radius it allows, and the tangent length r tan(α/2) of that radius.
+        let half = angle[c] / 2.0;
+        let r_tol = tol / (1.0 - half.cos());
+        let ell_tol = if tol > 0.0 { r_tol * half.tan() } else { 0.0 };
+        ell[c] = (dirs[c - 1].1 / 2.0).min(dirs[c].1 / 2.0).min(ell_tol);
     }
     let mut out = Vec::new();
     for i in 0..m {
@@ -590,7 +595,7 @@ fn ref_local(s: &RefSeg, sigma: f64) -> (Pose, Pose) {
     }
 }
 
-fn dist_to_ref(segs: &[RefSeg], p: &Pose) -> f64 {
+pub(crate) fn dist_to_ref(segs: &[RefSeg], p: &Pose) -> f64 {
     let mut best = f64::INFINITY;
     for s in segs {
         let d = match s {
@@ -615,7 +620,7 @@ fn dist_to_ref(segs: &[RefSeg], p: &Pose) -> f64 {
 
 /// Time-optimal duration of the reference path by forward/backward integration in the phase
 /// plane (x = ṡ²) on a fine grid with the constraints imposed pointwise.
-fn reference_duration(segs: &[RefSeg], lim: &PathLimits, line_pts: usize, arc_pts: usize) -> f64 {
+pub(crate) fn reference_duration(segs: &[RefSeg], lim: &PathLimits, line_pts: usize, arc_pts: usize) -> f64 {
     // Grid: (segment, sigma) points, with the segment ends duplicated so that each point has
     // well-defined local geometry.
     let mut pts: Vec<(Pose, Pose)> = Vec::new();
@@ -708,22 +713,15 @@ fn blends_stay_within_tolerance_are_faster_than_exact_stop_and_near_time_optimal
             tr.duration(),
             exact.duration()
         );
-        // Geometry: on the reference path; within δ of the nearest corner wherever it leaves
-        // the polyline.
+        // Geometry: on the reference path; never farther than δ from the polyline.
         let segs = reference_path(&poses, tol);
         let polyline: Vec<RefSeg> = reference_path(&poses, 0.0);
         for t in times(&tr, 20_000) {
             let p = state(&tr, t).pose;
             let d = dist_to_ref(&segs, &p);
             assert!(d <= 1e-9, "t = {t}: {d} from the blended path");
-            if dist_to_ref(&polyline, &p) > 1e-12 {
-                let dc =
-                    poses[1..poses.len() - 1].iter().map(|c| norm(&sub(&p, c))).fold(f64::INFINITY, f64::min);
-                assert!(
-                    dc <= tol * (1.0 + 1e-12),
-                    "t = {t}: in a blend but {dc} from its corner (tolerance {tol})"
-                );
-            }
+            let dp = dist_to_ref(&polyline, &p);
+            assert!(dp <= tol * (1.0 + 1e-9), "t = {t}: {dp} from the polyline (tolerance {tol})");
         }
         assert_within_limits(&tr, &lim, 40_000, 1e-9);
         assert_consistent_derivatives(&tr, 400);
@@ -778,15 +776,16 @@ fn paths_made_mostly_of_blend_arcs_are_near_time_optimal() {
 
 #[test]
 fn tiny_blends_at_sharp_corners_fall_back_to_exact_stops_when_those_are_faster() {
-    // At 170° corners a 1 mm blend is a tiny-radius arc crawled through at √(a r): exact
-    // stops are faster, and the planner takes them (never slower than G61).
+    // At 165° corners a blend within 50 µm of the polyline (starting about 0.6 mm from the
+    // corner) is a tiny-radius arc crawled through at √(a r): exact stops are faster, and the
+    // planner takes them (never slower than G61).
     let sharp: Vec<Pose> = (0..8)
         .map(|i| offset([0.03 * (i % 2) as f64, 0.004 * i as f64, 0.0, 0.0, 0.01 * (i % 2) as f64, 0.0]))
         .collect();
     let wps: Vec<Waypoint> = sharp.iter().map(|p| wp(*p, Move::Linear)).collect();
-    let tr = plan(&input(wps.clone(), limits(), 0.001));
+    let tr = plan(&input(wps.clone(), limits(), 5e-5));
     let exact = plan(&input(wps, limits(), 0.0));
-    let t_blend = reference_duration(&reference_path(&sharp, 0.001), &limits(), 200, 2000);
+    let t_blend = reference_duration(&reference_path(&sharp, 5e-5), &limits(), 200, 2000);
     assert!(
         exact.duration() < t_blend,
         "the premise: exact stop {} vs blended optimum {t_blend}",
@@ -1012,14 +1011,11 @@ fn bad_inputs_name_their_field() {
     assert!(matches!(e, TrajectoryError::TooFewWaypoints { count: 1, .. }), "{e}");
     assert_eq!(e.field(), "waypoints");
     assert_eq!(err(&input(vec![], limits(), 0.0)).field(), "waypoints");
-    // Coincident.
-    let e = err(&input(vec![wp(a, Move::Linear), wp(b, Move::Linear), wp(b, Move::Linear)], limits(), 0.01));
-    assert!(matches!(e, TrajectoryError::CoincidentWaypoints { index: 2, .. }), "{e}");
-    assert_eq!(e.field(), "waypoints[2].pose");
-    assert_eq!(
-        err(&input(vec![wp(a, Move::Linear), wp(a, Move::Rapid)], limits(), 0.0)).field(),
-        "waypoints[1].pose"
-    );
+    // Nothing but coincident waypoints (coincident ones among others are dropped: see
+    // `coincident_waypoints_are_dropped_with_a_warning`).
+    let e = err(&input(vec![wp(a, Move::Linear), wp(a, Move::Rapid)], limits(), 0.0));
+    assert!(matches!(e, TrajectoryError::NoMotion { .. }), "{e}");
+    assert_eq!(e.field(), "waypoints");
     // Limits.
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let mut lim = limits();
@@ -1077,30 +1073,42 @@ fn bad_arcs_are_refused() {
     plan(&arc(on, [0.0, 0.0, z], [0.0, 0.0, 1.0], 0));
     // The centre anywhere on the axis.
     plan(&arc(on, [0.0, 0.0, z + 0.3], [0.0, 0.0, -2.0], 0));
-    // Radius differs by more than 1e-6 m.
-    let off = offset([0.0, 0.1 + 2e-6, 0.0, 0.0, 0.0, 0.0]);
-    let e = err(&arc(off, [0.0, 0.0, z], [0.0, 0.0, 1.0], 0));
-    assert!(matches!(e, TrajectoryError::InvalidArc { .. }), "{e}");
-    assert_eq!(e.field(), "waypoints[1]");
-    // Within 1e-6 m: accepted, and ends exactly on the end waypoint.
-    let near = offset([0.0, 0.1 + 5e-7, 0.0, 0.0, 0.0, 0.0]);
-    let tr = plan(&arc(near, [0.0, 0.0, z], [0.0, 0.0, 1.0], 0));
-    let t_end = tr.duration();
-    let before = state(&tr, t_end * (1.0 - 1e-9)).pose;
-    assert!(norm(&sub(&before, &near)) <= 1e-9);
-    // Not in one plane.
-    let e = err(&arc(offset([0.0, 0.1, 0.01, 0.0, 0.0, 0.0]), [0.0, 0.0, z], [0.0, 0.0, 1.0], 0));
-    assert_eq!(e.field(), "waypoints[1]");
+    // LinuxCNC's radius rule with the default t = 2 × 0.01 mm × √2 = 28.3 µm on a 100 mm
+    // radius: e ≤ t accepted; t < e ≤ 100 t accepted while e ≤ 0.1% of the radius (100 µm);
+    // beyond, refused. An accepted arc ends exactly on its end waypoint.
+    for (e_r, ok) in [(2.8e-5, true), (9.9e-5, true), (1.01e-4, false), (-1.01e-4, false), (-9.9e-5, true)] {
+        let end = offset([0.0, 0.1 + e_r, 0.0, 0.0, 0.0, 0.0]);
+        let inp = arc(end, [0.0, 0.0, z], [0.0, 0.0, 1.0], 0);
+        if ok {
+            let tr = plan(&inp);
+            let before = state(&tr, tr.duration() * (1.0 - 1e-9)).pose;
+            assert!(norm(&sub(&before, &end)) <= 1e-9, "{e_r}");
+        } else {
+            let e = err(&inp);
+            assert!(matches!(e, TrajectoryError::InvalidArc { .. }), "{e}");
+            assert_eq!(e.field(), "waypoints[1]");
+        }
+    }
+    // A waypoint's own tolerance t: with t = 0.1 µm, 20 µm is more than 100 t (refused; the
+    // default accepts it); with t = 1 mm, 0.5 mm is at most t (accepted; the default refuses
+    // it: more than 0.1% of the radius).
+    let mut inp = arc(offset([0.0, 0.1 + 2e-5, 0.0, 0.0, 0.0, 0.0]), [0.0, 0.0, z], [0.0, 0.0, 1.0], 0);
+    plan(&inp);
+    inp.waypoints[1].radius_tolerance = Some(1e-7);
+    assert!(matches!(err(&inp), TrajectoryError::InvalidArc { .. }));
+    let mut inp = arc(offset([0.0, 0.1005, 0.0, 0.0, 0.0, 0.0]), [0.0, 0.0, z], [0.0, 0.0, 1.0], 0);
+    assert!(matches!(err(&inp), TrajectoryError::InvalidArc { .. }));
+    inp.waypoints[1].radius_tolerance = Some(1e-3);
+    plan(&inp);
+    // Out of the start's plane: a helix (see `helical_arcs_rise_linearly_with_the_angle`).
+    plan(&arc(offset([0.0, 0.1, 0.01, 0.0, 0.0, 0.0]), [0.0, 0.0, z], [0.0, 0.0, 1.0], 0));
     // Zero normal, NaN normal, start on the axis.
     assert_eq!(err(&arc(on, [0.0, 0.0, z], [0.0, 0.0, 0.0], 0)).field(), "waypoints[1]");
     assert_eq!(err(&arc(on, [0.0, 0.0, z], [0.0, f64::NAN, 1.0], 0)).field(), "waypoints[1].normal[1]");
     assert_eq!(err(&arc(on, [0.1, 0.0, z], [0.0, 0.0, 1.0], 0)).field(), "waypoints[1]");
-    // Start = end with no turn.
+    // Start = end with no turn: a zero-length move, dropped, leaving nothing to plan.
     let e = err(&arc(a, [0.0, 0.0, z], [0.0, 0.0, 1.0], 0));
-    assert!(
-        matches!(e, TrajectoryError::CoincidentWaypoints { .. } | TrajectoryError::InvalidArc { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, TrajectoryError::NoMotion { .. }), "{e}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Time-optimal parametrisation of a blended path (phase-plane TOPP).
 //!
 //! The path q(s) (arc length s, pose space) is timed by s(t) under the per-coordinate limits
-//! `|q'_k ṡ| ≤ v_k`, `|q'_k s̈ + q''_k ṡ²| ≤ a_k` and the feed `|C'| ṡ ≤ feed` (jerk is not
+//! `|q'_k ṡ| ≤ v_k`, `|q'_k s̈ + q''_k ṡ²| ≤ a_k` and each segment's feed `|C'| ṡ ≤ feed` (jerk is not
 //! constrained). In the phase plane (s, x = ṡ²) with u = s̈ = dx/(2 ds) the acceleration
 //! constraints are linear in (u, x). The method is TOPP-RA's (Pham & Pham, "A New Approach to
 //! Time-Optimal Path Parameterization Based on Reachability Analysis", 2018): a backward pass
@@ -405,7 +405,7 @@ fn build_stages(path: &BlendedPath, lim: &PathLimits) -> (Vec<Stage>, Vec<Slabs>
                     }
                 }
                 let dc = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-                if let Some(f) = lim.feed
+                if let Some(f) = g.feed
                     && dc > 0.0
                 {
                     let vf = f / dc;
@@ -419,7 +419,7 @@ fn build_stages(path: &BlendedPath, lim: &PathLimits) -> (Vec<Stage>, Vec<Slabs>
                 });
             }
             Segment::Circle { x: ex, y: ey, r, .. } => {
-                arc_stages(seg, g.s0, g.len, ex, ey, *r, lim, &mut stages, &mut slabs);
+                arc_stages(seg, g.s0, g.len, ex, ey, *r, lim, g.feed, &mut stages, &mut slabs);
             }
         }
     }
@@ -436,6 +436,7 @@ fn arc_stages(
     ey: &[f64; 6],
     r: f64,
     lim: &PathLimits,
+    feed: Option<f64>,
     stages: &mut Vec<Stage>,
     slabs: &mut Vec<Slabs>,
 ) {
@@ -448,7 +449,7 @@ fn arc_stages(
     // |C'|² + |W|² = xx + yy (W the C part of w): bounds |d|C'|²/dφ| and its second derivative.
     let trace_c = (0..3).map(|k| ex[k] * ex[k] + ey[k] * ey[k]).sum::<f64>();
     let c2 = |g: &[f64; 6]| g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-    let feed2 = lim.feed.map(|f| f * f);
+    let feed2 = feed.map(|f| f * f);
     let v2: [f64; 6] = core::array::from_fn(|k| lim.velocity[k] * lim.velocity[k]);
     // g = q' = −ex sin φ + ey cos φ and w = ex cos φ + ey sin φ, advanced cell by cell by the
     // rotation through h (drift ~1e-16 per cell; the last end is computed directly).

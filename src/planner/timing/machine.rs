@@ -130,6 +130,8 @@ struct Point {
     c: [f64; LEGS],
     /// |C'| (the tool point's speed per unit ṡ).
     dc: f64,
+    /// The feed on this point's segment.
+    feed: Option<f64>,
 }
 
 /// One grid interval: its segment, its two ends and their friction offsets, and its middle
@@ -152,6 +154,8 @@ struct Model<'a> {
     no_friction: DynamicsOptions,
     kin: Kinematics,
     dynamics: Dynamics,
+    /// The path's feed (a blended chain's segments have their own).
+    feed: Option<f64>,
 }
 
 /// The full model at one state: slider velocity, acceleration and force.
@@ -162,9 +166,17 @@ struct Loads {
 }
 
 impl<'a> Model<'a> {
-    fn new(robot: &'a Robot, geom: &'a PathGeom, model: &'a MachineModel) -> Self {
+    fn new(robot: &'a Robot, geom: &'a PathGeom, model: &'a MachineModel, feed: Option<f64>) -> Self {
         let no_friction = DynamicsOptions { friction: false, ..model.dynamics };
-        Self { robot, geom, model, no_friction, kin: Kinematics::default(), dynamics: Dynamics::default() }
+        Self {
+            robot,
+            geom,
+            model,
+            no_friction,
+            kin: Kinematics::default(),
+            dynamics: Dynamics::default(),
+            feed,
+        }
     }
 
     fn error(&self, s: f64, seg: usize, reason: String) -> TimingError {
@@ -196,7 +208,7 @@ impl<'a> Model<'a> {
         let a = core::array::from_fn(|i| fa[i] - c[i]);
         let b = core::array::from_fn(|i| fb[i] - c[i]);
         let dc = (d.1[0] * d.1[0] + d.1[1] * d.1[1] + d.1[2] * d.1[2]).sqrt();
-        Ok(Point { s, d, lam1, lam2, a, b, c, dc })
+        Ok(Point { s, d, lam1, lam2, a, b, c, dc, feed: self.geom.segment_feed(seg, self.feed) })
     }
 
     /// The full model (friction included) at a point moving with (x, u).
@@ -257,7 +269,6 @@ struct Bounds {
     v: f64,
     a: f64,
     f: f64,
-    feed: Option<f64>,
     cv: [f64; 6],
     ca: [f64; 6],
 }
@@ -268,7 +279,6 @@ impl Bounds {
             v: lim.slider_velocity * factor,
             a: lim.slider_acceleration * factor,
             f: lim.slider_force * factor,
-            feed: lim.feed,
             cv: core::array::from_fn(|k| lim.velocity[k] * factor),
             ca: core::array::from_fn(|k| lim.acceleration[k] * factor),
         }
@@ -288,7 +298,7 @@ impl Bounds {
                 offer((self.v / l).powi(2), tag(Kind::SliderVelocity, i));
             }
         }
-        if let Some(f) = self.feed
+        if let Some(f) = p.feed
             && p.dc > 0.0
         {
             offer((f / p.dc).powi(2), tag(Kind::Feed, 0));
@@ -438,7 +448,7 @@ pub fn path_rows(
     s: f64,
     model: &MachineModel,
 ) -> Result<PathRows, TimingError> {
-    let p = Model::new(robot, geom, model).point(seg, s)?;
+    let p = Model::new(robot, geom, model, None).point(seg, s)?;
     Ok(PathRows { lambda1: p.lam1, lambda2: p.lam2, a: p.a, b: p.b, c: p.c })
 }
 
@@ -473,7 +483,7 @@ pub fn time_path(
     lim: &PathLimits,
     model: &MachineModel,
 ) -> Result<MachineTiming, TimingError> {
-    let mut m = Model::new(robot, geom, model);
+    let mut m = Model::new(robot, geom, model, lim.feed);
     let mut ivs = initial_grid(geom, &mut m)?;
     if ivs.is_empty() {
         return Err(m.error(0.0, 0, "the path has no length".into()));
