@@ -501,3 +501,50 @@ fn square_pocket_machine_timing_beats_slow_down() {
     assert!(slow.checks.ok && fast.checks.ok);
     assert!(tm < ts, "machine {tm} s not faster than slow_down {ts} s");
 }
+
+/// A translation along the rail of legs 2 and 3 (parallel rails) moves those two sliders by
+/// exactly the translation: λ₂, λ₃ are linear in the path parameter. With slider limits low
+/// enough that only they bind (checked on the plan: every other slider stays below 99% of the
+/// speed and acceleration limits, every force below 99% of its limit), the time-optimal timing
+/// is the rest-to-rest trapezoid of λ₂ under the limits machine timing solves with (lowered
+/// by its documented margin): d/v + v/a. Friction off and on (it only changes the forces).
+#[test]
+fn one_binding_slider_on_a_line_is_its_closed_form_trapezoid() {
+    use hexaslide::planner::timing::machine::MARGIN;
+    let robot = Robot::paper();
+    let rail = |i: usize| robot.legs()[i].rail_axis;
+    let a2 = rail(2);
+    assert!((a2 - rail(3)).norm() < 1e-6, "the premise: rails 2 and 3 are parallel");
+    let d = 0.12;
+    let start = [0.0, 0.0, ZH, 0.0, 0.0, 0.0];
+    let end = [d * a2[0], d * a2[1], ZH + d * a2[2], 0.0, 0.0, 0.0];
+    let (v, a) = (0.2, 1.0);
+    for friction in [false, true] {
+        let mut input = lines(&[start, end], 0.0);
+        input.limits.slider_velocity = v;
+        input.limits.slider_acceleration = a;
+        let p = plan(&robot, &input, &machine(friction)).unwrap();
+        assert!(p.checks.ok && p.time_scale == vec![1.0]);
+        // The premise: only sliders 2 and 3 come near a limit.
+        let (mut other_v, mut other_a, mut force) = (0.0_f64, 0.0_f64, 0.0_f64);
+        for s in &p.samples {
+            for i in [0, 1, 4, 5] {
+                other_v = other_v.max(s.slider_velocity[i].abs() / v);
+                other_a = other_a.max(s.slider_acceleration[i].abs() / a);
+            }
+            force = force.max(s.force.iter().fold(0.0_f64, |m, f| m.max(f.abs())) / robot.limits().force);
+        }
+        assert!(other_v < 0.99 && other_a < 0.99 && force < 0.99, "{other_v} {other_a} {force}");
+        // λ₂ moves by exactly d (the rail direction).
+        let l0 = inverse_kinematics_position(&robot, &start).unwrap().0;
+        let l1 = inverse_kinematics_position(&robot, &end).unwrap().0;
+        assert!(((l1[2] - l0[2]).abs() - d).abs() < 1e-9 && ((l1[3] - l0[3]).abs() - d).abs() < 1e-9);
+        let (vm, am) = (v * (1.0 - MARGIN), a * (1.0 - MARGIN));
+        let expect = trapezoid_time(d, vm, am);
+        let t = p.trajectory.duration();
+        assert!(
+            (t - expect).abs() <= 1e-6 * expect,
+            "friction {friction}: {t} s vs the closed form {expect} s"
+        );
+    }
+}

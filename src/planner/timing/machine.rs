@@ -25,7 +25,10 @@
 //! **Rounds.** After each solve the full model (friction included) is evaluated at both ends
 //! and the middle of every interval of the new profile. The friction offsets are replaced by
 //! the new values; an interval whose middle comes within half the margin of a limit is split
-//! in two. The profile is accepted when every end and middle keeps a quarter of the margin
+//! in two, and an interval inside which the profile switches (from a limited acceleration to
+//! a cruise or a braking, or back) is split where the switch is ([`switch_point`]: where the
+//! neighbours' acceleration arcs meet; exact when the rows do not change along the interval),
+//! or halved while it lasts more than [`SWITCH_TIME`] when that point is not found. The profile is accepted when every end and middle keeps a quarter of the margin
 //! with the full model: the limits then hold on the grid, at the middles and, by the
 //! smoothness of the rows on a fine grid, between them (the plan's own checks confirm it at
 //! every sample and refine around every peak). At most [`MAX_ROUNDS`] rounds; a profile not
@@ -58,7 +61,8 @@ pub const GRID_TURN: f64 = 0.02;
 pub const MIN_INTERVALS: usize = 8;
 /// Largest number of linearise-solve-verify rounds.
 pub const MAX_ROUNDS: usize = 8;
-/// Intervals at a switch of the profile are halved while they last longer than this (s).
+/// Intervals at a switch of the profile that [`switch_point`] cannot locate are halved while
+/// they last longer than this (s).
 pub const SWITCH_TIME: f64 = 2e-3;
 /// Largest number of grid intervals of one piece (splitting stops there).
 pub const MAX_INTERVALS: usize = 200_000;
@@ -587,8 +591,20 @@ pub fn time_path(
             // so that the constant s̈ of an interval does not smear the switch.
             let near = lm_load > 1.0 - 0.5 * MARGIN && iv.b.s - iv.a.s > 1e-9 * geom.length();
             let switch = (k > 0 && class(k - 1) != class(k)) || (k + 1 < n && class(k + 1) != class(k));
-            if near || (switch && dts[k] > SWITCH_TIME) {
+            if near {
                 split.push((k, pm, fm));
+            } else if switch {
+                match switch_point(k, &grid, &sol) {
+                    Switch::Resolved => {}
+                    Switch::At(s) if dts[k] > SWITCH_TIME => {
+                        let p = m.point(iv.seg, s)?;
+                        let (f, _) = m.friction(iv.seg, &p, xa + 2.0 * u * (s - iv.a.s), u)?;
+                        split.push((k, p, f));
+                    }
+                    Switch::At(_) => {}
+                    Switch::Unknown if dts[k] > SWITCH_TIME => split.push((k, pm, fm)),
+                    Switch::Unknown => {}
+                }
             }
         }
         // Accepted when nothing is split, the full model keeps a quarter of the margin
@@ -611,6 +627,48 @@ pub fn time_path(
     }
     let (sol, grid, seg) = last.expect("at least one round");
     Ok(finish(sol, grid, seg))
+}
+
+/// Where the profile switches inside interval `k`.
+enum Switch {
+    /// At one of its ends already: nothing to split.
+    Resolved,
+    /// Inside, at this parameter.
+    At(f64),
+    /// Not located (no neighbour on one side, or equal neighbouring accelerations).
+    Unknown,
+}
+
+/// Locates the switch inside interval `k` of a solution: the arc of the left neighbour's path
+/// acceleration from the interval's start (`x = x_a + 2 u_l (s − s_a)`) meets the arc of the
+/// right neighbour's into its end (`x = x_b + 2 u_r (s − s_b)`). For rows that do not change
+/// along the interval (a slider coordinate linear in the path parameter) this is the exact
+/// switch of the continuous profile, so splitting there removes the smearing of a constant
+/// `s̈` per interval; on varying rows it is the secant estimate, refined by the next rounds.
+fn switch_point(k: usize, grid: &[f64], sol: &reachability::Solution) -> Switch {
+    let n = sol.u.len();
+    if k == 0 || k + 1 >= n {
+        return Switch::Unknown;
+    }
+    let (sa, sb) = (grid[k], grid[k + 1]);
+    let (xa, xb) = (sol.x[k], sol.x[k + 1]);
+    let (ul, ur) = (sol.u[k - 1], sol.u[k + 1]);
+    let scale = ul.abs().max(ur.abs());
+    if !(scale > 0.0) || (ul - ur).abs() <= 1e-9 * scale {
+        return Switch::Unknown;
+    }
+    // x_a + 2 u_l (s − s_a) = x_b + 2 u_r (s − s_b).
+    let s = (xb - xa + 2.0 * ul * sa - 2.0 * ur * sb) / (2.0 * (ul - ur));
+    let eps = 1e-6 * (sb - sa);
+    if !s.is_finite() {
+        Switch::Unknown
+    } else if (s - sa).abs() <= eps || (s - sb).abs() <= eps {
+        Switch::Resolved
+    } else if s > sa && s < sb {
+        Switch::At(s)
+    } else {
+        Switch::Unknown
+    }
 }
 
 /// Names an infeasibility.
