@@ -135,7 +135,7 @@ pub struct SliderLimitsDto {
     /// m/s².
     #[serde(default)]
     pub acceleration: Option<f64>,
-    /// m/s³; selects jerk-limited profiles for rapid moves.
+    /// m/s³; selects jerk-limited profiles: for rapid moves, and under machine timing for every move.
     #[serde(default)]
     pub jerk: Option<f64>,
     /// Actuator force limit (N) of machine timing; unused under coordinate timing.

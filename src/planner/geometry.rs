@@ -84,6 +84,17 @@ impl PathGeom {
         }
     }
 
+    /// The segment that holds parameter `s` (the earlier one at a junction).
+    pub fn segment_at(&self, s: f64) -> usize {
+        match self {
+            Self::Blended(b) => {
+                let segs = b.segments();
+                segs.partition_point(|g| g.s0 + g.len < s).min(segs.len() - 1)
+            }
+            _ => 0,
+        }
+    }
+
     /// The feed of segment `seg`: a blended chain's segments carry their own (their moves'),
     /// a line or an arc has the path's `path_feed`.
     pub fn segment_feed(&self, seg: usize, path_feed: Option<f64>) -> Option<f64> {

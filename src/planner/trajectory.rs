@@ -61,7 +61,8 @@ use super::path::{ArcPath, ArcSpec};
 use super::profile::{AxisLimits, AxisProfile, Limit, MotionProfile, ProfileError};
 use super::rapid::RapidMotion;
 use super::timing::coordinate::Timing;
-use super::timing::machine::{MachineModel, MachineTiming, time_path};
+use super::timing::jerk::time_path_jerk;
+use super::timing::machine::{MachineModel, MachineTiming, TimingError, time_path};
 pub use super::types::*;
 
 fn check_finite(field: impl Fn() -> String, value: f64, max: f64) -> Result<(), TrajectoryError> {
@@ -132,15 +133,14 @@ fn validate_for(input: &PathInput, mode: TimingMode) -> Result<(), TrajectoryErr
     }
     if machine {
         check_limit(|| "slider_limits.force".into(), l.slider_force)?;
-        for (field, given) in
-            [("limits.jerk", l.jerk.is_some()), ("slider_limits.jerk", l.slider_jerk.is_some())]
-        {
-            if given {
-                return Err(TrajectoryError::Unsupported {
-                    field: field.into(),
-                    reason: "jerk limits are not enforced by timing \"machine\" yet: leave them out, or use timing \"coordinate\"".into(),
-                });
-            }
+        if l.jerk.is_some() {
+            return Err(TrajectoryError::Unsupported {
+                field: "limits.jerk".into(),
+                reason: "pose-coordinate jerk limits are not enforced by timing \"machine\": limit the sliders' jerk with slider_limits.jerk, or use timing \"coordinate\"".into(),
+            });
+        }
+        if let Some(j) = l.slider_jerk {
+            check_limit(|| "slider_limits.jerk".into(), j)?;
         }
     } else if let Some(j) = l.slider_jerk.filter(|_| rapid) {
         check_limit(|| "slider_limits.jerk".into(), j)?;
@@ -304,6 +304,8 @@ pub(crate) enum Motion {
     Rapid(Box<RapidMotion>),
     /// Machine timing of a line, an arc or a blended chain.
     Machine(Box<(PathGeom, MachineTiming)>),
+    /// Jerk-limited machine timing: a profile of the path parameter.
+    Profiled(Box<(PathGeom, AxisProfile)>),
     /// At rest at a pose for a time (s).
     Dwell(Pose, f64),
 }
@@ -385,6 +387,7 @@ impl Trajectory {
             Motion::Arc(m) => Ok(m.state(tau)),
             Motion::Blended(b) => Ok(b.1.state(&b.0, tau)),
             Motion::Machine(m) => Ok(m.1.state(&m.0, tau)),
+            Motion::Profiled(m) => Ok(profiled_state(&m.0, &m.1, tau)),
             Motion::Dwell(pose, _) => Ok(PoseState::at_rest(*pose)),
             Motion::Rapid(r) => {
                 r.state(robot, tau).map_err(|(tt, source)| TrajectoryError::ForwardKinematics {
@@ -403,6 +406,15 @@ impl Trajectory {
         }
         Ok(s)
     }
+}
+
+/// The state of a path timed by a profile of its parameter.
+fn profiled_state(geom: &PathGeom, profile: &AxisProfile, tau: f64) -> PoseState {
+    if tau >= profile.duration() {
+        return PoseState::at_rest(geom.end_pose());
+    }
+    let st = profile.at(tau);
+    geom.state(geom.segment_at(st.p), st.p, st.v, st.a)
 }
 
 #[inline]
@@ -501,12 +513,18 @@ pub fn plan_trajectory_machine(
                  last: usize,
                  lim: &PathLimits|
      -> Result<Planned, TrajectoryError> {
-        let timing = time_path(robot, &geom, lim, model).map_err(|e| TrajectoryError::Infeasible {
+        let infeasible = |e: TimingError| TrajectoryError::Infeasible {
             field: format!("waypoints[{}]", kept.index[last]),
             reason: e.reason,
             percent: 100.0 * e.fraction,
             pose: e.pose,
-        })?;
+        };
+        if let Some(jerk) = lim.slider_jerk {
+            let (profile, bindings) = time_path_jerk(robot, &geom, lim, model, jerk).map_err(infeasible)?;
+            let phases = profile_phases(&profile, &bindings);
+            return Ok((kind, Motion::Profiled(Box::new((geom, profile))), phases, true));
+        }
+        let timing = time_path(robot, &geom, lim, model).map_err(infeasible)?;
         let phases = timing.phases();
         Ok((kind, Motion::Machine(Box::new((geom, timing))), phases, false))
     };
@@ -669,6 +687,7 @@ impl Motion {
             Self::Blended(b) => b.0.end(),
             Self::Rapid(r) => r.end_pose(),
             Self::Machine(m) => m.0.end_pose(),
+            Self::Profiled(m) => m.0.end_pose(),
             Self::Dwell(pose, _) => *pose,
         }
     }
@@ -681,6 +700,7 @@ fn motion_duration(m: &Motion) -> f64 {
         Motion::Blended(b) => b.1.duration(),
         Motion::Rapid(r) => r.duration(),
         Motion::Machine(m) => m.1.duration(),
+        Motion::Profiled(m) => m.1.duration(),
         Motion::Dwell(_, d) => *d,
     }
 }

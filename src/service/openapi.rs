@@ -205,7 +205,7 @@ fn schemas() -> Value {
             "slider_limits": object("Slider limits; default the robot's (slider_speed, slider_acceleration, force, no jerk limit). With \"timing\": \"machine\" they bound every move and may not exceed the robot's own limits (the checks use the robot's limits); with \"timing\": \"coordinate\" they bound rapid moves only and force is unused.", &[], json!({
                 "velocity": positive("m/s; at most the robot's slider_speed under machine timing"),
                 "acceleration": positive("m/s²; at most the robot's slider_acceleration under machine timing"),
-                "jerk": positive("m/s³; selects jerk-limited profiles for rapid moves"),
+                "jerk": positive("m/s³; selects jerk-limited profiles: for rapid moves, and under machine timing for every move"),
                 "force": positive("actuator force limit (N) of machine timing; at most the robot's force limit")
             }), true),
             "blend_tolerance": { "type": "number", "minimum": 0, "default": 0, "description": "corner tolerance (m) between consecutive linear moves: the largest distance of the blended path from the programmed polyline (LinuxCNC's G64 P), at every waypoint that sets none of its own; 0: exact stop" },

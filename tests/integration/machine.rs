@@ -403,10 +403,15 @@ fn bad_machine_limits_name_their_field() {
         i.limits.velocity[2] = v;
         assert_eq!(field(&i), "limits.velocity[2]");
     }
-    // Jerk limits are refused, not ignored.
+    // Pose-coordinate jerk limits are refused, not ignored; a bad slider jerk limit is named.
     let mut i = base.clone();
-    i.limits.slider_jerk = Some(500.0);
-    assert_eq!(field(&i), "slider_limits.jerk");
+    i.limits.jerk = Some([500.0; 6]);
+    assert_eq!(field(&i), "limits.jerk");
+    for v in [0.0, -1.0, f64::NAN] {
+        let mut i = base.clone();
+        i.limits.slider_jerk = Some(v);
+        assert_eq!(field(&i), "slider_limits.jerk");
+    }
     // A force limit below what gravity alone needs at the start (about 40 N at home).
     let mut i = base.clone();
     i.limits.slider_force = 20.0;
@@ -546,5 +551,78 @@ fn one_binding_slider_on_a_line_is_its_closed_form_trapezoid() {
             (t - expect).abs() <= 1e-6 * expect,
             "friction {friction}: {t} s vs the closed form {expect} s"
         );
+    }
+}
+
+/// With a slider jerk limit machine timing gives jerk-limited pieces: the slider jerk, from
+/// central differences of the slider accelerations (inverse kinematics of the returned states
+/// every 0.1 ms), stays within the limit; every other limit holds (the plan's checks); the
+/// plan is no faster than without the jerk limit, nor faster than each slider's rest-to-rest
+/// double-S over its travel (exact stops); a phase names a slider's jerk limit.
+#[test]
+fn a_slider_jerk_limit_is_kept_by_machine_timing() {
+    let robot = Robot::paper();
+    let jerk = 60.0;
+    let (mut any_binds, mut largest) = (false, 0.0_f64);
+    for (name, input) in test_paths() {
+        let mut with_jerk = input.clone();
+        with_jerk.limits.slider_jerk = Some(jerk);
+        let p = plan(&robot, &with_jerk, &machine(true)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(p.checks.ok, "{name}: {:?}", p.checks.violations);
+        let tr = &p.trajectory;
+        assert!(tr.pieces().iter().all(|p| p.jerk_limited), "{name}");
+        let free = plan(&robot, &input, &machine(true)).unwrap().trajectory.duration();
+        assert!(
+            tr.duration() >= free * (1.0 - 1e-9),
+            "{name}: {} faster than without jerk {free}",
+            tr.duration()
+        );
+        if input.blend_tolerance == 0.0 {
+            let l = robot.limits();
+            let mut lower = 0.0;
+            for w in input.waypoints.windows(2) {
+                let a = inverse_kinematics_position(&robot, &w[0].pose).unwrap().0;
+                let b = inverse_kinematics_position(&robot, &w[1].pose).unwrap().0;
+                lower += (0..LEGS)
+                    .map(|i| double_s_time((b[i] - a[i]).abs(), l.slider_speed, l.slider_acceleration, jerk))
+                    .fold(0.0, f64::max);
+            }
+            assert!(tr.duration() >= lower, "{name}: {} below the double-S bound {lower}", tr.duration());
+        }
+        any_binds |= tr.pieces().iter().flat_map(|p| &p.phases).any(|ph| {
+            matches!(ph.binding, Some(b) if b.limit == Limit::Jerk && matches!(b.source, LimitSource::Slider(_)))
+        });
+        let acc = |t: f64| {
+            let st = tr.state_at(&robot, t).unwrap();
+            inverse_kinematics(&robot, &st, LinkModel::Slender).unwrap().lambda_ddot()
+        };
+        let (h, n) = (1e-4, (tr.duration() / 1e-4) as usize);
+        let mut worst = 0.0_f64;
+        for k in 1..n {
+            let t = k as f64 * h;
+            let (a0, a1) = (acc(t - h), acc(t + h));
+            for i in 0..LEGS {
+                worst = worst.max(((a1[i] - a0[i]) / (2.0 * h)).abs());
+            }
+        }
+        assert!(worst <= jerk * (1.0 + 2e-3), "{name}: slider jerk {worst} over the limit {jerk}");
+        largest = largest.max(worst);
+    }
+    // The limit binds somewhere (on some paths other limits bind first).
+    assert!(any_binds, "no phase bound by a slider's jerk");
+    assert!(largest >= 0.7 * jerk, "the jerk limit never comes near ({largest})");
+}
+
+/// Rest-to-rest double-S duration (Biagiotti & Melchiorri §3.4), by cases.
+fn double_s_time(d: f64, v: f64, a: f64, j: f64) -> f64 {
+    let ta = if v * j >= a * a { a / j + v / a } else { 2.0 * (v / j).sqrt() };
+    if d >= v * ta {
+        return d / v + ta;
+    }
+    if d >= 2.0 * a * a * a / (j * j) {
+        let vp = 0.5 * (-a * a / j + (a.powi(4) / (j * j) + 4.0 * a * d).sqrt());
+        2.0 * (a / j + vp / a)
+    } else {
+        4.0 * (d / (2.0 * j)).cbrt()
     }
 }

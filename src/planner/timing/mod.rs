@@ -7,9 +7,12 @@
 //!   affine in (s̈, ṡ²) on a grid of the path parameter;
 //! * [`machine`]: the machine's own limits (slider speed, slider acceleration, actuator force
 //!   from the full inverse dynamics, feed, optional coordinate limits) turned into those rows,
-//!   with Coulomb friction handled by linearise-solve-verify rounds.
+//!   with Coulomb friction handled by linearise-solve-verify rounds;
+//! * [`jerk`]: with a slider jerk limit, a double-S profile of the path parameter under bounds
+//!   that keep every machine limit and the slider jerk.
 
 pub mod coordinate;
+pub mod jerk;
 pub mod machine;
 pub mod reachability;
 
