@@ -82,18 +82,44 @@ enum Command {
         /// gRPC listener [default: 127.0.0.1:50051, or the config file's, or HEXASLIDE_GRPC].
         #[arg(long, value_name = "ADDR")]
         grpc: Option<std::net::SocketAddr>,
-        /// Configuration file (TOML): addresses, robot directory, limits, shutdown.
+        /// Configuration file (TOML): addresses, robot directory, TLS, tokens, limits, shutdown.
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
+        /// Allow a non-loopback address without TLS or without tokens (as `insecure = true`).
+        #[arg(long)]
+        insecure: bool,
     },
     /// Exit 0 if a running server is healthy (gRPC health check, or GET /readyz), else 1.
     Healthcheck {
-        /// gRPC address to check [default: 127.0.0.1:50051].
-        #[arg(long, value_name = "ADDR", conflicts_with = "http")]
-        grpc: Option<std::net::SocketAddr>,
-        /// HTTP address to check instead (GET /readyz).
-        #[arg(long, value_name = "ADDR")]
-        http: Option<std::net::SocketAddr>,
+        /// gRPC target to check: HOST:PORT, http://HOST:PORT or https://HOST:PORT (TLS)
+        /// [default: 127.0.0.1:50051].
+        #[arg(long, value_name = "TARGET", conflicts_with = "http")]
+        grpc: Option<String>,
+        /// HTTP target to check instead (GET /readyz), in the same forms.
+        #[arg(long, value_name = "TARGET")]
+        http: Option<String>,
+        /// CA certificate (PEM) of the server's certificate; implies TLS.
+        #[arg(long, value_name = "FILE")]
+        ca: Option<PathBuf>,
+        /// Client certificate (PEM), for a server with mutual TLS.
+        #[arg(long, value_name = "FILE", requires = "key")]
+        cert: Option<PathBuf>,
+        /// Client key (PEM).
+        #[arg(long, value_name = "FILE", requires = "cert")]
+        key: Option<PathBuf>,
+        /// Name the server's certificate must carry [default: the target's host].
+        #[arg(long, value_name = "NAME")]
+        server_name: Option<String>,
+    },
+    /// Mint an access token: prints its entry for `[auth] tokens_file` (standard output) and
+    /// the secret, once (standard error, as `secret: hxs_...`). The secret is not stored.
+    Token {
+        /// The token's name (shown in logs and metrics).
+        #[arg(long)]
+        name: String,
+        /// Scopes: robots, compute, metrics (repeat or separate with commas).
+        #[arg(long = "scope", value_delimiter = ',', required = true)]
+        scopes: Vec<String>,
     },
 }
 
@@ -282,19 +308,51 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             std::io::stdout().lock().write_all(text.as_bytes())?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Serve { http, grpc, config } => {
-            hexaslide::service::serve_command(config.as_deref(), http, grpc)?;
+        Command::Serve { http, grpc, config, insecure } => {
+            hexaslide::service::serve_command(config.as_deref(), http, grpc, insecure)?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Healthcheck { grpc, http } => {
-            use hexaslide::service::{HealthTarget, healthcheck};
-            let target = match (http, grpc) {
-                (Some(addr), _) => HealthTarget::Http(addr),
-                (None, addr) => {
-                    HealthTarget::Grpc(addr.unwrap_or(std::net::SocketAddr::from(([127, 0, 0, 1], 50051))))
+        Command::Token { name, scopes } => {
+            use hexaslide::service::auth::{Scope, mint};
+            let mut parsed = Vec::new();
+            for s in &scopes {
+                match Scope::parse(s.trim()) {
+                    Some(sc) => parsed.push(sc),
+                    None => {
+                        return Ok(fail(
+                            "",
+                            &ApiError::invalid(
+                                "--scope",
+                                format!("unknown scope {s:?}; expected robots, compute or metrics"),
+                            ),
+                        ));
+                    }
+                }
+            }
+            let (secret, entry) = match mint(&name, &parsed) {
+                Ok(t) => t,
+                Err(e) => return Ok(fail("", &ApiError::invalid("--name", e.to_string()))),
+            };
+            print!("{entry}");
+            eprintln!("secret: {secret}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Healthcheck { grpc, http, ca, cert, key, server_name } => {
+            use hexaslide::service::{ClientTls, HealthTarget, healthcheck, parse_target};
+            let (is_http, target) = match (http, grpc) {
+                (Some(t), _) => (true, t),
+                (None, t) => (false, t.unwrap_or_else(|| "127.0.0.1:50051".into())),
+            };
+            let (addr, https) = match parse_target(&target) {
+                Ok(t) => t,
+                Err(e) => {
+                    eprintln!("error: {}: {e}", if is_http { "--http" } else { "--grpc" });
+                    return Ok(ExitCode::from(2));
                 }
             };
-            match healthcheck(target) {
+            let tls = (https || ca.is_some()).then(|| ClientTls { ca, cert, key, server_name });
+            let target = if is_http { HealthTarget::Http(addr) } else { HealthTarget::Grpc(addr) };
+            match healthcheck(target, tls) {
                 Ok(()) => Ok(ExitCode::SUCCESS),
                 Err(e) => {
                     eprintln!("unhealthy: {e}");

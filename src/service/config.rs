@@ -3,6 +3,7 @@
 
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use serde::Deserialize;
 
@@ -24,10 +25,93 @@ pub struct Config {
     pub reflection: bool,
     /// Log lines as "text" (default) or "json". The filter is `RUST_LOG` (default "info").
     pub log_format: LogFormat,
+    /// How often the TLS files and the token file are checked for a change, ms; 0 = only on
+    /// SIGHUP. Default 5,000.
+    pub reload_interval_ms: u64,
+    /// Serve a non-loopback address without TLS or without tokens (logged as a warning).
+    /// Default false: such a configuration is refused. `--insecure` sets it too.
+    pub insecure: bool,
+    /// TLS on both listeners (`[tls]`).
+    pub tls: Tls,
+    /// Access tokens (`[auth]`).
+    pub auth: Auth,
     /// Request limits.
     pub limits: Limits,
+    /// HTTP/2 settings of both listeners (`[http2]`).
+    pub http2: Http2,
     /// Graceful shutdown.
     pub shutdown: Shutdown,
+}
+
+/// `[tls]`: PEM files for both listeners. Without `cert` and `key` the listeners speak
+/// cleartext. The files are read again when they change (checked every
+/// `reload_interval_ms`) or on SIGHUP; a set that does not load keeps the previous one.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tls {
+    /// The server's certificate chain (PEM, leaf first).
+    pub cert: Option<PathBuf>,
+    /// The server's private key (PEM: PKCS#8, PKCS#1 or SEC1).
+    pub key: Option<PathBuf>,
+    /// CA certificates (PEM) of the clients: with it, mutual TLS; a client without a
+    /// certificate signed by one of them is refused at the handshake.
+    pub client_ca: Option<PathBuf>,
+}
+
+impl Default for Tls {
+    fn default() -> Self {
+        Self { cert: None, key: None, client_ca: None }
+    }
+}
+
+impl Tls {
+    /// Whether TLS is configured.
+    pub fn enabled(&self) -> bool {
+        self.cert.is_some() || self.key.is_some()
+    }
+}
+
+/// `[auth]`: access tokens.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Auth {
+    /// TOML file of `[[tokens]]` entries (`name`, `sha256` of the secret, `scopes`); without
+    /// it every request is served without a token. Reloaded like the TLS files.
+    pub tokens_file: Option<PathBuf>,
+    /// `GET /metrics` needs a token with the scope `metrics` (default false: open).
+    pub protect_metrics: bool,
+}
+
+/// `[http2]`: HTTP/2 limits, the same on both listeners.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Http2 {
+    /// Streams (calls) at once on one connection. Default 200.
+    pub max_concurrent_streams: u32,
+    /// Largest header list of a request, bytes. Default 16,384.
+    pub max_header_list_size: u32,
+    /// Interval of keep-alive pings on an HTTP/2 connection, ms; 0 = none. Default 30,000.
+    pub keepalive_interval_ms: u64,
+    /// A ping unanswered for this long closes the connection, ms. Default 10,000.
+    pub keepalive_timeout_ms: u64,
+}
+
+impl Default for Http2 {
+    fn default() -> Self {
+        Self {
+            max_concurrent_streams: 200,
+            max_header_list_size: 16 << 10,
+            keepalive_interval_ms: 30_000,
+            keepalive_timeout_ms: 10_000,
+        }
+    }
+}
+
+impl Http2 {
+    /// The keep-alive interval, `None` when 0.
+    pub fn keepalive_interval(&self) -> Option<Duration> {
+        (self.keepalive_interval_ms > 0).then(|| Duration::from_millis(self.keepalive_interval_ms))
+    }
 }
 
 impl Default for Config {
@@ -38,7 +122,12 @@ impl Default for Config {
             robot_dir: None,
             reflection: true,
             log_format: LogFormat::Text,
+            reload_interval_ms: 5_000,
+            insecure: false,
+            tls: Tls::default(),
+            auth: Auth::default(),
             limits: Limits::default(),
+            http2: Http2::default(),
             shutdown: Shutdown::default(),
         }
     }
@@ -73,11 +162,36 @@ pub struct Limits {
     /// Requests admitted at once (running or waiting for a worker); beyond it a request is
     /// refused at once as overloaded (503 / RESOURCE_EXHAUSTED). Default 1024.
     pub max_pending: usize,
+    /// Requests per second per token (per client address without tokens); 0 = no limit (the
+    /// default). Health, readiness and open metrics are not counted.
+    pub rate_per_s: f64,
+    /// Requests a token may make at once above `rate_per_s` (the bucket's size). Default 20.
+    pub burst: u32,
+    /// Open connections per listener; a connection beyond it is closed at once (logged).
+    /// Default 1024.
+    pub max_connections: usize,
+    /// Time for a client to send a request's headers (HTTP/1) and to finish the TLS
+    /// handshake, ms. Default 10,000.
+    pub header_read_timeout_ms: u64,
+    /// A connection with no request in flight for this long is closed, ms. Default 60,000.
+    /// (An HTTP/1.1 connection waiting for its next request gets `header_read_timeout_ms`.)
+    pub idle_timeout_ms: u64,
 }
 
 impl Default for Limits {
     fn default() -> Self {
-        Self { body_bytes: 16 << 20, max_samples: 100_000, timeout_ms: 30_000, workers: 0, max_pending: 1024 }
+        Self {
+            body_bytes: 16 << 20,
+            max_samples: 100_000,
+            timeout_ms: 30_000,
+            workers: 0,
+            max_pending: 1024,
+            rate_per_s: 0.0,
+            burst: 20,
+            max_connections: 1024,
+            header_read_timeout_ms: 10_000,
+            idle_timeout_ms: 60_000,
+        }
     }
 }
 
@@ -122,6 +236,14 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("HEXASLIDE_TIMEOUT_MS", "limits.timeout_ms"),
     ("HEXASLIDE_WORKERS", "limits.workers"),
     ("HEXASLIDE_MAX_PENDING", "limits.max_pending"),
+    ("HEXASLIDE_RATE_PER_S", "limits.rate_per_s"),
+    ("HEXASLIDE_BURST", "limits.burst"),
+    ("HEXASLIDE_MAX_CONNECTIONS", "limits.max_connections"),
+    ("HEXASLIDE_INSECURE", "insecure"),
+    ("HEXASLIDE_TLS_CERT", "tls.cert"),
+    ("HEXASLIDE_TLS_KEY", "tls.key"),
+    ("HEXASLIDE_TLS_CLIENT_CA", "tls.client_ca"),
+    ("HEXASLIDE_TOKENS_FILE", "auth.tokens_file"),
     ("HEXASLIDE_DRAIN_DELAY_MS", "shutdown.drain_delay_ms"),
     ("HEXASLIDE_SHUTDOWN_TIMEOUT_MS", "shutdown.timeout_ms"),
 ];
@@ -138,11 +260,17 @@ impl Config {
             std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
         let mut config =
             Self::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        if let Some(dir) = &config.robot_dir
-            && dir.is_relative()
-        {
-            let base = path.parent().unwrap_or(Path::new(""));
-            config.robot_dir = Some(base.join(dir));
+        let base = path.parent().unwrap_or(Path::new(""));
+        for p in [
+            &mut config.robot_dir,
+            &mut config.tls.cert,
+            &mut config.tls.key,
+            &mut config.tls.client_ca,
+            &mut config.auth.tokens_file,
+        ] {
+            if let Some(rel) = p.as_ref().filter(|p| p.is_relative()) {
+                *p = Some(base.join(rel));
+            }
         }
         Ok(config)
     }
@@ -175,6 +303,14 @@ impl Config {
                 "HEXASLIDE_TIMEOUT_MS" => self.limits.timeout_ms = parse(var, &v)?,
                 "HEXASLIDE_WORKERS" => self.limits.workers = parse(var, &v)?,
                 "HEXASLIDE_MAX_PENDING" => self.limits.max_pending = parse(var, &v)?,
+                "HEXASLIDE_RATE_PER_S" => self.limits.rate_per_s = parse(var, &v)?,
+                "HEXASLIDE_BURST" => self.limits.burst = parse(var, &v)?,
+                "HEXASLIDE_MAX_CONNECTIONS" => self.limits.max_connections = parse(var, &v)?,
+                "HEXASLIDE_INSECURE" => self.insecure = parse(var, &v)?,
+                "HEXASLIDE_TLS_CERT" => self.tls.cert = Some(PathBuf::from(v)),
+                "HEXASLIDE_TLS_KEY" => self.tls.key = Some(PathBuf::from(v)),
+                "HEXASLIDE_TLS_CLIENT_CA" => self.tls.client_ca = Some(PathBuf::from(v)),
+                "HEXASLIDE_TOKENS_FILE" => self.auth.tokens_file = Some(PathBuf::from(v)),
                 "HEXASLIDE_DRAIN_DELAY_MS" => self.shutdown.drain_delay_ms = parse(var, &v)?,
                 "HEXASLIDE_SHUTDOWN_TIMEOUT_MS" => self.shutdown.timeout_ms = parse(var, &v)?,
                 _ => unreachable!("every ENV_VARS entry is handled"),
@@ -183,7 +319,8 @@ impl Config {
         Ok(())
     }
 
-    /// Checks the values that have no meaningful zero.
+    /// Checks the values that have no meaningful zero, the TLS pair, and the safe default: a
+    /// listener on a non-loopback address needs TLS and tokens unless `insecure` is set.
     pub fn validate(&self) -> anyhow::Result<()> {
         let l = &self.limits;
         for (name, v) in [
@@ -191,10 +328,64 @@ impl Config {
             ("limits.max_samples", l.max_samples as u64),
             ("limits.timeout_ms", l.timeout_ms),
             ("limits.max_pending", l.max_pending as u64),
+            ("limits.max_connections", l.max_connections as u64),
+            ("limits.header_read_timeout_ms", l.header_read_timeout_ms),
+            ("limits.idle_timeout_ms", l.idle_timeout_ms),
+            ("http2.max_concurrent_streams", u64::from(self.http2.max_concurrent_streams)),
+            ("http2.max_header_list_size", u64::from(self.http2.max_header_list_size)),
+            ("http2.keepalive_timeout_ms", self.http2.keepalive_timeout_ms),
         ] {
             anyhow::ensure!(v > 0, "{name}: must be > 0");
         }
+        anyhow::ensure!(
+            l.rate_per_s.is_finite() && l.rate_per_s >= 0.0,
+            "limits.rate_per_s: must be a finite number >= 0 (0 = no limit), got {}",
+            l.rate_per_s
+        );
+        anyhow::ensure!(
+            l.rate_per_s == 0.0 || l.burst >= 1,
+            "limits.burst: must be >= 1 when limits.rate_per_s is set"
+        );
+        match (&self.tls.cert, &self.tls.key) {
+            (Some(_), None) => anyhow::bail!("tls.key: missing (tls.cert is set; they go together)"),
+            (None, Some(_)) => anyhow::bail!("tls.cert: missing (tls.key is set; they go together)"),
+            (None, None) if self.tls.client_ca.is_some() => {
+                anyhow::bail!("tls.client_ca: needs tls.cert and tls.key (mutual TLS is TLS)")
+            }
+            _ => {}
+        }
+        let exposed = self.exposure();
+        if !self.insecure && !exposed.is_empty() {
+            anyhow::bail!(
+                "{}; serving a non-loopback address like that needs `insecure = true` in the \
+                 configuration (or --insecure)",
+                exposed.join("; ")
+            );
+        }
         Ok(())
+    }
+
+    /// What makes this configuration insecure: per listener on a non-loopback address, the
+    /// missing TLS and the missing tokens. Empty when every listener is on loopback or both
+    /// are configured.
+    pub fn exposure(&self) -> Vec<String> {
+        let mut missing = Vec::new();
+        if !self.tls.enabled() {
+            missing.push("without TLS ([tls] cert, key)");
+        }
+        if self.auth.tokens_file.is_none() {
+            missing.push("without tokens ([auth] tokens_file)");
+        }
+        if missing.is_empty() {
+            return Vec::new();
+        }
+        [("http", self.http), ("grpc", self.grpc)]
+            .into_iter()
+            .filter(|(_, a)| !a.ip().is_loopback())
+            .map(|(name, a)| {
+                format!("{name} = {a} is not a loopback address and is served {}", missing.join(" and "))
+            })
+            .collect()
     }
 
     /// The built-in robots plus every robot file in `robot_dir`.

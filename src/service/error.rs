@@ -57,6 +57,19 @@ pub enum ServiceError {
     NoRoute(String),
     /// HTTP only: the path exists, the method does not.
     MethodNotAllowed(String),
+    /// No token, or one the server does not know (HTTP 401, UNAUTHENTICATED). The text says
+    /// which; it never repeats what the client sent.
+    Unauthenticated(String),
+    /// A valid token without the scope the call needs (HTTP 403, PERMISSION_DENIED).
+    Forbidden {
+        /// The token's name.
+        token: String,
+        /// The scope needed.
+        scope: &'static str,
+    },
+    /// Over `limits.rate_per_s` (HTTP 429 with Retry-After, RESOURCE_EXHAUSTED with a
+    /// google.rpc.RetryInfo); the time until the next request is allowed.
+    RateLimited(Duration),
     /// A bug (a panic in a computation). Logged; the client gets a generic message.
     Internal(String),
 }
@@ -73,6 +86,7 @@ impl ServiceError {
         match self {
             Self::Api(e) => &e.field,
             Self::TooLarge { field, .. } => field,
+            Self::Unauthenticated(_) | Self::Forbidden { .. } => "authorization",
             _ => "",
         }
     }
@@ -91,6 +105,16 @@ impl ServiceError {
             }
             Self::Overloaded => "the server is at its limit of admitted requests; retry later".to_string(),
             Self::NoRoute(m) | Self::MethodNotAllowed(m) => m.clone(),
+            Self::Unauthenticated(m) => format!("authorization: {m}"),
+            Self::Forbidden { token, scope } => {
+                format!(
+                    "authorization: the token {token:?} does not have the scope {scope:?} this call needs"
+                )
+            }
+            Self::RateLimited(wait) => format!(
+                "over the rate limit (limits.rate_per_s); retry in {} s",
+                super::ratelimit::retry_after_secs(*wait)
+            ),
             Self::Internal(_) => "internal error (logged on the server)".to_string(),
         }
     }
@@ -130,6 +154,13 @@ impl ServiceError {
                 "urn:hexaslide:problem:method-not-allowed",
                 "Method not allowed",
             ),
+            Self::Unauthenticated(_) => {
+                (StatusCode::UNAUTHORIZED, "urn:hexaslide:problem:unauthenticated", "Unauthenticated")
+            }
+            Self::Forbidden { .. } => (StatusCode::FORBIDDEN, "urn:hexaslide:problem:forbidden", "Forbidden"),
+            Self::RateLimited(_) => {
+                (StatusCode::TOO_MANY_REQUESTS, "urn:hexaslide:problem:rate-limited", "Too many requests")
+            }
             Self::Internal(_) => (StatusCode::INTERNAL_SERVER_ERROR, "about:blank", "Internal error"),
         }
     }
@@ -142,7 +173,9 @@ impl ServiceError {
                 ErrorKind::Infeasible => Code::FailedPrecondition,
                 _ => Code::InvalidArgument,
             },
-            Self::TooLarge { .. } | Self::Overloaded => Code::ResourceExhausted,
+            Self::TooLarge { .. } | Self::Overloaded | Self::RateLimited(_) => Code::ResourceExhausted,
+            Self::Unauthenticated(_) => Code::Unauthenticated,
+            Self::Forbidden { .. } => Code::PermissionDenied,
             Self::Timeout(_) => Code::DeadlineExceeded,
             Self::MethodNotAllowed(_) => Code::Unimplemented,
             Self::NoRoute(_) => Code::NotFound,
@@ -168,6 +201,13 @@ impl ServiceError {
     /// metadata key "details": the JSON).
     pub fn to_status(&self) -> tonic::Status {
         let detail = self.detail();
+        if let Self::RateLimited(wait) = self {
+            return tonic::Status::with_error_details(
+                self.code(),
+                detail,
+                ErrorDetails::with_retry_info(Some(*wait)),
+            );
+        }
         if self.field().is_empty() && self.details().is_none() {
             return tonic::Status::new(self.code(), detail);
         }
@@ -208,8 +248,29 @@ impl IntoResponse for ServiceError {
         body.push(b'\n');
         let mut res = (status, body).into_response();
         res.headers_mut().insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
-        if matches!(self, Self::Overloaded) {
-            res.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+        let h = res.headers_mut();
+        match &self {
+            Self::Overloaded => {
+                h.insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+            }
+            Self::RateLimited(wait) => {
+                h.insert(header::RETRY_AFTER, HeaderValue::from(super::ratelimit::retry_after_secs(*wait)));
+            }
+            // RFC 6750 §3: the challenge; `error` only when a token was sent.
+            Self::Unauthenticated(m) => {
+                let v = if m.starts_with("missing") {
+                    "Bearer realm=\"hexaslide\"".to_string()
+                } else {
+                    "Bearer realm=\"hexaslide\", error=\"invalid_token\"".to_string()
+                };
+                h.insert(header::WWW_AUTHENTICATE, HeaderValue::from_str(&v).expect("ASCII"));
+            }
+            Self::Forbidden { scope, .. } => {
+                let v =
+                    format!("Bearer realm=\"hexaslide\", error=\"insufficient_scope\", scope=\"{scope}\"");
+                h.insert(header::WWW_AUTHENTICATE, HeaderValue::from_str(&v).expect("ASCII"));
+            }
+            _ => {}
         }
         res
     }

@@ -231,12 +231,15 @@ where
                 .map_or(tonic::Code::Ok, tonic::Code::from);
             let seconds = start.elapsed().as_secs_f64();
             let status = format!("{code:?}");
-            telemetry::record_request("grpc", route, &status, seconds);
+            let token = res.extensions().get::<super::guard::TokenName>().map(|t| t.0.clone());
+            let token = token.as_deref().unwrap_or("-");
+            telemetry::record_request("grpc", route, &status, token, seconds);
             tracing::info!(
                 transport = "grpc",
                 request_id = %id,
                 route,
                 status = %status,
+                token,
                 duration_ms = seconds * 1e3,
                 "request"
             );
@@ -256,7 +259,11 @@ fn route_label(path: &str) -> &'static str {
         "/hexaslide.v1.Hexaslide/ListRobots",
         "/hexaslide.v1.Hexaslide/GetRobot",
     ];
-    const SERVICES: &[&str] = &["/grpc.health.v1.Health/", "/grpc.reflection.v1.ServerReflection/"];
+    const SERVICES: &[&str] = &[
+        "/grpc.health.v1.Health/",
+        "/grpc.reflection.v1.ServerReflection/",
+        "/grpc.reflection.v1alpha.ServerReflection/",
+    ];
     METHODS
         .iter()
         .find(|m| **m == path)

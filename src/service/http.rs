@@ -15,6 +15,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{MethodRouter, get, post};
 
 use super::error::ServiceError;
+use super::guard::TokenName;
 use super::state::{AppState, INLINE_BODY_BYTES};
 use super::telemetry;
 use crate::api::{self, ApiError, EvaluateRequest, FkRequest, RobotFile};
@@ -48,6 +49,7 @@ pub fn router(state: AppState) -> Router {
         .fallback(no_route)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(body_limit))
+        .layer(middleware::from_fn_with_state(state.guard().clone(), super::guard::http_guard))
         .layer(middleware::from_fn(observe))
         .with_state(state)
 }
@@ -68,7 +70,7 @@ fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
 }
 
 /// The `route` label of a path: its ROUTES template, or "unmatched" (bounded cardinality).
-fn route_label(path: &str) -> &'static str {
+pub(crate) fn route_label(path: &str) -> &'static str {
     for &(_, template) in ROUTES {
         let matches = match template.split_once('{') {
             None => path == template,
@@ -98,7 +100,9 @@ async fn observe(req: Request, next: Next) -> Response {
     }
     let seconds = start.elapsed().as_secs_f64();
     let status = res.status();
-    telemetry::record_request("http", route, status.as_str(), seconds);
+    let token = res.extensions().get::<TokenName>().map(|t| t.0.clone());
+    let token = token.as_deref().unwrap_or("-");
+    telemetry::record_request("http", route, status.as_str(), token, seconds);
     let samples = res.extensions().get::<SampleCount>().map(|s| s.0);
     tracing::info!(
         transport = "http",
@@ -106,6 +110,7 @@ async fn observe(req: Request, next: Next) -> Response {
         method = %method,
         route,
         status = status.as_u16(),
+        token,
         duration_ms = seconds * 1e3,
         samples,
         "request"

@@ -18,6 +18,7 @@ use tokio::sync::Semaphore;
 
 use super::config::Limits;
 use super::error::ServiceError;
+use super::guard::Guard;
 use crate::api::{self, ApiError, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, Robots};
 
 /// Samples per chunk of a long evaluate: the deadline is checked between chunks.
@@ -44,6 +45,7 @@ pub struct Shared {
     pending: Arc<Semaphore>,
     ready: AtomicBool,
     metrics: PrometheusHandle,
+    guard: Guard,
 }
 
 /// A request's time budget.
@@ -74,8 +76,14 @@ impl Deadline {
 }
 
 impl AppState {
-    /// State for these robots and limits.
+    /// State for these robots and limits, with no tokens and no rate limit.
     pub fn new(robots: Robots, limits: Limits) -> Self {
+        let guard = Guard::open(limits.body_bytes);
+        Self::with_guard(robots, limits, guard)
+    }
+
+    /// State for these robots and limits, requests checked by `guard`.
+    pub fn with_guard(robots: Robots, limits: Limits, guard: Guard) -> Self {
         let workers = limits.worker_count();
         let pending = limits.max_pending;
         Self(Arc::new(Shared {
@@ -85,7 +93,13 @@ impl AppState {
             pending: Arc::new(Semaphore::new(pending)),
             ready: AtomicBool::new(true),
             metrics: super::telemetry::metrics_handle(),
+            guard,
         }))
+    }
+
+    /// Tokens, rate limit and body limit of every request.
+    pub fn guard(&self) -> &Guard {
+        &self.0.guard
     }
 
     /// The robots known by name.

@@ -4,11 +4,14 @@
 //!
 //! | metric | labels | what |
 //! |---|---|---|
-//! | `hexaslide_requests_total` | `transport` (http, grpc), `route`, `status` | requests answered; `status` is the HTTP status or the gRPC code name |
+//! | `hexaslide_requests_total` | `transport` (http, grpc), `route`, `status`, `token` | requests answered; `status` is the HTTP status or the gRPC code name, `token` the token's name (`-` without one) |
 //! | `hexaslide_request_duration_seconds` | `transport`, `route` | latency histogram, until the response headers |
 //! | `hexaslide_samples_total` | `call` (evaluate, fk, plan) | samples computed |
 //! | `hexaslide_violations_total` | `kind` | limit violations found in answers |
 //! | `hexaslide_busy_workers` | | computations running now |
+//! | `hexaslide_connections_refused_total` | `listener` | connections closed at once at `limits.max_connections` |
+//! | `hexaslide_tls_handshake_failures_total` | `listener` | handshakes that failed or timed out |
+//! | `hexaslide_reloads_total` | `what` (tls, tokens), `result` (ok, error) | reloads of changed files |
 //!
 //! Every answer, HTTP and gRPC, carries `x-hexaslide-instance`: the host name of the process
 //! ([`instance`]), so a client behind a load balancer can tell which replica answered.
@@ -56,10 +59,11 @@ pub fn metrics_handle() -> PrometheusHandle {
 }
 
 /// Counts one answered request and its latency.
-pub(crate) fn record_request(transport: &'static str, route: &str, status: &str, seconds: f64) {
+pub(crate) fn record_request(transport: &'static str, route: &str, status: &str, token: &str, seconds: f64) {
     metrics::counter!(
         "hexaslide_requests_total",
-        "transport" => transport, "route" => route.to_string(), "status" => status.to_string()
+        "transport" => transport, "route" => route.to_string(), "status" => status.to_string(),
+        "token" => token.to_string()
     )
     .increment(1);
     metrics::histogram!("hexaslide_request_duration_seconds", "transport" => transport, "route" => route.to_string())

@@ -1126,10 +1126,10 @@ async fn metrics_count_requests_samples_and_violations() {
         let v = metric(&m, prefix).unwrap_or_else(|| panic!("no {prefix} in\n{m}"));
         assert!(v >= 1.0, "{prefix} = {v}");
     };
-    at_least_one(r#"hexaslide_requests_total{transport="http",route="/v1/evaluate",status="200"}"#);
-    at_least_one(r#"hexaslide_requests_total{transport="http",route="/v1/evaluate",status="400"}"#);
+    at_least_one(r#"hexaslide_requests_total{transport="http",route="/v1/evaluate",status="200",token="-"}"#);
+    at_least_one(r#"hexaslide_requests_total{transport="http",route="/v1/evaluate",status="400",token="-"}"#);
     at_least_one(
-        r#"hexaslide_requests_total{transport="grpc",route="/hexaslide.v1.Hexaslide/ListRobots",status="Ok"}"#,
+        r#"hexaslide_requests_total{transport="grpc",route="/hexaslide.v1.Hexaslide/ListRobots",status="Ok",token="-"}"#,
     );
     at_least_one(r#"hexaslide_request_duration_seconds_count{transport="http",route="/v1/evaluate"}"#);
     at_least_one(

@@ -1,0 +1,375 @@
+//! What every request passes before a handler, on both listeners: the token check (401 /
+//! UNAUTHENTICATED, 403 / PERMISSION_DENIED), the rate limit (429 / RESOURCE_EXHAUSTED), and,
+//! on HTTP, the body limit answered at once (413) while the rest of the body is read and
+//! dropped, so that a client that sends its whole body before reading (no
+//! `Expect: 100-continue`) still reads the answer.
+//!
+//! Order: observe (request id, log line, metrics) -> guard -> handler. The guard sees only the
+//! path and headers, so a refused request costs no body parsing.
+
+use std::future::Future;
+use std::net::IpAddr;
+use std::pin::Pin;
+use std::sync::Arc;
+use std::task::{Context, Poll};
+use std::time::Duration;
+
+use axum::body::Body;
+use axum::extract::{Request, State};
+use axum::http::{self, HeaderValue, header};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+use bytes::{Bytes, BytesMut};
+use http_body::Body as _;
+use http_body_util::BodyExt;
+
+use super::auth::{Access, Principal, Scope, TokenStore, bearer};
+use super::error::ServiceError;
+use super::listen::{Guarded, PeerInfo};
+use super::ratelimit::RateLimiter;
+
+/// Bytes of an over-limit body read and dropped after the 413, at least (or 4 times
+/// `limits.body_bytes` when that is more).
+pub const DRAIN_BYTES: u64 = 64 << 20;
+/// Time spent reading and dropping an over-limit body, at most.
+pub const DRAIN_TIME: Duration = Duration::from_secs(5);
+
+/// The name of the token a request came with, in the response's extensions (for the log
+/// line and the metrics of the observe layers).
+#[derive(Debug, Clone)]
+pub struct TokenName(pub Arc<str>);
+
+/// Tokens, rate limits and the body limit. Cheap to clone.
+#[derive(Debug, Clone)]
+pub struct Guard(Arc<Inner>);
+
+#[derive(Debug)]
+struct Inner {
+    tokens: Option<Arc<TokenStore>>,
+    limiter: Option<RateLimiter>,
+    protect_metrics: bool,
+    body_limit: usize,
+}
+
+impl Guard {
+    /// A guard with these tokens (None: no token needed), rate limit and body limit.
+    pub fn new(
+        tokens: Option<Arc<TokenStore>>,
+        limiter: Option<RateLimiter>,
+        protect_metrics: bool,
+        body_limit: usize,
+    ) -> Self {
+        Self(Arc::new(Inner { tokens, limiter, protect_metrics, body_limit }))
+    }
+
+    /// No tokens, no rate limit.
+    pub fn open(body_limit: usize) -> Self {
+        Self::new(None, None, false, body_limit)
+    }
+
+    /// Whether tokens are checked.
+    pub fn has_tokens(&self) -> bool {
+        self.0.tokens.is_some()
+    }
+
+    /// What an HTTP route (a template of [`super::http::ROUTES`], or "unmatched") needs.
+    pub fn http_access(&self, route: &str) -> Access {
+        match route {
+            "/healthz" | "/readyz" => Access::Open,
+            "/metrics" if !self.0.protect_metrics => Access::Open,
+            "/metrics" => Access::Scope(Scope::Metrics),
+            "/v1/robots" | "/v1/robots/{name}" => Access::Scope(Scope::Robots),
+            "/v1/evaluate" | "/v1/fk" | "/v1/plan" => Access::Scope(Scope::Compute),
+            // The API description and paths that do not exist: any valid token.
+            _ => Access::Authenticated,
+        }
+    }
+
+    /// What a gRPC method (its path) needs.
+    pub fn grpc_access(path: &str) -> Access {
+        match path {
+            p if p.starts_with("/grpc.health.v1.Health/") => Access::Open,
+            "/hexaslide.v1.Hexaslide/ListRobots" | "/hexaslide.v1.Hexaslide/GetRobot" => {
+                Access::Scope(Scope::Robots)
+            }
+            "/hexaslide.v1.Hexaslide/Evaluate"
+            | "/hexaslide.v1.Hexaslide/ForwardKinematics"
+            | "/hexaslide.v1.Hexaslide/Plan"
+            | "/hexaslide.v1.Hexaslide/PlanStream" => Access::Scope(Scope::Compute),
+            // Reflection and unknown methods: any valid token.
+            _ => Access::Authenticated,
+        }
+    }
+
+    /// Checks the token (when the server has tokens) and the rate limit (keyed by the token's
+    /// name, else by the client's address). Open routes pass without either.
+    pub fn check(
+        &self,
+        access: Access,
+        authorization: Option<&HeaderValue>,
+        remote: Option<IpAddr>,
+    ) -> Result<Option<Principal>, (ServiceError, Option<Arc<str>>)> {
+        if access == Access::Open {
+            return Ok(None);
+        }
+        let principal = match &self.0.tokens {
+            None => None,
+            Some(store) => {
+                let value = match authorization.map(|v| v.to_str()) {
+                    None => {
+                        return Err((
+                            ServiceError::Unauthenticated(
+                                "missing: send `Authorization: Bearer SECRET` (gRPC: `authorization` metadata)"
+                                    .into(),
+                            ),
+                            None,
+                        ));
+                    }
+                    Some(Ok(v)) => v,
+                    Some(Err(_)) => "",
+                };
+                let Some(secret) = bearer(Some(value)) else {
+                    return Err((
+                        ServiceError::Unauthenticated("not of the form `Bearer SECRET`".into()),
+                        None,
+                    ));
+                };
+                let tokens = store.tokens();
+                let Some(p) = tokens.verify(secret).cloned() else {
+                    return Err((
+                        ServiceError::Unauthenticated("the token is not one of auth.tokens_file".into()),
+                        None,
+                    ));
+                };
+                if let Access::Scope(s) = access
+                    && !p.scopes.contains(&s)
+                {
+                    let name = p.name.clone();
+                    return Err((
+                        ServiceError::Forbidden { token: p.name.to_string(), scope: s.as_str() },
+                        Some(name),
+                    ));
+                }
+                Some(p)
+            }
+        };
+        if let Some(limiter) = &self.0.limiter {
+            let key = match (&principal, remote) {
+                (Some(p), _) => format!("token:{}", p.name),
+                (None, Some(ip)) => format!("ip:{ip}"),
+                (None, None) => "unknown".to_string(),
+            };
+            if let Err(wait) = limiter.check(&key) {
+                return Err((ServiceError::RateLimited(wait), principal.map(|p| p.name)));
+            }
+        }
+        Ok(principal)
+    }
+}
+
+/// The bytes read and dropped after an early answer: 64 MiB or 4 x the body limit.
+fn drain_bound(body_limit: usize) -> u64 {
+    DRAIN_BYTES.max(4 * body_limit as u64)
+}
+
+/// Reads and drops the rest of a request body in the background, for at most
+/// [`drain_bound`] bytes and [`DRAIN_TIME`]; then the body is dropped (and the connection,
+/// told `Connection: close`, closes).
+fn drain(mut body: Body, body_limit: usize) {
+    let bound = drain_bound(body_limit);
+    tokio::spawn(async move {
+        let mut n = 0u64;
+        let _ = tokio::time::timeout(DRAIN_TIME, async {
+            while let Some(Ok(frame)) = body.frame().await {
+                if let Some(d) = frame.data_ref() {
+                    n += d.len() as u64;
+                    if n >= bound {
+                        break;
+                    }
+                }
+            }
+        })
+        .await;
+        tracing::debug!(bytes = n, "drained the body of a refused request");
+    });
+}
+
+/// `res` for a request whose body is unread: the body is drained in the background, and an
+/// HTTP/1 connection is closed after the answer.
+fn answer_early(mut res: Response, body: Body, version: http::Version, body_limit: usize) -> Response {
+    if body.is_end_stream() {
+        return res;
+    }
+    drain(body, body_limit);
+    if version < http::Version::HTTP_2 {
+        res.headers_mut().insert(header::CONNECTION, HeaderValue::from_static("close"));
+    }
+    res
+}
+
+fn too_large(limit: usize) -> ServiceError {
+    ServiceError::TooLarge {
+        field: String::new(),
+        message: format!("the body exceeds the limit of {limit} bytes"),
+    }
+}
+
+/// The HTTP guard (an axum middleware): tokens, rate limit, then the body, read here up to
+/// `limits.body_bytes` (413 at once beyond it, by `Content-Length` or while reading).
+pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) -> Response {
+    let route = super::http::route_label(req.uri().path());
+    let access = guard.http_access(route);
+    let remote = req.extensions().get::<PeerInfo>().and_then(|p| p.remote).map(|a| a.ip());
+    let version = req.version();
+    let limit = guard.0.body_limit;
+    let principal = match guard.check(access, req.headers().get(header::AUTHORIZATION), remote) {
+        Ok(p) => p,
+        Err((e, name)) => {
+            let mut res = answer_early(e.into_response(), req.into_body(), version, limit);
+            if let Some(n) = name {
+                res.extensions_mut().insert(TokenName(n));
+            }
+            return res;
+        }
+    };
+    let name = principal.as_ref().map(|p| TokenName(p.name.clone()));
+    let (mut parts, body) = req.into_parts();
+    let req = if body.is_end_stream() {
+        Request::from_parts(parts, body)
+    } else {
+        let declared = parts
+            .headers
+            .get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.parse::<u64>().ok());
+        if declared.is_some_and(|n| n > limit as u64) {
+            return with_name(answer_early(too_large(limit).into_response(), body, version, limit), name);
+        }
+        let mut body = body;
+        let mut buf = BytesMut::new();
+        loop {
+            match body.frame().await {
+                None => break,
+                Some(Ok(frame)) => {
+                    if let Some(d) = frame.data_ref() {
+                        if buf.len() + d.len() > limit {
+                            return with_name(
+                                answer_early(too_large(limit).into_response(), body, version, limit),
+                                name,
+                            );
+                        }
+                        buf.extend_from_slice(d);
+                    }
+                }
+                Some(Err(e)) => {
+                    let e = crate::api::ApiError::invalid("", format!("reading the body: {e}"));
+                    return with_name(ServiceError::from(e).into_response(), name);
+                }
+            }
+        }
+        parts.headers.remove(header::TRANSFER_ENCODING);
+        parts.headers.insert(header::CONTENT_LENGTH, HeaderValue::from(buf.len()));
+        Request::from_parts(parts, Body::from(Bytes::from(buf)))
+    };
+    with_name(next.run(req).await, name)
+}
+
+fn with_name(mut res: Response, name: Option<TokenName>) -> Response {
+    if let Some(n) = name {
+        res.extensions_mut().insert(n);
+    }
+    res
+}
+
+/// The gRPC guard (a tower layer for tonic's server): tokens and rate limit per call; the
+/// call counts as in flight on its connection until its response body ends.
+#[derive(Debug, Clone)]
+pub struct GuardLayer(pub Guard);
+
+impl<S> tower::Layer<S> for GuardLayer {
+    type Service = GuardService<S>;
+    fn layer(&self, inner: S) -> GuardService<S> {
+        GuardService { inner, guard: self.0.clone() }
+    }
+}
+
+/// See [`GuardLayer`].
+#[derive(Debug, Clone)]
+pub struct GuardService<S> {
+    inner: S,
+    guard: Guard,
+}
+
+type BoxFuture<T> = Pin<Box<dyn Future<Output = T> + Send>>;
+
+impl<S, B, RB> tower::Service<http::Request<B>> for GuardService<S>
+where
+    S: tower::Service<http::Request<B>, Response = http::Response<RB>>,
+    S::Future: Send + 'static,
+    S::Error: Send + 'static,
+    RB: http_body::Body<Data = Bytes> + Send + 'static,
+    RB::Error: Into<Box<dyn std::error::Error + Send + Sync>>,
+{
+    type Response = http::Response<tonic::body::Body>;
+    type Error = S::Error;
+    type Future = BoxFuture<Result<Self::Response, S::Error>>;
+
+    fn poll_ready(&mut self, cx: &mut Context<'_>) -> Poll<Result<(), Self::Error>> {
+        self.inner.poll_ready(cx)
+    }
+
+    fn call(&mut self, req: http::Request<B>) -> Self::Future {
+        let peer = req.extensions().get::<PeerInfo>();
+        let in_flight = peer.map(PeerInfo::begin);
+        let remote = peer.and_then(|p| p.remote).map(|a| a.ip());
+        let access = Guard::grpc_access(req.uri().path());
+        match self.guard.check(access, req.headers().get(header::AUTHORIZATION), remote) {
+            Err((e, name)) => {
+                let mut res = e.to_status().into_http::<tonic::body::Body>();
+                if let Some(n) = name {
+                    res.extensions_mut().insert(TokenName(n));
+                }
+                Box::pin(std::future::ready(Ok(res)))
+            }
+            Ok(principal) => {
+                let fut = self.inner.call(req);
+                Box::pin(async move {
+                    let res = fut.await?;
+                    let mut res = res.map(|b| tonic::body::Body::new(Guarded::new(b, in_flight)));
+                    if let Some(p) = principal {
+                        res.extensions_mut().insert(TokenName(p.name));
+                    }
+                    Ok(res)
+                })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_route_and_method_has_its_access() {
+        let g = Guard::open(1);
+        for (_, route) in super::super::http::ROUTES {
+            let a = g.http_access(route);
+            let want = match *route {
+                "/healthz" | "/readyz" | "/metrics" => Access::Open,
+                "/openapi.json" => Access::Authenticated,
+                r if r.starts_with("/v1/robots") => Access::Scope(Scope::Robots),
+                _ => Access::Scope(Scope::Compute),
+            };
+            assert_eq!(a, want, "{route}");
+        }
+        let p = Guard::new(None, None, true, 1);
+        assert_eq!(p.http_access("/metrics"), Access::Scope(Scope::Metrics));
+        assert_eq!(g.http_access("unmatched"), Access::Authenticated);
+        assert_eq!(Guard::grpc_access("/grpc.health.v1.Health/Check"), Access::Open);
+        assert_eq!(Guard::grpc_access("/hexaslide.v1.Hexaslide/Plan"), Access::Scope(Scope::Compute));
+        assert_eq!(Guard::grpc_access("/grpc.reflection.v1alpha.ServerReflection/x"), Access::Authenticated);
+        assert_eq!(drain_bound(1 << 20), 64 << 20);
+        assert_eq!(drain_bound(32 << 20), 128 << 20);
+    }
+}

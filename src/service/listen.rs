@@ -1,0 +1,344 @@
+//! The accept loop of both listeners: a cap on open connections, the TLS handshake (in its
+//! own task, under `limits.header_read_timeout_ms`), and connections that close themselves
+//! when idle.
+//!
+//! A [`Conn`] counts the requests in flight on it (each request holds an [`InFlight`] until
+//! its response body is dropped, see [`Guarded`]); when none has been in flight for
+//! `limits.idle_timeout_ms` its reads end (EOF), so the HTTP/1 or HTTP/2 server on it closes
+//! the connection. HTTP/2 pings do not count as activity.
+
+use std::future::Future;
+use std::io;
+use std::net::SocketAddr;
+use std::pin::Pin;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::task::{Context, Poll};
+use std::time::{Duration, Instant};
+
+use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
+use tokio::net::{TcpListener, TcpStream};
+use tokio::sync::{Semaphore, mpsc, watch};
+use tokio_rustls::server::TlsStream;
+
+use super::tls::Reloader;
+
+/// What the accept loop needs to know.
+#[derive(Debug, Clone)]
+pub struct ListenOptions {
+    /// "http" or "grpc", for logs and metrics.
+    pub name: &'static str,
+    /// Open connections at most.
+    pub max_connections: usize,
+    /// Time for the TLS handshake.
+    pub handshake_timeout: Duration,
+    /// A connection without a request in flight for this long is closed.
+    pub idle_timeout: Duration,
+}
+
+/// Who is on the other end of a connection; in every request's extensions (both listeners).
+#[derive(Debug, Clone)]
+pub struct PeerInfo {
+    /// The client's address.
+    pub remote: Option<SocketAddr>,
+    /// Whether the connection is TLS.
+    pub tls: bool,
+    activity: Arc<Activity>,
+}
+
+impl PeerInfo {
+    /// Marks a request in flight until the returned guard is dropped.
+    pub fn begin(&self) -> InFlight {
+        self.activity.inflight.fetch_add(1, Ordering::AcqRel);
+        InFlight(self.activity.clone())
+    }
+}
+
+/// Requests in flight on a connection, and when the last one ended.
+#[derive(Debug)]
+struct Activity {
+    inflight: AtomicUsize,
+    /// ms since `epoch` of the last request's end (or the connection's start).
+    last_ms: AtomicU64,
+    epoch: Instant,
+}
+
+impl Activity {
+    fn touch(&self) {
+        self.last_ms.store(self.epoch.elapsed().as_millis() as u64, Ordering::Release);
+    }
+}
+
+/// A request in flight; see [`PeerInfo::begin`].
+#[derive(Debug)]
+pub struct InFlight(Arc<Activity>);
+
+impl Drop for InFlight {
+    fn drop(&mut self) {
+        self.0.touch();
+        self.0.inflight.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+enum Io {
+    Plain(TcpStream),
+    Tls(Box<TlsStream<TcpStream>>),
+}
+
+/// An accepted connection (cleartext or TLS) that holds its place under the listener's cap
+/// and ends its reads once idle.
+pub struct Conn {
+    io: Io,
+    peer: PeerInfo,
+    idle: Duration,
+    timer: Pin<Box<tokio::time::Sleep>>,
+    closed: bool,
+    _permit: tokio::sync::OwnedSemaphorePermit,
+}
+
+impl std::fmt::Debug for Conn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Conn").field("peer", &self.peer).finish_non_exhaustive()
+    }
+}
+
+impl Conn {
+    /// The peer of this connection.
+    pub fn peer(&self) -> &PeerInfo {
+        &self.peer
+    }
+
+    /// Whether the idle timer has run out (then the read side reports EOF).
+    fn idle_expired(&mut self, cx: &mut Context<'_>) -> bool {
+        loop {
+            if self.timer.as_mut().poll(cx).is_pending() {
+                return false;
+            }
+            let a = &self.peer.activity;
+            let now = tokio::time::Instant::now();
+            if a.inflight.load(Ordering::Acquire) > 0 {
+                self.timer.as_mut().reset(now + self.idle);
+                continue;
+            }
+            let since =
+                a.epoch.elapsed().saturating_sub(Duration::from_millis(a.last_ms.load(Ordering::Acquire)));
+            if since >= self.idle {
+                return true;
+            }
+            self.timer.as_mut().reset(now + (self.idle - since));
+        }
+    }
+}
+
+impl AsyncRead for Conn {
+    fn poll_read(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &mut ReadBuf<'_>,
+    ) -> Poll<io::Result<()>> {
+        if self.closed {
+            return Poll::Ready(Ok(()));
+        }
+        let r = match &mut self.io {
+            Io::Plain(s) => Pin::new(s).poll_read(cx, buf),
+            Io::Tls(s) => Pin::new(s.as_mut()).poll_read(cx, buf),
+        };
+        if r.is_pending() && self.idle_expired(cx) {
+            tracing::debug!(listener = "conn", remote = ?self.peer.remote, "closing an idle connection");
+            self.closed = true;
+            return Poll::Ready(Ok(()));
+        }
+        r
+    }
+}
+
+impl AsyncWrite for Conn {
+    fn poll_write(mut self: Pin<&mut Self>, cx: &mut Context<'_>, buf: &[u8]) -> Poll<io::Result<usize>> {
+        match &mut self.io {
+            Io::Plain(s) => Pin::new(s).poll_write(cx, buf),
+            Io::Tls(s) => Pin::new(s.as_mut()).poll_write(cx, buf),
+        }
+    }
+
+    fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        match &mut self.io {
+            Io::Plain(s) => Pin::new(s).poll_flush(cx),
+            Io::Tls(s) => Pin::new(s.as_mut()).poll_flush(cx),
+        }
+    }
+
+    fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        match &mut self.io {
+            Io::Plain(s) => Pin::new(s).poll_shutdown(cx),
+            Io::Tls(s) => Pin::new(s.as_mut()).poll_shutdown(cx),
+        }
+    }
+
+    fn poll_write_vectored(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        bufs: &[io::IoSlice<'_>],
+    ) -> Poll<io::Result<usize>> {
+        match &mut self.io {
+            Io::Plain(s) => Pin::new(s).poll_write_vectored(cx, bufs),
+            Io::Tls(s) => Pin::new(s.as_mut()).poll_write_vectored(cx, bufs),
+        }
+    }
+
+    fn is_write_vectored(&self) -> bool {
+        match &self.io {
+            Io::Plain(s) => s.is_write_vectored(),
+            Io::Tls(s) => s.is_write_vectored(),
+        }
+    }
+}
+
+impl tonic::transport::server::Connected for Conn {
+    type ConnectInfo = PeerInfo;
+
+    fn connect_info(&self) -> PeerInfo {
+        self.peer.clone()
+    }
+}
+
+/// Accepts on `listener` until `stop` turns true: at most `max_connections` open at once (a
+/// connection beyond it is closed at once, with a warning at most every 10 s), TLS when
+/// `tls` is given (the gRPC or HTTP configuration of the current set, per handshake).
+pub fn accept(
+    listener: TcpListener,
+    tls: Option<(Arc<Reloader>, bool)>,
+    opts: ListenOptions,
+    mut stop: watch::Receiver<bool>,
+) -> mpsc::Receiver<Conn> {
+    let (tx, rx) = mpsc::channel::<Conn>(64);
+    let permits = Arc::new(Semaphore::new(opts.max_connections));
+    tokio::spawn(async move {
+        let mut last_warning: Option<Instant> = None;
+        let mut refused_since_warning = 0u64;
+        loop {
+            let accepted = tokio::select! {
+                a = listener.accept() => a,
+                () = stopped_on(&mut stop) => break,
+            };
+            let (tcp, remote) = match accepted {
+                Ok(a) => a,
+                Err(e) => {
+                    // Out of file descriptors and the like: wait a little, do not spin.
+                    tracing::warn!(listener = opts.name, error = %e, "accept failed");
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    continue;
+                }
+            };
+            let Ok(permit) = permits.clone().try_acquire_owned() else {
+                refused_since_warning += 1;
+                metrics::counter!("hexaslide_connections_refused_total", "listener" => opts.name)
+                    .increment(1);
+                if last_warning.is_none_or(|t| t.elapsed() >= Duration::from_secs(10)) {
+                    tracing::warn!(
+                        listener = opts.name,
+                        max_connections = opts.max_connections,
+                        refused = refused_since_warning,
+                        "connection limit reached (limits.max_connections): new connections are closed at once"
+                    );
+                    last_warning = Some(Instant::now());
+                    refused_since_warning = 0;
+                }
+                drop(tcp);
+                continue;
+            };
+            let _ = tcp.set_nodelay(true);
+            let activity = Arc::new(Activity {
+                inflight: AtomicUsize::new(0),
+                last_ms: AtomicU64::new(0),
+                epoch: Instant::now(),
+            });
+            let idle = opts.idle_timeout;
+            let make = move |io: Io, tls: bool| Conn {
+                io,
+                peer: PeerInfo { remote: Some(remote), tls, activity },
+                idle,
+                timer: Box::pin(tokio::time::sleep(idle)),
+                closed: false,
+                _permit: permit,
+            };
+            match &tls {
+                None => {
+                    if tx.send(make(Io::Plain(tcp), false)).await.is_err() {
+                        break;
+                    }
+                }
+                Some((reloader, grpc)) => {
+                    let configs = reloader.current();
+                    let config = if *grpc { configs.grpc } else { configs.http };
+                    let acceptor = tokio_rustls::TlsAcceptor::from(config);
+                    let tx = tx.clone();
+                    let (name, timeout) = (opts.name, opts.handshake_timeout);
+                    tokio::spawn(async move {
+                        match tokio::time::timeout(timeout, acceptor.accept(tcp)).await {
+                            Ok(Ok(tls)) => {
+                                let _ = tx.send(make(Io::Tls(Box::new(tls)), true)).await;
+                            }
+                            Ok(Err(e)) => {
+                                metrics::counter!("hexaslide_tls_handshake_failures_total", "listener" => name)
+                                    .increment(1);
+                                tracing::info!(listener = name, %remote, error = %e, "TLS handshake failed");
+                            }
+                            Err(_) => {
+                                metrics::counter!("hexaslide_tls_handshake_failures_total", "listener" => name)
+                                    .increment(1);
+                                tracing::info!(
+                                    listener = name,
+                                    %remote,
+                                    timeout_ms = timeout.as_millis() as u64,
+                                    "TLS handshake timed out (limits.header_read_timeout_ms)"
+                                );
+                            }
+                        }
+                    });
+                }
+            }
+        }
+    });
+    rx
+}
+
+/// Resolves once `stop` is true (or its sender is gone).
+pub async fn stopped_on(stop: &mut watch::Receiver<bool>) {
+    let _ = stop.wait_for(|s| *s).await;
+}
+
+pin_project_lite::pin_project! {
+    /// A response body that keeps its request counted as in flight until it is dropped.
+    pub struct Guarded<B> {
+        #[pin]
+        inner: B,
+        guard: Option<InFlight>,
+    }
+}
+
+impl<B> Guarded<B> {
+    /// Wraps `inner`.
+    pub fn new(inner: B, guard: Option<InFlight>) -> Self {
+        Self { inner, guard }
+    }
+}
+
+impl<B: http_body::Body> http_body::Body for Guarded<B> {
+    type Data = B::Data;
+    type Error = B::Error;
+
+    fn poll_frame(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+    ) -> Poll<Option<Result<http_body::Frame<Self::Data>, Self::Error>>> {
+        self.project().inner.poll_frame(cx)
+    }
+
+    fn is_end_stream(&self) -> bool {
+        self.inner.is_end_stream()
+    }
+
+    fn size_hint(&self) -> http_body::SizeHint {
+        self.inner.size_hint()
+    }
+}
