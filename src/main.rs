@@ -350,7 +350,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     return Ok(ExitCode::from(2));
                 }
             };
-            let tls = (https || ca.is_some()).then(|| ClientTls { ca, cert, key, server_name });
+            let tls = (https || ca.is_some()).then_some(ClientTls { ca, cert, key, server_name });
             let target = if is_http { HealthTarget::Http(addr) } else { HealthTarget::Grpc(addr) };
             match healthcheck(target, tls) {
                 Ok(()) => Ok(ExitCode::SUCCESS),

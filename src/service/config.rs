@@ -46,7 +46,7 @@ pub struct Config {
 /// `[tls]`: PEM files for both listeners. Without `cert` and `key` the listeners speak
 /// cleartext. The files are read again when they change (checked every
 /// `reload_interval_ms`) or on SIGHUP; a set that does not load keeps the previous one.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Tls {
     /// The server's certificate chain (PEM, leaf first).
@@ -56,12 +56,6 @@ pub struct Tls {
     /// CA certificates (PEM) of the clients: with it, mutual TLS; a client without a
     /// certificate signed by one of them is refused at the handshake.
     pub client_ca: Option<PathBuf>,
-}
-
-impl Default for Tls {
-    fn default() -> Self {
-        Self { cert: None, key: None, client_ca: None }
-    }
 }
 
 impl Tls {

@@ -10,5 +10,6 @@ mod machine;
 mod model;
 mod plan;
 mod profile;
+mod security;
 mod service;
 mod trajectory;

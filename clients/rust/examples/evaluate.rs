@@ -5,14 +5,21 @@
 //! ```sh
 //! cargo run --release -- serve &          # in one terminal
 //! cargo run -p hexaslide-client --example evaluate -- http://127.0.0.1:50051
+//! # over TLS, with a token (the environment keeps the secret off the command line):
+//! HEXASLIDE_CA=ca.pem HEXASLIDE_TOKEN=hxs_... cargo run -p hexaslide-client --example evaluate -- https://planner:50051
 //! ```
 
-use hexaslide_client::{Client, pb};
+use hexaslide_client::{Client, ClientConfig, pb};
 
 #[tokio::main]
 async fn main() -> Result<(), Box<dyn std::error::Error>> {
     let url = std::env::args().nth(1).unwrap_or_else(|| "http://127.0.0.1:50051".into());
-    let client = Client::connect(url).await?;
+    let config = ClientConfig {
+        ca_pem: std::env::var_os("HEXASLIDE_CA").map(std::fs::read).transpose()?,
+        token: std::env::var("HEXASLIDE_TOKEN").ok(),
+        ..Default::default()
+    };
+    let client = Client::connect_with(url, &config).await?;
     println!("robots: {:?}", client.robots().await?);
 
     let home = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0];

@@ -15,6 +15,10 @@
 //!   percentiles and the answers per replica. Every answer must carry the same forces
 //!   (bit for bit, across replicas and wires).
 //!
+//! A token for a server with `[auth] tokens_file` comes from the environment variable
+//! `HEXASLIDE_TOKEN` (so it is not on the command line): sent as `Authorization: Bearer` on
+//! HTTP and as `authorization` metadata on gRPC.
+//!
 //! Exit status 0 when failures <= `--max-failures` (default 0) and at least
 //! `--expect-instances` replicas (default 1) answered on each wire, else 1.
 //!
@@ -124,6 +128,11 @@ fn main() -> std::process::ExitCode {
 // HTTP/1.1 over a plain socket (keep-alive, Content-Length or chunked answers)
 // ---------------------------------------------------------------------------------------------
 
+/// The access token (`HEXASLIDE_TOKEN`), if any.
+fn token() -> Option<String> {
+    std::env::var("HEXASLIDE_TOKEN").ok().filter(|t| !t.trim().is_empty())
+}
+
 struct HttpReply {
     status: u16,
     headers: Vec<(String, String)>,
@@ -178,8 +187,9 @@ impl HttpConn {
         }
         let conn = self.conn.as_mut().expect("connected");
         let body = body.unwrap_or("");
+        let auth = token().map(|t| format!("Authorization: Bearer {t}\r\n")).unwrap_or_default();
         let head = format!(
-            "{method} {path} HTTP/1.1\r\nHost: {}\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+            "{method} {path} HTTP/1.1\r\nHost: {}\r\n{auth}Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
             self.host,
             body.len()
         );
@@ -332,7 +342,7 @@ fn instance_of<T>(r: &tonic::Response<T>) -> String {
 
 async fn smoke(a: &Args) -> bool {
     let mut t = Tally { passed: 0, failed: 0 };
-    let config = ClientConfig { timeout: Some(a.timeout), ..Default::default() };
+    let config = ClientConfig { timeout: Some(a.timeout), token: token(), ..Default::default() };
     let client = match Client::connect_with(a.grpc.clone(), &config).await {
         Ok(c) => Some(c),
         Err(e) => {
@@ -649,7 +659,7 @@ impl Shared {
 
 async fn stream(a: &Args) -> bool {
     let start = Instant::now();
-    let config = ClientConfig { timeout: Some(a.timeout), ..Default::default() };
+    let config = ClientConfig { timeout: Some(a.timeout), token: token(), ..Default::default() };
     // One HTTP/2 connection to the balancer, shared by the gRPC callers: the balancer spreads
     // its streams over the replicas.
     let client = match Client::connect_with(a.grpc.clone(), &config).await {

@@ -34,6 +34,27 @@
 //! DEADLINE_EXCEEDED (the server's time budget or [`ClientConfig::timeout`]). [`bad_field`]
 //! gives the offending field's path (`samples[0].pose`).
 //!
+//! ## TLS and tokens
+//!
+//! An `https://` URL connects over TLS; [`ClientConfig::ca_pem`] gives the CA that signed the
+//! server's certificate (required: the client trusts no other roots), and
+//! [`ClientConfig::identity_pem`] a client certificate for a server with mutual TLS.
+//! [`ClientConfig::token`] is sent as `authorization: Bearer TOKEN` metadata with every call
+//! (also through [`Client::raw`]); it never appears in `Debug` output.
+//!
+//! ```no_run
+//! # async fn demo() -> Result<(), Box<dyn std::error::Error>> {
+//! use hexaslide_client::{Client, ClientConfig};
+//!
+//! let config = ClientConfig {
+//!     ca_pem: Some(std::fs::read("ca.pem")?),
+//!     token: Some(std::env::var("HEXASLIDE_TOKEN")?),
+//!     ..Default::default()
+//! };
+//! let client = Client::connect_with("https://planner.example:50051", &config).await?;
+//! # Ok(()) }
+//! ```
+//!
 //! ## Message sizes
 //!
 //! An evaluate answer is about 1.7 kB per sample, so this client accepts answers of up to
@@ -45,11 +66,14 @@ use std::time::Duration;
 
 pub use hexaslide_proto::v1 as pb;
 use hexaslide_proto::v1::hexaslide_client::HexaslideClient;
-use tonic::transport::{Channel, Endpoint};
+use tonic::metadata::{AsciiMetadataValue, MetadataValue};
+use tonic::service::Interceptor;
+use tonic::service::interceptor::InterceptedService;
+use tonic::transport::{Certificate, Channel, ClientTlsConfig, Endpoint, Identity};
 pub use tonic::{Code, Status};
 
 /// Connection settings.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct ClientConfig {
     /// Deadline of each call (sent to the server as `grpc-timeout`). Default 30 s.
     pub timeout: Option<Duration>,
@@ -59,6 +83,29 @@ pub struct ClientConfig {
     pub max_decoding_message_size: usize,
     /// Largest request sent, bytes. Default 64 MiB (the server's default limit is 16 MiB).
     pub max_encoding_message_size: usize,
+    /// CA certificates (PEM) that sign the server's certificate; needed for `https://`.
+    pub ca_pem: Option<Vec<u8>>,
+    /// Client certificate chain and key (PEM), for a server with mutual TLS.
+    pub identity_pem: Option<(Vec<u8>, Vec<u8>)>,
+    /// The name the server's certificate must carry; default the URL's host.
+    pub domain: Option<String>,
+    /// Access token, sent as `authorization: Bearer TOKEN` with every call.
+    pub token: Option<String>,
+}
+
+impl std::fmt::Debug for ClientConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClientConfig")
+            .field("timeout", &self.timeout)
+            .field("connect_timeout", &self.connect_timeout)
+            .field("max_decoding_message_size", &self.max_decoding_message_size)
+            .field("max_encoding_message_size", &self.max_encoding_message_size)
+            .field("ca_pem", &self.ca_pem.as_ref().map(|p| format!("{} bytes", p.len())))
+            .field("identity_pem", &self.identity_pem.as_ref().map(|_| "<set>"))
+            .field("domain", &self.domain)
+            .field("token", &self.token.as_ref().map(|_| "<redacted>"))
+            .finish()
+    }
 }
 
 impl Default for ClientConfig {
@@ -68,26 +115,73 @@ impl Default for ClientConfig {
             connect_timeout: Duration::from_secs(5),
             max_decoding_message_size: 256 << 20,
             max_encoding_message_size: 64 << 20,
+            ca_pem: None,
+            identity_pem: None,
+            domain: None,
+            token: None,
         }
     }
 }
+
+/// Adds the `authorization` metadata of [`ClientConfig::token`] to every call.
+#[derive(Clone)]
+pub struct Auth(Option<AsciiMetadataValue>);
+
+impl std::fmt::Debug for Auth {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() { "Auth(<redacted>)" } else { "Auth(None)" })
+    }
+}
+
+impl Interceptor for Auth {
+    fn call(&mut self, mut req: tonic::Request<()>) -> Result<tonic::Request<()>, Status> {
+        if let Some(v) = &self.0 {
+            req.metadata_mut().insert("authorization", v.clone());
+        }
+        Ok(req)
+    }
+}
+
+/// The transport of a [`Client`]: the channel with its token.
+pub type Transport = InterceptedService<Channel, Auth>;
 
 /// Could not connect.
 #[derive(Debug)]
 pub struct ConnectError {
     url: String,
-    source: tonic::transport::Error,
+    source: ConnectCause,
+}
+
+#[derive(Debug)]
+enum ConnectCause {
+    Transport(tonic::transport::Error),
+    Config(String),
 }
 
 impl std::fmt::Display for ConnectError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "connecting to {}: {}", self.url, self.source)
+        match &self.source {
+            ConnectCause::Transport(e) => {
+                write!(f, "connecting to {}: {e}", self.url)?;
+                // tonic's message is "transport error"; the cause (refused, TLS) is below.
+                let mut cause = std::error::Error::source(e);
+                while let Some(c) = cause {
+                    write!(f, ": {c}")?;
+                    cause = c.source();
+                }
+                Ok(())
+            }
+            ConnectCause::Config(m) => write!(f, "connecting to {}: {m}", self.url),
+        }
     }
 }
 
 impl std::error::Error for ConnectError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        Some(&self.source)
+        match &self.source {
+            ConnectCause::Transport(e) => Some(e),
+            ConnectCause::Config(_) => None,
+        }
     }
 }
 
@@ -95,7 +189,7 @@ impl std::error::Error for ConnectError {
 /// and calls may run concurrently.
 #[derive(Debug, Clone)]
 pub struct Client {
-    inner: HexaslideClient<Channel>,
+    inner: HexaslideClient<Transport>,
 }
 
 impl Client {
@@ -107,27 +201,55 @@ impl Client {
     /// Connects to `url` with `config`.
     pub async fn connect_with(url: impl Into<String>, config: &ClientConfig) -> Result<Self, ConnectError> {
         let url = url.into();
+        let fail = |m: String| ConnectError { url: url.clone(), source: ConnectCause::Config(m) };
         let mut endpoint = Endpoint::from_shared(url.clone())
-            .map_err(|source| ConnectError { url: url.clone(), source })?
+            .map_err(|e| ConnectError { url: url.clone(), source: ConnectCause::Transport(e) })?
             .connect_timeout(config.connect_timeout)
             .tcp_nodelay(true);
         if let Some(t) = config.timeout {
             endpoint = endpoint.timeout(t);
         }
-        let channel = endpoint.connect().await.map_err(|source| ConnectError { url, source })?;
-        Ok(Self::from_channel(channel, config))
+        if url.starts_with("https://") {
+            let ca = config.ca_pem.as_ref().ok_or_else(|| {
+                fail("an https:// URL needs ClientConfig::ca_pem (the CA of the server's certificate)".into())
+            })?;
+            let mut tls = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(ca));
+            if let Some(d) = &config.domain {
+                tls = tls.domain_name(d.clone());
+            }
+            if let Some((cert, key)) = &config.identity_pem {
+                tls = tls.identity(Identity::from_pem(cert, key));
+            }
+            endpoint = endpoint
+                .tls_config(tls)
+                .map_err(|e| ConnectError { url: url.clone(), source: ConnectCause::Transport(e) })?;
+        }
+        // Checked before connecting, so that a bad token is a clear error, not a failed call.
+        let auth = Auth::new(config.token.as_deref()).map_err(fail)?;
+        let channel = endpoint
+            .connect()
+            .await
+            .map_err(|e| ConnectError { url: url.clone(), source: ConnectCause::Transport(e) })?;
+        Ok(Self::with_auth(channel, config, auth))
     }
 
-    /// A client on an existing channel.
+    /// A client on an existing channel (its token, if any, from `config`; an unusable token
+    /// is left out).
     pub fn from_channel(channel: Channel, config: &ClientConfig) -> Self {
-        let inner = HexaslideClient::new(channel)
+        let auth = Auth::new(config.token.as_deref()).unwrap_or(Auth(None));
+        Self::with_auth(channel, config, auth)
+    }
+
+    fn with_auth(channel: Channel, config: &ClientConfig, auth: Auth) -> Self {
+        let inner = HexaslideClient::with_interceptor(channel, auth)
             .max_decoding_message_size(config.max_decoding_message_size)
             .max_encoding_message_size(config.max_encoding_message_size);
         Self { inner }
     }
 
-    /// The generated stub, for what the wrapper does not cover (metadata, per-call deadlines).
-    pub fn raw(&self) -> HexaslideClient<Channel> {
+    /// The generated stub, for what the wrapper does not cover (metadata, per-call deadlines);
+    /// it sends the token too.
+    pub fn raw(&self) -> HexaslideClient<Transport> {
         self.inner.clone()
     }
 
@@ -160,6 +282,19 @@ impl Client {
     /// [`collect_plan`] joins them.
     pub async fn plan_stream(&self, req: pb::PlanRequest) -> Result<tonic::Streaming<pb::PlanChunk>, Status> {
         Ok(self.inner.clone().plan_stream(req).await?.into_inner())
+    }
+}
+
+impl Auth {
+    /// The `authorization` metadata for `token` (Bearer), or an error naming the problem
+    /// (never the token).
+    pub fn new(token: Option<&str>) -> Result<Self, String> {
+        match token {
+            None => Ok(Self(None)),
+            Some(t) => MetadataValue::try_from(format!("Bearer {}", t.trim()))
+                .map(|v| Self(Some(v)))
+                .map_err(|_| "ClientConfig::token: must be visible ASCII".to_string()),
+        }
     }
 }
 
