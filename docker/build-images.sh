@@ -6,6 +6,9 @@
 #   hexaslide/lb:dev       Debian bookworm with haproxy and curl: an mmdebstrap root filesystem
 #                          made on this machine from Debian's archive, `docker import`ed
 #
+# and the test secrets of the stack (docker/make-secrets.sh: a CA, the replicas' certificate,
+# a token), unless they exist.
+#
 # Usage: docker/build-images.sh            (from anywhere; needs cargo, docker, root for apt)
 #
 # The static binaries are built once into target/static (a target dir of their own, so they do
@@ -83,8 +86,12 @@ else
         -c "LABEL org.hexaslide.recipe=$recipe" \
         "$tarball" hexaslide/lb:dev >/dev/null
 fi
-# The balancer's configuration must parse with the HAProxy that will run it.
+# The test secrets (CA, certificate, token; kept when they exist), then the balancer's
+# configuration must parse with the HAProxy that will run it, with the files it names.
+docker/make-secrets.sh "$out/planner/hexaslide"
+secrets=${HEXASLIDE_SECRETS_DIR:-$root/docker/secrets}
 timeout 60 docker run --rm --network none -v "$root/docker/haproxy.cfg:/etc/haproxy/haproxy.cfg:ro" \
+    -v "$secrets/server:/run/secrets/hexaslide:ro" \
     hexaslide/lb:dev haproxy -c -q -f /etc/haproxy/haproxy.cfg
 t3=$(date +%s)
 

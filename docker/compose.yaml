@@ -1,14 +1,20 @@
 # hexaslide behind a load balancer: 3 replicas of the service and HAProxy, on a private
-# network; the balancer publishes gRPC and HTTP/JSON on 127.0.0.1 only.
+# network; the balancer publishes gRPC and HTTP/JSON on 127.0.0.1 only, in cleartext and over
+# TLS. The replicas serve TLS only and need an access token (docker/service.toml); the
+# balancer re-encrypts to them, verifying their certificate against the CA.
 #
 #   docker/build-images.sh                                        # build the images (no registry)
+#   docker/make-secrets.sh                                        # test CA, certificate, token
 #   docker-compose -p hexaslide -f docker/compose.yaml up -d      # or: docker compose ...
 #   docker-compose -p hexaslide -f docker/compose.yaml --profile test run --rm itest   # smoke test
 #
 # Works with docker-compose 1.29 (v1) and the compose v2 plugin. No top-level `name:` (v1
 # refuses it): give the project with -p. Ports: HEXASLIDE_GRPC_PORT, HEXASLIDE_HTTP_PORT
-# (defaults 50051 and 8080); replicas: HEXASLIDE_REPLICAS (default 3) or --scale planner=N
-# (the balancer has 9 slots).
+# (cleartext, defaults 50051 and 8080), HEXASLIDE_GRPCS_PORT, HEXASLIDE_HTTPS_PORT (TLS,
+# defaults 50443 and 8443); replicas: HEXASLIDE_REPLICAS (default 3) or --scale planner=N
+# (the balancer has 9 slots). Secrets: HEXASLIDE_SECRETS (default ./secrets, i.e.
+# docker/secrets/ as docker/make-secrets.sh writes it): server/ is mounted into the replicas
+# and the balancer at /run/secrets/hexaslide, client/ into the curl test container.
 
 x-hardening: &hardening
   read_only: true
@@ -30,9 +36,12 @@ services:
     volumes:
       - ./service.toml:/etc/hexaslide/service.toml:ro
       - ./robots:/etc/hexaslide/robots:ro
+      # A directory, not single files, so that renewed certificates and tokens are seen.
+      - ${HEXASLIDE_SECRETS:-./secrets}/server:/run/secrets/hexaslide:ro
     expose: ["8080", "50051"]
     healthcheck:
-      test: ["CMD", "/hexaslide", "healthcheck"]
+      # gRPC health over TLS (open: no token); the certificate names 127.0.0.1.
+      test: ["CMD", "/hexaslide", "healthcheck", "--grpc", "https://127.0.0.1:50051", "--ca", "/run/secrets/hexaslide/ca.pem"]
       interval: 2s
       timeout: 4s
       retries: 3
@@ -49,9 +58,12 @@ services:
     user: haproxy
     volumes:
       - ./haproxy.cfg:/etc/haproxy/haproxy.cfg:ro
+      - ${HEXASLIDE_SECRETS:-./secrets}/server:/run/secrets/hexaslide:ro
     ports:
       - "127.0.0.1:${HEXASLIDE_GRPC_PORT:-50051}:50051"
       - "127.0.0.1:${HEXASLIDE_HTTP_PORT:-8080}:8080"
+      - "127.0.0.1:${HEXASLIDE_GRPCS_PORT:-50443}:50443"
+      - "127.0.0.1:${HEXASLIDE_HTTPS_PORT:-8443}:8443"
     depends_on:
       planner:
         condition: service_healthy
@@ -82,6 +94,8 @@ services:
     user: nobody
     entrypoint: ["curl", "-sS", "--max-time", "10"]
     command: ["http://lb:8080/healthz"]
+    volumes:
+      - ${HEXASLIDE_SECRETS:-./secrets}/client:/run/secrets/hexaslide-client:ro
     networks: [backplane]
 
 networks:

@@ -6,8 +6,10 @@
 #      manifests offline (docker/k8s/check.sh);
 #   2. starts the stack under its own project name (hexaslide-itest), so on its own networks,
 #      with the balancer on 127.0.0.1 ports of its own (18080 HTTP, 15051 gRPC);
-#   3. talks to it from the host (curl, the static `evaluate` client) and from client
-#      containers on the private network (itest --smoke: every gRPC and HTTP call; curl);
+#   3. talks to it from the host (curl, the static `evaluate` client), in cleartext and over
+#      TLS, with and without the access token, and from client containers on the private
+#      network (itest --smoke: every gRPC and HTTP call; curl); the replicas serve TLS only
+#      and check tokens (docker/service.toml, secrets from docker/make-secrets.sh);
 #   4. failover: a stream of requests over gRPC and HTTP while one replica is killed
 #      (SIGKILL) and restarted, then while another is stopped (SIGTERM, graceful drain) and
 #      restarted; counts what the client saw;
@@ -27,11 +29,15 @@ export DOCKER_BUILDKIT=0
 export COMPOSE_PROJECT_NAME=${HEXASLIDE_TEST_PROJECT:-hexaslide-itest}
 export HEXASLIDE_HTTP_PORT=${HEXASLIDE_TEST_HTTP_PORT:-18080}
 export HEXASLIDE_GRPC_PORT=${HEXASLIDE_TEST_GRPC_PORT:-15051}
+export HEXASLIDE_HTTPS_PORT=${HEXASLIDE_TEST_HTTPS_PORT:-18443}
+export HEXASLIDE_GRPCS_PORT=${HEXASLIDE_TEST_GRPCS_PORT:-15443}
 export HEXASLIDE_REPLICAS=3
 export HEXASLIDE_RUST_LOG=${HEXASLIDE_RUST_LOG:-info}
 project=$COMPOSE_PROJECT_NAME
 replicas=$HEXASLIDE_REPLICAS
 robot=demo-hexaglide
+secrets=${HEXASLIDE_SECRETS_DIR:-docker/secrets}
+token=
 logs=target/docker-itest
 mkdir -p "$logs"
 started=$SECONDS
@@ -113,7 +119,8 @@ wait_container_healthy() { # wait_container_healthy ID SECONDS
 }
 
 itest() { # itest ARGS...: the test driver in its container on the private network
-    timeout 180 "${CT[@]}" run --rm -T --no-deps itest --grpc http://lb:50051 --http lb:8080 --robot "$robot" "$@"
+    timeout 180 "${CT[@]}" run --rm -T --no-deps -e "HEXASLIDE_TOKEN=$token" itest \
+        --grpc http://lb:50051 --http lb:8080 --robot "$robot" "$@"
 }
 
 incurl() { # incurl ARGS...: curl in a container on the private network
@@ -161,7 +168,10 @@ check_clean() {
 
 # --- the steps --------------------------------------------------------------------------------
 
-build() { timeout 1800 docker/build-images.sh; }
+build() {
+    timeout 1800 docker/build-images.sh || return 1
+    token=$(cat "$secrets/client/itest.token") && [[ -n "$token" ]]
+}
 
 stack_up() {
     timeout 60 "${CT[@]}" down -v --remove-orphans -t 5 >/dev/null 2>&1 || true
@@ -175,18 +185,53 @@ from_host() {
     body="{\"robot\":\"$robot\",\"samples\":[{\"t\":0,\"pose\":[0,0,0.930172230640337,0,0,0]}]}"
     curl -fsS --max-time 10 "$base/healthz" | grep -q '"ok"' || return 1
     curl -fsS --max-time 10 "$base/readyz" | grep -q '"ready"' || return 1
-    curl -fsS --max-time 10 "$base/v1/robots" | grep -q "\"$robot\"" || return 1
-    out=$(curl -fsS --max-time 10 -D "$logs/headers.txt" "$base/v1/evaluate" -d "$body") || return 1
+    curl -fsS --max-time 10 -H "Authorization: Bearer $token" "$base/v1/robots" | grep -q "\"$robot\"" || return 1
+    out=$(curl -fsS --max-time 10 -D "$logs/headers.txt" -H "Authorization: Bearer $token" \
+        "$base/v1/evaluate" -d "$body") || return 1
     grep -q '"force"' <<<"$out" || return 1
     grep -i '^x-hexaslide-instance:' "$logs/headers.txt" || return 1
     echo "HTTP on 127.0.0.1:$HEXASLIDE_HTTP_PORT answers; gRPC on 127.0.0.1:$HEXASLIDE_GRPC_PORT:"
-    timeout 30 target/docker/itest/evaluate "http://127.0.0.1:$HEXASLIDE_GRPC_PORT"
+    HEXASLIDE_TOKEN=$token timeout 30 target/docker/itest/evaluate "http://127.0.0.1:$HEXASLIDE_GRPC_PORT"
+}
+
+# TLS from the host to the balancer (and from the balancer to the replicas), with the token;
+# without it, 401 with the Bearer challenge from whichever replica answered.
+tls_and_tokens() {
+    local base=https://localhost:$HEXASLIDE_HTTPS_PORT ca=$secrets/client/ca.pem body out code
+    body="{\"robot\":\"$robot\",\"samples\":[{\"t\":0,\"pose\":[0,0,0.930172230640337,0,0,0]}]}"
+    out=$(curl -fsS --max-time 10 --cacert "$ca" -H "Authorization: Bearer $token" "$base/v1/evaluate" -d "$body") || return 1
+    grep -q '"force"' <<<"$out" || return 1
+    echo "HTTPS POST /v1/evaluate with the token: ${out:0:80}..."
+    code=$(curl -sS --max-time 10 --cacert "$ca" -o "$logs/401.json" -D "$logs/401.txt" -w '%{http_code}' \
+        "$base/v1/evaluate" -d "$body") || return 1
+    echo "HTTPS POST /v1/evaluate without a token: $code $(head -c 160 "$logs/401.json")"
+    [[ "$code" == 401 ]] && grep -qi '^www-authenticate: Bearer realm="hexaslide"' "$logs/401.txt" || return 1
+    code=$(curl -sS --max-time 10 --cacert "$ca" -o /dev/null -w '%{http_code}' \
+        -H "Authorization: Bearer hxs_not-a-token" "$base/v1/robots") || return 1
+    echo "HTTPS GET /v1/robots with a wrong token: $code"
+    [[ "$code" == 401 ]] || return 1
+    code=$(curl -sS --max-time 10 --cacert "$ca" -o /dev/null -w '%{http_code}' "$base/readyz") || return 1
+    echo "HTTPS GET /readyz without a token (open): $code"
+    [[ "$code" == 200 ]] || return 1
+    # A client that does not trust the CA is refused.
+    if curl -sS --max-time 10 -o /dev/null "$base/healthz" 2>/dev/null; then
+        echo "curl without the CA was answered"
+        return 1
+    fi
+    echo "gRPC over TLS on 127.0.0.1:$HEXASLIDE_GRPCS_PORT with the token:"
+    HEXASLIDE_CA=$ca HEXASLIDE_TOKEN=$token timeout 30 target/docker/itest/evaluate \
+        "https://127.0.0.1:$HEXASLIDE_GRPCS_PORT" || return 1
+    echo "gRPC over TLS without the token (must fail with Unauthenticated):"
+    out=$(HEXASLIDE_CA=$ca timeout 30 target/docker/itest/evaluate "https://127.0.0.1:$HEXASLIDE_GRPCS_PORT" 2>&1) && return 1
+    echo "${out:0:200}"
+    grep -q 'Unauthenticated' <<<"$out"
 }
 
 curl_container() {
     local body out csv
     body="{\"robot\":\"$robot\",\"contributions\":false,\"samples\":[{\"t\":0,\"pose\":[0,0,0.930172230640337,0,0,0]}]}"
-    out=$(incurl -f -X POST -H 'content-type: application/json' -d "$body" http://lb:8080/v1/evaluate) || return 1
+    out=$(incurl -f -X POST -H 'content-type: application/json' -H "Authorization: Bearer $token" \
+        -d "$body" http://lb:8080/v1/evaluate) || return 1
     grep -q '"force"' <<<"$out" || return 1
     echo "POST http://lb:8080/v1/evaluate: ${out:0:100}..."
     out=$(incurl -f -o /dev/null -w '%{http_code}' http://lb:8404/healthz) || return 1
@@ -255,11 +300,14 @@ final_stream() {
 }
 
 replica_metrics() {
-    local id name m grpc http bad=0
+    local id name ip m grpc http bad=0
     for id in $(planners); do
         name=$(d inspect -f '{{.Name}}' "$id")
         name=${name#/}
-        m=$(incurl -f "http://$name:8080/metrics") || {
+        ip=$(d inspect -f '{{range .NetworkSettings.Networks}}{{.IPAddress}} {{end}}' "$id" | awk '{print $1}')
+        # Each replica over TLS, by its address, checked against the certificate's name.
+        m=$(incurl -f --cacert /run/secrets/hexaslide-client/ca.pem --resolve "planner:8080:$ip" \
+            "https://planner:8080/metrics") || {
             echo "$name: no /metrics"
             bad=1
             continue
@@ -277,6 +325,7 @@ step "Kubernetes manifests (offline)" docker/k8s/check.sh
 step "compose file is valid" timeout 60 "${C[@]}" config -q
 step "stack up: $replicas replicas and the balancer healthy" stack_up || finish
 step "from the host: HTTP and gRPC through the published 127.0.0.1 ports" from_host
+step "from the host: TLS and tokens through the balancer (HTTPS, gRPC over TLS, 401 without a token)" tls_and_tokens
 step "client container: every gRPC and HTTP call through the balancer (itest --smoke)" itest --smoke
 step "curl container: HTTP through the balancer; balancer health and stats" curl_container
 step "failover: SIGKILL a replica mid-stream, restart it (at most 4 failed calls)" failover failover-kill kill 1 4

@@ -131,14 +131,22 @@ def readme_endpoint(path):
 
 probes = {k: c.get(k, {}) for k in ("startupProbe", "readinessProbe", "livenessProbe")}
 rp, lp, sp = probes["readinessProbe"], probes["livenessProbe"], probes["startupProbe"]
-check("readiness probe: GET /readyz on the HTTP port (the README's readiness endpoint)",
+tls_on = "tls" in service_toml
+scheme = "HTTPS" if tls_on else "HTTP"
+check(f"readiness probe: GET /readyz on the HTTP port over {scheme} (the README's readiness endpoint)",
       rp.get("httpGet", {}).get("path") == "/readyz"
+      and rp.get("httpGet", {}).get("scheme", "HTTP") == scheme
       and port_number(rp.get("httpGet", {}).get("port")) == http_port and readme_endpoint("/readyz"))
-check("liveness probe: GET /healthz on the HTTP port (the README's liveness endpoint)",
+check(f"liveness probe: GET /healthz on the HTTP port over {scheme} (the README's liveness endpoint)",
       lp.get("httpGet", {}).get("path") == "/healthz"
+      and lp.get("httpGet", {}).get("scheme", "HTTP") == scheme
       and port_number(lp.get("httpGet", {}).get("port")) == http_port and readme_endpoint("/healthz"))
-check("startup probe: native gRPC health on the gRPC port (README: grpc.health.v1)",
-      port_number(sp.get("grpc", {}).get("port")) == grpc_port and "grpc.health.v1" in readme)
+if tls_on:
+    check("startup probe: GET /healthz over HTTPS (kubelet's gRPC probe has no TLS)",
+          sp.get("httpGet", {}).get("path") == "/healthz" and sp.get("httpGet", {}).get("scheme") == "HTTPS")
+else:
+    check("startup probe: native gRPC health on the gRPC port (README: grpc.health.v1)",
+          port_number(sp.get("grpc", {}).get("port")) == grpc_port and "grpc.health.v1" in readme)
 check("liveness is more patient than readiness",
       lp.get("periodSeconds", 10) * lp.get("failureThreshold", 3)
       > rp.get("periodSeconds", 10) * rp.get("failureThreshold", 3))
@@ -163,6 +171,12 @@ for name, mount in mounts.items():
             files[f"{mount.rstrip('/')}/{item['path']}"] = item["key"]
 data = cm.get("data", {})
 check(f"--config {config_path} is a mounted ConfigMap key", files.get(config_path) in data)
+secret_files = [service_toml.get("tls", {}).get(k) for k in ("cert", "key", "client_ca")]
+secret_files += [service_toml.get("auth", {}).get("tokens_file")]
+secret_dirs = {str(pathlib.PurePosixPath(f).parent) for f in secret_files if f}
+secret_mounts = {mount for name, mount in mounts.items() if "secret" in volumes.get(name, {})}
+check(f"the TLS and token files of service.toml ({sorted(secret_dirs)}) are a mounted Secret",
+      secret_dirs <= secret_mounts and "hexaslide-secrets" in readme, sorted(secret_mounts))
 check("the ConfigMap's service.toml is docker/service.toml",
       data.get(files.get(config_path, "")) == (DOCKER / "service.toml").read_text())
 robot_dir = str(pathlib.PurePosixPath(config_path or "/").parent / service_toml.get("robot_dir", ""))
@@ -180,9 +194,10 @@ for s in services:
     check(f"Service {name} selects the Deployment's pods",
           s["spec"].get("selector") and s["spec"]["selector"].items() <= pod_labels.items())
     sp_ = {p["name"]: p for p in s["spec"].get("ports", [])}
-    check(f"Service {name}: grpc -> {grpc_port} (h2c), http -> {http_port}",
+    grpc_proto = "https" if tls_on else "kubernetes.io/h2c"
+    check(f"Service {name}: grpc -> {grpc_port} ({grpc_proto}), http -> {http_port}",
           port_number(sp_.get("grpc", {}).get("targetPort")) == grpc_port
-          and sp_.get("grpc", {}).get("appProtocol") == "kubernetes.io/h2c"
+          and sp_.get("grpc", {}).get("appProtocol") == grpc_proto
           and port_number(sp_.get("http", {}).get("targetPort")) == http_port)
 target = hpa.get("spec", {}).get("scaleTargetRef", {})
 check("the HPA scales the Deployment on CPU utilisation",

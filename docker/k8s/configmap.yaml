@@ -18,6 +18,19 @@ data:
     robot_dir = "robots"
     reflection = true
     log_format = "json"
+    # The TLS files and the token file change without a restart (checked every 5 s, or on SIGHUP).
+    reload_interval_ms = 5000
+
+    # TLS on both listeners, and access tokens: the listeners are on all interfaces, so the
+    # server refuses to start without both (or `insecure = true`). docker/make-secrets.sh makes a
+    # test set; compose mounts it (and Kubernetes the Secret hexaslide-secrets) at
+    # /run/secrets/hexaslide.
+    [tls]
+    cert = "/run/secrets/hexaslide/server.pem"
+    key = "/run/secrets/hexaslide/server.key"
+
+    [auth]
+    tokens_file = "/run/secrets/hexaslide/tokens.toml"
 
     [limits]
     body_bytes = 16777216

@@ -74,15 +74,21 @@ spec:
             - name: grpc
               containerPort: 50051
               protocol: TCP
+          # Both listeners serve TLS only (service.toml), and kubelet's native gRPC probe speaks
+          # no TLS: every probe is an HTTPS GET (kubelet does not verify the certificate) on
+          # the open health endpoints.
           startupProbe:
-            grpc:
-              port: 50051
+            httpGet:
+              path: /healthz
+              port: http
+              scheme: HTTPS
             periodSeconds: 1
             failureThreshold: 30
           readinessProbe:
             httpGet:
               path: /readyz
               port: http
+              scheme: HTTPS
             periodSeconds: 2
             timeoutSeconds: 2
             failureThreshold: 1
@@ -91,6 +97,7 @@ spec:
             httpGet:
               path: /healthz
               port: http
+              scheme: HTTPS
             periodSeconds: 10
             timeoutSeconds: 3
             failureThreshold: 3
@@ -115,7 +122,17 @@ spec:
             - name: config
               mountPath: /etc/hexaslide
               readOnly: true
+            # The TLS pair and the token file ([tls], [auth] of service.toml), from the Secret
+            # hexaslide-secrets (README, Security). A whole-directory mount (no subPath), so a
+            # renewed Secret reaches the pod and the server reloads it.
+            - name: secrets
+              mountPath: /run/secrets/hexaslide
+              readOnly: true
       volumes:
+        - name: secrets
+          secret:
+            secretName: hexaslide-secrets
+            defaultMode: 0440
         - name: config
           configMap:
             name: hexaslide-config

@@ -3,7 +3,8 @@
 #   gRPC channel keeps one HTTP/2 connection, so through this Service alone one client talks
 #   to one pod. Put an L7 proxy in front (Gateway API GRPCRoute, see grpcroute.yaml; an ingress
 #   controller with backend protocol GRPC; a mesh) for per-call balancing. appProtocol tells
-#   those proxies that the gRPC port is cleartext HTTP/2.
+#   those proxies that both ports are TLS (HTTP/2 by ALPN h2 on the gRPC port); the proxy
+#   needs the CA of the pods' certificate (with Gateway API, a BackendTLSPolicy).
 # - hexaslide-headless: no cluster IP; DNS answers with every ready pod's address, for clients
 #   that balance per call themselves (e.g. tonic's balance_channel fed by re-resolving this
 #   name).
@@ -24,12 +25,12 @@ spec:
       port: 50051
       targetPort: grpc
       protocol: TCP
-      appProtocol: kubernetes.io/h2c
+      appProtocol: https
     - name: http
       port: 8080
       targetPort: http
       protocol: TCP
-      appProtocol: http
+      appProtocol: https
 ---
 apiVersion: v1
 kind: Service
@@ -49,9 +50,9 @@ spec:
       port: 50051
       targetPort: grpc
       protocol: TCP
-      appProtocol: kubernetes.io/h2c
+      appProtocol: https
     - name: http
       port: 8080
       targetPort: http
       protocol: TCP
-      appProtocol: http
+      appProtocol: https
