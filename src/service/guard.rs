@@ -246,19 +246,28 @@ pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) ->
             return with_name(answer_early(too_large(limit).into_response(), body, version, limit), name);
         }
         let mut body = body;
-        let mut buf = BytesMut::new();
+        // The first frame is kept as it is (most bodies come in one); later ones are joined.
+        let mut first: Option<Bytes> = None;
+        let mut rest = BytesMut::new();
+        let mut len = 0usize;
         loop {
             match body.frame().await {
                 None => break,
                 Some(Ok(frame)) => {
-                    if let Some(d) = frame.data_ref() {
-                        if buf.len() + d.len() > limit {
-                            return with_name(
-                                answer_early(too_large(limit).into_response(), body, version, limit),
-                                name,
-                            );
+                    let Ok(d) = frame.into_data() else { continue };
+                    len += d.len();
+                    if len > limit {
+                        let res = answer_early(too_large(limit).into_response(), body, version, limit);
+                        return with_name(res, name);
+                    }
+                    match &first {
+                        None => first = Some(d),
+                        Some(f) => {
+                            if rest.is_empty() {
+                                rest.extend_from_slice(f);
+                            }
+                            rest.extend_from_slice(&d);
                         }
-                        buf.extend_from_slice(d);
                     }
                 }
                 Some(Err(e)) => {
@@ -267,9 +276,10 @@ pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) ->
                 }
             }
         }
+        let bytes = if rest.is_empty() { first.unwrap_or_default() } else { rest.freeze() };
         parts.headers.remove(header::TRANSFER_ENCODING);
-        parts.headers.insert(header::CONTENT_LENGTH, HeaderValue::from(buf.len()));
-        Request::from_parts(parts, Body::from(Bytes::from(buf)))
+        parts.headers.insert(header::CONTENT_LENGTH, HeaderValue::from(bytes.len()));
+        Request::from_parts(parts, Body::from(bytes))
     };
     with_name(next.run(req).await, name)
 }
