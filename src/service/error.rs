@@ -19,7 +19,8 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 pub struct Problem {
     /// A URI naming the class: `urn:hexaslide:problem:invalid-input`, `not-found`,
     /// `infeasible`, `too-large`, `timeout`, `overloaded`, `no-route`,
-    /// `method-not-allowed`, or `about:blank` (internal error).
+    /// `method-not-allowed`, `unauthenticated`, `forbidden`, `rate-limited`, or `about:blank`
+    /// (internal error).
     #[serde(rename = "type")]
     pub kind: String,
     /// Short summary of the class.

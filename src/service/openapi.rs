@@ -281,7 +281,7 @@ fn schemas() -> Value {
         }), false),
         "Status": object("Liveness or readiness.", &["status"], json!({ "status": { "type": "string" } }), false),
         "Problem": object("RFC 9457 problem details, plus the request field concerned.", &["type", "title", "status", "detail", "field"], json!({
-            "type": { "type": "string", "description": "urn:hexaslide:problem:invalid-input, not-found, infeasible, too-large, timeout, overloaded, no-route, method-not-allowed" },
+            "type": { "type": "string", "description": "urn:hexaslide:problem:invalid-input, not-found, infeasible, too-large, timeout, overloaded, no-route, method-not-allowed, unauthenticated, forbidden, rate-limited" },
             "title": { "type": "string" },
             "status": { "type": "integer" },
             "detail": { "type": "string", "description": "FIELD: MESSAGE, as the CLI prints it" },
@@ -385,6 +385,7 @@ pub fn document() -> Value {
     for &(method, path) in ROUTES {
         let op =
             operation(method, path).unwrap_or_else(|| panic!("{method} {path} is served but not documented"));
+        let op = secure(op, path);
         let entry = paths.entry(path.to_string()).or_insert_with(|| json!({}));
         entry[method.to_ascii_lowercase()] = op;
     }
@@ -396,6 +397,42 @@ pub fn document() -> Value {
             "description": "Kinematics and Newton-Euler inverse dynamics of 6-DOF PUS HexaSlide machines over HTTP/JSON. The same calls are on gRPC (hexaslide.v1.Hexaslide). SI units throughout; poses are [x, y, z, psi, theta, phi]."
         },
         "paths": paths,
-        "components": { "schemas": schemas() }
+        "components": {
+            "schemas": schemas(),
+            "securitySchemes": {
+                "bearer": {
+                    "type": "http",
+                    "scheme": "bearer",
+                    "description": "An access token of the server's [auth] tokens_file (`hexaslide token` mints one), when the server has one; `x-hexaslide-scope` of an operation names the scope it needs"
+                }
+            }
+        }
     })
+}
+
+/// An operation with what it needs under `[auth]` (the guard's table): `security` (empty for
+/// open routes), `x-hexaslide-scope`, and the 401 / 403 / 429 answers.
+fn secure(mut op: Value, path: &str) -> Value {
+    use super::auth::Access;
+    let access = super::guard::Guard::open(1).http_access(path);
+    let scope = match access {
+        Access::Open => {
+            op["security"] = json!([]);
+            return op;
+        }
+        Access::Authenticated => "any",
+        Access::Scope(s) => s.as_str(),
+    };
+    op["security"] = json!([{ "bearer": [] }]);
+    op["x-hexaslide-scope"] = json!(scope);
+    let responses = op["responses"].as_object_mut().expect("every operation has responses");
+    responses.insert(
+        "401".into(),
+        problem("no token, or an unknown one (with tokens configured); WWW-Authenticate: Bearer"),
+    );
+    if scope != "any" {
+        responses.insert("403".into(), problem("the token does not have the scope in x-hexaslide-scope"));
+    }
+    responses.insert("429".into(), problem("over the rate limit (limits.rate_per_s); Retry-After: seconds"));
+    op
 }
