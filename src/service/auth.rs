@@ -223,8 +223,16 @@ impl TokenStore {
     /// Reads the file again; Ok(true) when new tokens are in use, Ok(false) when it did not
     /// change, Err when it changed but does not load (the previous tokens stay).
     pub fn reload(&self, force: bool) -> Result<bool, String> {
-        let now = std::fs::read(&self.path).map_err(|e| format!("{}: {e}", self.path.display()))?;
         let mut text = self.text.write().unwrap_or_else(|e| e.into_inner());
+        let now = match std::fs::read(&self.path) {
+            Ok(t) => t,
+            Err(e) => {
+                // Reported once: the next failures look unchanged.
+                let first = !text.is_empty();
+                text.clear();
+                return if first { Err(format!("{}: {e}", self.path.display())) } else { Ok(false) };
+            }
+        };
         if !force && now == *text {
             return Ok(false);
         }

@@ -130,9 +130,8 @@ impl Server {
         let stopped = |mut rx: watch::Receiver<bool>| async move {
             let _ = rx.wait_for(|stop| *stop).await;
         };
-        if tls.is_some() || tokens.is_some() {
-            spawn_reloads(tls.clone(), tokens, config.reload_interval_ms, stop_rx.clone());
-        }
+        // Also without anything to reload, so that SIGHUP never ends the process.
+        spawn_reloads(tls.clone(), tokens, config.reload_interval_ms, stop_rx.clone());
 
         let limits = &config.limits;
         let options = |name| ListenOptions {
@@ -303,8 +302,9 @@ fn spawn_reloads(
             };
             #[cfg(not(unix))]
             let sighup = std::future::pending::<()>();
+            let nothing = tls.is_none() && tokens.is_none();
             let tick = async {
-                if interval_ms == 0 {
+                if interval_ms == 0 || nothing {
                     std::future::pending::<()>().await
                 } else {
                     tokio::time::sleep(interval).await
@@ -313,7 +313,11 @@ fn spawn_reloads(
             let force = tokio::select! {
                 () = stopped_on(&mut stop) => break,
                 () = sighup => {
-                    tracing::info!("SIGHUP: reloading the TLS files and the token file");
+                    if nothing {
+                        tracing::info!("SIGHUP: nothing to reload (no [tls], no [auth] tokens_file)");
+                    } else {
+                        tracing::info!("SIGHUP: reloading the TLS files and the token file");
+                    }
                     true
                 }
                 () = tick => false,

@@ -926,3 +926,57 @@ fn the_token_command_prints_a_loadable_entry_and_the_secret_once() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--scope: unknown scope \"plan\""));
 }
+
+/// A free loopback port (bound, then released: the server binds it right after).
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sighup_reloads_the_token_file_of_a_running_server() {
+    let dir = scratch("sighup");
+    let (path, secrets) = tokens_file(&dir);
+    let (http_port, grpc_port) = (free_port(), free_port());
+    // No polling (reload_interval_ms = 0): only SIGHUP reloads.
+    std::fs::write(
+        dir.join("service.toml"),
+        format!(
+            "http = \"127.0.0.1:{http_port}\"\ngrpc = \"127.0.0.1:{grpc_port}\"\nreload_interval_ms = 0\n\
+             [auth]\ntokens_file = \"tokens.toml\"\n"
+        ),
+    )
+    .unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hexaslide"))
+        .args(["serve", "--config", dir.join("service.toml").to_str().unwrap()])
+        .env("RUST_LOG", "warn")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let addr: SocketAddr = format!("127.0.0.1:{http_port}").parse().unwrap();
+    let status = |t: String| async move {
+        http(addr, None, Some(&t), "GET", "/v1/robots", "").await.map(|r| r.status).unwrap_or(0)
+    };
+    let t0 = Instant::now();
+    while status(secrets["robots"].clone()).await != 200 {
+        assert!(t0.elapsed() < Duration::from_secs(10), "the server did not come up");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let (new_secret, entry) = mint("after-sighup", &[Scope::Robots]).unwrap();
+    std::fs::write(&path, entry).unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_eq!(status(new_secret.clone()).await, 401, "no reload without SIGHUP (polling is off)");
+    let pid = child.id().to_string();
+    let kill = |sig: &str| std::process::Command::new("kill").args([sig, &pid]).status().unwrap();
+    assert!(kill("-HUP").success());
+    let t0 = Instant::now();
+    while status(new_secret.clone()).await != 200 {
+        assert!(t0.elapsed() < Duration::from_secs(5), "SIGHUP did not reload the token file");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_eq!(status(secrets["robots"].clone()).await, 401);
+    assert!(child.try_wait().unwrap().is_none(), "SIGHUP does not end the server");
+    assert!(kill("-TERM").success());
+    let code = tokio::task::spawn_blocking(move || child.wait().unwrap()).await.unwrap();
+    assert!(code.success(), "{code:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
