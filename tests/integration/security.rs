@@ -980,3 +980,29 @@ async fn sighup_reloads_the_token_file_of_a_running_server() {
     assert!(code.success(), "{code:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_readme_documents_every_configuration_key_and_variable() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let section = &readme[readme.find("### Configuration").expect("a Configuration section")..];
+    let start = section.find("```toml\n").expect("a TOML block") + "```toml\n".len();
+    let block = &section[start..start + section[start..].find("```").unwrap()];
+    // The block is the defaults.
+    let c = Config::from_toml_str(block).unwrap_or_else(|e| panic!("the README's configuration: {e}"));
+    assert_eq!(c, Config::default(), "the README's configuration block is not the defaults");
+    // Its commented-out keys are real keys too.
+    let uncommented: Vec<&str> = block
+        .lines()
+        .map(|l| l.trim_start().strip_prefix("# ").filter(|r| r.contains(" = ")).unwrap_or(l))
+        .collect();
+    let c = Config::from_toml_str(&uncommented.join("\n")).unwrap_or_else(|e| panic!("uncommented: {e}"));
+    assert!(c.tls.client_ca.is_some() && c.auth.tokens_file.is_some() && c.robot_dir.is_some());
+    for (var, key) in hexaslide::service::config::ENV_VARS {
+        assert!(
+            readme.contains(&format!("`{var}`")) || readme.contains(var),
+            "the README does not name {var}"
+        );
+        let leaf = key.rsplit('.').next().unwrap();
+        assert!(block.contains(&format!("{leaf} =")), "the configuration block has no {key}");
+    }
+}
