@@ -1006,3 +1006,45 @@ fn the_readme_documents_every_configuration_key_and_variable() {
         assert!(block.contains(&format!("{leaf} =")), "the configuration block has no {key}");
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_tls_and_token_files_are_refused_at_start_naming_the_field() {
+    let dir = scratch("bad-files");
+    let ca = Ca::new("test CA");
+    let mut config = Config::default();
+    config.http = "127.0.0.1:0".parse().unwrap();
+    config.grpc = "127.0.0.1:0".parse().unwrap();
+    tls_config(&mut config, &dir, &ca);
+    let bind = |c: Config| async move { Server::bind(c).await.map(|_| ()).unwrap_err().to_string() };
+    // A key of another pair.
+    std::fs::write(dir.join("other.key"), ca.leaf("other", false).1).unwrap();
+    let mut c = config.clone();
+    c.tls.key = Some(dir.join("other.key"));
+    let e = bind(c).await;
+    assert!(e.starts_with("tls.key") && e.contains("not a usable pair"), "{e}");
+    // Not a certificate; a missing file; not a CA file.
+    std::fs::write(dir.join("junk.pem"), "hello").unwrap();
+    let mut c = config.clone();
+    c.tls.cert = Some(dir.join("junk.pem"));
+    let e = bind(c).await;
+    assert!(e.starts_with("tls.cert") && e.contains("no CERTIFICATE"), "{e}");
+    let mut c = config.clone();
+    c.tls.key = Some(dir.join("missing.key"));
+    let e = bind(c).await;
+    assert!(e.starts_with("tls.key") && e.contains("missing.key"), "{e}");
+    let mut c = config.clone();
+    c.tls.client_ca = Some(dir.join("junk.pem"));
+    let e = bind(c).await;
+    assert!(e.starts_with("tls.client_ca"), "{e}");
+    // A token file with a bad digest.
+    std::fs::write(
+        dir.join("tokens.toml"),
+        "[[tokens]]\nname = \"a\"\nsha256 = \"xyz\"\nscopes = [\"robots\"]\n",
+    )
+    .unwrap();
+    let mut c = config.clone();
+    c.auth.tokens_file = Some(dir.join("tokens.toml"));
+    let e = bind(c).await;
+    assert!(e.starts_with("auth.tokens_file") && e.contains("tokens[0].sha256"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
