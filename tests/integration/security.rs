@@ -1011,9 +1011,11 @@ fn the_readme_documents_every_configuration_key_and_variable() {
 async fn bad_tls_and_token_files_are_refused_at_start_naming_the_field() {
     let dir = scratch("bad-files");
     let ca = Ca::new("test CA");
-    let mut config = Config::default();
-    config.http = "127.0.0.1:0".parse().unwrap();
-    config.grpc = "127.0.0.1:0".parse().unwrap();
+    let mut config = Config {
+        http: "127.0.0.1:0".parse().unwrap(),
+        grpc: "127.0.0.1:0".parse().unwrap(),
+        ..Default::default()
+    };
     tls_config(&mut config, &dir, &ca);
     let bind = |c: Config| async move { Server::bind(c).await.map(|_| ()).unwrap_err().to_string() };
     // A key of another pair.
