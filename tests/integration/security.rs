@@ -1050,3 +1050,50 @@ async fn bad_tls_and_token_files_are_refused_at_start_naming_the_field() {
     assert!(e.starts_with("auth.tokens_file") && e.contains("tokens[0].sha256"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The server's first HTTP/2 SETTINGS frame on a cleartext connection (prior knowledge), as
+/// (identifier, value) pairs, and the open socket.
+fn h2_settings(addr: SocketAddr) -> (Vec<(u16, u32)>, std::net::TcpStream) {
+    let mut c = std::net::TcpStream::connect(addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    c.write_all(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n").unwrap();
+    c.write_all(&[0, 0, 0, 4, 0, 0, 0, 0, 0]).unwrap(); // an empty SETTINGS frame
+    let mut head = [0u8; 9];
+    c.read_exact(&mut head).unwrap();
+    assert_eq!(head[3], 4, "the server's first frame is SETTINGS");
+    let len = (usize::from(head[0]) << 16) | (usize::from(head[1]) << 8) | usize::from(head[2]);
+    let mut payload = vec![0u8; len];
+    c.read_exact(&mut payload).unwrap();
+    let pairs = payload
+        .chunks(6)
+        .map(|p| (u16::from_be_bytes([p[0], p[1]]), u32::from_be_bytes([p[2], p[3], p[4], p[5]])))
+        .collect();
+    (pairs, c)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn http2_limits_are_set_on_both_listeners_and_idle_http2_connections_close() {
+    let mut config = Config::default();
+    config.http2.max_concurrent_streams = 7;
+    config.http2.max_header_list_size = 4096;
+    config.limits.idle_timeout_ms = 300;
+    let s = start(config).await;
+    let (http, grpc) = (s.http, s.grpc);
+    tokio::task::spawn_blocking(move || {
+        for (name, addr) in [("HTTP", http), ("gRPC", grpc)] {
+            let (settings, mut c) = h2_settings(addr);
+            // SETTINGS_MAX_CONCURRENT_STREAMS (3) and SETTINGS_MAX_HEADER_LIST_SIZE (6).
+            assert!(settings.contains(&(3, 7)), "{name}: {settings:?}");
+            assert!(settings.contains(&(6, 4096)), "{name}: {settings:?}");
+            // No request on it: closed after the idle timeout (pings do not count).
+            let (after, _) = read_to_close(&mut c, Duration::from_secs(5));
+            assert!(
+                after >= Duration::from_millis(150) && after < Duration::from_secs(3),
+                "{name}: {after:?}"
+            );
+        }
+    })
+    .await
+    .unwrap();
+    s.stop().await;
+}
