@@ -1097,3 +1097,31 @@ async fn http2_limits_are_set_on_both_listeners_and_idle_http2_connections_close
     .unwrap();
     s.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_stalls_the_tls_handshake_is_disconnected() {
+    let dir = scratch("tls-stall");
+    let ca = Ca::new("test CA");
+    let mut config = Config::default();
+    config.limits.header_read_timeout_ms = 300;
+    tls_config(&mut config, &dir, &ca);
+    let s = start(config).await;
+    let addrs = [s.http, s.grpc];
+    tokio::task::spawn_blocking(move || {
+        for addr in addrs {
+            let mut c = std::net::TcpStream::connect(addr).unwrap();
+            c.write_all(&[0x16, 0x03, 0x01]).unwrap(); // the start of a ClientHello, then nothing
+            let (after, _) = read_to_close(&mut c, Duration::from_secs(5));
+            assert!(
+                after >= Duration::from_millis(200) && after < Duration::from_secs(3),
+                "{addr}: {after:?}"
+            );
+        }
+    })
+    .await
+    .unwrap();
+    let tls = TlsClient { ca: Some(ca.pem.clone()), identity: None };
+    assert_eq!(http(s.http, Some(&tls), None, "GET", "/healthz", "").await.unwrap().status, 200);
+    s.stop().await;
+    std::fs::remove_dir_all(&dir).ok();
+}
