@@ -10,6 +10,7 @@ mod machine;
 mod model;
 mod plan;
 mod profile;
+mod security;
 mod service;
 mod trajectory;
 mod waypoints;
