@@ -18,8 +18,8 @@
 //!
 //! ## Layers
 //!
-//! The math core ([`model`], [`kinematics`], [`dynamics`], [`planner`], [`trajectories`],
-//! `linalg`) does no I/O, has no async code and knows no wire format. [`api`] holds the JSON
+//! The math core ([`model`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`],
+//! [`trajectories`], `linalg`) does no I/O, has no async code and knows no wire format. [`api`] holds the JSON
 //! and TOML data-transfer types and their conversion to the core; the binary (`src/main.rs`)
 //! holds the command line.
 
@@ -29,6 +29,7 @@
 pub mod api;
 pub mod checks;
 pub mod dynamics;
+pub mod gcode;
 pub mod kinematics;
 pub(crate) mod linalg;
 pub mod model;

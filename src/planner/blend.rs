@@ -81,6 +81,9 @@ pub struct PathSegment {
 #[derive(Debug, Clone, PartialEq)]
 pub struct BlendedPath {
     segments: Vec<PathSegment>,
+    /// Arc length at each interior corner `1..m`: the middle of its blend arc (the point of the
+    /// arc nearest the corner), or the corner itself where the lines join straight.
+    corners: Vec<f64>,
     length: f64,
     start: Pose,
     end: Pose,
@@ -149,6 +152,13 @@ impl BlendedPath {
         &self.segments
     }
 
+    /// Arc length at which the path passes each interior corner (chain poses `1..m`, in
+    /// order): the middle of the corner's blend arc, or the corner where the lines join
+    /// straight.
+    pub fn corner_parameters(&self) -> &[f64] {
+        &self.corners
+    }
+
     /// Total arc length (pose-space units).
     pub fn length(&self) -> f64 {
         self.length
@@ -207,6 +217,7 @@ pub fn build_blended_path(poses: &[Pose], tolerance: &[f64], feed: &[Option<f64>
         }
     }
     let mut segments = Vec::with_capacity(2 * m);
+    let mut corners = Vec::with_capacity(m.saturating_sub(1));
     let mut s = 0.0;
     for i in 0..m {
         let (dir, len) = dirs[i];
@@ -224,6 +235,9 @@ pub fn build_blended_path(poses: &[Pose], tolerance: &[f64], feed: &[Option<f64>
             });
             s += line_len;
         }
+        if i + 1 < m && arcs[i + 1].is_none() {
+            corners.push(s);
+        }
         if let Some((r, alpha)) = arcs[i + 1] {
             let c = i + 1;
             let y = dir;
@@ -235,6 +249,7 @@ pub fn build_blended_path(poses: &[Pose], tolerance: &[f64], feed: &[Option<f64>
             let start: Pose = core::array::from_fn(|k| poses[c][k] - l_out * y[k]);
             let center: Pose = core::array::from_fn(|k| start[k] - r * x[k]);
             let len = r * alpha;
+            corners.push(s + 0.5 * len);
             segments.push(PathSegment {
                 s0: s,
                 len,
@@ -245,5 +260,5 @@ pub fn build_blended_path(poses: &[Pose], tolerance: &[f64], feed: &[Option<f64>
             s += len;
         }
     }
-    BlendedPath { segments, length: s, start: poses[0], end: poses[m] }
+    BlendedPath { segments, corners, length: s, start: poses[0], end: poses[m] }
 }

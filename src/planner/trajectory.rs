@@ -405,6 +405,41 @@ impl Trajectory {
     }
 }
 
+impl Trajectory {
+    /// The times (s) at which piece `piece` passes the interior corners of its chain of
+    /// linear moves (the middle of each corner's blend arc, or the corner itself where the
+    /// lines join straight), in path order: one per interior waypoint the chain kept. Empty
+    /// for a piece that is not a blended chain.
+    pub fn corner_times(&self, piece: usize) -> Vec<f64> {
+        let (Some(unit), Some(p)) = (self.units.get(piece), self.pieces.get(piece)) else {
+            return Vec::new();
+        };
+        // Path parameter at piece-local unscaled time tau, and that time's span.
+        let (path, s_at, duration): (&BlendedPath, Box<dyn Fn(f64) -> f64 + '_>, f64) = match &unit.motion {
+            Motion::Blended(b) => (&b.0, Box::new(|tau| b.1.parameter(tau).0), b.1.duration()),
+            Motion::Machine(m) => match &m.0 {
+                PathGeom::Blended(path) => (path, Box::new(|tau| m.1.parameter(tau).0), m.1.duration()),
+                _ => return Vec::new(),
+            },
+            _ => return Vec::new(),
+        };
+        let mut lo = 0.0;
+        path.corner_parameters()
+            .iter()
+            .map(|&target| {
+                // s(tau) is non-decreasing: bisection for the first tau with s >= target.
+                let (mut a, mut b) = (lo, duration);
+                for _ in 0..80 {
+                    let mid = 0.5 * (a + b);
+                    if s_at(mid) >= target { b = mid } else { a = mid }
+                }
+                lo = b;
+                p.t_start + b * p.time_scale
+            })
+            .collect()
+    }
+}
+
 #[inline]
 fn clamp(t: f64, duration: f64) -> f64 {
     if t > 0.0 { t.min(duration) } else { 0.0 }

@@ -10,6 +10,7 @@ const CORE: &[&str] = &[
     "src/kinematics",
     "src/dynamics",
     "src/planner",
+    "src/gcode",
     "src/linalg.rs",
     "src/checks.rs",
     "src/study.rs",
