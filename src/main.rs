@@ -41,14 +41,45 @@ struct JsonIo {
 enum Command {
     /// Inverse kinematics and dynamics of platform samples: JSON request in, JSON answer out.
     Evaluate(#[command(flatten)] JsonIo),
-    /// Plan a trajectory through Cartesian waypoints: JSON request in; JSON (or CSV) samples with
-    /// slider motion, feedforward forces and limit checks out.
+    /// Plan a trajectory through Cartesian waypoints, or a G-code program: JSON request in; JSON
+    /// (or CSV) samples with slider motion, feedforward forces and limit checks out.
     Plan {
-        #[command(flatten)]
-        io: JsonIo,
+        /// Request file (JSON), or `-` for standard input. With --gcode: the other plan options
+        /// (robot, limits, gcode_options, ...), without waypoints.
+        #[arg(long, short, required_unless_present = "gcode")]
+        input: Option<PathBuf>,
+        /// A G-code program (`-` for standard input) planned in place of the request's
+        /// waypoints.
+        #[arg(long, value_name = "FILE")]
+        gcode: Option<PathBuf>,
+        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Indent the JSON output.
+        #[arg(long)]
+        pretty: bool,
         /// Print the samples as CSV instead of JSON (violations go to standard error).
         #[arg(long, conflicts_with = "pretty")]
         csv: bool,
+    },
+    /// Translate a G-code program into waypoints (the plan request's form), warnings and a
+    /// source map (waypoint -> line), as JSON, without planning.
+    Gcode {
+        /// The program, or `-` for standard input.
+        file: PathBuf,
+        /// `gcode_options` as a JSON file (units, start, work_origin, angles, rapid,
+        /// plain_g64_tolerance).
+        #[arg(long, value_name = "FILE")]
+        options: Option<PathBuf>,
+        /// The robot whose home is the default start and work origin.
+        #[arg(long, default_value = api::DEFAULT_ROBOT)]
+        robot: String,
+        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Indent the JSON output.
+        #[arg(long)]
+        pretty: bool,
     },
     /// Forward kinematics: slider positions -> platform pose. JSON request in, JSON answer out.
     Fk(#[command(flatten)] JsonIo),
@@ -139,7 +170,7 @@ fn read_robot_file(path: &Path) -> anyhow::Result<Result<hexaslide::model::Robot
 }
 
 fn fail(context: &str, e: &ApiError) -> ExitCode {
-    let field = if e.field.is_empty() { String::new() } else { format!("{}: ", e.field) };
+    let field = if e.field.is_empty() { String::new() } else { format!("{}: ", e.location()) };
     eprintln!("error: {context}{field}{}", e.message);
     if let Some(d) = &e.details {
         eprintln!("details: {d}");
@@ -183,18 +214,109 @@ where
     }
 }
 
-/// `hexaslide plan --csv`: the samples as CSV on standard output, one row per sample.
-fn csv_command(input: &Path, robot_files: &[PathBuf]) -> anyhow::Result<ExitCode> {
+/// The plan request of `hexaslide plan`: the `--input` file's and, with `--gcode`, the program
+/// in place of its waypoints (which it must then not have).
+fn plan_request(input: Option<&Path>, gcode: Option<&Path>) -> anyhow::Result<Result<PlanRequest, ApiError>> {
+    if input == Some(Path::new("-")) && gcode == Some(Path::new("-")) {
+        return Ok(Err(ApiError::invalid("--gcode", "--input and --gcode cannot both read standard input")));
+    }
+    let text = match input {
+        Some(path) => read_input(path)?,
+        None => "{}".to_string(),
+    };
+    let mut req: PlanRequest = match api::from_json(&text) {
+        Ok(r) => r,
+        Err(e) => return Ok(Err(e)),
+    };
+    if let Some(path) = gcode {
+        for (given, field) in [(req.waypoints.is_some(), "waypoints"), (req.gcode.is_some(), "gcode")] {
+            if given {
+                return Ok(Err(ApiError::invalid(
+                    field,
+                    "--gcode gives the program: the --input request must not contain waypoints or gcode",
+                )));
+            }
+        }
+        req.gcode = Some(read_input(path)?);
+    }
+    Ok(Ok(req))
+}
+
+/// `hexaslide plan`: the JSON answer (or with `csv` the samples as CSV).
+fn plan_command(
+    input: Option<&Path>,
+    gcode: Option<&Path>,
+    robot_files: &[PathBuf],
+    pretty: bool,
+    csv: bool,
+) -> anyhow::Result<ExitCode> {
     let robots = match load_robots(robot_files)? {
         Ok(r) => r,
         Err(code) => return Ok(code),
     };
-    let text = read_input(input)?;
-    let req: PlanRequest = match api::from_json(&text) {
+    let req = match plan_request(input, gcode)? {
         Ok(r) => r,
         Err(e) => return Ok(fail("", &e)),
     };
-    let resp = match api::plan::run_plan(&robots, &req, api::plan::MAX_SAMPLES) {
+    if csv {
+        return csv_command(&robots, &req);
+    }
+    match api::plan::run_plan(&robots, &req, api::plan::MAX_SAMPLES) {
+        Ok(resp) => {
+            write_json(&resp, pretty)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => Ok(fail("", &e)),
+    }
+}
+
+fn write_json<T: serde::Serialize>(value: &T, pretty: bool) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    if pretty {
+        serde_json::to_writer_pretty(&mut out, value)?;
+    } else {
+        serde_json::to_writer(&mut out, value)?;
+    }
+    writeln!(out)?;
+    Ok(())
+}
+
+/// `hexaslide gcode`: the translation as JSON.
+fn gcode_command(
+    file: &Path,
+    options: Option<&Path>,
+    robot: String,
+    robot_files: &[PathBuf],
+    pretty: bool,
+) -> anyhow::Result<ExitCode> {
+    let robots = match load_robots(robot_files)? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
+    };
+    let gcode_options = match options {
+        Some(path) => match api::from_json(&read_input(path)?) {
+            Ok(o) => Some(o),
+            Err(e) => return Ok(fail("", &e.within("gcode_options"))),
+        },
+        None => None,
+    };
+    let req = api::gcode::TranslateRequest {
+        robot: api::RobotRef::Name(robot),
+        gcode: read_input(file)?,
+        gcode_options,
+    };
+    match api::gcode::translate(&robots, &req) {
+        Ok(resp) => {
+            write_json(&resp, pretty)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => Ok(fail("", &e)),
+    }
+}
+
+/// `hexaslide plan --csv`: the samples as CSV on standard output, one row per sample.
+fn csv_command(robots: &Robots, req: &PlanRequest) -> anyhow::Result<ExitCode> {
+    let resp = match api::plan::run_plan(robots, req, api::plan::MAX_SAMPLES) {
         Ok(r) => r,
         Err(e) => return Ok(fail("", &e)),
     };
@@ -257,14 +379,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 api::evaluate(robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
             })
         }
-        Command::Plan { io: JsonIo { input, robot_files, pretty }, csv } => {
-            if csv {
-                csv_command(&input, &robot_files)
-            } else {
-                json_command(&input, &robot_files, pretty, |robots, req: PlanRequest| {
-                    api::plan::run_plan(robots, &req, api::plan::MAX_SAMPLES)
-                })
-            }
+        Command::Plan { input, gcode, robot_files, pretty, csv } => {
+            plan_command(input.as_deref(), gcode.as_deref(), &robot_files, pretty, csv)
+        }
+        Command::Gcode { file, options, robot, robot_files, pretty } => {
+            gcode_command(&file, options.as_deref(), robot, &robot_files, pretty)
         }
         Command::Fk(JsonIo { input, robot_files, pretty }) => {
             json_command(&input, &robot_files, pretty, |robots, req: FkRequest| api::forward(robots, &req))

@@ -18,9 +18,11 @@ pub enum ErrorKind {
 }
 
 /// An error with the path of the field it concerns (e.g. `samples[3].pose[2]`) and, where one
-/// applies, the limit that was broken.
-#[derive(Debug, Clone, PartialEq, Serialize, thiserror::Error)]
-#[error("{field}: {message}")]
+/// applies, the limit that was broken. An error in a G-code program (field `gcode`) also has
+/// its 1-based `line` and `column`, and is shown as `gcode:LINE:COL: MESSAGE`; a planner error
+/// about a waypoint of a G-code plan keeps its field and gets the line and column of the block
+/// the waypoint came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ApiError {
     /// Class of failure.
     pub kind: ErrorKind,
@@ -31,22 +33,56 @@ pub struct ApiError {
     /// Structured detail where there is some, e.g. the violations of a rejected plan.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub details: Option<serde_json::Value>,
+    /// G-code: the 1-based program line.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// G-code: the 1-based column.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub column: Option<usize>,
 }
 
+impl core::fmt::Display for ApiError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{}: {}", self.location(), self.message)
+    }
+}
+
+impl std::error::Error for ApiError {}
+
 impl ApiError {
+    fn new(kind: ErrorKind, field: String, message: String) -> Self {
+        Self { kind, field, message, details: None, line: None, column: None }
+    }
+
+    /// Attaches a G-code program position (1-based line and column).
+    pub fn at(mut self, line: usize, column: usize) -> Self {
+        self.line = Some(line);
+        self.column = Some(column);
+        self
+    }
+
+    /// The field as errors show it: `gcode:LINE:COL` for an error in a G-code program, else
+    /// the field path.
+    pub fn location(&self) -> String {
+        match (self.field.as_str(), self.line, self.column) {
+            ("gcode", Some(l), Some(c)) => format!("gcode:{l}:{c}"),
+            _ => self.field.clone(),
+        }
+    }
+
     /// An invalid-input error.
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { kind: ErrorKind::InvalidInput, field: field.into(), message: message.into(), details: None }
+        Self::new(ErrorKind::InvalidInput, field.into(), message.into())
     }
 
     /// An infeasible-request error.
     pub fn infeasible(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { kind: ErrorKind::Infeasible, field: field.into(), message: message.into(), details: None }
+        Self::new(ErrorKind::Infeasible, field.into(), message.into())
     }
 
     /// An unknown-robot error.
     pub fn not_found(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { kind: ErrorKind::NotFound, field: field.into(), message: message.into(), details: None }
+        Self::new(ErrorKind::NotFound, field.into(), message.into())
     }
 
     /// Attaches structured detail.

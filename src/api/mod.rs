@@ -5,6 +5,7 @@
 pub mod error;
 pub mod evaluate;
 pub mod fk;
+pub mod gcode;
 pub mod model_file;
 pub mod plan;
 pub mod robots;

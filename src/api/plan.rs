@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
 use super::evaluate::{CommonOptions, LinkModelDto, WrenchDto, prepare};
+use super::gcode::{BlockOut, GcodeOptionsDto};
 use super::model_file::BodyFile;
 use super::robots::{RobotRef, Robots};
 use crate::model::LEGS;
@@ -163,8 +164,15 @@ pub struct PlanRequest {
     /// Robot name or inline robot; default "paper".
     #[serde(default)]
     pub robot: RobotRef,
-    /// At least two waypoints.
-    pub waypoints: Vec<WaypointDto>,
+    /// At least two waypoints; or, in their place, `gcode` (exactly one of the two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waypoints: Option<Vec<WaypointDto>>,
+    /// A G-code program in place of `waypoints` (see `crate::api::gcode`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gcode: Option<String>,
+    /// How `gcode` is read; only with `gcode`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gcode_options: Option<GcodeOptionsDto>,
     /// "machine" (default) or "coordinate".
     #[serde(default)]
     pub timing: TimingDto,
@@ -274,15 +282,25 @@ pub struct ChecksOut {
     pub max_condition: Option<f64>,
 }
 
-/// Something the planner changed in the request, or chose for it.
+/// Something the planner changed in the request, or chose for it; in a G-code plan also the
+/// translation's warnings (field "gcode", with line, column and count).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WarningOut {
-    /// Machine-readable: "duplicate_waypoint".
+    /// Machine-readable: "duplicate_waypoint", or a G-code warning's code.
     pub code: String,
-    /// The field it concerns, e.g. "waypoints[3]".
+    /// The field it concerns, e.g. "waypoints[3]", or "gcode".
     pub field: String,
     /// What happened.
     pub message: String,
+    /// G-code warnings: the first line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// G-code warnings: its column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<usize>,
+    /// G-code warnings: occurrences.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
 }
 
 /// The trajectory's description: enough to re-evaluate it at another rate.
@@ -316,6 +334,9 @@ pub struct PlanResponse {
     /// What the planner changed in the request (e.g. a dropped coincident waypoint); empty
     /// when nothing.
     pub warnings: Vec<WarningOut>,
+    /// G-code plans only: the time span of every program line that moves or dwells.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<Vec<BlockOut>>,
 }
 
 /// Violations as a JSON array, for error details.
@@ -437,12 +458,92 @@ fn path_limits(req: &PlanRequest, robot: &crate::model::LimitsSpec) -> Result<Pa
     })
 }
 
+/// A request converted into the core's inputs, with the translation of its program.
+#[derive(Debug, Clone)]
+pub struct PreparedPlan {
+    /// Robot and dynamics options.
+    pub prepared: super::evaluate::Prepared,
+    /// The path.
+    pub input: PathInput,
+    /// The plan options.
+    pub opts: PlanOptions,
+    /// A G-code plan's translation (source map and warnings).
+    pub gcode: Option<crate::gcode::Translation>,
+}
+
+impl PreparedPlan {
+    /// Plans it (the core planner), errors mapped onto the wire and, for a G-code plan, naming
+    /// the program line of a waypoint.
+    pub fn plan(&self) -> Result<Plan, ApiError> {
+        plan(&self.prepared.robot, &self.input, &self.opts).map_err(|e| self.error(plan_error(e)))
+    }
+
+    /// A planner error of this request: for a G-code plan, naming the line of the waypoint.
+    pub fn error(&self, e: ApiError) -> ApiError {
+        match &self.gcode {
+            Some(t) => super::gcode::locate(e, t),
+            None => e,
+        }
+    }
+
+    /// The answer to this request.
+    pub fn response(&self, plan: &Plan) -> PlanResponse {
+        let mut r = response(self.prepared.robot.name(), plan, &self.opts);
+        if let Some(t) = &self.gcode {
+            let gw = t.warnings.iter().map(|w| WarningOut {
+                code: w.code.to_string(),
+                field: "gcode".into(),
+                message: w.message.clone(),
+                line: Some(w.line),
+                column: Some(w.column),
+                count: Some(w.count),
+            });
+            r.warnings = gw.chain(r.warnings).collect();
+            r.blocks = Some(super::gcode::blocks_out(&crate::gcode::block_times(t, &plan.trajectory)));
+        }
+        r
+    }
+}
+
 /// Converts a request into the core's inputs (validated).
 pub fn to_core(
     robots: &Robots,
     req: &PlanRequest,
     max_samples: usize,
 ) -> Result<(super::evaluate::Prepared, PathInput, PlanOptions), ApiError> {
+    let p = prepare_plan(robots, req, max_samples)?;
+    Ok((p.prepared, p.input, p.opts))
+}
+
+/// The waypoints of a G-code plan: the translation's, with each feed capped by the request's
+/// `limits.feed` (which then caps no other move: a G0 runs at the machine's limits).
+fn gcode_waypoints(
+    robot: &crate::model::Robot,
+    req: &PlanRequest,
+    text: &str,
+) -> Result<(Vec<Waypoint>, crate::gcode::Translation), ApiError> {
+    let t = super::gcode::translate_program(robot, text, req.gcode_options.as_ref())?;
+    let cap = req.limits.as_ref().and_then(|l| l.feed);
+    if let Some(c) = cap
+        && !(c.is_finite() && c > 0.0)
+    {
+        return Err(ApiError::invalid("limits.feed", format!("limit must be finite and > 0, got {c}")));
+    }
+    let wps = t
+        .waypoints
+        .iter()
+        .map(|w| Waypoint { feed: w.feed.map(|f| cap.map_or(f, |c| f.min(c))), ..*w })
+        .collect();
+    Ok((wps, t))
+}
+
+/// Converts a request into the core's inputs (validated), translating its program if it has
+/// one.
+pub fn prepare_plan(
+    robots: &Robots,
+    req: &PlanRequest,
+    max_samples: usize,
+) -> Result<PreparedPlan, ApiError> {
     let p = prepare(
         robots,
         &CommonOptions {
@@ -455,14 +556,29 @@ pub fn to_core(
             friction_tolerance: req.friction_tolerance,
         },
     )?;
-    if req.waypoints.len() < 2 {
-        return Err(ApiError::invalid(
-            "waypoints",
-            format!("need at least 2 waypoints, got {}", req.waypoints.len()),
-        ));
+    let (dtos, gcode) = match (&req.waypoints, &req.gcode) {
+        (Some(_), Some(_)) => {
+            return Err(ApiError::invalid("gcode", "give either waypoints or gcode, not both"));
+        }
+        (None, None) => {
+            return Err(ApiError::invalid(
+                "waypoints",
+                "missing: give waypoints, or a G-code program in gcode",
+            ));
+        }
+        (Some(w), None) => {
+            if req.gcode_options.is_some() {
+                return Err(ApiError::invalid("gcode_options", "belongs to a G-code plan (gcode) only"));
+            }
+            (w.as_slice(), None)
+        }
+        (None, Some(text)) => (&[][..], Some(gcode_waypoints(&p.robot, req, text)?)),
+    };
+    if gcode.is_none() && dtos.len() < 2 {
+        return Err(ApiError::invalid("waypoints", format!("need at least 2 waypoints, got {}", dtos.len())));
     }
-    let mut waypoints = Vec::with_capacity(req.waypoints.len());
-    for (i, w) in req.waypoints.iter().enumerate() {
+    let mut waypoints = Vec::with_capacity(dtos.len());
+    for (i, w) in dtos.iter().enumerate() {
         let f = format!("waypoints[{i}]");
         finite_all(&format!("{f}.pose"), &w.pose)?;
         let arc_fields =
@@ -508,7 +624,22 @@ pub fn to_core(
             radius_tolerance: w.radius_tolerance,
         });
     }
-    let limits = path_limits(req, p.robot.limits())?;
+    let mut limits = path_limits(req, p.robot.limits())?;
+    let translation = match gcode {
+        Some((wps, t)) => {
+            waypoints = wps;
+            // The feed cap is in every feed waypoint already; G0 has none.
+            limits.feed = None;
+            if waypoints.len() < 2 {
+                return Err(ApiError::invalid(
+                    "gcode",
+                    "the program has no move and no dwell: nothing to plan",
+                ));
+            }
+            Some(t)
+        }
+        None => None,
+    };
     if !(req.blend_tolerance.is_finite() && req.blend_tolerance >= 0.0) {
         return Err(ApiError::invalid(
             "blend_tolerance",
@@ -535,7 +666,7 @@ pub fn to_core(
         max_samples,
         timing: req.timing.into(),
     };
-    Ok((p, input, opts))
+    Ok(PreparedPlan { prepared: p, input, opts, gcode: translation })
 }
 
 /// Maps a core planning error onto the wire error.
@@ -574,9 +705,9 @@ pub fn plan_error(e: PlanError) -> ApiError {
 
 /// Runs a plan request.
 pub fn run_plan(robots: &Robots, req: &PlanRequest, max_samples: usize) -> Result<PlanResponse, ApiError> {
-    let (p, input, opts) = to_core(robots, req, max_samples)?;
-    let result = plan(&p.robot, &input, &opts).map_err(plan_error)?;
-    Ok(response(p.robot.name(), &result, &opts))
+    let p = prepare_plan(robots, req, max_samples)?;
+    let result = p.plan()?;
+    Ok(p.response(&result))
 }
 
 /// Builds the answer (`opts`: the options it was planned with).
@@ -615,6 +746,7 @@ pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions) -> PlanResponse {
             time_scale: plan.time_scale.clone(),
         },
         warnings: warnings(plan),
+        blocks: None,
     }
 }
 
@@ -623,7 +755,14 @@ pub fn warnings(plan: &Plan) -> Vec<WarningOut> {
     plan.trajectory
         .warnings()
         .iter()
-        .map(|w| WarningOut { code: w.code.to_string(), field: w.field.clone(), message: w.message.clone() })
+        .map(|w| WarningOut {
+            code: w.code.to_string(),
+            field: w.field.clone(),
+            message: w.message.clone(),
+            line: None,
+            column: None,
+            count: None,
+        })
         .collect()
 }
 

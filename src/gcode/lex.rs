@@ -136,7 +136,9 @@ impl Lexer {
                             return Err(err(
                                 line,
                                 col,
-                                format!("O-word flow control (O{o} {name}) is not supported: post the program without subroutines and loops"),
+                                format!(
+                                    "O-word flow control (O{o} {name}) is not supported: post the program without subroutines and loops"
+                                ),
                             ));
                         }
                     }

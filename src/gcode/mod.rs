@@ -194,9 +194,6 @@ impl Translation {
     /// The entry of the move that reaches waypoint `i` (none for the start).
     pub fn move_source(&self, i: usize) -> Option<&SourceEntry> {
         let from = self.source_map.partition_point(|e| e.waypoint < i);
-        self.source_map[from..]
-            .iter()
-            .take_while(|e| e.waypoint == i)
-            .find(|e| e.kind == SourceKind::Move)
+        self.source_map[from..].iter().take_while(|e| e.waypoint == i).find(|e| e.kind == SourceKind::Move)
     }
 }

@@ -79,7 +79,11 @@ impl Group {
 
 /// `G61.1`, `M3`: the code's name.
 pub fn code_name(letter: char, code: Code) -> String {
-    if code % 10 == 0 { format!("{letter}{}", code / 10) } else { format!("{letter}{}.{}", code / 10, code % 10) }
+    if code % 10 == 0 {
+        format!("{letter}{}", code / 10)
+    } else {
+        format!("{letter}{}.{}", code / 10, code % 10)
+    }
 }
 
 /// The group of an accepted G code, or why it is refused.

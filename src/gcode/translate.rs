@@ -18,7 +18,7 @@
 //!   exact stop at both ends (the corners next to it get 0), and G4, M0 and M1 are exact stops.
 
 use super::angles::pose_angles;
-use super::lex::{LineKind, Lexer, lines};
+use super::lex::{Lexer, LineKind, lines};
 use super::parse::{Block, Group, ValueAt, code_name, parse};
 use super::{GcodeError, GcodeWarning, Options, RapidMode, SourceEntry, SourceKind, Translation, Units};
 use crate::model::Pose;
@@ -121,9 +121,17 @@ fn num(x: f64) -> String {
 }
 
 impl State<'_> {
-    fn warn(&mut self, code: &'static str, key: &str, line: usize, column: usize, message: impl FnOnce() -> String) {
+    fn warn(
+        &mut self,
+        code: &'static str,
+        key: &str,
+        line: usize,
+        column: usize,
+        message: impl FnOnce() -> String,
+    ) {
         // Warnings are few: a linear search is cheap.
-        let found = self.out.warnings.iter().zip(&self.warn_keys).position(|(w, k)| w.code == code && k == key);
+        let found =
+            self.out.warnings.iter().zip(&self.warn_keys).position(|(w, k)| w.code == code && k == key);
         if let Some(i) = found {
             self.out.warnings[i].count += 1;
             return;
@@ -166,8 +174,8 @@ impl State<'_> {
     fn pose(&self, pos: &[f64; 3], abc: &[f64; 3], line: usize, column: usize) -> Result<Pose, GcodeError> {
         let o = self.opts.work_origin;
         let prev = self.last().pose;
-        let [psi, theta, phi] =
-            pose_angles(self.opts.angles, *abc, [prev[3], prev[4], prev[5]]).map_err(|m| err(line, column, m))?;
+        let [psi, theta, phi] = pose_angles(self.opts.angles, *abc, [prev[3], prev[4], prev[5]])
+            .map_err(|m| err(line, column, m))?;
         Ok([o[0] + pos[0], o[1] + pos[1], o[2] + pos[2], psi, theta, phi])
     }
 
@@ -251,6 +259,8 @@ pub fn translate(text: &str, opts: &Options) -> Result<Translation, GcodeError> 
         }
         first_nonblank = false;
     }
+    // In order of first occurrence: line, then column.
+    st.out.warnings.sort_by_key(|w| (w.line, w.column));
     if let Some((line, count)) = after_end {
         st.out.warnings.push(GcodeWarning {
             code: "after_program_end",
@@ -312,9 +322,7 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
     }
     // S, T, M6, spindle, coolant: accepted and ignored.
     if let Some(s) = b.get(b'S') {
-        st.warn("ignored_word", "S", line, s.column, || {
-            "S (spindle speed) is accepted and ignored".into()
-        });
+        st.warn("ignored_word", "S", line, s.column, || "S (spindle speed) is accepted and ignored".into());
     }
     if let Some(t) = b.get(b'T') {
         st.warn("ignored_word", "T", line, t.column, || "T (tool select) is accepted and ignored".into());
@@ -333,7 +341,11 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
             return Err(err(line, p.column, format!("the dwell must be >= 0 s, got P{}", p.value)));
         }
         if p.value > crate::planner::types::MAX_DWELL {
-            return Err(err(line, p.column, format!("the dwell P{} s is longer than the limit of 1e6 s", p.value)));
+            return Err(err(
+                line,
+                p.column,
+                format!("the dwell P{} s is longer than the limit of 1e6 s", p.value),
+            ));
         }
         let w = st.out.waypoints.len() - 1;
         st.last_mut().dwell += p.value;
@@ -367,8 +379,12 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
         let what = match c.code {
             400 => "G40 (cutter compensation off) is accepted and ignored",
             490 => "G49 (tool length offset off) is accepted and ignored",
-            430 => "G43 (tool length offset) is accepted and ignored: the program is planned for the robot's tool point C",
-            540 => "G54 (work coordinate system 1) is accepted and ignored: program zero is gcode_options.work_origin",
+            430 => {
+                "G43 (tool length offset) is accepted and ignored: the program is planned for the robot's tool point C"
+            }
+            540 => {
+                "G54 (work coordinate system 1) is accepted and ignored: program zero is gcode_options.work_origin"
+            }
             970 => "G97 (spindle speed mode) is accepted and ignored",
             980 => "G98 (canned cycle return) is accepted and ignored",
             990 => "G99 (canned cycle return) is accepted and ignored",
@@ -385,7 +401,11 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
             _ => match b.get(b'P') {
                 Some(p) => {
                     if !(p.value >= 0.0) {
-                        return Err(err(line, p.column, format!("the G64 tolerance must be >= 0, got P{}", p.value)));
+                        return Err(err(
+                            line,
+                            p.column,
+                            format!("the G64 tolerance must be >= 0, got P{}", p.value),
+                        ));
                     }
                     let u = st.unit(line, p.column)?;
                     Some(p.value * u)
@@ -420,10 +440,8 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
             _ => None,
         };
     }
-    let first_axis = [b'X', b'Y', b'Z', b'A', b'B', b'C']
-        .iter()
-        .filter_map(|&l| b.get(l))
-        .min_by_key(|v| v.column);
+    let first_axis =
+        [b'X', b'Y', b'Z', b'A', b'B', b'C'].iter().filter_map(|&l| b.get(l)).min_by_key(|v| v.column);
     let arc_words = [b'I', b'J', b'K', b'R'].iter().filter_map(|&l| b.get(l)).min_by_key(|v| v.column);
     let is_arc = matches!(st.motion, Some(Motion::Cw | Motion::Ccw));
     if let Some(w) = arc_words.filter(|_| !is_arc) {
@@ -439,7 +457,11 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
             return Err(err(line, p.column, "a P word needs G4, G64 or an arc (G2 or G3) on its line"));
         }
         if users > 1 {
-            return Err(err(line, p.column, "a P word with two users on one line (G4, G64, an arc): put them on separate lines"));
+            return Err(err(
+                line,
+                p.column,
+                "a P word with two users on one line (G4, G64, an arc): put them on separate lines",
+            ));
         }
     }
     if moves {
@@ -451,7 +473,8 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
                 "axis words with no motion mode in force (G0, G1, G2 or G3 first; G80 clears it)",
             ));
         };
-        let column = motion_word.map_or_else(|| first_axis.or(arc_words).map_or(1, |v| v.column), |c| c.column);
+        let column =
+            motion_word.map_or_else(|| first_axis.or(arc_words).map_or(1, |v| v.column), |c| c.column);
         st.seen_motion = true;
         match motion {
             Motion::Rapid | Motion::Feed => linear(st, line, column, b, motion == Motion::Rapid)?,
@@ -495,7 +518,15 @@ fn same_pose(a: &Pose, b: &Pose) -> bool {
     (0..6).all(|k| (a[k] - b[k]).abs() <= MIN_MOVE)
 }
 
-fn push_move(st: &mut State, line: usize, column: usize, n: Option<f64>, w: Waypoint, pos: [f64; 3], abc: [f64; 3]) {
+fn push_move(
+    st: &mut State,
+    line: usize,
+    column: usize,
+    n: Option<f64>,
+    w: Waypoint,
+    pos: [f64; 3],
+    abc: [f64; 3],
+) {
     st.pos = pos;
     st.abc = abc;
     st.out.waypoints.push(w);
@@ -557,13 +588,7 @@ fn fmt3(v: &[f64; 3]) -> String {
     format!("({}, {}, {})", num(v[0]), num(v[1]), num(v[2]))
 }
 
-fn arc(
-    st: &mut State,
-    line: usize,
-    column: usize,
-    b: &Block,
-    ccw: bool,
-) -> Result<(), GcodeError> {
+fn arc(st: &mut State, line: usize, column: usize, b: &Block, ccw: bool) -> Result<(), GcodeError> {
     let (i1, i2, ia) = st.plane.axes();
     let plane = st.plane;
     if let Some(k) = b.get(OFFSET[ia]) {
@@ -698,7 +723,11 @@ fn arc(
         None => 1,
         Some(pv) => {
             if !(pv.value >= 1.0 && pv.value.fract() == 0.0 && pv.value <= 1e6) {
-                return Err(err(line, pv.column, format!("the arc's P (turn count) must be an integer >= 1, got P{}", pv.value)));
+                return Err(err(
+                    line,
+                    pv.column,
+                    format!("the arc's P (turn count) must be an integer >= 1, got P{}", pv.value),
+                ));
             }
             pv.value as u32
         }

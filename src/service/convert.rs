@@ -10,6 +10,9 @@ use crate::api::evaluate::{
     ContributionsOut, FrictionOut, LinkModelDto, LinksOut, ReactionsOut, SampleIn, SampleOut, SingularityOut,
     ViolationOut, WrenchDto,
 };
+use crate::api::gcode::{
+    AnglesDto, GcodeOptionsDto, RapidDto, TranslateRequest, TranslateResponse, UnitsDto,
+};
 use crate::api::model_file::{
     BodyFile, FrictionFile, InertiaFile, LegFile, LimitsFile, LinkFile, SliderFile,
 };
@@ -397,9 +400,13 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequest, ApiError> {
             return Err(ApiError::invalid("on_violation", format!("unknown policy {}", r.on_violation)));
         }
     };
+    // Exactly one of waypoints and gcode (the JSON's rule): no waypoints with a program is none.
+    let waypoints = if r.gcode.is_some() && waypoints.is_empty() { None } else { Some(waypoints) };
     Ok(PlanRequest {
         robot: robot_ref(&r.robot)?,
         waypoints,
+        gcode: r.gcode.clone(),
+        gcode_options: r.gcode_options.as_ref().map(gcode_options).transpose()?,
         timing,
         limits,
         slider_limits: r.slider_limits.as_ref().map(|s| SliderLimitsDto {
@@ -488,8 +495,112 @@ fn plan_trajectory(r: &PlanResponse) -> pb::PlanTrajectory {
 fn plan_warnings(r: &PlanResponse) -> Vec<pb::PlanWarning> {
     r.warnings
         .iter()
-        .map(|w| pb::PlanWarning { code: w.code.clone(), field: w.field.clone(), message: w.message.clone() })
+        .map(|w| pb::PlanWarning {
+            code: w.code.clone(),
+            field: w.field.clone(),
+            message: w.message.clone(),
+            line: w.line.map(|l| l as u32),
+            column: w.column.map(|c| c as u32),
+            count: w.count.map(|c| c as u32),
+        })
         .collect()
+}
+
+fn number_out(n: &Option<serde_json::Number>) -> Option<f64> {
+    n.as_ref().and_then(serde_json::Number::as_f64)
+}
+
+fn plan_blocks(r: &PlanResponse) -> Vec<pb::Block> {
+    r.blocks
+        .iter()
+        .flatten()
+        .map(|b| pb::Block { line: b.line as u32, n: number_out(&b.n), t_start: b.t_start, t_end: b.t_end })
+        .collect()
+}
+
+/// `gcode_options` as the JSON contract's.
+pub fn gcode_options(o: &pb::GcodeOptions) -> Result<GcodeOptionsDto, ApiError> {
+    let f = "gcode_options";
+    Ok(GcodeOptionsDto {
+        units: match pb::GcodeUnits::try_from(o.units) {
+            Ok(pb::GcodeUnits::Unspecified) => None,
+            Ok(pb::GcodeUnits::Mm) => Some(UnitsDto::Mm),
+            Ok(pb::GcodeUnits::Inch) => Some(UnitsDto::Inch),
+            Err(_) => return Err(ApiError::invalid(join(f, "units"), format!("unknown units {}", o.units))),
+        },
+        start: optional_fixed(&o.start, &join(f, "start"))?,
+        work_origin: optional_fixed(&o.work_origin, &join(f, "work_origin"))?,
+        angles: match pb::GcodeAngles::try_from(o.angles) {
+            Ok(pb::GcodeAngles::Unspecified | pb::GcodeAngles::Direct) => AnglesDto::Direct,
+            Ok(pb::GcodeAngles::LinuxcncRpy) => AnglesDto::LinuxcncRpy,
+            Ok(pb::GcodeAngles::PiUvw) => AnglesDto::PiUvw,
+            Err(_) => {
+                return Err(ApiError::invalid(join(f, "angles"), format!("unknown angles {}", o.angles)));
+            }
+        },
+        rapid: match pb::GcodeRapid::try_from(o.rapid) {
+            Ok(pb::GcodeRapid::Unspecified | pb::GcodeRapid::Linear) => RapidDto::Linear,
+            Ok(pb::GcodeRapid::Slider) => RapidDto::Slider,
+            Err(_) => return Err(ApiError::invalid(join(f, "rapid"), format!("unknown rapid {}", o.rapid))),
+        },
+        plain_g64_tolerance: o.plain_g64_tolerance,
+    })
+}
+
+/// A TranslateGcode request as the JSON contract's.
+pub fn translate_request(r: &pb::TranslateGcodeRequest) -> Result<TranslateRequest, ApiError> {
+    Ok(TranslateRequest {
+        robot: robot_ref(&r.robot)?,
+        gcode: r.gcode.clone(),
+        gcode_options: r.gcode_options.as_ref().map(gcode_options).transpose()?,
+    })
+}
+
+fn waypoint_out(w: &WaypointDto) -> pb::Waypoint {
+    pb::Waypoint {
+        pose: w.pose.to_vec(),
+        r#move: match w.motion {
+            MoveDto::Linear => pb::Move::Linear,
+            MoveDto::Arc => pb::Move::Arc,
+            MoveDto::Rapid => pb::Move::Rapid,
+        } as i32,
+        center: w.center.map(|c| c.to_vec()).unwrap_or_default(),
+        normal: w.normal.map(|c| c.to_vec()).unwrap_or_default(),
+        turns: w.turns,
+        radius_tolerance: w.radius_tolerance,
+        feed: w.feed,
+        blend_tolerance: w.blend_tolerance,
+        dwell: w.dwell,
+    }
+}
+
+/// A translation as the TranslateGcode answer.
+pub fn translate_response(r: &TranslateResponse) -> pb::TranslateGcodeResponse {
+    pb::TranslateGcodeResponse {
+        waypoints: r.waypoints.iter().map(waypoint_out).collect(),
+        warnings: r
+            .warnings
+            .iter()
+            .map(|w| pb::GcodeWarning {
+                code: w.code.clone(),
+                line: w.line as u32,
+                column: w.column as u32,
+                count: w.count as u32,
+                message: w.message.clone(),
+            })
+            .collect(),
+        source_map: r
+            .source_map
+            .iter()
+            .map(|e| pb::SourceEntry {
+                waypoint: e.waypoint as u32,
+                line: e.line as u32,
+                n: number_out(&e.n),
+                kind: e.kind.clone(),
+                seconds: e.seconds,
+            })
+            .collect(),
+    }
 }
 
 /// A plan answer as one protobuf message.
@@ -504,6 +615,7 @@ pub fn plan_response(r: &PlanResponse) -> pb::PlanResponse {
         trajectory: Some(plan_trajectory(r)),
         timing: timing_out(r.timing),
         warnings: plan_warnings(r),
+        blocks: plan_blocks(r),
     }
 }
 
@@ -518,6 +630,7 @@ pub fn plan_header(r: &PlanResponse) -> pb::PlanHeader {
         trajectory: Some(plan_trajectory(r)),
         timing: timing_out(r.timing),
         warnings: plan_warnings(r),
+        blocks: plan_blocks(r),
     }
 }
 

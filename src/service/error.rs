@@ -34,6 +34,13 @@ pub struct Problem {
     /// Structured detail where the library gives some (e.g. the violations of a rejected plan).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub details: Option<serde_json::Value>,
+    /// G-code: the 1-based program line of the error (field `gcode`), or of the block a
+    /// waypoint named by `field` came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// G-code: the 1-based column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<usize>,
 }
 
 /// Why a request failed.
@@ -84,7 +91,7 @@ impl ServiceError {
             if field.is_empty() { message.to_string() } else { format!("{field}: {message}") }
         }
         match self {
-            Self::Api(e) => with_field(&e.field, &e.message),
+            Self::Api(e) => with_field(&e.location(), &e.message),
             Self::TooLarge { field, message } => with_field(field, message),
             Self::Timeout(d) => {
                 format!("the request took longer than its time budget of {} ms", d.as_millis())
@@ -92,6 +99,13 @@ impl ServiceError {
             Self::Overloaded => "the server is at its limit of admitted requests; retry later".to_string(),
             Self::NoRoute(m) | Self::MethodNotAllowed(m) => m.clone(),
             Self::Internal(_) => "internal error (logged on the server)".to_string(),
+        }
+    }
+
+    fn api(&self) -> Option<&ApiError> {
+        match self {
+            Self::Api(e) => Some(e),
+            _ => None,
         }
     }
 
@@ -160,6 +174,8 @@ impl ServiceError {
             detail: self.detail(),
             field: self.field().to_string(),
             details: self.details().cloned(),
+            line: self.api().and_then(|e| e.line),
+            column: self.api().and_then(|e| e.column),
         }
     }
 
@@ -178,7 +194,9 @@ impl ServiceError {
                 Self::TooLarge { message, .. } => message.clone(),
                 _ => detail.clone(),
             };
-            details.add_bad_request_violation(self.field(), message);
+            // A G-code error names its place: `gcode:LINE:COL`.
+            let field = self.api().map_or_else(|| self.field().to_string(), ApiError::location);
+            details.add_bad_request_violation(field, message);
         }
         if let Some(d) = self.details() {
             let (_, kind, _) = self.http();

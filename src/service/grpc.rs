@@ -156,6 +156,22 @@ impl Hexaslide for GrpcService {
         let file = super::http::robot_file(&self.state, &req.get_ref().name)?;
         Ok(Response::new(convert::robot_out(&file)))
     }
+
+    async fn translate_gcode(
+        &self,
+        req: Request<pb::TranslateGcodeRequest>,
+    ) -> Result<Response<pb::TranslateGcodeResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let resp = self
+            .state
+            .run(deadline, move |state, _| {
+                let req = convert::translate_request(&req)?;
+                Ok(convert::translate_response(&state.translate_gcode(&req)?))
+            })
+            .await?;
+        Ok(Response::new(resp))
+    }
 }
 
 /// Tower layer for tonic's server: request id (`x-request-id`, echoed), one log line and the
@@ -255,6 +271,7 @@ fn route_label(path: &str) -> &'static str {
         "/hexaslide.v1.Hexaslide/ForwardKinematics",
         "/hexaslide.v1.Hexaslide/ListRobots",
         "/hexaslide.v1.Hexaslide/GetRobot",
+        "/hexaslide.v1.Hexaslide/TranslateGcode",
     ];
     const SERVICES: &[&str] = &["/grpc.health.v1.Health/", "/grpc.reflection.v1.ServerReflection/"];
     METHODS

@@ -25,6 +25,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/evaluate"),
     ("POST", "/v1/fk"),
     ("POST", "/v1/plan"),
+    ("POST", "/v1/gcode/translate"),
     ("GET", "/v1/robots"),
     ("GET", "/v1/robots/{name}"),
     ("GET", "/openapi.json"),
@@ -57,6 +58,7 @@ fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
         ("POST", "/v1/evaluate") => post(evaluate),
         ("POST", "/v1/fk") => post(fk),
         ("POST", "/v1/plan") => post(plan),
+        ("POST", "/v1/gcode/translate") => post(translate_gcode),
         ("GET", "/v1/robots") => get(list_robots),
         ("GET", "/v1/robots/{name}") => get(get_robot),
         ("GET", "/openapi.json") => get(openapi),
@@ -201,6 +203,24 @@ async fn plan(State(state): State<AppState>, body: Result<Bytes, BytesRejection>
         .await;
     match answer {
         Ok((json, n)) => json_response(json, Some(n)),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// POST /v1/gcode/translate: the `hexaslide gcode` JSON.
+async fn translate_gcode(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, _| {
+            let req: api::gcode::TranslateRequest = parse(&body)?;
+            to_json(&state.translate_gcode(&req)?, false)
+        })
+        .await;
+    match answer {
+        Ok(json) => json_response(json, None),
         Err(e) => e.into_response(),
     }
 }

@@ -8,6 +8,17 @@ use serde_json::{Map, Value, json};
 
 use super::http::ROUTES;
 
+/// The codes of G-code warnings.
+const GCODE_WARNINGS: [&str; 7] = [
+    "ignored_word",
+    "plain_g64",
+    "g64_q_ignored",
+    "zero_length_move",
+    "rotary_feed",
+    "no_program_end",
+    "after_program_end",
+];
+
 fn number(description: &str) -> Value {
     json!({ "type": "number", "description": description })
 }
@@ -46,7 +57,69 @@ fn object(description: &str, required: &[&str], properties: Value, closed: bool)
     o
 }
 
+/// The schemas of waypoints and G-code (a second `json!`: one is too deep for the macro).
+fn waypoint_and_gcode_schemas() -> Value {
+    json!({
+        "Waypoint": object("One waypoint (also the form of a G-code translation's waypoints).", &["pose"], json!({
+                "pose": numbers(6, "[x, y, z, psi, theta, phi] (m, rad)"),
+                "move": { "type": "string", "enum": ["linear", "arc", "rapid"], "default": "linear", "description": "the move that reaches this waypoint" },
+                "center": numbers(3, "arc only: centre of the circle of C (base frame, m)"),
+                "normal": numbers(3, "arc only: normal of the arc's plane; default [0, 0, 1]"),
+                "turns": { "type": "integer", "minimum": 0, "description": "arc only: extra full turns" },
+                "radius_tolerance": positive("arc only: radius tolerance t (m) of LinuxCNC's rule; the start and end radii may differ by at most t, or by at most 100 t and 0.1% of the radius (the radius then varies linearly with the angle); default 2.83e-5"),
+                "feed": positive("feed (m/s) of the linear or arc move that reaches this waypoint, in place of limits.feed; not on the first waypoint nor on a rapid move"),
+                "blend_tolerance": { "type": "number", "minimum": 0, "description": "corner tolerance (m) at this waypoint, in place of the request's blend_tolerance; must be 0 or absent with a dwell" },
+                "dwell": { "type": "number", "minimum": 0, "maximum": 1e6, "default": 0, "description": "rest here (s) before the next move: an exact stop" }
+        }), true),
+        "GcodeOptions": object("How a G-code program is read (README \"G-code\").", &[], json!({
+            "units": { "type": "string", "enum": ["mm", "inch"], "description": "units of a program that sets neither G20 nor G21 before its first length word; without it such a program is refused" },
+            "start": numbers(6, "pose before the first line (base frame); default the robot's home"),
+            "work_origin": numbers(3, "base-frame position (m) of program X0 Y0 Z0, axes parallel to the base's; default the home pose's tool point"),
+            "angles": { "type": "string", "enum": ["direct", "linuxcnc_rpy", "pi_uvw"], "default": "direct", "description": "A/B/C (degrees) to the pose angles: direct psi = A, theta = B, phi = C; linuxcnc_rpy R = Rz(C) Ry(B) Rx(A); pi_uvw R = Rx(A) Ry(B) Rz(C)" },
+            "rapid": { "type": "string", "enum": ["linear", "slider"], "default": "linear", "description": "G0: the tool point on a straight line without feed cap, or a per-slider rapid move" },
+            "plain_g64_tolerance": { "type": "number", "minimum": 0, "description": "corner tolerance (m) of a G64 without P; default 0 (exact stops) with a warning" }
+        }), true),
+        "TranslateRequest": object("A G-code program to translate (the input of `hexaslide gcode`).", &["gcode"], json!({
+            "robot": reference("RobotRef"),
+            "gcode": { "type": "string", "description": "the program text" },
+            "gcode_options": reference("GcodeOptions")
+        }), true),
+        "GcodeWarning": object("Accepted but not planned as written; once per kind (and word) with its first place and a count.", &["code", "line", "column", "count", "message"], json!({
+            "code": { "type": "string", "enum": GCODE_WARNINGS },
+            "line": { "type": "integer", "minimum": 1 },
+            "column": { "type": "integer", "minimum": 1 },
+            "count": { "type": "integer", "minimum": 1 },
+            "message": { "type": "string" }
+        }), false),
+        "TranslateResponse": object("A translated program (the output of `hexaslide gcode`).", &["waypoints", "warnings", "source_map"], json!({
+            "waypoints": { "type": "array", "items": reference("Waypoint"), "description": "waypoint 0 is the start pose; each later one ends one move" },
+            "warnings": { "type": "array", "items": reference("GcodeWarning") },
+            "source_map": { "type": "array", "description": "waypoint -> program line, in program order", "items": object("Where a waypoint's move, or a dwell at it, comes from.", &["waypoint", "line", "n", "kind"], json!({
+                "waypoint": { "type": "integer", "minimum": 0 },
+                "line": { "type": "integer", "minimum": 1 },
+                "n": { "type": ["number", "null"], "description": "the line's N number" },
+                "kind": { "type": "string", "enum": ["move", "dwell"] },
+                "seconds": number("the dwell (s), for kind dwell")
+            }), false) }
+        }), false),
+        "Block": object("One program line's time span in a G-code plan.", &["line", "n", "t_start", "t_end"], json!({
+            "line": { "type": "integer", "minimum": 1 },
+            "n": { "type": ["number", "null"], "description": "the line's N number" },
+            "t_start": number("s"),
+            "t_end": number("s")
+        }), false)
+    })
+}
+
 fn schemas() -> Value {
+    let mut all = base_schemas();
+    if let (Some(all), Value::Object(more)) = (all.as_object_mut(), waypoint_and_gcode_schemas()) {
+        all.extend(more);
+    }
+    all
+}
+
+fn base_schemas() -> Value {
     let inertia = json!({
         "description": "kg·m²: [Ixx, Iyy, Izz] or three rows of three numbers",
         "oneOf": [numbers(3, "diagonal"), { "type": "array", "minItems": 3, "maxItems": 3, "items": numbers(3, "row") }]
@@ -179,19 +252,11 @@ fn schemas() -> Value {
             "residual": number("m"),
             "singularity": reference("Singularity")
         }), false),
-        "PlanRequest": object("Waypoints to plan through (the input of `hexaslide plan`).", &["waypoints"], json!({
+        "PlanRequest": object("Waypoints to plan through, or a G-code program (exactly one of waypoints and gcode; the input of `hexaslide plan`).", &[], json!({
             "robot": reference("RobotRef"),
-            "waypoints": { "type": "array", "minItems": 2, "items": object("One waypoint.", &["pose"], json!({
-                "pose": numbers(6, "[x, y, z, psi, theta, phi] (m, rad)"),
-                "move": { "type": "string", "enum": ["linear", "arc", "rapid"], "default": "linear", "description": "the move that reaches this waypoint" },
-                "center": numbers(3, "arc only: centre of the circle of C (base frame, m)"),
-                "normal": numbers(3, "arc only: normal of the arc's plane; default [0, 0, 1]"),
-                "turns": { "type": "integer", "minimum": 0, "description": "arc only: extra full turns" },
-                "radius_tolerance": positive("arc only: radius tolerance t (m) of LinuxCNC's rule; the start and end radii may differ by at most t, or by at most 100 t and 0.1% of the radius (the radius then varies linearly with the angle); default 2.83e-5"),
-                "feed": positive("feed (m/s) of the linear or arc move that reaches this waypoint, in place of limits.feed; not on the first waypoint nor on a rapid move"),
-                "blend_tolerance": { "type": "number", "minimum": 0, "description": "corner tolerance (m) at this waypoint, in place of the request's blend_tolerance; must be 0 or absent with a dwell" },
-                "dwell": { "type": "number", "minimum": 0, "maximum": 1e6, "default": 0, "description": "rest here (s) before the next move: an exact stop" }
-            }), true) },
+            "gcode": { "type": "string", "description": "a G-code program (RS274/NGC, LinuxCNC dialect; README \"G-code\") in place of waypoints; an error in it is 400 with field \"gcode\", line and column. limits.feed then caps every F (a feed move runs at min(F, limits.feed)) and no G0" },
+            "gcode_options": reference("GcodeOptions"),
+            "waypoints": { "type": "array", "minItems": 2, "description": "exactly one of waypoints and gcode", "items": reference("Waypoint") },
             "timing": {
                 "type": "string", "enum": ["machine", "coordinate"], "default": "machine",
                 "description": "how the path is timed. \"machine\": time-optimal under the machine's own limits (slider speed, slider acceleration, actuator force from the full inverse dynamics), plus the feed and any coordinate limits given; the plan keeps those limits by construction. \"coordinate\": time-optimal under limits.velocity and limits.acceleration (then required) and the feed; the machine's limits are only checked afterwards"
@@ -249,11 +314,15 @@ fn schemas() -> Value {
                 "pieces": { "type": "array", "items": reference("Piece") },
                 "time_scale": { "type": "array", "items": { "type": "number" } }
             }), false),
-            "warnings": { "type": "array", "description": "what the planner changed in the request; empty when nothing", "items": object("A change the planner made.", &["code", "field", "message"], json!({
-                "code": { "type": "string", "enum": ["duplicate_waypoint"], "description": "duplicate_waypoint: a waypoint equal to the previous one was dropped (its dwell added to the previous one)" },
-                "field": { "type": "string", "description": "e.g. waypoints[3]" },
-                "message": { "type": "string" }
-            }), false) }
+            "warnings": { "type": "array", "description": "what the planner changed in the request; empty when nothing; in a G-code plan first the translation's warnings (field gcode)", "items": object("A change the planner made, or a G-code warning.", &["code", "field", "message"], json!({
+                "code": { "type": "string", "description": "duplicate_waypoint: a waypoint equal to the previous one was dropped (its dwell added to the previous one); or a G-code warning's code" },
+                "field": { "type": "string", "description": "e.g. waypoints[3]; gcode for a G-code warning" },
+                "message": { "type": "string" },
+                "line": { "type": "integer", "minimum": 1, "description": "G-code warnings: the first line" },
+                "column": { "type": "integer", "minimum": 1, "description": "G-code warnings: its column" },
+                "count": { "type": "integer", "minimum": 1, "description": "G-code warnings: occurrences" }
+            }), false) },
+            "blocks": { "type": "array", "items": reference("Block"), "description": "G-code plans only: every program line that moves or dwells, with its time span; the spans tile [0, duration]" }
         }), false),
         "Piece": object("An independently timed piece (starts and ends at rest).",
             &["index", "kind", "t_start", "t_end", "first_waypoint", "last_waypoint", "time_scale", "jerk_limited", "phases"], json!({
@@ -295,7 +364,9 @@ fn schemas() -> Value {
             "status": { "type": "integer" },
             "detail": { "type": "string", "description": "FIELD: MESSAGE, as the CLI prints it" },
             "field": { "type": "string", "description": "path of the offending field, e.g. samples[0].pose; empty for the body as a whole" },
-            "details": { "description": "structured detail where there is some: the violations (TrajectoryViolation) of a plan rejected under on_violation \"reject\"" }
+            "details": { "description": "structured detail where there is some: the violations (TrajectoryViolation) of a plan rejected under on_violation \"reject\"" },
+            "line": { "type": "integer", "minimum": 1, "description": "G-code: the program line of the error (field gcode), or of the block the waypoint named by field came from" },
+            "column": { "type": "integer", "minimum": 1, "description": "G-code: the column" }
         }), false)
     })
 }
@@ -317,7 +388,7 @@ fn compute_errors(responses: &mut Map<String, Value>) {
     for (code, text) in [
         (
             "400",
-            "invalid input: malformed JSON, wrong type or length, non-finite number, unknown field; `field` names it",
+            "invalid input: malformed JSON, wrong type or length, non-finite number, unknown field; `field` names it (`gcode` with `line` and `column` for an error in a G-code program)",
         ),
         ("404", "unknown robot"),
         ("413", "body over the size limit, or more samples than the server's limit"),
@@ -358,6 +429,11 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "Plan a time-parametrised trajectory through waypoints, with slider motion, feedforward forces and limit checks (the JSON of `hexaslide plan`)",
             "PlanRequest",
             "PlanResponse",
+        ),
+        ("POST", "/v1/gcode/translate") => post(
+            "Translate a G-code program into waypoints (the plan request's form), warnings and a source map, without planning (the JSON of `hexaslide gcode`)",
+            "TranslateRequest",
+            "TranslateResponse",
         ),
         ("GET", "/v1/robots") => json!({
             "summary": "The names of the robots the server knows",

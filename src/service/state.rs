@@ -225,22 +225,30 @@ impl AppState {
     ) -> Result<api::plan::PlanResponse, ServiceError> {
         use crate::planner::plan::PlanError;
         deadline.check()?;
-        let (p, input, opts) = api::plan::to_core(&self.0.robots, req, self.0.limits.max_samples)?;
-        let plan = crate::planner::plan::plan(&p.robot, &input, &opts).map_err(|e| match e {
+        let p = api::plan::prepare_plan(&self.0.robots, req, self.0.limits.max_samples)?;
+        let plan = crate::planner::plan::plan(&p.prepared.robot, &p.input, &p.opts).map_err(|e| match e {
             PlanError::TooManySamples { samples, duration, limit } => ServiceError::TooLarge {
                 field: "sample_period".into(),
                 message: format!(
                     "{samples} samples over {duration:.6} s exceed the server's limit of {limit} per request"
                 ),
             },
-            other => api::plan::plan_error(other).into(),
+            other => p.error(api::plan::plan_error(other)).into(),
         })?;
-        let resp = api::plan::response(p.robot.name(), &plan, &opts);
+        let resp = p.response(&plan);
         metrics::counter!("hexaslide_samples_total", "call" => "plan").increment(resp.samples.len() as u64);
         for v in &resp.checks.violations {
             metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
         }
         Ok(resp)
+    }
+
+    /// `api::gcode::translate`.
+    pub fn translate_gcode(
+        &self,
+        req: &api::gcode::TranslateRequest,
+    ) -> Result<api::gcode::TranslateResponse, ServiceError> {
+        Ok(api::gcode::translate(&self.0.robots, req)?)
     }
 
     /// `api::forward`.
