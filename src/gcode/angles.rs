@@ -80,9 +80,9 @@ pub fn pose_angles(conv: AngleConvention, abc: [f64; 3], previous: [f64; 3]) -> 
     if (psi.abs() - FRAC_PI_2).abs() <= GIMBAL_MARGIN {
         return Err(format!(
             "A{} B{} C{} gives psi = {}°: within 1e-9 rad of ±90°, where the pose angles theta and phi are not defined",
-            abc[0],
-            abc[1],
-            abc[2],
+            abc[0] + 0.0,
+            abc[1] + 0.0,
+            abc[2] + 0.0,
             psi.to_degrees()
         ));
     }

@@ -13,6 +13,25 @@
 
 use super::GcodeError;
 
+/// The keywords of LinuxCNC's O-word flow control.
+const FLOW: &[&str] = &[
+    "sub",
+    "endsub",
+    "call",
+    "return",
+    "do",
+    "while",
+    "endwhile",
+    "if",
+    "elseif",
+    "else",
+    "endif",
+    "repeat",
+    "endrepeat",
+    "break",
+    "continue",
+];
+
 /// Longest accepted physical line (bytes).
 pub const MAX_LINE_BYTES: usize = 4096;
 
@@ -125,13 +144,13 @@ impl Lexer {
                         while chars.peek().is_some_and(|&(_, c)| c == ' ' || c == '\t') {
                             chars.next();
                         }
-                        if chars.peek().is_some_and(|&(_, c)| c.is_ascii_alphabetic()) {
-                            let name: String = chars
-                                .clone()
-                                .map(|(_, c)| c)
-                                .take_while(char::is_ascii_alphabetic)
-                                .collect::<String>()
-                                .to_ascii_lowercase();
+                        let name: String = chars
+                            .clone()
+                            .map(|(_, c)| c)
+                            .take_while(char::is_ascii_alphabetic)
+                            .collect::<String>()
+                            .to_ascii_lowercase();
+                        if FLOW.contains(&name.as_str()) {
                             let o = self.words.last().map_or(0.0, |w| w.value);
                             return Err(err(
                                 line,

@@ -5,6 +5,7 @@
 mod architecture;
 mod cli;
 mod dynamics;
+mod gcode;
 mod kinematics;
 mod machine;
 mod model;
