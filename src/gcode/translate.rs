@@ -447,7 +447,7 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
     if let Some(w) = arc_words.filter(|_| !is_arc) {
         let l = [b'I', b'J', b'K', b'R'].iter().find(|&&l| b.get(l).map(|v| v.column) == Some(w.column));
         let l = l.map_or('I', |&l| l as char);
-        return Err(err(line, w.column, format!("an {l} word needs an arc (G2 or G3) in force")));
+        return Err(err(line, w.column, format!("{l} word with no arc (G2 or G3) in force")));
     }
     let moves = first_axis.is_some() || (is_arc && arc_words.is_some());
     // P: G4's, G64's, or an arc's turn count; never two of them.

@@ -210,8 +210,8 @@ fn refused_characters_and_letters_at_their_column() {
         ("O1001 G21", "gcode:1:1: O words are not supported except a program number"),
         ("G21 G0 X1 Q2", "gcode:1:11: a Q word is only accepted with G64"),
         ("G21 G0 X1 P2", "gcode:1:11: a P word needs G4, G64 or an arc"),
-        ("G21 G1 X1 I2 F1", "gcode:1:11: an I word needs an arc (G2 or G3) in force"),
-        ("G21 G0 X1 R2", "gcode:1:11: an R word needs an arc"),
+        ("G21 G1 X1 I2 F1", "gcode:1:11: I word with no arc (G2 or G3) in force"),
+        ("G21 G0 X1 R2", "gcode:1:11: R word with no arc"),
         ("G21 G1 X1 F0", "gcode:1:11: the feed rate must be > 0, got F0"),
         ("G21 G1 X1 F-5", "gcode:1:11: the feed rate must be > 0"),
         ("G21 G64 P-1", "gcode:1:9: the G64 tolerance must be >= 0"),
@@ -1020,4 +1020,243 @@ fn a_planner_error_names_the_program_line() {
     let bad: Result<api::plan::PlanRequest, _> =
         api::from_json(r#"{"gcode":"M2","gcode_options":{"units":"cm"}}"#);
     assert_eq!(bad.unwrap_err().field, "gcode_options.units");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 7. Command line
+// ---------------------------------------------------------------------------------------------
+
+const BIN: &str = env!("CARGO_BIN_EXE_hexaslide");
+
+fn run(args: &[&str], stdin: &str) -> std::process::Output {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(BIN)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn hexaslide");
+    let _ = child.stdin.take().expect("stdin").write_all(stdin.as_bytes());
+    child.wait_with_output().expect("wait for hexaslide")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn cli_gcode_prints_the_translation() {
+    let file = data("fusion_planes.ngc");
+    let o = run(&["gcode", file.to_str().unwrap(), "--pretty"], "");
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(text(&o.stdout), translation_json("fusion_planes.ngc"));
+    // Standard input, and options from a file.
+    let dir = std::env::temp_dir().join(format!("hexaslide-gcode-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let options = dir.join("options.json");
+    std::fs::write(&options, r#"{"units":"inch","rapid":"slider","work_origin":[0.01,0,0.9]}"#).unwrap();
+    let o = run(&["gcode", "-", "--options", options.to_str().unwrap()], "G0 X1\nM2\n");
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    // X0 is 10 mm from home; Z, not programmed, stays at the start's.
+    assert_eq!(v["waypoints"][1]["pose"], serde_json::json!([0.0354, 0.0, HZ, 0.0, 0.0, 0.0]));
+    assert_eq!(v["waypoints"][1]["move"], "rapid");
+    // A bad option names its field; a bad program its line and column; exit 2.
+    std::fs::write(&options, r#"{"angles":"euler"}"#).unwrap();
+    let o = run(&["gcode", "-", "--options", options.to_str().unwrap()], "M2");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).starts_with("error: gcode_options.angles: unknown variant `euler`"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = run(&["gcode", "-"], "G21\nG0 X1\nG28\n");
+    assert_eq!(
+        (o.status.code(), text(&o.stderr).as_str(), o.stdout.len()),
+        (
+            Some(2),
+            "error: gcode:3:1: G28 is not supported (needs a machine home; post with safe retracts to clearance height)\n",
+            0
+        )
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_plan_gcode_with_the_other_options_from_input() {
+    let file = data("freecad_mm.ngc");
+    let dir = std::env::temp_dir().join(format!("hexaslide-gplan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("options.json");
+    std::fs::write(&input, r#"{"sample_period":0.01,"friction":false,"limits":{"feed":0.004}}"#).unwrap();
+    let o = run(&["plan", "--gcode", file.to_str().unwrap(), "--input", input.to_str().unwrap()], "");
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The same bytes as the library with the program in the request.
+    let mut req: api::plan::PlanRequest = api::from_json(&std::fs::read_to_string(&input).unwrap()).unwrap();
+    req.gcode = Some(std::fs::read_to_string(&file).unwrap());
+    let lib = api::plan::run_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES).unwrap();
+    assert!(
+        text(&o.stdout) == serde_json::to_string(&lib).unwrap() + "\n",
+        "the CLI prints the library's answer"
+    );
+    assert!(v["blocks"].as_array().is_some_and(|b| b.len() == 9));
+    // From standard input, without --input; CSV too.
+    let program = std::fs::read_to_string(&file).unwrap();
+    let o = run(&["plan", "--gcode", "-", "--csv"], &program);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).starts_with("t,x,y,z,"));
+    // --input must not carry waypoints (or gcode).
+    std::fs::write(&input, r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.94,0,0,0]}]}"#).unwrap();
+    let o = run(&["plan", "--gcode", file.to_str().unwrap(), "--input", input.to_str().unwrap()], "");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).starts_with("error: waypoints: --gcode gives the program"),
+        "{}",
+        text(&o.stderr)
+    );
+    // A planner error names the program line; exit 3 for an unreachable pose.
+    let o = run(&["plan", "--gcode", "-"], "G21\nN20 G0 X2000\nM2\n");
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("(gcode:2:5, N20: the move of line 2)"), "{}", text(&o.stderr));
+    let o = run(&["plan", "--gcode", "-"], "G21 G0 X[1]");
+    assert_eq!(
+        (o.status.code(), text(&o.stderr)),
+        (Some(2), "error: gcode:1:9: expressions ([...]) are not supported\n".into())
+    );
+    let o = run(&["plan", "--gcode", "-", "--input", "-"], "");
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 8. HTTP and gRPC, through the real server on loopback
+// ---------------------------------------------------------------------------------------------
+
+use super::service::{post, start_default};
+use hexaslide_client::pb;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn http_translates_plans_and_refuses_programs() {
+    let s = start_default().await;
+    let program = std::fs::read_to_string(data("fusion_planes.ngc")).unwrap();
+    let body = serde_json::json!({ "gcode": program }).to_string();
+    let r = post(&s.url("/v1/gcode/translate"), &body).await;
+    assert_eq!(r.status, 200);
+    let lib = translation_json("fusion_planes.ngc");
+    assert_eq!(r.json(), serde_json::from_str::<Value>(&lib).unwrap());
+    // A plan: the answer has blocks, and the CLI's bytes.
+    let body = serde_json::json!({ "gcode": std::fs::read_to_string(data("freecad_mm.ngc")).unwrap(), "sample_period": 0.01 }).to_string();
+    let r = post(&s.url("/v1/plan"), &body).await;
+    assert_eq!(r.status, 200);
+    let req: api::plan::PlanRequest = api::from_json(&body).unwrap();
+    let lib = api::plan::run_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES).unwrap();
+    assert_eq!(String::from_utf8(r.body.clone()).unwrap(), serde_json::to_string(&lib).unwrap() + "\n");
+    // A bad program: 400, field gcode, line and column.
+    for path in ["/v1/plan", "/v1/gcode/translate"] {
+        let r = post(&s.url(path), r#"{"gcode":"G21\nG0 X1 K2"}"#).await;
+        assert_eq!(r.status, 400);
+        let p = r.problem();
+        assert_eq!((p.field.as_str(), p.line, p.column), ("gcode", Some(2), Some(7)));
+        assert_eq!(p.detail, "gcode:2:7: K word with no arc (G2 or G3) in force");
+    }
+    // Both waypoints and gcode.
+    let r = post(&s.url("/v1/plan"), r#"{"gcode":"M2","waypoints":[]}"#).await;
+    assert_eq!((r.status, r.problem().field), (400, "gcode".to_string()));
+    // A planner error names the line.
+    let r = post(&s.url("/v1/plan"), r#"{"gcode":"G21\nG0 X2000"}"#).await;
+    let p = r.problem();
+    assert_eq!((r.status, p.field.as_str(), p.line), (422, "waypoints[1].pose", Some(2)));
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn grpc_translates_plans_and_refuses_programs() {
+    let s = start_default().await;
+    let client = s.client().await;
+    let program = std::fs::read_to_string(data("fusion_planes.ngc")).unwrap();
+    let t = client
+        .translate_gcode(pb::TranslateGcodeRequest { gcode: program.clone(), ..Default::default() })
+        .await
+        .unwrap();
+    let lib = tr(&program);
+    assert_eq!(t.waypoints.len(), lib.waypoints.len());
+    for (a, b) in t.waypoints.iter().zip(&lib.waypoints) {
+        assert_eq!(a.pose, b.pose.to_vec());
+    }
+    assert_eq!(t.warnings.len(), lib.warnings.len());
+    assert_eq!(
+        t.source_map.iter().map(|e| (e.line, e.n)).collect::<Vec<_>>(),
+        lib.source_map.iter().map(|e| (e.line as u32, e.n)).collect::<Vec<_>>()
+    );
+    // Plan and PlanStream with a program.
+    let req = pb::PlanRequest {
+        gcode: Some(std::fs::read_to_string(data("freecad_mm.ngc")).unwrap()),
+        gcode_options: Some(pb::GcodeOptions {
+            angles: pb::GcodeAngles::Direct as i32,
+            ..Default::default()
+        }),
+        sample_period: Some(0.01),
+        ..Default::default()
+    };
+    let r = client.plan(req.clone()).await.unwrap();
+    assert_eq!(r.blocks.iter().map(|b| b.line).collect::<Vec<_>>(), [17, 19, 20, 21, 22, 23, 24, 25, 26]);
+    assert!(r.warnings.iter().any(|w| w.field == "gcode" && w.line == Some(5) && w.count == Some(1)));
+    let (header, _) = hexaslide_client::collect_plan(client.plan_stream(req).await.unwrap()).await.unwrap();
+    assert_eq!(header.blocks, r.blocks);
+    // A bad program: INVALID_ARGUMENT naming gcode:LINE:COL.
+    let st = client
+        .translate_gcode(pb::TranslateGcodeRequest { gcode: "G21\nG0 X1 K2".into(), ..Default::default() })
+        .await
+        .unwrap_err();
+    assert_eq!(st.code(), hexaslide_client::Code::InvalidArgument);
+    assert_eq!(hexaslide_client::bad_field(&st).as_deref(), Some("gcode:2:7"));
+    assert_eq!(st.message(), "gcode:2:7: K word with no arc (G2 or G3) in force");
+    let st = client
+        .plan(pb::PlanRequest { gcode: Some("G21 G1 X1".into()), ..Default::default() })
+        .await
+        .unwrap_err();
+    assert_eq!(hexaslide_client::bad_field(&st).as_deref(), Some("gcode:1:5"));
+    s.stop().await;
+}
+
+// ---------------------------------------------------------------------------------------------
+// 9. The README's G-code section
+// ---------------------------------------------------------------------------------------------
+
+/// The body of the first ```LANG block after `marker` in the README's G-code section.
+fn readme_block(marker: &str, lang: &str) -> String {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let section = &readme[readme.find("## G-code (").expect("a G-code section")..];
+    let at = section.find(marker).unwrap_or_else(|| panic!("README: no {marker:?}"));
+    let rest = &section[at..];
+    let open = format!("```{lang}\n");
+    let body = &rest[rest.find(&open).expect("a code block") + open.len()..];
+    body[..body.find("```").expect("closed")].to_string()
+}
+
+#[test]
+fn the_readme_gcode_example_is_true() {
+    let program = readme_block("`pocket.ngc`:", "gcode");
+    for want in ["G64 P0.01", "G0 ", "G1 ", "G2 ", "M30"] {
+        assert!(program.contains(want), "the README's program has {want}");
+    }
+    let o = run(&["gcode", "-"], &program);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let got: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let shown: Value = serde_json::from_str(&readme_block("(here one waypoint per line)", "json")).unwrap();
+    assert_eq!(got, shown, "README: the translation of pocket.ngc");
+    let dir = std::env::temp_dir().join(format!("hexaslide-readme-gcode-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("opts.json"), r#"{"sample_period":0.01}"#).unwrap();
+    let o = run(&["plan", "--gcode", "-", "--input", dir.join("opts.json").to_str().unwrap()], &program);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let plan: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let shown: Value = serde_json::from_str(&readme_block("plus `blocks`", "json")).unwrap();
+    assert_eq!(plan["blocks"], shown, "README: the blocks of pocket.ngc");
+    assert_eq!(plan["checks"]["ok"], true);
+    assert!(plan["warnings"][0]["field"] == "gcode");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -25,7 +25,7 @@ const HOME: [f64; 6] = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0];
 // ---------------------------------------------------------------------------------------------
 
 /// A server running in this process, stopped (and drained) on drop of `stop` or by [`Self::stop`].
-struct Running {
+pub(crate) struct Running {
     http: SocketAddr,
     grpc: SocketAddr,
     stop: Option<oneshot::Sender<()>>,
@@ -33,16 +33,16 @@ struct Running {
 }
 
 impl Running {
-    fn url(&self, path: &str) -> String {
+    pub(crate) fn url(&self, path: &str) -> String {
         format!("http://{}{path}", self.http)
     }
 
-    async fn client(&self) -> Client {
+    pub(crate) async fn client(&self) -> Client {
         Client::connect(format!("http://{}", self.grpc)).await.expect("connect over gRPC")
     }
 
     /// Signals shutdown and waits for the server to finish draining.
-    async fn stop(mut self) {
+    pub(crate) async fn stop(mut self) {
         let _ = self.stop.take().expect("not stopped yet").send(());
         tokio::time::timeout(Duration::from_secs(10), &mut self.done)
             .await
@@ -65,19 +65,19 @@ async fn start(mut config: Config) -> Running {
     Running { http, grpc, stop: Some(tx), done }
 }
 
-async fn start_default() -> Running {
+pub(crate) async fn start_default() -> Running {
     start(Config::default()).await
 }
 
 /// An HTTP answer.
-struct Reply {
-    status: u16,
+pub(crate) struct Reply {
+    pub(crate) status: u16,
     headers: hyper::HeaderMap,
-    body: Vec<u8>,
+    pub(crate) body: Vec<u8>,
 }
 
 impl Reply {
-    fn json(&self) -> Value {
+    pub(crate) fn json(&self) -> Value {
         serde_json::from_slice(&self.body)
             .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&self.body)))
     }
@@ -91,7 +91,7 @@ impl Reply {
     }
 
     /// The problem document, checking the media type and that `status` matches.
-    fn problem(&self) -> Problem {
+    pub(crate) fn problem(&self) -> Problem {
         assert_eq!(
             self.content_type(),
             "application/problem+json",
@@ -121,7 +121,7 @@ async fn http(method: &str, url: &str, body: Option<Vec<u8>>) -> Reply {
     Reply { status, headers, body }
 }
 
-async fn post(url: &str, body: &str) -> Reply {
+pub(crate) async fn post(url: &str, body: &str) -> Reply {
     http("POST", url, Some(body.as_bytes().to_vec())).await
 }
 
@@ -1218,7 +1218,27 @@ async fn openapi_documents_exactly_the_served_routes() {
     let robot = get(&s.url("/v1/robots/paper")).await.json();
     assert_eq!(keys(&schemas["RobotFile"]["properties"]), keys(&robot));
     let plan = post(&s.url("/v1/plan"), PLAN).await.json();
-    assert_eq!(keys(&schemas["PlanResponse"]["properties"]), keys(&plan));
+    // `blocks` is in G-code plans only.
+    let mut plan_keys = keys(&plan);
+    plan_keys.insert("blocks".into());
+    assert_eq!(keys(&schemas["PlanResponse"]["properties"]), plan_keys);
+    let gplan = post(&s.url("/v1/plan"), r#"{"gcode":"G21 G1 X1 F600\nG4 P0.1\nM2","sample_period":0.01}"#)
+        .await
+        .json();
+    assert_eq!(keys(&schemas["PlanResponse"]["properties"]), keys(&gplan));
+    assert_eq!(keys(&schemas["Block"]["properties"]), keys(&gplan["blocks"][0]));
+    let translation =
+        post(&s.url("/v1/gcode/translate"), r#"{"gcode":"G21 G4 P1\nG3 X1 Y1 I1 F1\nS5"}"#).await.json();
+    assert_eq!(keys(&schemas["TranslateResponse"]["properties"]), keys(&translation));
+    assert_eq!(keys(&schemas["GcodeWarning"]["properties"]), keys(&translation["warnings"][0]));
+    let source = &schemas["TranslateResponse"]["properties"]["source_map"]["items"]["properties"];
+    assert_eq!(keys(source), keys(&translation["source_map"][0]), "a dwell entry has every member");
+    assert_eq!(
+        keys(&schemas["Waypoint"]["properties"]),
+        keys(
+            &serde_json::json!({"pose":0,"move":0,"center":0,"normal":0,"turns":0,"radius_tolerance":0,"feed":0,"blend_tolerance":0,"dwell":0})
+        )
+    );
     let plan_sample = &schemas["PlanResponse"]["properties"]["samples"]["items"]["properties"];
     assert_eq!(keys(plan_sample), keys(&plan["samples"][0]));
     assert_eq!(keys(&schemas["PlanResponse"]["properties"]["checks"]["properties"]), keys(&plan["checks"]));
@@ -1256,7 +1276,10 @@ async fn openapi_documents_exactly_the_served_routes() {
     let reject = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0.5]}],"timing":"coordinate",
         "limits":{"velocity":[0.1,0.1,0.1,100,100,100],"acceleration":[1,1,1,1000,1000,1000]},"on_violation":"reject"}"#;
     let problem = post(&s.url("/v1/plan"), reject).await.json();
-    assert_eq!(keys(&schemas["Problem"]["properties"]), keys(&problem));
+    let gcode_problem = post(&s.url("/v1/gcode/translate"), r#"{"gcode":"G21 G0 X#1"}"#).await.json();
+    let mut all = keys(&problem);
+    all.extend(keys(&gcode_problem));
+    assert_eq!(keys(&schemas["Problem"]["properties"]), all);
     s.stop().await;
 }
 

@@ -156,6 +156,16 @@ impl Client {
         Ok(self.inner.clone().plan(req).await?.into_inner())
     }
 
+    /// Translates a G-code program into waypoints, warnings and a source map
+    /// (`POST /v1/gcode/translate`). A program error is INVALID_ARGUMENT whose BadRequest field
+    /// is `gcode:LINE:COL`.
+    pub async fn translate_gcode(
+        &self,
+        req: pb::TranslateGcodeRequest,
+    ) -> Result<pb::TranslateGcodeResponse, Status> {
+        Ok(self.inner.clone().translate_gcode(req).await?.into_inner())
+    }
+
     /// Plans a trajectory, answered as a stream: a [`pb::PlanHeader`], then chunks of samples.
     /// [`collect_plan`] joins them.
     pub async fn plan_stream(&self, req: pb::PlanRequest) -> Result<tonic::Streaming<pb::PlanChunk>, Status> {
