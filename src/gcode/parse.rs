@@ -79,7 +79,7 @@ impl Group {
 
 /// `G61.1`, `M3`: the code's name.
 pub fn code_name(letter: char, code: Code) -> String {
-    if code % 10 == 0 {
+    if code.is_multiple_of(10) {
         format!("{letter}{}", code / 10)
     } else {
         format!("{letter}{}.{}", code / 10, code % 10)

@@ -653,6 +653,13 @@ fn arc(st: &mut State, line: usize, column: usize, b: &Block, ccw: bool) -> Resu
             let cw = !ccw;
             let right_side = (cw && r.value > 0.0) || (!cw && r.value < 0.0);
             let sign = if right_side { -1.0 } else { 1.0 };
+            if rr < min_r {
+                return Err(err(
+                    line,
+                    column,
+                    format!("zero-radius arc: R{} is under {} {}", num(r.value), min_r, units.name()),
+                ));
+            }
             [mid[0] + sign * dist * left[0], mid[1] + sign * dist * left[1]]
         }
         None => {

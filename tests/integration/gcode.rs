@@ -757,7 +757,7 @@ proptest! {
         // with R < 0), left otherwise.
         let h = (r * r - 0.25 * chord * chord).sqrt();
         let right = [dy / chord, -dx / chord];
-        let side = if (!ccw) == (r_signed > 0.0) { 1.0 } else { -1.0 };
+        let side = if ccw != (r_signed > 0.0) { 1.0 } else { -1.0 };
         let c = [0.5 * dx + side * h * right[0], 0.5 * dy + side * h * right[1]];
         let code = if ccw { "G3" } else { "G2" };
         let end = format!("X{} Y{}", dec(d[0], 2), dec(d[1], 2));
