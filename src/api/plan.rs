@@ -631,10 +631,14 @@ pub fn prepare_plan(
             // The feed cap is in every feed waypoint already; G0 has none.
             limits.feed = None;
             if waypoints.len() < 2 {
-                return Err(ApiError::invalid(
-                    "gcode",
-                    "the program has no move and no dwell: nothing to plan",
-                ));
+                if waypoints[0].dwell == 0.0 {
+                    return Err(ApiError::invalid(
+                        "gcode",
+                        "the program has no move and no dwell: nothing to plan",
+                    ));
+                }
+                // Dwells only: the planner needs two waypoints (it drops the copy, keeping the dwell).
+                waypoints.push(Waypoint::new(waypoints[0].pose, Move::Linear));
             }
             Some(t)
         }

@@ -1014,6 +1014,12 @@ fn a_planner_error_names_the_program_line() {
     let e = api::plan::run_plan(&Robots::builtin(), &plan_request("G21 (nothing)\nM2", "machine"), 10)
         .unwrap_err();
     assert_eq!(e.to_string(), "gcode: the program has no move and no dwell: nothing to plan");
+    // A program of dwells only plans (its blocks are the dwells).
+    let r = api::plan::run_plan(&Robots::builtin(), &plan_request("G4 P0.5\nG4 P0.25\nM2", "machine"), 1000)
+        .unwrap();
+    assert_eq!(r.duration, 0.75);
+    let b: Vec<_> = r.blocks.unwrap().iter().map(|b| (b.line, b.t_start, b.t_end)).collect();
+    assert_eq!(b, [(1, 0.0, 0.5), (2, 0.5, 0.75)]);
     let e =
         api::plan::run_plan(&Robots::builtin(), &plan_request("G21\n  G1 X1", "machine"), 10).unwrap_err();
     assert_eq!(e.to_string(), "gcode:2:3: feed move with zero feed rate (no F yet)");
