@@ -79,7 +79,7 @@ impl Guard {
             "/metrics" if !self.0.protect_metrics => Access::Open,
             "/metrics" => Access::Scope(Scope::Metrics),
             "/v1/robots" | "/v1/robots/{name}" => Access::Scope(Scope::Robots),
-            "/v1/evaluate" | "/v1/fk" | "/v1/plan" => Access::Scope(Scope::Compute),
+            "/v1/evaluate" | "/v1/fk" | "/v1/plan" | "/v1/gcode/translate" => Access::Scope(Scope::Compute),
             // The API description and paths that do not exist: any valid token.
             _ => Access::Authenticated,
         }
@@ -95,7 +95,8 @@ impl Guard {
             "/hexaslide.v1.Hexaslide/Evaluate"
             | "/hexaslide.v1.Hexaslide/ForwardKinematics"
             | "/hexaslide.v1.Hexaslide/Plan"
-            | "/hexaslide.v1.Hexaslide/PlanStream" => Access::Scope(Scope::Compute),
+            | "/hexaslide.v1.Hexaslide/PlanStream"
+            | "/hexaslide.v1.Hexaslide/TranslateGcode" => Access::Scope(Scope::Compute),
             // Reflection and unknown methods: any valid token.
             _ => Access::Authenticated,
         }
@@ -108,7 +109,7 @@ impl Guard {
         access: Access,
         authorization: Option<&HeaderValue>,
         remote: Option<IpAddr>,
-    ) -> Result<Option<Principal>, (ServiceError, Option<Arc<str>>)> {
+    ) -> Result<Option<Principal>, Box<Refusal>> {
         if access == Access::Open {
             return Ok(None);
         }
@@ -117,38 +118,38 @@ impl Guard {
             Some(store) => {
                 let value = match authorization.map(|v| v.to_str()) {
                     None => {
-                        return Err((
+                        return Err(Box::new((
                             ServiceError::Unauthenticated(
                                 "missing: send `Authorization: Bearer SECRET` (gRPC: `authorization` metadata)"
                                     .into(),
                             ),
                             None,
-                        ));
+                        )));
                     }
                     Some(Ok(v)) => v,
                     Some(Err(_)) => "",
                 };
                 let Some(secret) = bearer(Some(value)) else {
-                    return Err((
+                    return Err(Box::new((
                         ServiceError::Unauthenticated("not of the form `Bearer SECRET`".into()),
                         None,
-                    ));
+                    )));
                 };
                 let tokens = store.tokens();
                 let Some(p) = tokens.verify(secret).cloned() else {
-                    return Err((
+                    return Err(Box::new((
                         ServiceError::Unauthenticated("the token is not one of auth.tokens_file".into()),
                         None,
-                    ));
+                    )));
                 };
                 if let Access::Scope(s) = access
                     && !p.scopes.contains(&s)
                 {
                     let name = p.name.clone();
-                    return Err((
+                    return Err(Box::new((
                         ServiceError::Forbidden { token: p.name.to_string(), scope: s.as_str() },
                         Some(name),
-                    ));
+                    )));
                 }
                 Some(p)
             }
@@ -160,12 +161,15 @@ impl Guard {
                 (None, None) => "unknown".to_string(),
             };
             if let Err(wait) = limiter.check(&key) {
-                return Err((ServiceError::RateLimited(wait), principal.map(|p| p.name)));
+                return Err(Box::new((ServiceError::RateLimited(wait), principal.map(|p| p.name))));
             }
         }
         Ok(principal)
     }
 }
+
+/// Why a request is refused before it runs, and the name of the token it came with.
+pub type Refusal = (ServiceError, Option<Arc<str>>);
 
 /// The bytes read and dropped after an early answer: 64 MiB or 4 x the body limit.
 fn drain_bound(body_limit: usize) -> u64 {
@@ -224,7 +228,8 @@ pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) ->
     let limit = guard.0.body_limit;
     let principal = match guard.check(access, req.headers().get(header::AUTHORIZATION), remote) {
         Ok(p) => p,
-        Err((e, name)) => {
+        Err(refusal) => {
+            let (e, name) = *refusal;
             let mut res = answer_early(e.into_response(), req.into_body(), version, limit);
             if let Some(n) = name {
                 res.extensions_mut().insert(TokenName(n));
@@ -334,7 +339,8 @@ where
         let remote = peer.and_then(|p| p.remote).map(|a| a.ip());
         let access = Guard::grpc_access(req.uri().path());
         match self.guard.check(access, req.headers().get(header::AUTHORIZATION), remote) {
-            Err((e, name)) => {
+            Err(refusal) => {
+                let (e, name) = *refusal;
                 let mut res = e.to_status().into_http::<tonic::body::Body>();
                 if let Some(n) = name {
                     res.extensions_mut().insert(TokenName(n));

@@ -253,6 +253,17 @@ async fn call_every_method(c: &Client) -> Vec<(&'static str, Code)> {
                 Err(e) => Err(e),
             }),
         ),
+        (
+            "TranslateGcode",
+            code(
+                c.translate_gcode(pb::TranslateGcodeRequest {
+                    gcode: "G21 G0 X1\nM2".into(),
+                    ..Default::default()
+                })
+                .await
+                .map(|_| ()),
+            ),
+        ),
     ]
 }
 
@@ -458,6 +469,7 @@ async fn tokens_on_every_route_and_method() {
             "/v1/evaluate" => EVALUATE,
             "/v1/fk" => FK,
             "/v1/plan" => PLAN,
+            "/v1/gcode/translate" => r#"{"gcode":"G21 G0 X1\nM2"}"#,
             _ => "",
         };
         let (right, under): (Option<&str>, Option<&str>) = match *template {
@@ -513,7 +525,7 @@ async fn tokens_on_every_route_and_method() {
     let robots = call_every_method(&client(s.grpc, None, Some(&secrets["robots"])).await.unwrap()).await;
     let compute = call_every_method(&client(s.grpc, None, Some(&secrets["compute"])).await.unwrap()).await;
     let all = call_every_method(&client(s.grpc, None, Some(&secrets["all"])).await.unwrap()).await;
-    assert_eq!(anonymous.len(), 6);
+    assert_eq!(anonymous.len(), 7);
     for i in 0..anonymous.len() {
         let m = anonymous[i].0;
         assert_eq!(anonymous[i].1, Code::Unauthenticated, "{m} without a token");
