@@ -590,7 +590,11 @@ pub fn time_path(
             // somewhere inside, so halve the interval while it lasts more than SWITCH_TIME,
             // so that the constant s̈ of an interval does not smear the switch.
             let near = lm_load > 1.0 - 0.5 * MARGIN && iv.b.s - iv.a.s > 1e-9 * geom.length();
-            let switch = (k > 0 && class(k - 1) != class(k)) || (k + 1 < n && class(k + 1) != class(k));
+            // The first and the last interval start or end at rest: unless a row bounds
+            // their acceleration, the start or stop happens inside them and is smeared too.
+            let edge = (k == 0 || k + 1 == n) && class(k) != 0;
+            let switch =
+                edge || (k > 0 && class(k - 1) != class(k)) || (k + 1 < n && class(k + 1) != class(k));
             if near {
                 split.push((k, pm, fm));
             } else if switch {
