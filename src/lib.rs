@@ -9,7 +9,8 @@
 //!
 //! | paper | module |
 //! |---|---|
-//! | Eq. 1 (orientation), Eqs. 2-3 (angular velocity and acceleration), Eqs. 4-5 (B_i, G) | [`kinematics::platform`] |
+//! | Eq. 1 (orientation) | [`frames`] |
+//! | Eqs. 2-3 (angular velocity and acceleration), Eqs. 4-5 (B_i, G) | [`kinematics::platform`] |
 //! | Eqs. 6-11 (slider), Eqs. 12-19 (link, slender and exact) | [`kinematics::inverse`] |
 //! | Jacobian, forward kinematics, T1 condition (Eq. 26) | [`kinematics::forward`] |
 //! | Eqs. 20-29 (Newton-Euler), Eqs. 30-32 (friction), Eq. 34 (contributions) | [`dynamics`] |
@@ -18,7 +19,7 @@
 //!
 //! ## Layers
 //!
-//! The math core ([`model`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`],
+//! The math core ([`frames`], [`model`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`],
 //! [`trajectories`], `linalg`) does no I/O, has no async code and knows no wire format. [`api`] holds the JSON
 //! and TOML data-transfer types and their conversion to the core; the binary (`src/main.rs`)
 //! holds the command line.
@@ -29,6 +30,7 @@
 pub mod api;
 pub mod checks;
 pub mod dynamics;
+pub mod frames;
 pub mod gcode;
 pub mod kinematics;
 pub(crate) mod linalg;

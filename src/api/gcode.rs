@@ -6,8 +6,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
-use super::plan::{MoveDto, WaypointDto};
 use super::robots::{RobotRef, Robots};
+use super::waypoint::{MoveDto, WaypointDto};
 use crate::gcode::{
     AngleConvention, BlockTime, GcodeError, GcodeWarning, Options, RapidMode, SourceKind, Translation, Units,
 };

@@ -9,6 +9,7 @@ pub mod gcode;
 pub mod model_file;
 pub mod plan;
 pub mod robots;
+pub mod waypoint;
 
 pub use error::{ApiError, ErrorKind, from_json, from_toml};
 pub use evaluate::{EvaluateRequest, EvaluateResponse, evaluate};

@@ -1,8 +1,10 @@
-//! Platform motion: orientation (Eq. 1), angular velocity and acceleration (Eqs. 2-3), and the
-//! motion of points fixed to the platform such as B_i and G (Eqs. 4-5).
+//! Platform motion: angular velocity and acceleration (Eqs. 2-3) and the motion of points
+//! fixed to the platform such as B_i and G (Eqs. 4-5). The orientation of Eq. 1 is
+//! [`crate::frames::rotation`] (re-exported here), which the robot model uses too.
 
 use nalgebra::{Matrix3, Vector3};
 
+pub use crate::frames::rotation;
 use crate::model::Pose;
 
 /// A pose and its first two time derivatives. The rates of the angles are Euler-angle rates
@@ -22,25 +24,6 @@ impl PoseState {
     pub fn at_rest(pose: Pose) -> Self {
         Self { pose, velocity: [0.0; 6], acceleration: [0.0; 6] }
     }
-}
-
-/// Eq. 1: R = R_Y(theta) R_X(psi) R_z(phi): about base X by psi, then base Y by theta, then
-/// about the mobile z by phi.
-pub fn rotation(psi: f64, theta: f64, phi: f64) -> Matrix3<f64> {
-    let (sp, cp) = psi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sf, cf) = phi.sin_cos();
-    Matrix3::new(
-        ct * cf + sp * st * sf,
-        -ct * sf + sp * st * cf,
-        cp * st,
-        cp * sf,
-        cp * cf,
-        -sp,
-        -st * cf + sp * ct * sf,
-        st * sf + sp * ct * cf,
-        cp * ct,
-    )
 }
 
 /// The matrix E(psi, theta) of Eq. 2: omega = E [psidot, thetadot, phidot]ᵀ. Its columns are

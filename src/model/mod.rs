@@ -15,7 +15,7 @@ pub use paper::{PAPER_HOME_Z, paper_spec};
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
-use crate::kinematics::platform::rotation;
+use crate::frames::rotation;
 
 /// Number of legs of a HexaSlide machine.
 pub const LEGS: usize = 6;

@@ -72,7 +72,7 @@ impl Guard {
         self.0.tokens.is_some()
     }
 
-    /// What an HTTP route (a template of [`super::http::ROUTES`], or "unmatched") needs.
+    /// What an HTTP route (a template of [`super::routes::ROUTES`], or "unmatched") needs.
     pub fn http_access(&self, route: &str) -> Access {
         match route {
             "/healthz" | "/readyz" => Access::Open,
@@ -221,7 +221,7 @@ fn too_large(limit: usize) -> ServiceError {
 /// The HTTP guard (an axum middleware): tokens, rate limit, then the body, read here up to
 /// `limits.body_bytes` (413 at once beyond it, by `Content-Length` or while reading).
 pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) -> Response {
-    let route = super::http::route_label(req.uri().path());
+    let route = super::routes::route_label(req.uri().path());
     let access = guard.http_access(route);
     let remote = req.extensions().get::<PeerInfo>().and_then(|p| p.remote).map(|a| a.ip());
     let version = req.version();

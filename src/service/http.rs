@@ -20,20 +20,8 @@ use super::state::{AppState, INLINE_BODY_BYTES};
 use super::telemetry;
 use crate::api::{self, ApiError, EvaluateRequest, FkRequest, RobotFile};
 
-/// Every route the router serves, as (method, path). `/openapi.json` documents exactly these
-/// (a test checks both against the live server).
-pub const ROUTES: &[(&str, &str)] = &[
-    ("POST", "/v1/evaluate"),
-    ("POST", "/v1/fk"),
-    ("POST", "/v1/plan"),
-    ("POST", "/v1/gcode/translate"),
-    ("GET", "/v1/robots"),
-    ("GET", "/v1/robots/{name}"),
-    ("GET", "/openapi.json"),
-    ("GET", "/healthz"),
-    ("GET", "/readyz"),
-    ("GET", "/metrics"),
-];
+pub use super::routes::ROUTES;
+use super::routes::route_label;
 
 /// The number of samples an answer carries, for the request's log line.
 #[derive(Debug, Clone, Copy)]
@@ -69,22 +57,6 @@ fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
         ("GET", "/metrics") => get(metrics),
         _ => unreachable!("ROUTES lists {method} {path} but no handler serves it"),
     }
-}
-
-/// The `route` label of a path: its ROUTES template, or "unmatched" (bounded cardinality).
-pub(crate) fn route_label(path: &str) -> &'static str {
-    for &(_, template) in ROUTES {
-        let matches = match template.split_once('{') {
-            None => path == template,
-            Some((prefix, _)) => {
-                path.strip_prefix(prefix).is_some_and(|rest| !rest.is_empty() && !rest.contains('/'))
-            }
-        };
-        if matches {
-            return template;
-        }
-    }
-    "unmatched"
 }
 
 /// Request id, one log line, metrics.
@@ -306,17 +278,4 @@ async fn no_route(req: Request) -> Response {
 async fn method_not_allowed(req: Request) -> Response {
     ServiceError::MethodNotAllowed(format!("{} is not allowed on {}", req.method(), req.uri().path()))
         .into_response()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn route_labels_are_templates() {
-        assert_eq!(route_label("/v1/robots/paper"), "/v1/robots/{name}");
-        assert_eq!(route_label("/v1/robots"), "/v1/robots");
-        assert_eq!(route_label("/v1/robots/a/b"), "unmatched");
-        assert_eq!(route_label("/nope"), "unmatched");
-    }
 }

@@ -1,12 +1,12 @@
 //! The OpenAPI 3.1 document served at `GET /openapi.json`. Its paths are generated from
-//! [`super::http::ROUTES`], the router's own route list, and every route must have an
+//! [`super::routes::ROUTES`], the router's own route list, and every route must have an
 //! operation here (a test fetches the document and calls every documented operation). The
 //! schemas are written by hand from the JSON contract's types in `crate::api`; a test checks the
 //! documented response properties against live answers.
 
 use serde_json::{Map, Value, json};
 
-use super::http::ROUTES;
+use super::routes::ROUTES;
 
 /// The codes of G-code warnings.
 const GCODE_WARNINGS: [&str; 7] = [
