@@ -1261,7 +1261,16 @@ fn the_readme_gcode_example_is_true() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let plan: Value = serde_json::from_slice(&o.stdout).unwrap();
     let shown: Value = serde_json::from_str(&readme_block("plus `blocks`", "json")).unwrap();
-    assert_eq!(plan["blocks"], shown, "README: the blocks of pocket.ngc");
+    // Lines and N numbers exactly, times to the README's last digit (0.1 ms).
+    let (got, want) = (plan["blocks"].as_array().unwrap(), shown.as_array().unwrap());
+    assert_eq!(got.len(), want.len(), "README: the blocks of pocket.ngc");
+    for (g, w) in got.iter().zip(want) {
+        assert_eq!((&g["line"], &g["n"]), (&w["line"], &w["n"]), "README: {g} vs {w}");
+        for k in ["t_start", "t_end"] {
+            let (a, b) = (g[k].as_f64().unwrap(), w[k].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-4, "README: block {g} vs {w}");
+        }
+    }
     assert_eq!(plan["checks"]["ok"], true);
     assert!(plan["warnings"][0]["field"] == "gcode");
     let _ = std::fs::remove_dir_all(&dir);

@@ -590,9 +590,11 @@ pub fn time_path(
             // somewhere inside, so halve the interval while it lasts more than SWITCH_TIME,
             // so that the constant s̈ of an interval does not smear the switch.
             let near = lm_load > 1.0 - 0.5 * MARGIN && iv.b.s - iv.a.s > 1e-9 * geom.length();
-            // The first and the last interval start or end at rest: unless a row bounds
-            // their acceleration, the start or stop happens inside them and is smeared too.
-            let edge = (k == 0 || k + 1 == n) && class(k) != 0;
+            // The first and the last interval start or end at rest: when the first already
+            // cruises on a speed cap, or the last one follows a cruise, the start or the stop
+            // happens inside it and is smeared too.
+            let edge =
+                (k == 0 && class(0) == 1) || (k + 1 == n && (class(k) == 1 || (k > 0 && class(k - 1) == 1)));
             let switch =
                 edge || (k > 0 && class(k - 1) != class(k)) || (k + 1 < n && class(k + 1) != class(k));
             if near {
