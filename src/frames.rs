@@ -10,6 +10,13 @@ pub fn rotation(psi: f64, theta: f64, phi: f64) -> Matrix3<f64> {
     let (sp, cp) = psi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let (sf, cf) = phi.sin_cos();
+    rotation_from(sp, cp, st, ct, sf, cf)
+}
+
+/// [`rotation`] from the sines and cosines of psi, theta and phi (for a caller that needs
+/// them too).
+#[inline]
+pub fn rotation_from(sp: f64, cp: f64, st: f64, ct: f64, sf: f64, cf: f64) -> Matrix3<f64> {
     Matrix3::new(
         ct * cf + sp * st * sf,
         -ct * sf + sp * st * cf,

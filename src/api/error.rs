@@ -134,3 +134,16 @@ pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ApiErr
         ApiError::invalid(field, e.into_inner().to_string().trim().to_string())
     })
 }
+
+/// Every entry of `v` finite, else an error naming `field[i]`.
+pub(crate) fn finite_all(field: &str, v: &[f64]) -> Result<(), ApiError> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(ApiError::invalid(
+                format!("{field}[{i}]"),
+                format!("must be a finite number, got {x}"),
+            ));
+        }
+    }
+    Ok(())
+}

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::error::ApiError;
+use super::error::{ApiError, finite_all};
 use super::model_file::BodyFile;
 use super::robots::{RobotRef, Robots};
 use crate::checks::{self, Violation};
@@ -58,22 +58,10 @@ pub struct WrenchDto {
 impl WrenchDto {
     /// Checks finiteness (naming `field`) and converts.
     pub fn to_core(&self, field: &str) -> Result<Wrench, ApiError> {
-        finite3(&format!("{field}.force"), &self.force)?;
-        finite3(&format!("{field}.moment"), &self.moment)?;
+        finite_all(&format!("{field}.force"), &self.force)?;
+        finite_all(&format!("{field}.moment"), &self.moment)?;
         Ok(Wrench { force: Vector3::from(self.force), moment: Vector3::from(self.moment) })
     }
-}
-
-fn finite3(field: &str, v: &[f64; 3]) -> Result<(), ApiError> {
-    for (i, x) in v.iter().enumerate() {
-        if !x.is_finite() {
-            return Err(ApiError::invalid(
-                format!("{field}[{i}]"),
-                format!("must be a finite number, got {x}"),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// Options shared by evaluate and plan: which robot, which model, what to include.

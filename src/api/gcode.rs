@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::error::ApiError;
+use super::error::{ApiError, finite_all};
 use super::robots::{RobotRef, Robots};
 use super::waypoint::{MoveDto, WaypointDto};
 use crate::gcode::{
@@ -151,18 +151,6 @@ pub fn n_json(n: Option<f64>) -> Option<serde_json::Number> {
     }
 }
 
-fn finite(field: &str, v: &[f64]) -> Result<(), ApiError> {
-    for (i, x) in v.iter().enumerate() {
-        if !x.is_finite() {
-            return Err(ApiError::invalid(
-                format!("{field}[{i}]"),
-                format!("must be a finite number, got {x}"),
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// The core options of `dto` for `robot` (defaults from its home pose), validated.
 pub fn options(robot: &Robot, dto: Option<&GcodeOptionsDto>) -> Result<Options, ApiError> {
     let mut o = Options::new(robot.home());
@@ -172,11 +160,11 @@ pub fn options(robot: &Robot, dto: Option<&GcodeOptionsDto>) -> Result<Options, 
         UnitsDto::Inch => Units::Inch,
     });
     if let Some(s) = d.start {
-        finite("gcode_options.start", &s)?;
+        finite_all("gcode_options.start", &s)?;
         o.start = s;
     }
     if let Some(w) = d.work_origin {
-        finite("gcode_options.work_origin", &w)?;
+        finite_all("gcode_options.work_origin", &w)?;
         o.work_origin = w;
     }
     o.angles = match d.angles {

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::error::ApiError;
+use super::error::{ApiError, finite_all};
 use super::evaluate::{CommonOptions, LinkModelDto, WrenchDto, prepare};
 use super::gcode::{BlockOut, GcodeOptionsDto};
 use super::model_file::BodyFile;
@@ -294,18 +294,6 @@ pub struct PlanResponse {
 /// Violations as a JSON array, for error details.
 pub fn violations_json(v: &[TrajectoryViolation]) -> serde_json::Value {
     serde_json::to_value(v.iter().map(TrajectoryViolationOut::from).collect::<Vec<_>>()).unwrap_or_default()
-}
-
-fn finite_all(field: &str, v: &[f64]) -> Result<(), ApiError> {
-    for (i, x) in v.iter().enumerate() {
-        if !x.is_finite() {
-            return Err(ApiError::invalid(
-                format!("{field}[{i}]"),
-                format!("must be a finite number, got {x}"),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// Each of `v` finite and > 0 (the words of the core's own check).

@@ -60,17 +60,7 @@ impl PlatformMotion {
         let (sp, cp) = psi.sin_cos();
         let (st, ct) = theta.sin_cos();
         let (sf, cf) = phi.sin_cos();
-        let r = Matrix3::new(
-            ct * cf + sp * st * sf,
-            -ct * sf + sp * st * cf,
-            cp * st,
-            cp * sf,
-            cp * cf,
-            -sp,
-            -st * cf + sp * ct * sf,
-            st * sf + sp * ct * cf,
-            cp * ct,
-        );
+        let r = crate::frames::rotation_from(sp, cp, st, ct, sf, cf);
         // Eq. 2.
         let omega = Vector3::new(dpsi * ct + dphi * st * cp, dtheta - dphi * sp, -dpsi * st + dphi * ct * cp);
         // Eq. 3 (as corrected): omegadot = E(ddot) + Edot(dot).

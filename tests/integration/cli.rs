@@ -16,7 +16,7 @@ use serde_json::{Value, json};
 const BIN: &str = env!("CARGO_BIN_EXE_hexaslide");
 
 /// Runs the binary with `args`, feeding `stdin`.
-fn run(args: &[&str], stdin: &str) -> Output {
+pub(crate) fn run(args: &[&str], stdin: &str) -> Output {
     let mut child = Command::new(BIN)
         .args(args)
         .stdin(Stdio::piped())

@@ -584,7 +584,14 @@ fn a_slider_jerk_limit_is_kept_by_machine_timing() {
                 let a = inverse_kinematics_position(&robot, &w[0].pose).unwrap().0;
                 let b = inverse_kinematics_position(&robot, &w[1].pose).unwrap().0;
                 lower += (0..LEGS)
-                    .map(|i| double_s_time((b[i] - a[i]).abs(), l.slider_speed, l.slider_acceleration, jerk))
+                    .map(|i| {
+                        super::trajectory::jerk_t(
+                            (b[i] - a[i]).abs(),
+                            l.slider_speed,
+                            l.slider_acceleration,
+                            jerk,
+                        )
+                    })
                     .fold(0.0, f64::max);
             }
             assert!(tr.duration() >= lower, "{name}: {} below the double-S bound {lower}", tr.duration());
@@ -611,18 +618,4 @@ fn a_slider_jerk_limit_is_kept_by_machine_timing() {
     // The limit binds somewhere (on some paths other limits bind first).
     assert!(any_binds, "no phase bound by a slider's jerk");
     assert!(largest >= 0.7 * jerk, "the jerk limit never comes near ({largest})");
-}
-
-/// Rest-to-rest double-S duration (Biagiotti & Melchiorri §3.4), by cases.
-fn double_s_time(d: f64, v: f64, a: f64, j: f64) -> f64 {
-    let ta = if v * j >= a * a { a / j + v / a } else { 2.0 * (v / j).sqrt() };
-    if d >= v * ta {
-        return d / v + ta;
-    }
-    if d >= 2.0 * a * a * a / (j * j) {
-        let vp = 0.5 * (-a * a / j + (a.powi(4) / (j * j) + 4.0 * a * d).sqrt());
-        2.0 * (a / j + vp / a)
-    } else {
-        4.0 * (d / (2.0 * j)).cbrt()
-    }
 }

@@ -80,7 +80,7 @@ pub(crate) fn trap_t(d: f64, v: f64, a: f64) -> f64 {
 
 /// Time-optimal rest-to-rest double-S duration (Biagiotti & Melchiorri §3.4, zero boundary
 /// velocities and accelerations), by cases.
-fn jerk_t(d: f64, v: f64, a: f64, j: f64) -> f64 {
+pub(crate) fn jerk_t(d: f64, v: f64, a: f64, j: f64) -> f64 {
     let ta = if v * j >= a * a { a / j + v / a } else { 2.0 * (v / j).sqrt() };
     if d >= v * ta {
         return d / v + ta;
