@@ -198,6 +198,33 @@ fn eliminate<const K: usize>(
     Ok(())
 }
 
+/// Golden-section search for the minimum of `f` on `(lo, hi)` in `steps` steps (the bracket
+/// shrinks to 0.618^steps of its width): the best of the last two probes and its value. For a
+/// unimodal `f`; any `f` gives a point of the bracket.
+pub(crate) fn golden_section_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, steps: usize) -> (f64, f64) {
+    let phi = 0.5 * (5.0_f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (lo, hi);
+    let mut x1 = hi - phi * (hi - lo);
+    let mut x2 = lo + phi * (hi - lo);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..steps {
+        if f1 <= f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - phi * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + phi * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    if f1 <= f2 { (x1, f1) } else { (x2, f2) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

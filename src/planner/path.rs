@@ -315,27 +315,7 @@ impl ArcPath {
         let best_t = duration(w_max);
         if w_max.is_finite() {
             // Golden section on (0, w_max].
-            let phi = 0.5 * (5.0_f64.sqrt() - 1.0);
-            let (mut lo, mut hi) = (0.0, w_max);
-            let mut x1 = hi - phi * (hi - lo);
-            let mut x2 = lo + phi * (hi - lo);
-            let (mut f1, mut f2) = (duration(x1), duration(x2));
-            for _ in 0..ARC_SEARCH_STEPS {
-                if f1 <= f2 {
-                    hi = x2;
-                    x2 = x1;
-                    f2 = f1;
-                    x1 = hi - phi * (hi - lo);
-                    f1 = duration(x1);
-                } else {
-                    lo = x1;
-                    x1 = x2;
-                    f1 = f2;
-                    x2 = lo + phi * (hi - lo);
-                    f2 = duration(x2);
-                }
-            }
-            let (x, f) = if f1 <= f2 { (x1, f1) } else { (x2, f2) };
+            let (x, f) = crate::linalg::golden_section_min(duration, 0.0, w_max, ARC_SEARCH_STEPS);
             if f < best_t {
                 best = x;
             }

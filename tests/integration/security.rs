@@ -21,7 +21,6 @@ use hexaslide_client::{Client, ClientConfig, Code, pb};
 use http_body_util::{BodyExt, Full};
 use rcgen::{BasicConstraints, CertificateParams, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair};
 use tokio::io::{AsyncRead, AsyncWrite};
-use tokio::sync::oneshot;
 
 const HOME: [f64; 6] = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0];
 const EVALUATE: &str = r#"{"samples":[{"t":0,"pose":[0,0,0.930172230640337,0,0,0]}]}"#;
@@ -88,35 +87,7 @@ fn tls_config(config: &mut Config, dir: &Path, ca: &Ca) {
 // Server and clients
 // ---------------------------------------------------------------------------------------------
 
-struct Running {
-    http: SocketAddr,
-    grpc: SocketAddr,
-    stop: Option<oneshot::Sender<()>>,
-    done: tokio::task::JoinHandle<anyhow::Result<()>>,
-}
-
-impl Running {
-    async fn stop(mut self) {
-        let _ = self.stop.take().unwrap().send(());
-        tokio::time::timeout(Duration::from_secs(10), &mut self.done)
-            .await
-            .expect("the server stops within 10 s")
-            .unwrap()
-            .unwrap();
-    }
-}
-
-async fn start(mut config: Config) -> Running {
-    config.http = "127.0.0.1:0".parse().unwrap();
-    config.grpc = "127.0.0.1:0".parse().unwrap();
-    let server = Server::bind(config).await.expect("bind");
-    let (http, grpc) = (server.http_addr(), server.grpc_addr());
-    let (tx, rx) = oneshot::channel::<()>();
-    let done = tokio::spawn(server.serve(async move {
-        let _ = rx.await;
-    }));
-    Running { http, grpc, stop: Some(tx), done }
-}
+use super::service::start;
 
 /// TLS client settings: the CA to trust, and a client certificate.
 #[derive(Clone, Default)]

@@ -26,8 +26,8 @@ const HOME: [f64; 6] = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0];
 
 /// A server running in this process, stopped (and drained) on drop of `stop` or by [`Self::stop`].
 pub(crate) struct Running {
-    http: SocketAddr,
-    grpc: SocketAddr,
+    pub(crate) http: SocketAddr,
+    pub(crate) grpc: SocketAddr,
     stop: Option<oneshot::Sender<()>>,
     done: tokio::task::JoinHandle<anyhow::Result<()>>,
 }
@@ -53,7 +53,7 @@ impl Running {
 }
 
 /// Starts a server with `config` on ephemeral loopback ports.
-async fn start(mut config: Config) -> Running {
+pub(crate) async fn start(mut config: Config) -> Running {
     config.http = "127.0.0.1:0".parse().unwrap();
     config.grpc = "127.0.0.1:0".parse().unwrap();
     let server = Server::bind(config).await.expect("bind");

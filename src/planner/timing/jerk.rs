@@ -235,27 +235,7 @@ fn search(pts: &[Point], b: &Bounds, length: f64) -> Option<(f64, AxisLimits, Pr
     if !(w_max.is_finite() && w_max > 0.0) {
         return None;
     }
-    let phi = 0.5 * (5.0_f64.sqrt() - 1.0);
-    let (mut lo, mut hi) = (0.0, w_max);
-    let mut x1 = hi - phi * (hi - lo);
-    let mut x2 = lo + phi * (hi - lo);
-    let (mut f1, mut f2) = (eval(x1).0, eval(x2).0);
-    for _ in 0..SEARCH_STEPS {
-        if f1 <= f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - phi * (hi - lo);
-            f1 = eval(x1).0;
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + phi * (hi - lo);
-            f2 = eval(x2).0;
-        }
-    }
-    let inner = if f1 <= f2 { x1 } else { x2 };
+    let (inner, _) = crate::linalg::golden_section_min(|w| eval(w).0, 0.0, w_max, SEARCH_STEPS);
     let (t_in, ..) = eval(inner);
     let (t_cap, ..) = eval(w_max);
     let w = if t_cap <= t_in { w_max } else { inner };
