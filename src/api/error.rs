@@ -109,7 +109,7 @@ impl From<crate::model::ModelError> for ApiError {
         let field = e.field().to_string();
         let full = e.to_string();
         let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();
-        Self::invalid(field, message)
+        if e.is_cross_field() { Self::infeasible(field, message) } else { Self::invalid(field, message) }
     }
 }
 

@@ -339,6 +339,7 @@ pub fn prepare(robots: &Robots, o: &CommonOptions<'_>) -> Result<Prepared, ApiEr
     let CommonOptions { robot, link_model, friction, link_inertia, wrench, payload, friction_tolerance } = *o;
     let mut robot = robots.resolve(robot)?;
     if let Some(p) = payload {
+        p.inertia.check("payload.inertia")?;
         robot = std::sync::Arc::new(robot.with_payload(&p.to_core()).map_err(ApiError::from)?);
     }
     let wrench = match wrench {

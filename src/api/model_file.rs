@@ -28,6 +28,22 @@ impl InertiaFile {
         }
     }
 
+    /// The one check of the diagonal form on its own: each principal moment >= 0 (a full
+    /// matrix is checked as a whole by the model: symmetric, positive semi-definite).
+    pub fn check(&self, field: &str) -> Result<(), ApiError> {
+        if let Self::Diagonal(d) = self {
+            for (i, x) in d.iter().enumerate() {
+                if !(*x >= 0.0) {
+                    return Err(ApiError::invalid(
+                        format!("{field}[{i}]"),
+                        format!("a principal moment of inertia must be >= 0, got {x}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The shortest faithful form of `m`.
     pub fn from_matrix(m: &Matrix3<f64>) -> Self {
         let off_diagonal_zero = (0..3).all(|i| (0..3).all(|j| i == j || m[(i, j)] == 0.0));
@@ -272,6 +288,8 @@ impl RobotFile {
         let legs: [LegFile; 6] = self.legs.clone().try_into().map_err(|v: Vec<LegFile>| {
             ApiError::invalid("legs", format!("a HexaSlide has exactly 6 legs, got {}", v.len()))
         })?;
+        self.link.inertia.check("link.inertia")?;
+        self.platform.inertia.check("platform.inertia")?;
         let f = &self.friction;
         let spec = RobotSpec {
             name: self.name.clone(),

@@ -14,7 +14,7 @@ use crate::planner::plan::{
     DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, Plan, PlanError, PlanOptions, TrajectoryViolation,
     ViolationPolicy, plan, sample_count,
 };
-use crate::planner::trajectory::{Move, PathInput, PathLimits, TrajectoryError, Waypoint};
+use crate::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
 use crate::planner::types::TimingMode;
 
 fn zero() -> f64 {
@@ -337,7 +337,8 @@ fn slider_limit(
     }
     let (what, limit) = robot_limit;
     if timing == TimingDto::Machine && x > limit {
-        return Err(ApiError::invalid(
+        // A check against the robot (another field): 422.
+        return Err(ApiError::infeasible(
             field,
             format!(
                 "{x} {unit} exceeds the robot's {what} limit {limit} {unit} (the checks use the robot's limits)"
@@ -631,8 +632,11 @@ pub fn plan_error(e: PlanError) -> ApiError {
         PlanError::Trajectory(t) => {
             let (field, full) = (t.field().to_string(), t.to_string());
             let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();
-            // Machine timing finding no admissible motion is infeasible, not invalid input.
-            if matches!(t, TrajectoryError::Infeasible { .. }) {
+            // A value out of its own bounds (the API description states each) is invalid
+            // input; a check across fields (a misplaced option, an arc that is not one, an
+            // option the timing does not support, no motion) or against the machine (machine
+            // timing finding no admissible motion, an unreachable rapid move) is infeasible.
+            if t.is_cross_field() {
                 ApiError::infeasible(field, message)
             } else {
                 ApiError::invalid(field, message)

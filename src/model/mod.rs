@@ -238,6 +238,20 @@ pub enum ModelError {
 }
 
 impl ModelError {
+    /// Whether this is a check across fields (an inconsistent robot: a rail of zero length, a
+    /// stroke margin larger than a stroke, a home pose out of reach, a locked or undefined
+    /// universal joint, an inertia matrix that is not symmetric or not positive semi-definite)
+    /// rather than a check of one value against its own bounds (finite, > 0, >= 0, a non-blank
+    /// name, a condition number >= 1). The service answers the first with 422, the second with
+    /// 400; its API description states every check of the second kind.
+    pub fn is_cross_field(&self) -> bool {
+        match self {
+            Self::NotFinite { .. } | Self::NotPositive { .. } | Self::Negative { .. } => false,
+            Self::NotSymmetric { .. } | Self::NotPositiveSemiDefinite { .. } => true,
+            Self::Invalid { field, .. } => !matches!(field.as_str(), "name" | "limits.max_condition"),
+        }
+    }
+
     /// The path of the offending field.
     pub fn field(&self) -> &str {
         match self {

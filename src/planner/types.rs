@@ -469,6 +469,25 @@ pub enum TrajectoryError {
 }
 
 impl TrajectoryError {
+    /// Whether this is a check across fields or against the machine (a misplaced option, an
+    /// arc that is not one, an option the timing does not support, no motion, an unreachable
+    /// or infeasible move, a profile out of range) rather than a check of one value against
+    /// its own bounds (count, finite, magnitude, > 0, >= 0).
+    pub fn is_cross_field(&self) -> bool {
+        !matches!(
+            self,
+            Self::TooFewWaypoints { .. }
+                | Self::NotFinite { .. }
+                | Self::OutOfRange { .. }
+                | Self::InvalidLimit { .. }
+                | Self::Negative { .. }
+                | Self::TimeScaleCount { .. }
+                | Self::InvalidTimeScale { .. }
+        )
+    }
+}
+
+impl TrajectoryError {
     /// The path of the offending field.
     pub fn field(&self) -> &str {
         match self {

@@ -7,6 +7,7 @@
 use serde_json::{Map, Value, json};
 
 use super::routes::ROUTES;
+use crate::planner::types::{MAX_COORDINATE, MAX_DWELL, MAX_LIMIT};
 
 /// The codes of G-code warnings.
 const GCODE_WARNINGS: [&str; 7] = [
@@ -28,9 +29,30 @@ fn positive(description: &str) -> Value {
     json!({ "type": "number", "exclusiveMinimum": 0, "description": description })
 }
 
-/// `n` numbers, each > 0.
+/// `n` limits, each > 0 and at most 1e12.
 fn positive_numbers(n: usize, description: &str) -> Value {
-    json!({ "type": "array", "items": { "type": "number", "exclusiveMinimum": 0 }, "minItems": n, "maxItems": n, "description": description })
+    json!({ "type": "array", "items": { "type": "number", "exclusiveMinimum": 0, "maximum": MAX_LIMIT }, "minItems": n, "maxItems": n, "description": description })
+}
+
+/// A number >= 0.
+fn non_negative(description: &str) -> Value {
+    json!({ "type": "number", "minimum": 0, "description": description })
+}
+
+/// A number > 0 and at most the planner's largest limit (1e12: anything larger is a unit
+/// mistake).
+fn limit(description: &str) -> Value {
+    json!({ "type": "number", "exclusiveMinimum": 0, "maximum": MAX_LIMIT, "description": description })
+}
+
+/// A number > 0 and at most 1e6 (a tolerance in m).
+fn bounded_positive(description: &str) -> Value {
+    json!({ "type": "number", "exclusiveMinimum": 0, "maximum": MAX_COORDINATE, "description": description })
+}
+
+/// `n` numbers, each of magnitude at most the planner's largest coordinate (1e6).
+fn coordinates(n: usize, description: &str) -> Value {
+    json!({ "type": "array", "items": { "type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE }, "minItems": n, "maxItems": n, "description": description })
 }
 
 fn numbers(n: usize, description: &str) -> Value {
@@ -60,16 +82,16 @@ fn object(description: &str, required: &[&str], properties: Value, closed: bool)
 /// The schemas of waypoints and G-code (a second `json!`: one is too deep for the macro).
 fn waypoint_and_gcode_schemas() -> Value {
     json!({
-        "Waypoint": object("One waypoint (also the form of a G-code translation's waypoints).", &["pose"], json!({
-                "pose": numbers(6, "[x, y, z, psi, theta, phi] (m, rad)"),
+        "Waypoint": object("One waypoint (also the form of a G-code translation's waypoints). center, normal, turns and radius_tolerance belong to \"move\": \"arc\" only, which needs center (400 otherwise). Checked across fields (422): a feed on the first waypoint or on a rapid move, a radius_tolerance on the first waypoint, a blend_tolerance > 0 with a dwell, an arc whose start and end are not on one circle about the axis (or a zero normal).", &["pose"], json!({
+                "pose": coordinates(6, "[x, y, z, psi, theta, phi] (m, rad)"),
                 "move": { "type": "string", "enum": ["linear", "arc", "rapid"], "default": "linear", "description": "the move that reaches this waypoint" },
-                "center": numbers(3, "arc only: centre of the circle of C (base frame, m)"),
+                "center": coordinates(3, "arc only: centre of the circle of C (base frame, m)"),
                 "normal": numbers(3, "arc only: normal of the arc's plane; default [0, 0, 1]"),
-                "turns": { "type": "integer", "minimum": 0, "description": "arc only: extra full turns" },
-                "radius_tolerance": positive("arc only: radius tolerance t (m) of LinuxCNC's rule; the start and end radii may differ by at most t, or by at most 100 t and 0.1% of the radius (the radius then varies linearly with the angle); default 2.83e-5"),
-                "feed": positive("feed (m/s) of the linear or arc move that reaches this waypoint, in place of limits.feed; not on the first waypoint nor on a rapid move"),
-                "blend_tolerance": { "type": "number", "minimum": 0, "description": "corner tolerance (m) at this waypoint, in place of the request's blend_tolerance; must be 0 or absent with a dwell" },
-                "dwell": { "type": "number", "minimum": 0, "maximum": 1e6, "default": 0, "description": "rest here (s) before the next move: an exact stop" }
+                "turns": { "type": "integer", "minimum": 0, "maximum": u32::MAX, "description": "arc only: extra full turns" },
+                "radius_tolerance": bounded_positive("arc only: radius tolerance t (m) of LinuxCNC's rule; the start and end radii may differ by at most t, or by at most 100 t and 0.1% of the radius (the radius then varies linearly with the angle); default 2.83e-5"),
+                "feed": limit("feed (m/s) of the linear or arc move that reaches this waypoint, in place of limits.feed; not on the first waypoint nor on a rapid move"),
+                "blend_tolerance": { "type": "number", "minimum": 0, "maximum": MAX_COORDINATE, "description": "corner tolerance (m) at this waypoint, in place of the request's blend_tolerance; must be 0 or absent with a dwell" },
+                "dwell": { "type": "number", "minimum": 0, "maximum": MAX_DWELL, "default": 0, "description": "rest here (s) before the next move: an exact stop" }
         }), true),
         "GcodeOptions": object("How a G-code program is read (README \"G-code\").", &[], json!({
             "units": { "type": "string", "enum": ["mm", "inch"], "description": "units of a program that sets neither G20 nor G21 before its first length word; without it such a program is refused" },
@@ -116,39 +138,58 @@ fn schemas() -> Value {
     if let (Some(all), Value::Object(more)) = (all.as_object_mut(), waypoint_and_gcode_schemas()) {
         all.extend(more);
     }
+    cross_field_rules(&mut all);
     all
+}
+
+/// The presence rules that tie one field to another, stated with `if` / `oneOf` /
+/// `dependentRequired` (the server answers 400 when one is broken, naming the field).
+fn cross_field_rules(all: &mut Value) {
+    let arc_only = ["center", "normal", "turns", "radius_tolerance"].map(|f| json!({ "required": [f] }));
+    let w = &mut all["Waypoint"];
+    w["if"] = json!({ "required": ["move"], "properties": { "move": { "const": "arc" } } });
+    w["then"] = json!({ "required": ["center"] });
+    w["else"] = json!({ "not": { "anyOf": arc_only } });
+    let p = &mut all["PlanRequest"];
+    p["oneOf"] = json!([{ "required": ["waypoints"] }, { "required": ["gcode"] }]);
+    p["dependentRequired"] = json!({ "gcode_options": ["gcode"] });
+    p["if"] = json!({ "required": ["timing"], "properties": { "timing": { "const": "coordinate" } } });
+    p["then"] = json!({ "required": ["limits"], "properties": { "limits": { "required": ["velocity", "acceleration"] } } });
 }
 
 fn base_schemas() -> Value {
     let inertia = json!({
         "description": "kg·m²: [Ixx, Iyy, Izz] or three rows of three numbers",
-        "oneOf": [numbers(3, "diagonal"), { "type": "array", "minItems": 3, "maxItems": 3, "items": numbers(3, "row") }]
+        "oneOf": [
+            { "type": "array", "items": { "type": "number", "minimum": 0 }, "minItems": 3, "maxItems": 3, "description": "diagonal: principal moments, each >= 0" },
+            { "type": "array", "minItems": 3, "maxItems": 3, "items": numbers(3, "row"), "description": "full matrix; symmetric and positive semi-definite (checked as a whole: 422)" }
+        ]
     });
     json!({
         "RobotRef": {
             "description": "A robot name (\"paper\" is built in) or a whole robot file inline. Default \"paper\".",
             "oneOf": [{ "type": "string" }, reference("RobotFile")]
         },
-        "RobotFile": object("A robot file (README, Robot files).", &["name", "legs", "link", "slider", "platform", "gravity", "home"], json!({
-            "name": { "type": "string" },
+        "RobotFile": object("A robot file (README, Robot files). Checked across fields (422, an inconsistent robot): each rail longer than twice limits.stroke_margin (and not of zero length), every leg reaching the home pose, each u_axis (given or defaulted) not zero and not along its link at home, a full inertia matrix symmetric and positive semi-definite.", &["name", "legs", "link", "slider", "platform", "gravity", "home"], json!({
+            "name": { "type": "string", "minLength": 1, "pattern": "\\S", "description": "not blank" },
             "legs": { "type": "array", "items": reference("Leg"), "minItems": 6, "maxItems": 6 },
             "link": object("The links.", &["length", "mass", "inertia"], json!({
-                "length": number("joint to joint (m)"), "mass": number("kg"), "inertia": inertia.clone()
+                "length": positive("joint to joint (m)"), "mass": positive("kg"), "inertia": inertia.clone()
             }), true),
-            "slider": object("The sliders.", &["mass"], json!({ "mass": number("equivalent moving mass (kg)") }), true),
+            "slider": object("The sliders.", &["mass"], json!({ "mass": positive("equivalent moving mass (kg)") }), true),
             "platform": reference("Body"),
             "gravity": numbers(3, "base frame (m/s²)"),
             "home": numbers(6, "home pose [x, y, z, psi, theta, phi]"),
             "friction": object("Every field defaults to 0 except screw_lead (0.01).", &[], json!({
-                "slider_viscous": number("c_s (N·s/m)"), "slider_coulomb": number("mu_s"),
-                "screw_torque": number("tau_b (N·m)"), "screw_lead": number("m/rev"),
-                "u_viscous": number("c_u (N·m·s/rad)"), "u_coulomb": number("k_u (m)"),
-                "s_viscous": number("c_p (N·m·s/rad)"), "s_coulomb": number("k_p (m)")
+                "slider_viscous": non_negative("c_s (N·s/m)"), "slider_coulomb": non_negative("mu_s"),
+                "screw_torque": non_negative("tau_b (N·m)"), "screw_lead": positive("m/rev"),
+                "u_viscous": non_negative("c_u (N·m·s/rad)"), "u_coulomb": non_negative("k_u (m)"),
+                "s_viscous": non_negative("c_p (N·m·s/rad)"), "s_coulomb": non_negative("k_p (m)")
             }), true),
             "limits": object("Every field defaults to the built-in machine's value.", &[], json!({
-                "stroke_margin": number("m"), "slider_speed": number("m/s"), "slider_acceleration": number("m/s²"),
-                "slider_jerk": number("m/s³"), "force": number("N"), "u_angle": number("rad"), "s_angle": number("rad"),
-                "max_condition": number("largest condition number of T1")
+                "stroke_margin": non_negative("m; less than half of every rail's length (422 otherwise)"), "slider_speed": positive("m/s"), "slider_acceleration": positive("m/s²"),
+                "slider_jerk": positive("m/s³"), "force": positive("N"), "u_angle": positive("rad"), "s_angle": positive("rad"),
+                "max_condition": { "type": "number", "minimum": 1, "description": "largest condition number of T1" }
             }), true)
         }), true),
         "Leg": object("One leg.", &["rail_start", "rail_end", "platform_joint"], json!({
@@ -157,8 +198,13 @@ fn base_schemas() -> Value {
             "platform_joint": numbers(3, "CB', platform frame (m)"),
             "u_axis": numbers(3, "universal joint's fixed axis; default unit(a x n) at home")
         }), true),
-        "Body": object("A rigid body: platform or payload.", &["mass", "cg", "inertia"], json!({
-            "mass": number("kg"),
+        "Body": object("A rigid body: the platform.", &["mass", "cg", "inertia"], json!({
+            "mass": positive("kg"),
+            "cg": numbers(3, "centre of gravity, platform frame, from C (m)"),
+            "inertia": inertia.clone()
+        }), true),
+        "Payload": object("A tool or workpiece added to the platform for a request (a body of zero mass adds nothing).", &["mass", "cg", "inertia"], json!({
+            "mass": non_negative("kg"),
             "cg": numbers(3, "centre of gravity, platform frame, from C (m)"),
             "inertia": inertia
         }), true),
@@ -173,7 +219,7 @@ fn base_schemas() -> Value {
             "contributions": { "type": "boolean", "default": true },
             "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 },
             "wrench": reference("Wrench"),
-            "payload": reference("Body"),
+            "payload": reference("Payload"),
             "samples": { "type": "array", "items": reference("SampleIn"), "minItems": 1 }
         }), true),
         "SampleIn": object("One instant of platform motion.", &["pose"], json!({
@@ -264,23 +310,23 @@ fn base_schemas() -> Value {
             "limits": object("Pose-coordinate limits: required with \"timing\": \"coordinate\" (velocity and acceleration too); optional with \"timing\": \"machine\", where an absent velocity or acceleration means no limit on any coordinate and given values are extra limits.", &[], json!({
                 "velocity": positive_numbers(6, "m/s, rad/s; required with \"timing\": \"coordinate\""),
                 "acceleration": positive_numbers(6, "m/s², rad/s²; required with \"timing\": \"coordinate\""),
-                "jerk": positive_numbers(6, "m/s³, rad/s³; selects jerk-limited profiles"),
-                "feed": positive("path speed of C for linear and arc moves (m/s)")
+                "jerk": positive_numbers(6, "m/s³, rad/s³; selects jerk-limited profiles; with \"timing\": \"coordinate\" only (422 with machine timing)"),
+                "feed": limit("path speed of C for linear and arc moves (m/s)")
             }), true),
             "slider_limits": object("Slider limits; default the robot's (slider_speed, slider_acceleration, force, no jerk limit). With \"timing\": \"machine\" they bound every move and may not exceed the robot's own limits (the checks use the robot's limits); with \"timing\": \"coordinate\" they bound rapid moves only and force is unused.", &[], json!({
-                "velocity": positive("m/s; at most the robot's slider_speed under machine timing"),
-                "acceleration": positive("m/s²; at most the robot's slider_acceleration under machine timing"),
-                "jerk": positive("m/s³; selects jerk-limited profiles: for rapid moves, and under machine timing for every move"),
-                "force": positive("actuator force limit (N) of machine timing; at most the robot's force limit")
+                "velocity": limit("m/s; at most the robot's slider_speed under machine timing (422 otherwise)"),
+                "acceleration": limit("m/s²; at most the robot's slider_acceleration under machine timing (422 otherwise)"),
+                "jerk": limit("m/s³; selects jerk-limited profiles: for rapid moves, and under machine timing for every move"),
+                "force": limit("actuator force limit (N) of machine timing; at most the robot's force limit (422 otherwise)")
             }), true),
-            "blend_tolerance": { "type": "number", "minimum": 0, "default": 0, "description": "corner tolerance (m) between consecutive linear moves: the largest distance of the blended path from the programmed polyline (LinuxCNC's G64 P), at every waypoint that sets none of its own; 0: exact stop" },
+            "blend_tolerance": { "type": "number", "minimum": 0, "maximum": MAX_COORDINATE, "default": 0, "description": "corner tolerance (m) between consecutive linear moves: the largest distance of the blended path from the programmed polyline (LinuxCNC's G64 P), at every waypoint that sets none of its own; 0: exact stop" },
             "sample_period": { "type": "number", "exclusiveMinimum": 0, "default": 0.001, "description": "s" },
             "on_violation": { "type": "string", "enum": ["report", "reject", "slow_down"], "default": "report" },
             "link_model": { "type": "string", "enum": ["slender", "exact"], "default": "slender" },
             "friction": { "type": "boolean", "default": true },
             "link_inertia": { "type": "boolean", "default": true },
             "wrench": reference("Wrench"),
-            "payload": reference("Body"),
+            "payload": reference("Payload"),
             "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 }
         }), true),
         "PlanResponse": object("The output of `hexaslide plan`.",
@@ -388,13 +434,13 @@ fn compute_errors(responses: &mut Map<String, Value>) {
     for (code, text) in [
         (
             "400",
-            "invalid input: malformed JSON, wrong type or length, non-finite number, unknown field; `field` names it (`gcode` with `line` and `column` for an error in a G-code program)",
+            "invalid input: a request the schema refuses (malformed JSON, a wrong type, length, bound or enum value, a missing or unknown field, a presence rule of oneOf / if / dependentRequired); `field` names it (`gcode` with `line` and `column` for an error in a G-code program)",
         ),
         ("404", "unknown robot"),
         ("413", "body over the size limit, or more samples than the server's limit"),
         (
             "422",
-            "well-formed but infeasible: unreachable or singular pose; a plan rejected under on_violation \"reject\" (`details`: the violations)",
+            "valid by the schema but refused by a check across fields or against the machine: an unreachable or singular pose; an inconsistent robot (RobotFile: rails, stroke margin, home pose, u_axis, inertia matrix); slider_limits above the robot's; a waypoint option misplaced for its move (Waypoint), an arc that is not one, limits.jerk with machine timing, waypoints that never move; machine timing finding no admissible motion; a plan rejected under on_violation \"reject\" (`details`: the violations)",
         ),
         ("503", "overloaded (Retry-After)"),
         ("504", "over the per-request time budget"),

@@ -9,6 +9,7 @@ mod gcode;
 mod kinematics;
 mod machine;
 mod model;
+mod openapi;
 mod plan;
 mod profile;
 mod security;

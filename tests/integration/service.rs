@@ -53,7 +53,7 @@ impl Running {
 }
 
 /// Starts a server with `config` on ephemeral loopback ports.
-async fn start(mut config: Config) -> Running {
+pub(crate) async fn start(mut config: Config) -> Running {
     config.http = "127.0.0.1:0".parse().unwrap();
     config.grpc = "127.0.0.1:0".parse().unwrap();
     let server = Server::bind(config).await.expect("bind");
@@ -125,7 +125,7 @@ pub(crate) async fn post(url: &str, body: &str) -> Reply {
     http("POST", url, Some(body.as_bytes().to_vec())).await
 }
 
-async fn get(url: &str) -> Reply {
+pub(crate) async fn get(url: &str) -> Reply {
     http("GET", url, None).await
 }
 
@@ -824,10 +824,14 @@ async fn plan_timing_limits_and_slider_force_on_both_wires() {
     let s = start_default().await;
     let client = s.client().await;
     let url = s.url("/v1/plan");
+    // 400 for a value out of its own bounds, 422 for a slider limit above the robot's (a check
+    // against another field, issue 11 item 8).
     let refused = |reply: Reply| {
-        assert_eq!(reply.status, 400, "{}", reply.text());
         let p = reply.problem();
-        assert_eq!(p.kind, "urn:hexaslide:problem:invalid-input");
+        let over_the_robot = p.detail.contains("exceeds the robot's");
+        let want = if over_the_robot { (422, "infeasible") } else { (400, "invalid-input") };
+        assert_eq!(reply.status, want.0, "{}", p.detail);
+        assert_eq!(p.kind, format!("urn:hexaslide:problem:{}", want.1));
         (p.field, p.detail)
     };
     let required = r#"required with "timing": "coordinate""#;
@@ -896,7 +900,12 @@ async fn plan_timing_limits_and_slider_force_on_both_wires() {
 
     // gRPC: the same fields, the same errors.
     let bad = |st: hexaslide_client::Status| {
-        assert_eq!(st.code(), Code::InvalidArgument, "{}", st.message());
+        let want = if st.message().contains("exceeds the robot's") {
+            Code::FailedPrecondition
+        } else {
+            Code::InvalidArgument
+        };
+        assert_eq!(st.code(), want, "{}", st.message());
         (hexaslide_client::bad_field(&st), st.message().to_string())
     };
     let mut req = pb_plan();
@@ -1285,17 +1294,17 @@ async fn openapi_documents_exactly_the_served_routes() {
 
 /// One `curl` line of the README: method, path, body, expected status.
 #[derive(Debug)]
-struct Curl {
-    method: String,
-    path: String,
-    body: Option<String>,
-    status: u16,
+pub(crate) struct Curl {
+    pub(crate) method: String,
+    pub(crate) path: String,
+    pub(crate) body: Option<String>,
+    pub(crate) status: u16,
 }
 
 /// The `curl` commands of the README's service section. Rules (the README states them): one
 /// command per line, the URL `http://127.0.0.1:8080/...`, a body as `-d '...'`, and a comment
 /// `# -> NNN` where the expected status is not 200.
-fn readme_curls() -> Vec<Curl> {
+pub(crate) fn readme_curls() -> Vec<Curl> {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let start = readme.find("## Service (HTTP/JSON and gRPC)").expect("the README has a service section");
     let section = &readme[start..];
