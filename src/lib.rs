@@ -31,6 +31,7 @@ pub mod api;
 pub mod checks;
 pub mod dynamics;
 pub mod frames;
+pub mod fuzzing;
 pub mod gcode;
 pub mod kinematics;
 pub(crate) mod linalg;
