@@ -534,6 +534,14 @@ pub fn prepare_plan(
     for (i, w) in dtos.iter().enumerate() {
         let f = format!("waypoints[{i}]");
         finite_all(&format!("{f}.pose"), &w.pose)?;
+        // The bound the API description states, before any reachability check (422).
+        let max = crate::planner::types::MAX_COORDINATE;
+        if let Some(k) = w.pose.iter().position(|x| x.abs() > max) {
+            return Err(ApiError::invalid(
+                format!("{f}.pose[{k}]"),
+                format!("magnitude must be at most {max}, got {}", w.pose[k]),
+            ));
+        }
         let arc_fields =
             w.center.is_some() || w.normal.is_some() || w.turns.is_some() || w.radius_tolerance.is_some();
         let motion = match w.motion {

@@ -301,7 +301,8 @@ fn assert_document_agrees(schemas: &Schemas<'_>, path: &str, body: &str, status:
         return;
     };
     let errs = schemas.errors(schemas.request("POST", path), &v);
-    if status == 400 && answer["field"] != "gcode" {
+    // A G-code program's grammar error has its line.
+    if status == 400 && answer.get("line").is_none() {
         assert!(!errs.is_empty(), "{path} {body}: 400 ({}) but the document accepts it", answer["detail"]);
     } else {
         assert!(
@@ -339,7 +340,8 @@ async fn the_readme_examples_and_every_error_class_agree_with_the_document() {
     let robot = get(&s.url("/v1/robots/paper")).await.json();
     let with = |pointer: &str, value: Value| {
         let mut r = robot.clone();
-        *r.pointer_mut(pointer).unwrap_or_else(|| panic!("{pointer}")) = value;
+        let (parent, key) = pointer.rsplit_once('/').unwrap();
+        r.pointer_mut(parent).unwrap_or_else(|| panic!("{pointer}"))[key] = value;
         json!({ "robot": r, "samples": [{ "pose": [0, 0, 0.93, 0, 0, 0] }] }).to_string()
     };
     let wp = |extra: &str| {

@@ -402,7 +402,7 @@ fn cli_plan_json_csv_and_errors() {
     ];
     for (body, field) in bad {
         let (code, _, err) = run_cli(&["plan", "--input", "-"], body);
-        assert_eq!(code, 2, "{field}: exit {code}, stderr {err}");
+        assert_eq!(code, cli_exit(&err), "{field}: exit {code}, stderr {err}");
         assert!(err.starts_with(&format!("error: {field}")), "expected the error to name {field}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
@@ -455,10 +455,24 @@ fn line_request(rest: &str) -> String {
     format!(r#"{{{LINE},"sample_period":0.01{sep}{rest}}}"#)
 }
 
-/// `hexaslide plan` on `body` fails with exit 2 and exactly this first line on stderr.
+/// The exit code of a refused plan: 3 for a check across fields or against the robot (HTTP
+/// 422: no motion, a slider limit above the robot's), else 2 (invalid input, HTTP 400).
+fn cli_exit(err: &str) -> i32 {
+    let cross_field = [
+        "exceeds the robot's",
+        "every waypoint coincides",
+        "has no feed",
+        "has no move to feed",
+        "is an exact stop",
+    ];
+    if cross_field.iter().any(|m| err.contains(m)) { 3 } else { 2 }
+}
+
+/// `hexaslide plan` on `body` fails with exit 2 (3 for a cross-field check) and exactly this
+/// first line on stderr.
 fn cli_refuses(body: &str, expected: &str) {
     let (code, out, err) = run_cli(&["plan", "--input", "-"], body);
-    assert_eq!(code, 2, "{body}: exit {code}, stderr {err}");
+    assert_eq!(code, cli_exit(&err), "{body}: exit {code}, stderr {err}");
     assert!(out.is_empty(), "{body}: a partial answer {out}");
     assert_eq!(err.lines().next(), Some(expected), "{body}");
 }
