@@ -115,8 +115,11 @@ pub fn gcode(data: &[u8]) {
     run_translate(&req);
 }
 
+/// A fuzz target's entry point.
+pub type Target = fn(&[u8]);
+
 /// The targets by name (the fuzz crate's binaries and the corpus folders), for the replay.
-pub const TARGETS: [(&str, fn(&[u8])); 5] = [
+pub const TARGETS: [(&str, Target); 5] = [
     ("evaluate_json", evaluate_json),
     ("plan_json", plan_json),
     ("robot_file", robot_file),
