@@ -389,7 +389,9 @@ pub fn sample_times(duration: f64, period: f64) -> impl Iterator<Item = f64> {
 
 /// Number of samples [`sample_times`] yields.
 pub fn sample_count(duration: f64, period: f64) -> usize {
-    (duration / period - 1e-9).ceil().max(0.0) as usize + 1
+    // Saturating: a tiny period gives usize::MAX samples (refused by the sample cap), never a
+    // wrap to 0 (fuzzing found it: tests/data/fuzz/grpc_request/).
+    ((duration / period - 1e-9).ceil().max(0.0) as usize).saturating_add(1)
 }
 
 /// Samples a trajectory and checks it. `window` restricts the samples and the checks to times

@@ -45,3 +45,16 @@ fn the_seeds_reach_the_computation() {
     let text = std::fs::read_to_string(root.join("robot_file/demo-hexaglide.toml")).unwrap();
     hexaslide::api::RobotFile::from_toml_str(&text).unwrap().to_robot().unwrap();
 }
+
+#[test]
+fn a_tiny_sample_period_is_refused_by_the_sample_cap_not_an_overflow() {
+    // Found by the grpc_request target: sample_period 1e-300 made the sample count
+    // usize::MAX + 1 (a panic with overflow checks, a wrap to 0 samples without them).
+    let text =
+        r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.01,0,0.93,0,0,0]}],"sample_period":1e-300}"#;
+    let req: hexaslide::api::plan::PlanRequest = hexaslide::api::from_json(text).unwrap();
+    let e = hexaslide::api::plan::run_plan(&hexaslide::api::Robots::builtin(), &req, 1000).unwrap_err();
+    assert_eq!(e.field, "sample_period", "{e}");
+    assert_eq!(hexaslide::planner::plan::sample_count(1.0, 1e-300), usize::MAX);
+    hexaslide::fuzzing::plan_json(text.as_bytes());
+}
