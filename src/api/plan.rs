@@ -14,7 +14,7 @@ use crate::planner::plan::{
     DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, Plan, PlanError, PlanOptions, TrajectoryViolation,
     ViolationPolicy, plan, sample_count,
 };
-use crate::planner::trajectory::{Move, PathInput, PathLimits, TrajectoryError, Waypoint};
+use crate::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
 use crate::planner::types::TimingMode;
 
 fn zero() -> f64 {
@@ -325,7 +325,8 @@ fn slider_limit(
     }
     let (what, limit) = robot_limit;
     if timing == TimingDto::Machine && x > limit {
-        return Err(ApiError::invalid(
+        // A check against the robot (another field): 422.
+        return Err(ApiError::infeasible(
             field,
             format!(
                 "{x} {unit} exceeds the robot's {what} limit {limit} {unit} (the checks use the robot's limits)"
@@ -521,6 +522,14 @@ pub fn prepare_plan(
     for (i, w) in dtos.iter().enumerate() {
         let f = format!("waypoints[{i}]");
         finite_all(&format!("{f}.pose"), &w.pose)?;
+        // The bound the API description states, before any reachability check (422).
+        let max = crate::planner::types::MAX_COORDINATE;
+        if let Some(k) = w.pose.iter().position(|x| x.abs() > max) {
+            return Err(ApiError::invalid(
+                format!("{f}.pose[{k}]"),
+                format!("magnitude must be at most {max}, got {}", w.pose[k]),
+            ));
+        }
         let arc_fields =
             w.center.is_some() || w.normal.is_some() || w.turns.is_some() || w.radius_tolerance.is_some();
         let motion = match w.motion {
@@ -619,8 +628,11 @@ pub fn plan_error(e: PlanError) -> ApiError {
         PlanError::Trajectory(t) => {
             let (field, full) = (t.field().to_string(), t.to_string());
             let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();
-            // Machine timing finding no admissible motion is infeasible, not invalid input.
-            if matches!(t, TrajectoryError::Infeasible { .. }) {
+            // A value out of its own bounds (the API description states each) is invalid
+            // input; a check across fields (a misplaced option, an arc that is not one, an
+            // option the timing does not support, no motion) or against the machine (machine
+            // timing finding no admissible motion, an unreachable rapid move) is infeasible.
+            if t.is_cross_field() {
                 ApiError::infeasible(field, message)
             } else {
                 ApiError::invalid(field, message)

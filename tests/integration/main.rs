@@ -5,10 +5,12 @@
 mod architecture;
 mod cli;
 mod dynamics;
+mod fuzz;
 mod gcode;
 mod kinematics;
 mod machine;
 mod model;
+mod openapi;
 mod plan;
 mod profile;
 mod security;
