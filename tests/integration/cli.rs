@@ -508,7 +508,7 @@ fn invalid_values_are_refused_naming_the_field() {
         &format!(
             r#"{{"payload":{{"mass":1,"cg":[0,0,0],"inertia":[[1,0.5,0],[0,1,0],[0,0,1]]}},"samples":[{{"pose":{HOME}}}]}}"#
         ),
-        2,
+        3,
         &["payload.inertia", "symmetric"],
     );
     eval_fails(
@@ -516,7 +516,7 @@ fn invalid_values_are_refused_naming_the_field() {
         &format!(
             r#"{{"payload":{{"mass":1,"cg":[0,0,0],"inertia":[[1,2,0],[2,1,0],[0,0,1]]}},"samples":[{{"pose":{HOME}}}]}}"#
         ),
-        2,
+        3,
         &["payload.inertia", "semi-definite"],
     );
     for tol in ["0", "-1e-9"] {
@@ -595,19 +595,21 @@ fn inline_robot_value_errors_name_the_robot_path() {
         json!({"robot": paper_json(), "samples": [{"pose": SAMPLES[2].0, "velocity": SAMPLES[2].1}]});
     let named = json!({"samples": [{"pose": SAMPLES[2].0, "velocity": SAMPLES[2].1}]});
     assert_eq!(evaluate(&inline.to_string())["samples"], evaluate(&named.to_string())["samples"]);
-    let cases: [(&str, EditJson); 4] = [
-        ("robot.link.mass", |r| r["link"]["mass"] = json!(-1.0)),
-        ("robot.slider.mass", |r| r["slider"]["mass"] = json!(0.0)),
-        ("robot.legs[2].rail_end", |r| r["legs"][2]["rail_end"] = r["legs"][2]["rail_start"].clone()),
-        ("robot.legs", |r| {
+    // A value the document bounds is invalid input (exit 2); a robot whose values are each
+    // fine but do not fit together (a rail of zero length) is infeasible (exit 3, HTTP 422).
+    let cases: [(&str, i32, EditJson); 4] = [
+        ("robot.link.mass", 2, |r| r["link"]["mass"] = json!(-1.0)),
+        ("robot.slider.mass", 2, |r| r["slider"]["mass"] = json!(0.0)),
+        ("robot.legs[2].rail_end", 3, |r| r["legs"][2]["rail_end"] = r["legs"][2]["rail_start"].clone()),
+        ("robot.legs", 2, |r| {
             r["legs"].as_array_mut().unwrap().pop();
         }),
     ];
-    for (field, edit) in cases {
+    for (field, code, edit) in cases {
         let mut robot = paper_json();
         edit(&mut robot);
         let req = json!({"robot": robot, "samples": [{"pose": SAMPLES[0].0}]});
-        let err = eval_fails(field, &req.to_string(), 2, &[field]);
+        let err = eval_fails(field, &req.to_string(), code, &[field]);
         assert!(err.starts_with(&format!("error: {field}: ")), "{field}: {err:?}");
     }
 }
