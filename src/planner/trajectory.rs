@@ -538,7 +538,9 @@ fn arc_spec(wps: &[Waypoint], last: usize, center: [f64; 3], normal: [f64; 3], t
 /// time-optimally under the slider speed, acceleration and force limits of `input.limits`
 /// (the force from the full inverse dynamics of `model`), the feed and any coordinate limits
 /// given; rapid moves keep their per-slider profiles (the planner stretches one that breaks
-/// the force limit). A blended chain is never slower than its moves with exact stops.
+/// the force limit). With a slider jerk limit the pieces get the jerk-limited profile of
+/// [`crate::planner::timing::jerk`] instead. A blended chain is never slower than its moves
+/// with exact stops.
 pub fn plan_trajectory_machine(
     robot: &Robot,
     input: &PathInput,

@@ -367,10 +367,10 @@ pub enum TrajectoryError {
         /// The value.
         value: f64,
     },
-    /// A negative blend tolerance.
+    /// A negative tolerance or dwell.
     #[error("{field}: must be >= 0, got {value}")]
     Negative {
-        /// "blend_tolerance".
+        /// "blend_tolerance", `waypoints[i].blend_tolerance` or `waypoints[i].dwell`.
         field: String,
         /// The value.
         value: f64,
