@@ -166,10 +166,11 @@ enum Model {
     Exact,
 }
 
-/// Exit codes: 0 success, 2 invalid input (or unknown robot), 3 infeasible request, 1 other.
+/// Exit codes: 0 success, 2 invalid input (or unknown robot), 3 infeasible request (self-locking
+/// included), 1 other.
 fn exit_code(e: &ApiError) -> ExitCode {
     match e.kind {
-        ErrorKind::Infeasible => ExitCode::from(3),
+        ErrorKind::Infeasible | ErrorKind::SelfLocking => ExitCode::from(3),
         _ => ExitCode::from(2),
     }
 }

@@ -15,6 +15,9 @@ pub enum ErrorKind {
     /// The request is well-formed but asks for something the machine cannot do, such as an
     /// unreachable pose or a singular one (HTTP 422, FAILED_PRECONDITION).
     Infeasible,
+    /// The joints lock under friction: no consistent joint friction exists at this state
+    /// (HTTP 422, FAILED_PRECONDITION; details name the joints).
+    SelfLocking,
 }
 
 /// An error with the path of the field it concerns (e.g. `samples[3].pose[2]`) and, where one
@@ -78,6 +81,11 @@ impl ApiError {
     /// An infeasible-request error.
     pub fn infeasible(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Infeasible, field.into(), message.into())
+    }
+
+    /// A self-locking verdict (the details name the joints).
+    pub fn self_locking(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::SelfLocking, field.into(), message.into())
     }
 
     /// An unknown-robot error.

@@ -138,10 +138,13 @@ pub struct FrictionOut {
     pub u_joint: [[f64; 3]; LEGS],
     /// f_p on the link (N·m).
     pub s_joint: [[f64; 3]; LEGS],
-    /// Fixed-point iterations.
+    /// Friction evaluations: fixed-point steps, plus Newton steps where it stalled.
     pub iterations: u32,
-    /// Last change of the fixed point (N).
+    /// max |g(x) - x| at the answer (N): how far the reaction magnitudes the friction was
+    /// evaluated at are from those it causes.
     pub change: f64,
+    /// Which solve found the friction: "fixed_point", "newton" or "continuation".
+    pub method: String,
 }
 
 /// The force split by source (N); the parts add up to `force`.
@@ -365,6 +368,23 @@ pub fn sample_kinematics(p: &Prepared, state: &PoseState, field: &str) -> Result
     })
 }
 
+/// A core dynamics error of the sample `field` on the wire. Self-locking details:
+/// `{"scale": S, "joints": [{"leg": 0-based, "joint": "universal"|"spherical"}]}`.
+pub fn dynamics_error(e: DynamicsError, field: &str) -> ApiError {
+    match e {
+        DynamicsError::NotFinite { field: f } => ApiError::invalid(format!("{field}.{f}"), e.to_string()),
+        DynamicsError::SelfLocking { scale, ref joints } => {
+            let joints: Vec<_> = joints
+                .iter()
+                .map(|j| serde_json::json!({ "leg": j.leg, "joint": j.joint.as_str() }))
+                .collect();
+            ApiError::self_locking(format!("{field}.pose"), e.to_string())
+                .with_details(serde_json::json!({ "scale": scale, "joints": joints }))
+        }
+        other => ApiError::infeasible(format!("{field}.pose"), other.to_string()),
+    }
+}
+
 /// The dynamics of one sample, with errors naming `field`.
 pub fn sample_dynamics(
     p: &Prepared,
@@ -372,10 +392,7 @@ pub fn sample_dynamics(
     options: &DynamicsOptions,
     field: &str,
 ) -> Result<Dynamics, ApiError> {
-    let d = inverse_dynamics(&p.robot, kin, options).map_err(|e| match e {
-        DynamicsError::NotFinite { field: f } => ApiError::invalid(format!("{field}.{f}"), e.to_string()),
-        other => ApiError::infeasible(format!("{field}.pose"), other.to_string()),
-    })?;
+    let d = inverse_dynamics(&p.robot, kin, options).map_err(|e| dynamics_error(e, field))?;
     let finite = d.force.iter().all(|x| x.is_finite())
         && d.f_a.iter().chain(&d.f_b).chain(&d.normal).all(|v| v.iter().all(|x| x.is_finite()));
     if !finite {
@@ -421,6 +438,7 @@ pub fn sample_out(
             s_joint: v3s(&dynamics.friction.s_joint),
             iterations: dynamics.friction.iterations,
             change: dynamics.friction.change,
+            method: dynamics.friction.method.as_str().to_string(),
         }),
         contributions: contributions.map(Into::into),
         links: LinksOut {

@@ -9,6 +9,7 @@ use super::gcode::{BlockOut, GcodeOptionsDto};
 use super::model_file::BodyFile;
 use super::robots::{RobotRef, Robots};
 pub use super::waypoint::{MoveDto, WaypointDto};
+use crate::dynamics::DynamicsError;
 use crate::model::LEGS;
 use crate::planner::plan::{
     DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, Plan, PlanError, PlanOptions, TrajectoryViolation,
@@ -647,6 +648,24 @@ pub fn plan_error(e: PlanError) -> ApiError {
             ApiError::infeasible(format!("waypoints[{index}].pose"), source.to_string())
         }
         PlanError::Unreachable { .. } => ApiError::infeasible("waypoints", e.to_string()),
+        PlanError::Dynamics { t, source: DynamicsError::SelfLocking { scale, ref joints } } => {
+            // One violation "self_locking" per leg involved, at the instant of the lock.
+            let mut legs: Vec<usize> = joints.iter().map(|j| j.leg).collect();
+            legs.sort_unstable();
+            legs.dedup();
+            let d: Vec<_> = legs
+                .iter()
+                .map(|&leg| {
+                    let names: Vec<_> =
+                        joints.iter().filter(|j| j.leg == leg).map(|j| j.joint.as_str()).collect();
+                    serde_json::json!({
+                        "kind": "self_locking", "leg": leg, "joints": names, "first_time": t,
+                        "worst_time": t, "worst_value": scale, "limit": 1.0,
+                    })
+                })
+                .collect();
+            ApiError::self_locking("waypoints", e.to_string()).with_details(serde_json::Value::Array(d))
+        }
         PlanError::Dynamics { .. } => ApiError::infeasible("waypoints", e.to_string()),
         PlanError::Rejected { ref violations } => {
             let d = violations_json(violations);

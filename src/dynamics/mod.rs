@@ -24,10 +24,11 @@
 //! * then `F_A = Q - F_B` (Eq. 28) and tau from the slider equation (Eq. 29).
 //!
 //! Everything is linear in the sources (inertia, gravity, wrench, friction) once the Coulomb
-//! friction magnitudes are fixed. The joints' depend on |F_A| and |F_B| and are found by
-//! fixed-point iteration (`friction_fixed_point` below, to
-//! [`DynamicsOptions::friction_tolerance`]); the slider's depends on |N| and moves no
-//! reaction, so it is evaluated once, from the final N. Linearity gives the contributions
+//! friction magnitudes are fixed. The joints' depend on |F_A| and |F_B| and are found in
+//! [`friction`] (a fixed point, with Newton and a continuation where it stalls, to
+//! [`DynamicsOptions::friction_tolerance`], or the verdict that the joints lock); the
+//! slider's depends on |N| and moves no reaction, so it is evaluated once, from the final N.
+//! Linearity gives the contributions
 //! ([`force_contributions`]) exactly: they add up to the total.
 
 // The per-leg loops index several parallel arrays at once: index arithmetic is the clearest form.
@@ -41,6 +42,19 @@ use crate::kinematics::forward::t1_matrix;
 use crate::kinematics::{Kinematics, LegMotion, LinkModel};
 use crate::linalg::Lu6;
 use crate::model::{LEGS, Leg, Robot};
+
+mod friction;
+
+pub use friction::{FrictionMethod, Joint, LockedJoint};
+
+fn locked_list(joints: &[LockedJoint]) -> String {
+    if joints.is_empty() {
+        return "none identified".to_string();
+    }
+    let names: Vec<String> =
+        joints.iter().map(|j| format!("leg {} {}", j.leg + 1, j.joint.as_str())).collect();
+    names.join(", ")
+}
 
 /// Speeds (m/s or rad/s) at or below which sign() and unit() are zero: no Coulomb friction at
 /// rest, and nothing divides by zero.
@@ -99,9 +113,10 @@ pub enum DynamicsError {
         /// Smallest relative pivot of the factorisation.
         relative_pivot: f64,
     },
-    /// The friction fixed point did not settle.
+    /// The joint friction did not settle (numerically: the magnitudes are not finite, or the
+    /// continuation ran out of steps without reaching a lock).
     #[error(
-        "friction fixed point did not converge in {iterations} iterations (last change {change:.3e} N > tolerance {tolerance:.1e} N)"
+        "joint friction did not converge in {iterations} iterations (last change {change:.3e} N > tolerance {tolerance:.1e} N)"
     )]
     FrictionNotConverged {
         /// Iterations taken.
@@ -110,6 +125,19 @@ pub enum DynamicsError {
         change: f64,
         /// Tolerance (N).
         tolerance: f64,
+    },
+    /// No consistent set of joint friction exists: the Coulomb moments raise the reactions
+    /// faster than the reactions can carry them, and the joints lock. A consistent friction
+    /// exists up to `scale` times the Coulomb coefficients.
+    #[error(
+        "the joints lock under friction (self-locking): no consistent joint friction exists; one exists up to {scale:.4} times the Coulomb coefficients; joints involved: {}",
+        locked_list(joints)
+    )]
+    SelfLocking {
+        /// The largest fraction of the Coulomb coefficients at which the friction is consistent.
+        scale: f64,
+        /// The joints whose reactions run away at the lock.
+        joints: Vec<LockedJoint>,
     },
     /// A non-finite number in the options.
     #[error("{field} must be a finite number")]
@@ -131,8 +159,10 @@ pub struct FrictionTerms {
     pub s_joint: [Vector3<f64>; LEGS],
     /// Friction evaluations of the fixed point (1 when no term depends on the reactions).
     pub iterations: u32,
-    /// Last change of the iteration (N).
+    /// Last change of the iteration (N): max |g(x) - x| at the magnitudes returned.
     pub change: f64,
+    /// Which solve found the friction.
+    pub method: FrictionMethod,
 }
 
 /// The answer of the inverse dynamics at one instant.
@@ -503,7 +533,7 @@ fn solve(
     geo.respond(robot, &motion_sources(robot, kin, opts, MOTION), out);
     out.friction = FrictionTerms::default();
     if opts.friction {
-        friction_fixed_point(robot, kin, opts, geo, out)?;
+        friction::joint_friction(robot, kin, opts, geo, out)?;
     }
     out.normal = normal_force(robot, &out.f_a);
     if opts.friction {
@@ -519,148 +549,6 @@ fn solve(
         }
     }
     Ok(())
-}
-
-/// The joint friction moments (Eq. 31) and the reactions they cause, on top of the
-/// friction-free answer in `out`.
-///
-/// The Coulomb terms depend on |F_A| and |F_B|, which depend on the friction: a fixed point
-/// x = g(x) on the twelve magnitudes, starting from the friction-free ones. The directions of
-/// the moments (the joints' relative angular velocities) do not change during the iteration,
-/// and the response of Eqs. 23-28 is linear, so the change of the link forces is an affine
-/// function of x, set up once per sample:
-///
-/// * leg moment w = -(f_u + f_p) gives F_B⊥ = -(1/l) n x (w - (n·w) c) (as in
-///   [`Geometry::respond`]), so F_B⊥ = P0 + x_A PU + x_B PS;
-/// * the platform's right-hand side of Eq. 26 is then T0 + Σ (x_A TU + x_B TS), and
-///   s = T1⁻¹ T;
-/// * the change of F_B is F_B⊥ + s n, and F_A changes by the opposite.
-///
-/// Each step is then a 6x12 product, one solve with the factored T1 and twelve norms, over
-/// arrays laid out leg-fastest so that the compiler works on two legs at once. The map is a
-/// contraction with a small factor (about 0.01-0.04 on the paper machine, of the order of the
-/// Coulomb coefficients over the link length): seven steps reach 1e-10 N from the
-/// friction-free start. (Anderson mixing of depth one was tried and saved no step.) The
-/// iteration stops when max |g(x) - x| <= tolerance; the forces returned are exactly the
-/// response to the friction returned, which was evaluated at x.
-fn friction_fixed_point(
-    robot: &Robot,
-    kin: &Kinematics,
-    opts: &DynamicsOptions,
-    geo: &Geometry,
-    out: &mut Dynamics,
-) -> Result<(), DynamicsError> {
-    let fr = robot.friction();
-    let coulomb = fr.u_coulomb > 0.0 || fr.s_coulomb > 0.0;
-    // Viscous parts and Coulomb directions (per unit reaction magnitude) of f_u and f_p.
-    let mut u_visc = [Vector3::zeros(); LEGS];
-    let mut u_dir = [Vector3::zeros(); LEGS];
-    let mut s_visc = [Vector3::zeros(); LEGS];
-    let mut s_dir = [Vector3::zeros(); LEGS];
-    // The affine form, leg-fastest: [component][leg] and [row of T][leg].
-    let mut p0 = [[0.0; LEGS]; 3];
-    let mut pu = [[0.0; LEGS]; 3];
-    let mut ps = [[0.0; LEGS]; 3];
-    let mut n = [[0.0; LEGS]; 3];
-    let mut fa = [[0.0; LEGS]; 3];
-    let mut fb = [[0.0; LEGS]; 3];
-    let mut t0 = [0.0; 6];
-    let mut tu = [[0.0; LEGS]; 6];
-    let mut ts = [[0.0; LEGS]; 6];
-    let mut xa = [0.0; LEGS];
-    let mut xb = [0.0; LEGS];
-    for (i, k) in kin.legs.iter().enumerate() {
-        let rel = k.omega - kin.platform.omega;
-        u_visc[i] = -fr.u_viscous * k.omega;
-        u_dir[i] = -fr.u_coulomb * unit(&k.omega);
-        s_visc[i] = -fr.s_viscous * rel;
-        s_dir[i] = -fr.s_coulomb * unit(&rel);
-        let ni = &geo.n[i];
-        let c = &geo.c_scaled[i];
-        let inv_l = 1.0 / robot.legs()[i].link_length;
-        // F_B⊥ caused by the moment source w = -m: (1/l) n x (m - (n·m) c).
-        let resp = |m: Vector3<f64>| ni.cross(&(m - ni.dot(&m) * c)) * inv_l;
-        let (v0, vu, vs) = (resp(u_visc[i] + s_visc[i]), resp(u_dir[i]), resp(s_dir[i]));
-        let gb = &geo.gb[i];
-        let (m0, mu, ms) = (gb.cross(&v0) + s_visc[i], gb.cross(&vu), gb.cross(&vs) + s_dir[i]);
-        for r in 0..3 {
-            p0[r][i] = v0[r];
-            pu[r][i] = vu[r];
-            ps[r][i] = vs[r];
-            n[r][i] = ni[r];
-            fa[r][i] = out.f_a[i][r] - v0[r];
-            fb[r][i] = out.f_b[i][r] + v0[r];
-            t0[r] -= v0[r];
-            t0[3 + r] -= m0[r];
-            tu[r][i] = -vu[r];
-            tu[3 + r][i] = -mu[r];
-            ts[r][i] = -vs[r];
-            ts[3 + r][i] = -ms[r];
-        }
-        xa[i] = out.f_a[i].norm();
-        xb[i] = out.f_b[i].norm();
-    }
-    let mut iterations = 0;
-    loop {
-        iterations += 1;
-        let mut t = t0;
-        for r in 0..6 {
-            for i in 0..LEGS {
-                t[r] += tu[r][i] * xa[i] + ts[r][i] * xb[i];
-            }
-        }
-        let s = geo.lu.solve(&t);
-        // g(x): the magnitudes of F_A = F_A,0 - ΔF_B and F_B = F_B,0 + ΔF_B.
-        let mut ga2 = [0.0; LEGS];
-        let mut gb2 = [0.0; LEGS];
-        for r in 0..3 {
-            for i in 0..LEGS {
-                let e = xa[i] * pu[r][i] + xb[i] * ps[r][i] + s[i] * n[r][i];
-                let (ea, eb) = (fa[r][i] - e, fb[r][i] + e);
-                ga2[i] += ea * ea;
-                gb2[i] += eb * eb;
-            }
-        }
-        let mut change = 0.0_f64;
-        let (mut ga, mut gb) = ([0.0; LEGS], [0.0; LEGS]);
-        for i in 0..LEGS {
-            ga[i] = ga2[i].sqrt();
-            gb[i] = gb2[i].sqrt();
-            let d = f64::max((ga[i] - xa[i]).abs(), (gb[i] - xb[i]).abs());
-            change = if d > change || d.is_nan() { d } else { change };
-        }
-        if !change.is_finite()
-            || (coulomb && change > opts.friction_tolerance && iterations >= opts.friction_max_iterations)
-        {
-            return Err(DynamicsError::FrictionNotConverged {
-                iterations,
-                change,
-                tolerance: opts.friction_tolerance,
-            });
-        }
-        if !coulomb || change <= opts.friction_tolerance {
-            for i in 0..LEGS {
-                let f_u = u_visc[i] + xa[i] * u_dir[i];
-                let f_p = s_visc[i] + xb[i] * s_dir[i];
-                let delta = Vector3::new(
-                    p0[0][i] + xa[i] * pu[0][i] + xb[i] * ps[0][i] + s[i] * n[0][i],
-                    p0[1][i] + xa[i] * pu[1][i] + xb[i] * ps[1][i] + s[i] * n[1][i],
-                    p0[2][i] + xa[i] * pu[2][i] + xb[i] * ps[2][i] + s[i] * n[2][i],
-                );
-                let w = -(f_u + f_p);
-                out.f_a[i] -= delta;
-                out.f_b[i] += delta;
-                out.u_moment[i] += geo.n[i].dot(&w) * geo.c_scaled[i];
-                out.force[i] -= robot.legs()[i].rail_axis.dot(&delta);
-                out.friction.u_joint[i] = f_u;
-                out.friction.s_joint[i] = f_p;
-            }
-            out.friction.iterations = iterations;
-            out.friction.change = if coulomb { change } else { 0.0 };
-            return Ok(());
-        }
-        (xa, xb) = (ga, gb);
-    }
 }
 
 /// The actuator forces split by source (Section 4's study), for the friction found by

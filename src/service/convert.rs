@@ -283,6 +283,7 @@ fn sample_out(s: &SampleOut) -> pb::SampleOut {
             s_joint: flat3(&f.s_joint),
             iterations: f.iterations,
             change: f.change,
+            method: f.method.clone(),
         }),
         contributions: s.contributions.as_ref().map(|c: &ContributionsOut| pb::Contributions {
             slider_inertia: c.slider_inertia.to_vec(),

@@ -18,7 +18,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Problem {
     /// A URI naming the class: `urn:hexaslide:problem:invalid-input`, `not-found`,
-    /// `infeasible`, `too-large`, `timeout`, `overloaded`, `no-route`,
+    /// `infeasible`, `self-locking`, `too-large`, `timeout`, `overloaded`, `no-route`,
     /// `method-not-allowed`, `unauthenticated`, `forbidden`, `rate-limited`, or `about:blank`
     /// (internal error).
     #[serde(rename = "type")]
@@ -154,6 +154,11 @@ impl ServiceError {
                     "urn:hexaslide:problem:infeasible",
                     "The machine cannot do this",
                 ),
+                ErrorKind::SelfLocking => (
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "urn:hexaslide:problem:self-locking",
+                    "The joints lock under friction",
+                ),
                 _ => (StatusCode::BAD_REQUEST, "urn:hexaslide:problem:invalid-input", "Invalid input"),
             },
             Self::TooLarge { .. } => {
@@ -185,7 +190,7 @@ impl ServiceError {
         match self {
             Self::Api(e) => match e.kind {
                 ErrorKind::NotFound => Code::NotFound,
-                ErrorKind::Infeasible => Code::FailedPrecondition,
+                ErrorKind::Infeasible | ErrorKind::SelfLocking => Code::FailedPrecondition,
                 _ => Code::InvalidArgument,
             },
             Self::TooLarge { .. } | Self::Overloaded | Self::RateLimited(_) => Code::ResourceExhausted,

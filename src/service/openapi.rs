@@ -251,10 +251,12 @@ fn base_schemas() -> Value {
                 "f_a": per_leg_vectors("slider on link at A (N)"), "f_b": per_leg_vectors("platform on link at B (N)"),
                 "normal": per_leg_vectors("guide on slider (N)"), "u_moment": per_leg_vectors("U-joint constraint moment (N·m)")
             }), false),
-            "friction": object("Absent when friction is off.", &["slider", "u_joint", "s_joint", "iterations", "change"], json!({
+            "friction": object("Absent when friction is off.", &["slider", "u_joint", "s_joint", "iterations", "change", "method"], json!({
                 "slider": numbers(6, "f_s along +a (N)"), "u_joint": per_leg_vectors("f_u (N·m)"),
-                "s_joint": per_leg_vectors("f_p (N·m)"), "iterations": { "type": "integer" },
-                "change": number("last change of the fixed point (N)")
+                "s_joint": per_leg_vectors("f_p (N·m)"),
+                "iterations": { "type": "integer", "description": "friction evaluations: fixed-point steps, plus Newton steps where it stalled" },
+                "change": number("max |g(x) - x| at the answer (N)"),
+                "method": { "type": "string", "enum": ["fixed_point", "newton", "continuation"], "description": "which solve found the friction" }
             }), false),
             "contributions": object("Absent when not asked for; the parts add up to force.",
                 &["slider_inertia", "link_inertia", "platform", "gravity", "wrench", "slider_friction", "u_friction", "s_friction"], json!({

@@ -13,7 +13,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use hexaslide::dynamics::{
-    Dynamics, DynamicsError, DynamicsOptions, Wrench, force_contributions, inverse_dynamics,
+    Dynamics, DynamicsError, DynamicsOptions, FrictionMethod, Wrench, force_contributions, inverse_dynamics,
 };
 use hexaslide::kinematics::platform::rotation;
 use hexaslide::kinematics::{
@@ -1309,20 +1309,27 @@ fn friction_fixed_point_converges_and_matches_the_friction_law() {
     }
 }
 
+/// With a budget of one fixed-point step, Newton takes over, and finds the fixed point's answer.
 #[test]
-fn friction_iteration_budget_exhausted_is_an_error() {
+fn friction_past_the_fixed_point_budget_newton_finds_the_same_answer() {
     let robot = Robot::paper();
     let state = circle(&robot, 0.1, 60.0, 0.3);
     let kin = inverse_kinematics(&robot, &state, LinkModel::Exact).expect("ik");
+    let fixed = inverse_dynamics(&robot, &kin, &opts(true)).expect("fixed point");
+    assert_eq!(fixed.friction.method, FrictionMethod::FixedPoint);
     let o = DynamicsOptions { friction_max_iterations: 1, ..opts(true) };
-    match inverse_dynamics(&robot, &kin, &o) {
-        Err(DynamicsError::FrictionNotConverged { iterations, change, tolerance }) => {
-            assert_eq!(iterations, 1);
-            assert!(change > tolerance, "reported change {change} <= tolerance {tolerance}");
-        }
-        other => panic!(
-            "one iteration of the Coulomb fixed point on a moving machine: expected FrictionNotConverged, got {other:?}"
-        ),
+    let newton = inverse_dynamics(&robot, &kin, &o).expect("newton");
+    assert_eq!(newton.friction.method, FrictionMethod::Newton, "{:?}", newton.friction);
+    assert!(newton.friction.change <= o.friction_tolerance);
+    for i in 0..LEGS {
+        // Both are within the tolerance of the one solution; the forces move by less than it
+        // times the response's gain (well below 1 on the paper machine).
+        assert!(
+            (newton.force[i] - fixed.force[i]).abs() <= 10.0 * o.friction_tolerance,
+            "leg {i}: Newton {} N, fixed point {} N",
+            newton.force[i],
+            fixed.force[i]
+        );
     }
 }
 

@@ -5,6 +5,7 @@
 mod architecture;
 mod cli;
 mod dynamics;
+mod friction;
 mod fuzz;
 mod gcode;
 mod kinematics;
