@@ -10,7 +10,7 @@ use super::robots::{RobotRef, Robots};
 use crate::checks::{self, Violation};
 use crate::dynamics::{
     Contributions, Dynamics, DynamicsError, DynamicsOptions, FRICTION_MAX_ITERATIONS, FRICTION_TOLERANCE,
-    Wrench, force_contributions, inverse_dynamics,
+    LockedJoint, Wrench, force_contributions, inverse_dynamics,
 };
 use crate::kinematics::forward::singularity_from;
 use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState, Singularity, inverse_kinematics};
@@ -374,15 +374,18 @@ pub fn dynamics_error(e: DynamicsError, field: &str) -> ApiError {
     match e {
         DynamicsError::NotFinite { field: f } => ApiError::invalid(format!("{field}.{f}"), e.to_string()),
         DynamicsError::SelfLocking { scale, ref joints } => {
-            let joints: Vec<_> = joints
-                .iter()
-                .map(|j| serde_json::json!({ "leg": j.leg, "joint": j.joint.as_str() }))
-                .collect();
             ApiError::self_locking(format!("{field}.pose"), e.to_string())
-                .with_details(serde_json::json!({ "scale": scale, "joints": joints }))
+                .with_details(lock_details(scale, joints))
         }
         other => ApiError::infeasible(format!("{field}.pose"), other.to_string()),
     }
+}
+
+/// The details of a self-locking error: `{"scale": S, "joints": [{"leg", "joint"}]}`.
+pub fn lock_details(scale: f64, joints: &[LockedJoint]) -> serde_json::Value {
+    let joints: Vec<_> =
+        joints.iter().map(|j| serde_json::json!({ "leg": j.leg, "joint": j.joint.as_str() })).collect();
+    serde_json::json!({ "scale": scale, "joints": joints })
 }
 
 /// The dynamics of one sample, with errors naming `field`.

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{ApiError, finite_all};
-use super::evaluate::{CommonOptions, LinkModelDto, WrenchDto, prepare};
+use super::evaluate::{CommonOptions, LinkModelDto, WrenchDto, lock_details, prepare};
 use super::gcode::{BlockOut, GcodeOptionsDto};
 use super::model_file::BodyFile;
 use super::robots::{RobotRef, Robots};
@@ -17,6 +17,7 @@ use crate::planner::plan::{
 };
 use crate::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
 use crate::planner::types::TimingMode;
+use crate::planner::types::TrajectoryError;
 
 fn zero() -> f64 {
     0.0
@@ -626,6 +627,16 @@ pub fn prepare_plan(
 /// Maps a core planning error onto the wire error.
 pub fn plan_error(e: PlanError) -> ApiError {
     match e {
+        PlanError::Trajectory(TrajectoryError::Infeasible {
+            ref field,
+            locked: Some((scale, ref joints)),
+            ..
+        }) => {
+            let field = field.clone();
+            let full = e.to_string();
+            let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();
+            ApiError::self_locking(field, message).with_details(lock_details(scale, joints))
+        }
         PlanError::Trajectory(t) => {
             let (field, full) = (t.field().to_string(), t.to_string());
             let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();

@@ -321,7 +321,13 @@ pub(super) fn joint_friction(
     let mut best = (f64::INFINITY, xa, xb);
     loop {
         iterations += 1;
-        let s = sys.along(geo, &xa, &xb, 1.0);
+        let mut t = sys.t0;
+        for r in 0..6 {
+            for i in 0..LEGS {
+                t[r] += sys.tu[r][i] * xa[i] + sys.ts[r][i] * xb[i];
+            }
+        }
+        let s = geo.lu.solve(&t);
         // g(x): the magnitudes of F_A = F_A,0 - ΔF_B and F_B = F_B,0 + ΔF_B.
         let mut ga2 = [0.0; LEGS];
         let mut gb2 = [0.0; LEGS];

@@ -5,6 +5,7 @@
 
 use core::fmt;
 
+use crate::dynamics::LockedJoint;
 use crate::kinematics::{ForwardKinematicsError, IkError};
 use crate::model::{Pose, Robot};
 
@@ -430,6 +431,9 @@ pub enum TrajectoryError {
         percent: f64,
         /// The pose there.
         pose: Pose,
+        /// When the cause is a friction lock: the fraction of the Coulomb coefficients up to
+        /// which a consistent friction exists, and the joints involved.
+        locked: Option<(f64, Vec<LockedJoint>)>,
     },
     /// A valid option that the chosen timing does not support.
     #[error("{field}: {reason}")]

@@ -610,6 +610,19 @@ async fn self_locking_on_http_grpc_and_the_command_line() {
         assert_eq!(v["worst_time"].as_f64(), Some(t));
         assert!(!v["joints"].as_array().unwrap().is_empty());
     }
+
+    // Machine timing meets the lock while timing the path: the piece is named, the details
+    // are the evaluate's.
+    let mut machine = plan.clone();
+    machine.as_object_mut().unwrap().remove("limits");
+    machine["timing"] = "machine".into();
+    let reply = post(&s.url("/v1/plan"), &machine.to_string()).await;
+    assert_eq!(reply.status, 422);
+    let p = reply.problem();
+    assert_eq!((p.kind.as_str(), p.field.as_str()), ("urn:hexaslide:problem:self-locking", "waypoints[1]"));
+    let details = p.details.expect("details");
+    assert!(details["scale"].as_f64().is_some_and(|s| s > 0.0 && s < 1.0), "{details}");
+    assert!(!details["joints"].as_array().unwrap().is_empty());
     s.stop().await;
 
     // The command line: exit code 3 and the same message.

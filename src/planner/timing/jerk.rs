@@ -97,6 +97,7 @@ pub fn time_path_jerk(
         fraction: (p.s / length).clamp(0.0, 1.0),
         pose: geom.derivs(p.seg, p.s).0,
         reason,
+        locked: None,
     };
     let mut best = None;
     for _ in 0..FRICTION_PASSES {

@@ -40,7 +40,7 @@
 
 #![allow(clippy::needless_range_loop)] // index arithmetic over the six legs is the clearest form here
 
-use crate::dynamics::{Dynamics, DynamicsError, DynamicsOptions};
+use crate::dynamics::{Dynamics, DynamicsError, DynamicsOptions, LockedJoint};
 use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState};
 use crate::model::{LEGS, Pose, Robot};
 
@@ -88,6 +88,9 @@ pub struct TimingError {
     pub pose: Pose,
     /// What is wrong.
     pub reason: String,
+    /// When the joints lock under friction there: the fraction of the Coulomb coefficients up
+    /// to which a consistent friction exists, and the joints involved.
+    pub locked: Option<(f64, Vec<LockedJoint>)>,
 }
 
 /// What a constraint row or cap stands for (its tag: kind << 8 | index).
@@ -257,7 +260,7 @@ impl<'a> Model<'a> {
 
 fn error_at(geom: &PathGeom, s: f64, seg: usize, reason: String) -> TimingError {
     let len = geom.length();
-    TimingError { fraction: (s / len).clamp(0.0, 1.0), pose: geom.derivs(seg, s).0, reason }
+    TimingError { fraction: (s / len).clamp(0.0, 1.0), pose: geom.derivs(seg, s).0, reason, locked: None }
 }
 
 fn ik_err(geom: &PathGeom, s: f64, seg: usize) -> impl Fn(IkError) -> TimingError + '_ {
@@ -265,7 +268,13 @@ fn ik_err(geom: &PathGeom, s: f64, seg: usize) -> impl Fn(IkError) -> TimingErro
 }
 
 fn dyn_err(geom: &PathGeom, s: f64, seg: usize) -> impl Fn(DynamicsError) -> TimingError + '_ {
-    move |e| error_at(geom, s, seg, format!("the inverse dynamics has no answer: {e}"))
+    move |e| {
+        let mut err = error_at(geom, s, seg, format!("the inverse dynamics has no answer: {e}"));
+        if let DynamicsError::SelfLocking { scale, joints } = e {
+            err.locked = Some((scale, joints));
+        }
+        err
+    }
 }
 
 /// Limits of one solve, margins applied.
