@@ -627,12 +627,8 @@ pub fn prepare_plan(
 /// Maps a core planning error onto the wire error.
 pub fn plan_error(e: PlanError) -> ApiError {
     match e {
-        PlanError::Trajectory(TrajectoryError::Infeasible {
-            ref field,
-            locked: Some((scale, ref joints)),
-            ..
-        }) => {
-            let field = field.clone();
+        PlanError::Trajectory(TrajectoryError::Infeasible { ref field, locked: Some(ref lock), .. }) => {
+            let (field, (scale, joints)) = (field.clone(), (lock.0, &lock.1));
             let full = e.to_string();
             let message = full.strip_prefix(&format!("{field}: ")).unwrap_or(&full).to_string();
             ApiError::self_locking(field, message).with_details(lock_details(scale, joints))

@@ -559,7 +559,7 @@ pub fn plan_trajectory_machine(
             reason: e.reason,
             percent: 100.0 * e.fraction,
             pose: e.pose,
-            locked: e.locked,
+            locked: e.locked.map(Box::new),
         };
         if let Some(jerk) = lim.slider_jerk {
             let (profile, bindings) = time_path_jerk(robot, &geom, lim, model, jerk).map_err(infeasible)?;

@@ -433,7 +433,7 @@ pub enum TrajectoryError {
         pose: Pose,
         /// When the cause is a friction lock: the fraction of the Coulomb coefficients up to
         /// which a consistent friction exists, and the joints involved.
-        locked: Option<(f64, Vec<LockedJoint>)>,
+        locked: Option<Box<(f64, Vec<LockedJoint>)>>,
     },
     /// A valid option that the chosen timing does not support.
     #[error("{field}: {reason}")]
