@@ -39,8 +39,15 @@ struct JsonIo {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Inverse kinematics and dynamics of platform samples: JSON request in, JSON answer out.
-    Evaluate(#[command(flatten)] JsonIo),
+    /// Inverse kinematics and dynamics of platform samples: JSON request in, JSON (or CSV)
+    /// answer out.
+    Evaluate {
+        #[command(flatten)]
+        io: JsonIo,
+        /// Print the samples as CSV instead of JSON (columns named as in `plan --csv`).
+        #[arg(long, conflicts_with = "pretty")]
+        csv: bool,
+    },
     /// Plan a trajectory through Cartesian waypoints, or a G-code program: JSON request in; JSON
     /// (or CSV) samples with slider motion, feedforward forces and limit checks out.
     Plan {
@@ -205,6 +212,12 @@ fn fail(context: &str, e: &ApiError) -> ExitCode {
     exit_code(e)
 }
 
+/// Standard output, buffered in large blocks: the answers are long, and the line-buffered
+/// stdout would write (and scan for newlines) in small pieces.
+fn stdout() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
+    std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock())
+}
+
 /// Reads a JSON request, runs it against the built-in robots plus `robot_files`, prints the
 /// JSON answer.
 fn json_command<Req, Resp>(
@@ -217,6 +230,27 @@ where
     Req: serde::de::DeserializeOwned,
     Resp: serde::Serialize,
 {
+    output_command(input, robot_files, f, |out, resp| {
+        if pretty {
+            serde_json::to_writer_pretty(&mut *out, resp)?;
+        } else {
+            serde_json::to_writer(&mut *out, resp)?;
+        }
+        writeln!(out)?;
+        Ok(())
+    })
+}
+
+/// Reads a JSON request, runs it, and writes the answer with `write` to standard output.
+fn output_command<Req, Resp>(
+    input: &Path,
+    robot_files: &[PathBuf],
+    f: impl FnOnce(&Robots, Req) -> Result<Resp, ApiError>,
+    write: impl FnOnce(&mut dyn Write, &Resp) -> anyhow::Result<()>,
+) -> anyhow::Result<ExitCode>
+where
+    Req: serde::de::DeserializeOwned,
+{
     let robots = match load_robots(robot_files)? {
         Ok(r) => r,
         Err(code) => return Ok(code),
@@ -228,13 +262,9 @@ where
     };
     match f(&robots, req) {
         Ok(resp) => {
-            let mut out = std::io::stdout().lock();
-            if pretty {
-                serde_json::to_writer_pretty(&mut out, &resp)?;
-            } else {
-                serde_json::to_writer(&mut out, &resp)?;
-            }
-            writeln!(out)?;
+            let mut out = stdout();
+            write(&mut out, &resp)?;
+            out.flush()?;
             Ok(ExitCode::SUCCESS)
         }
         Err(e) => Ok(fail("", &e)),
@@ -298,13 +328,14 @@ fn plan_command(
 }
 
 fn write_json<T: serde::Serialize>(value: &T, pretty: bool) -> anyhow::Result<()> {
-    let mut out = std::io::stdout().lock();
+    let mut out = stdout();
     if pretty {
         serde_json::to_writer_pretty(&mut out, value)?;
     } else {
         serde_json::to_writer(&mut out, value)?;
     }
     writeln!(out)?;
+    out.flush()?;
     Ok(())
 }
 
@@ -347,32 +378,9 @@ fn csv_command(robots: &Robots, req: &PlanRequest) -> anyhow::Result<ExitCode> {
         Ok(r) => r,
         Err(e) => return Ok(fail("", &e)),
     };
-    let mut out = std::io::stdout().lock();
-    write!(out, "t")?;
-    for name in ["x", "y", "z", "psi", "theta", "phi"] {
-        write!(out, ",{name}")?;
-    }
-    for name in ["vx", "vy", "vz", "vpsi", "vtheta", "vphi", "ax", "ay", "az", "apsi", "atheta", "aphi"] {
-        write!(out, ",{name}")?;
-    }
-    for q in ["slider_position", "slider_velocity", "slider_acceleration", "force"] {
-        for leg in 1..=6 {
-            write!(out, ",{q}_{leg}")?;
-        }
-    }
-    writeln!(out)?;
-    for s in &resp.samples {
-        write!(out, "{}", s.t)?;
-        for v in s.pose.iter().chain(&s.velocity).chain(&s.acceleration) {
-            write!(out, ",{v}")?;
-        }
-        for v in
-            s.slider_position.iter().chain(&s.slider_velocity).chain(&s.slider_acceleration).chain(&s.force)
-        {
-            write!(out, ",{v}")?;
-        }
-        writeln!(out)?;
-    }
+    let mut out = stdout();
+    api::csv::write_plan(&mut out, &resp)?;
+    out.flush()?;
     for v in &resp.checks.violations {
         eprintln!(
             "violation: {} leg {} first at t = {} s, worst {} at t = {} s (limit {})",
@@ -401,10 +409,17 @@ fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCod
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Evaluate(JsonIo { input, robot_files, pretty }) => {
-            json_command(&input, &robot_files, pretty, |robots, req: EvaluateRequest| {
+        Command::Evaluate { io: JsonIo { input, robot_files, pretty }, csv } => {
+            let run = |robots: &Robots, req: EvaluateRequest| {
                 api::evaluate(robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
-            })
+            };
+            if csv {
+                output_command(&input, &robot_files, run, |out, resp| {
+                    Ok(api::csv::write_evaluate(out, resp)?)
+                })
+            } else {
+                json_command(&input, &robot_files, pretty, run)
+            }
         }
         Command::Plan { input, gcode, robot_files, pretty, csv } => {
             plan_command(input.as_deref(), gcode.as_deref(), &robot_files, pretty, csv)

@@ -86,9 +86,13 @@ pub struct EvaluateRequest {
     /// Tool or workpiece added to the platform for this request.
     #[serde(default)]
     pub payload: Option<BodyFile>,
-    /// Include the split of the forces by source. Default true.
-    #[serde(default = "yes")]
-    pub contributions: bool,
+    /// Include the split of the forces by source. Default true (with `include`: not given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contributions: Option<bool>,
+    /// The optional groups of each sample's answer; absent: every group (contributions as
+    /// `contributions` says, friction when on); `[]`: only t, the slider motion and the force.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub include: Option<Vec<Group>>,
     /// Tolerance of the friction fixed point (N). Default 1e-10.
     #[serde(default)]
     pub friction_tolerance: Option<f64>,
@@ -241,7 +245,140 @@ impl From<&Violation> for ViolationOut {
     }
 }
 
-/// One evaluated sample.
+/// An optional group of a sample's answer, as `include` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Group {
+    /// `reactions`: F_A, F_B, N, the universal joint's constraint moment.
+    Reactions,
+    /// `friction`: the friction forces and moments (friction on only).
+    Friction,
+    /// `contributions`: the force split by source.
+    Contributions,
+    /// `links`: link directions and angular motion.
+    Links,
+    /// `angles`: `u_angle` and `s_angle`.
+    Angles,
+    /// `stroke_margin`.
+    StrokeMargin,
+    /// `singularity`: the T1 condition number (an SVD) and the transmission.
+    Singularity,
+    /// `violations`: per-sample violations, and `ok` and `violation_count`.
+    Violations,
+    /// Plans only: `pose`, `velocity` and `acceleration` of each sample.
+    PoseState,
+}
+
+impl Group {
+    /// Every group, in answer order.
+    pub const ALL: [Group; 9] = [
+        Group::Reactions,
+        Group::Friction,
+        Group::Contributions,
+        Group::Links,
+        Group::Angles,
+        Group::StrokeMargin,
+        Group::Singularity,
+        Group::Violations,
+        Group::PoseState,
+    ];
+
+    /// The wire name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Group::Reactions => "reactions",
+            Group::Friction => "friction",
+            Group::Contributions => "contributions",
+            Group::Links => "links",
+            Group::Angles => "angles",
+            Group::StrokeMargin => "stroke_margin",
+            Group::Singularity => "singularity",
+            Group::Violations => "violations",
+            Group::PoseState => "pose_state",
+        }
+    }
+}
+
+/// A set of [`Group`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Include(u16);
+
+impl Include {
+    /// No optional group.
+    pub const NONE: Include = Include(0);
+
+    /// This set and `g`.
+    pub fn with(self, g: Group) -> Self {
+        Self(self.0 | 1 << g as u16)
+    }
+
+    /// Whether `g` is in the set.
+    pub fn has(self, g: Group) -> bool {
+        self.0 & (1 << g as u16) != 0
+    }
+
+    /// The groups an evaluate answer carries: `include` if given (`contributions` must then
+    /// not be), else today's answer (every group, contributions as `contributions` says,
+    /// default on). Friction is carried only with friction on; asking for it with friction off,
+    /// or for `pose_state` (plans only), is an error naming the entry.
+    pub fn for_evaluate(
+        include: Option<&[Group]>,
+        contributions: Option<bool>,
+        friction: bool,
+    ) -> Result<Self, ApiError> {
+        let Some(list) = include else {
+            let mut set = Include::NONE;
+            for g in Group::ALL {
+                let skip = match g {
+                    Group::Contributions => !contributions.unwrap_or(true),
+                    Group::Friction => !friction,
+                    Group::PoseState => true,
+                    _ => false,
+                };
+                if !skip {
+                    set = set.with(g);
+                }
+            }
+            return Ok(set);
+        };
+        if contributions.is_some() {
+            return Err(ApiError::invalid(
+                "contributions",
+                "give either `contributions` or `include` (with \"contributions\" in it), not both",
+            ));
+        }
+        Self::from_list(list, friction, &[Group::PoseState], "plan answers only")
+    }
+
+    /// The set of `list`, refusing the groups of `refused` (why: `why`) and friction when it
+    /// is off.
+    pub(crate) fn from_list(
+        list: &[Group],
+        friction: bool,
+        refused: &[Group],
+        why: &str,
+    ) -> Result<Self, ApiError> {
+        let mut set = Include::NONE;
+        for (i, &g) in list.iter().enumerate() {
+            if refused.contains(&g) {
+                return Err(ApiError::invalid(
+                    format!("include[{i}]"),
+                    format!("\"{}\" is for {why}", g.as_str()),
+                ));
+            }
+            if g == Group::Friction && !friction {
+                return Err(ApiError::infeasible(
+                    format!("include[{i}]"),
+                    "\"friction\" asks for the friction of a request with \"friction\": false",
+                ));
+            }
+            set = set.with(g);
+        }
+        Ok(set)
+    }
+}
+
+/// One evaluated sample. The optional groups are absent when not included.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SampleOut {
     /// Time (s), as sent.
@@ -255,25 +392,32 @@ pub struct SampleOut {
     /// Actuator forces tau (N).
     pub force: [f64; LEGS],
     /// Joint reactions.
-    pub reactions: ReactionsOut,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reactions: Option<ReactionsOut>,
     /// Friction (absent when friction is off).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionOut>,
     /// Force contributions (absent when not requested).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contributions: Option<ContributionsOut>,
     /// Link motion.
-    pub links: LinksOut,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub links: Option<LinksOut>,
     /// Universal-joint deflections (rad).
-    pub u_angle: [f64; LEGS],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_angle: Option<[f64; LEGS]>,
     /// Spherical-joint deflections (rad).
-    pub s_angle: [f64; LEGS],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub s_angle: Option<[f64; LEGS]>,
     /// Distance to the nearer end of the allowed stroke (m), negative outside.
-    pub stroke_margin: [f64; LEGS],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stroke_margin: Option<[f64; LEGS]>,
     /// Singularity measures.
-    pub singularity: SingularityOut,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub singularity: Option<SingularityOut>,
     /// Limits broken at this sample.
-    pub violations: Vec<ViolationOut>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub violations: Option<Vec<ViolationOut>>,
 }
 
 /// The answer.
@@ -287,10 +431,12 @@ pub struct EvaluateResponse {
     pub friction: bool,
     /// Whether link inertia was included.
     pub link_inertia: bool,
-    /// True when no sample broke a limit.
-    pub ok: bool,
-    /// Number of limit violations over all samples.
-    pub violation_count: usize,
+    /// True when no sample broke a limit (absent without the `violations` group).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ok: Option<bool>,
+    /// Number of limit violations over all samples (absent without the `violations` group).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub violation_count: Option<usize>,
     /// The samples, in request order.
     pub samples: Vec<SampleOut>,
 }
@@ -411,31 +557,39 @@ fn v3s(v: &[Vector3<f64>; LEGS]) -> [[f64; 3]; LEGS] {
     v.map(Into::into)
 }
 
-/// Builds a [`SampleOut`] from the core results.
+/// Builds a [`SampleOut`] from the core results, with the groups of `include` (the
+/// contributions, when included, computed by the caller). The singularity measures (an SVD)
+/// are computed only for the `singularity` and `violations` groups.
 pub fn sample_out(
     p: &Prepared,
     t: f64,
     kin: &Kinematics,
     dynamics: &Dynamics,
     contributions: Option<&Contributions>,
+    include: Include,
 ) -> SampleOut {
     let robot = &p.robot;
-    let gb = std::array::from_fn(|i| kin.legs[i].b.pos - kin.g.pos);
-    let sing = singularity_from(robot, &kin.legs.map(|l| l.n), &gb);
-    let violations = checks::violations(robot, kin, Some(&dynamics.force), Some(&sing));
+    let has = |g| include.has(g);
+    let sing = (has(Group::Singularity) || has(Group::Violations)).then(|| {
+        let gb = std::array::from_fn(|i| kin.legs[i].b.pos - kin.g.pos);
+        singularity_from(robot, &kin.legs.map(|l| l.n), &gb)
+    });
+    let violations = has(Group::Violations).then(|| {
+        checks::violations(robot, kin, Some(&dynamics.force), sing.as_ref()).iter().map(Into::into).collect()
+    });
     SampleOut {
         t,
         slider_position: kin.lambda(),
         slider_velocity: kin.lambda_dot(),
         slider_acceleration: kin.lambda_ddot(),
         force: dynamics.force,
-        reactions: ReactionsOut {
+        reactions: has(Group::Reactions).then(|| ReactionsOut {
             f_a: v3s(&dynamics.f_a),
             f_b: v3s(&dynamics.f_b),
             normal: v3s(&dynamics.normal),
             u_moment: v3s(&dynamics.u_moment),
-        },
-        friction: p.options.friction.then(|| FrictionOut {
+        }),
+        friction: (p.options.friction && has(Group::Friction)).then(|| FrictionOut {
             slider: dynamics.friction.slider,
             u_joint: v3s(&dynamics.friction.u_joint),
             s_joint: v3s(&dynamics.friction.s_joint),
@@ -443,17 +597,17 @@ pub fn sample_out(
             change: dynamics.friction.change,
             method: dynamics.friction.method.as_str().to_string(),
         }),
-        contributions: contributions.map(Into::into),
-        links: LinksOut {
+        contributions: contributions.filter(|_| has(Group::Contributions)).map(Into::into),
+        links: has(Group::Links).then(|| LinksOut {
             direction: v3s(&kin.legs.map(|l| l.n)),
             angular_velocity: v3s(&kin.legs.map(|l| l.omega)),
             angular_acceleration: v3s(&kin.legs.map(|l| l.omega_dot)),
-        },
-        u_angle: kin.u_angles(robot),
-        s_angle: kin.s_angles(robot),
-        stroke_margin: checks::stroke_margins(robot, kin),
-        singularity: (&sing).into(),
-        violations: violations.iter().map(Into::into).collect(),
+        }),
+        u_angle: has(Group::Angles).then(|| kin.u_angles(robot)),
+        s_angle: has(Group::Angles).then(|| kin.s_angles(robot)),
+        stroke_margin: has(Group::StrokeMargin).then(|| checks::stroke_margins(robot, kin)),
+        singularity: sing.as_ref().filter(|_| has(Group::Singularity)).map(Into::into),
+        violations,
     }
 }
 
@@ -484,6 +638,7 @@ pub fn evaluate(
             friction_tolerance: req.friction_tolerance,
         },
     )?;
+    let include = Include::for_evaluate(req.include.as_deref(), req.contributions, req.friction)?;
     let mut samples = Vec::with_capacity(req.samples.len());
     for (i, s) in req.samples.iter().enumerate() {
         let field = format!("samples[{i}]");
@@ -500,7 +655,7 @@ pub fn evaluate(
         let state = PoseState { pose: s.pose, velocity: s.velocity, acceleration: s.acceleration };
         let kin = sample_kinematics(&p, &state, &field)?;
         let dynamics = sample_dynamics(&p, &kin, &options, &field)?;
-        let contributions = if req.contributions {
+        let contributions = if include.has(Group::Contributions) {
             Some(
                 force_contributions(&p.robot, &kin, &options, &dynamics)
                     .map_err(|e| ApiError::infeasible(format!("{field}.pose"), e.to_string()))?,
@@ -508,15 +663,17 @@ pub fn evaluate(
         } else {
             None
         };
-        samples.push(sample_out(&p, s.t, &kin, &dynamics, contributions.as_ref()));
+        samples.push(sample_out(&p, s.t, &kin, &dynamics, contributions.as_ref(), include));
     }
-    let violation_count = samples.iter().map(|s| s.violations.len()).sum();
+    let violation_count = include
+        .has(Group::Violations)
+        .then(|| samples.iter().map(|s| s.violations.as_ref().map_or(0, Vec::len)).sum::<usize>());
     Ok(EvaluateResponse {
         robot: p.robot.name().to_string(),
         link_model: req.link_model,
         friction: req.friction,
         link_inertia: req.link_inertia,
-        ok: violation_count == 0,
+        ok: violation_count.map(|n| n == 0),
         violation_count,
         samples,
     })

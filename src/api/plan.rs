@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{ApiError, finite_all};
-use super::evaluate::{CommonOptions, LinkModelDto, WrenchDto, lock_details, prepare};
+use super::evaluate::{CommonOptions, Group, Include, LinkModelDto, WrenchDto, lock_details, prepare};
 use super::gcode::{BlockOut, GcodeOptionsDto};
 use super::model_file::BodyFile;
 use super::robots::{RobotRef, Robots};
@@ -164,6 +164,10 @@ pub struct PlanRequest {
     /// Tolerance of the friction fixed point (N).
     #[serde(default)]
     pub friction_tolerance: Option<f64>,
+    /// The optional groups of each sample: `["pose_state"]` (the default) or `[]` (only t, the
+    /// slider motion and the force).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub include: Option<Vec<Group>>,
 }
 
 /// One plan sample.
@@ -171,12 +175,15 @@ pub struct PlanRequest {
 pub struct PlanSampleOut {
     /// s.
     pub t: f64,
-    /// [x, y, z, psi, theta, phi].
-    pub pose: [f64; 6],
-    /// d pose / dt.
-    pub velocity: [f64; 6],
-    /// d² pose / dt².
-    pub acceleration: [f64; 6],
+    /// [x, y, z, psi, theta, phi] (absent without the `pose_state` group).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<[f64; 6]>,
+    /// d pose / dt (absent without `pose_state`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 6]>,
+    /// d² pose / dt² (absent without `pose_state`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<[f64; 6]>,
     /// lambda (m).
     pub slider_position: [f64; LEGS],
     /// m/s.
@@ -412,6 +419,8 @@ pub struct PreparedPlan {
     pub opts: PlanOptions,
     /// A G-code plan's translation (source map and warnings).
     pub gcode: Option<crate::gcode::Translation>,
+    /// Whether the samples carry the pose state (`include`).
+    pub pose_state: bool,
 }
 
 impl PreparedPlan {
@@ -431,7 +440,7 @@ impl PreparedPlan {
 
     /// The answer to this request.
     pub fn response(&self, plan: &Plan) -> PlanResponse {
-        let mut r = response(self.prepared.robot.name(), plan, &self.opts);
+        let mut r = response(self.prepared.robot.name(), plan, &self.opts, self.pose_state);
         if let Some(t) = &self.gcode {
             let gw = t.warnings.iter().map(|w| WarningOut {
                 code: w.code.to_string(),
@@ -621,7 +630,15 @@ pub fn prepare_plan(
         max_samples,
         timing: req.timing.into(),
     };
-    Ok(PreparedPlan { prepared: p, input, opts, gcode: translation })
+    let pose_state = match &req.include {
+        None => true,
+        Some(list) => {
+            let why = "evaluate answers (plan samples carry only \"pose_state\" of the optional groups; evaluate the samples for the others)";
+            let refused: Vec<Group> = Group::ALL.into_iter().filter(|&g| g != Group::PoseState).collect();
+            Include::from_list(list, true, &refused, why)?.has(Group::PoseState)
+        }
+    };
+    Ok(PreparedPlan { prepared: p, input, opts, gcode: translation, pose_state })
 }
 
 /// Maps a core planning error onto the wire error.
@@ -693,7 +710,7 @@ pub fn run_plan(robots: &Robots, req: &PlanRequest, max_samples: usize) -> Resul
 }
 
 /// Builds the answer (`opts`: the options it was planned with).
-pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions) -> PlanResponse {
+pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions, pose_state: bool) -> PlanResponse {
     let c = &plan.checks;
     PlanResponse {
         robot: robot.to_string(),
@@ -706,9 +723,9 @@ pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions) -> PlanResponse {
             .iter()
             .map(|s| PlanSampleOut {
                 t: s.t,
-                pose: s.state.pose,
-                velocity: s.state.velocity,
-                acceleration: s.state.acceleration,
+                pose: pose_state.then_some(s.state.pose),
+                velocity: pose_state.then_some(s.state.velocity),
+                acceleration: pose_state.then_some(s.state.acceleration),
                 slider_position: s.slider_position,
                 slider_velocity: s.slider_velocity,
                 slider_acceleration: s.slider_acceleration,

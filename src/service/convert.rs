@@ -7,8 +7,8 @@
 use hexaslide_proto::v1 as pb;
 
 use crate::api::evaluate::{
-    ContributionsOut, FrictionOut, LinkModelDto, LinksOut, ReactionsOut, SampleIn, SampleOut, SingularityOut,
-    ViolationOut, WrenchDto,
+    ContributionsOut, FrictionOut, Group, LinkModelDto, LinksOut, ReactionsOut, SampleIn, SampleOut,
+    SingularityOut, ViolationOut, WrenchDto,
 };
 use crate::api::gcode::{
     AnglesDto, GcodeOptionsDto, RapidDto, TranslateRequest, TranslateResponse, UnitsDto,
@@ -233,10 +233,28 @@ pub fn evaluate_request(r: &pb::EvaluateRequest) -> Result<EvaluateRequest, ApiE
         link_inertia: r.link_inertia.unwrap_or(true),
         wrench: r.wrench.as_ref().map(|w| wrench(w, "wrench")).transpose()?,
         payload: r.payload.as_ref().map(|b| body(b, "payload")).transpose()?,
-        contributions: r.contributions.unwrap_or(true),
+        contributions: r.contributions,
+        include: r.include.as_ref().map(|g| groups(&g.groups, "include")).transpose()?,
         friction_tolerance: r.friction_tolerance,
         samples,
     })
+}
+
+/// `include` groups by their JSON names, with errors naming `field[i]`.
+pub fn groups(names: &[String], field: &str) -> Result<Vec<Group>, ApiError> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            Group::ALL.into_iter().find(|g| g.as_str() == n).ok_or_else(|| {
+                let known: Vec<_> = Group::ALL.iter().map(|g| g.as_str()).collect();
+                ApiError::invalid(
+                    format!("{field}[{i}]"),
+                    format!("unknown group {n:?}, expected one of {}", known.join(", ")),
+                )
+            })
+        })
+        .collect()
 }
 
 fn flat3(v: &[[f64; 3]; 6]) -> Vec<f64> {
@@ -263,15 +281,13 @@ fn violation_out(v: &ViolationOut) -> pb::Violation {
 }
 
 fn sample_out(s: &SampleOut) -> pb::SampleOut {
-    let ReactionsOut { f_a, f_b, normal, u_moment } = &s.reactions;
-    let LinksOut { direction, angular_velocity, angular_acceleration } = &s.links;
     pb::SampleOut {
         t: s.t,
         slider_position: s.slider_position.to_vec(),
         slider_velocity: s.slider_velocity.to_vec(),
         slider_acceleration: s.slider_acceleration.to_vec(),
         force: s.force.to_vec(),
-        reactions: Some(pb::Reactions {
+        reactions: s.reactions.as_ref().map(|ReactionsOut { f_a, f_b, normal, u_moment }| pb::Reactions {
             f_a: flat3(f_a),
             f_b: flat3(f_b),
             normal: flat3(normal),
@@ -295,16 +311,18 @@ fn sample_out(s: &SampleOut) -> pb::SampleOut {
             u_friction: c.u_friction.to_vec(),
             s_friction: c.s_friction.to_vec(),
         }),
-        links: Some(pb::Links {
-            direction: flat3(direction),
-            angular_velocity: flat3(angular_velocity),
-            angular_acceleration: flat3(angular_acceleration),
+        links: s.links.as_ref().map(|LinksOut { direction, angular_velocity, angular_acceleration }| {
+            pb::Links {
+                direction: flat3(direction),
+                angular_velocity: flat3(angular_velocity),
+                angular_acceleration: flat3(angular_acceleration),
+            }
         }),
-        u_angle: s.u_angle.to_vec(),
-        s_angle: s.s_angle.to_vec(),
-        stroke_margin: s.stroke_margin.to_vec(),
-        singularity: Some(singularity_out(&s.singularity)),
-        violations: s.violations.iter().map(violation_out).collect(),
+        u_angle: s.u_angle.map_or_else(Vec::new, |v| v.to_vec()),
+        s_angle: s.s_angle.map_or_else(Vec::new, |v| v.to_vec()),
+        stroke_margin: s.stroke_margin.map_or_else(Vec::new, |v| v.to_vec()),
+        singularity: s.singularity.as_ref().map(singularity_out),
+        violations: s.violations.iter().flatten().map(violation_out).collect(),
     }
 }
 
@@ -316,7 +334,7 @@ pub fn evaluate_response(r: &EvaluateResponse) -> pb::EvaluateResponse {
         friction: r.friction,
         link_inertia: r.link_inertia,
         ok: r.ok,
-        violation_count: r.violation_count as u64,
+        violation_count: r.violation_count.map(|n| n as u64),
         samples: r.samples.iter().map(sample_out).collect(),
     }
 }
@@ -425,6 +443,7 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequest, ApiError> {
         wrench: r.wrench.as_ref().map(|w| wrench(w, "wrench")).transpose()?,
         payload: r.payload.as_ref().map(|b| body(b, "payload")).transpose()?,
         friction_tolerance: r.friction_tolerance,
+        include: r.include.as_ref().map(|g| groups(&g.groups, "include")).transpose()?,
     })
 }
 
@@ -445,9 +464,13 @@ pub fn plan_columns(r: &PlanResponse, range: std::ops::Range<usize>) -> pb::Samp
     };
     for s in samples {
         c.t.push(s.t);
-        c.pose.extend_from_slice(&s.pose);
-        c.velocity.extend_from_slice(&s.velocity);
-        c.acceleration.extend_from_slice(&s.acceleration);
+        for (col, v) in
+            [(&mut c.pose, &s.pose), (&mut c.velocity, &s.velocity), (&mut c.acceleration, &s.acceleration)]
+        {
+            if let Some(v) = v {
+                col.extend_from_slice(v);
+            }
+        }
         c.slider_position.extend_from_slice(&s.slider_position);
         c.slider_velocity.extend_from_slice(&s.slider_velocity);
         c.slider_acceleration.extend_from_slice(&s.slider_acceleration);

@@ -150,6 +150,7 @@ fn cross_field_rules(all: &mut Value) {
     w["if"] = json!({ "required": ["move"], "properties": { "move": { "const": "arc" } } });
     w["then"] = json!({ "required": ["center"] });
     w["else"] = json!({ "not": { "anyOf": arc_only } });
+    all["EvaluateRequest"]["not"] = json!({ "required": ["contributions", "include"] });
     let p = &mut all["PlanRequest"];
     p["oneOf"] = json!([{ "required": ["waypoints"] }, { "required": ["gcode"] }]);
     p["dependentRequired"] = json!({ "gcode_options": ["gcode"] });
@@ -216,7 +217,9 @@ fn base_schemas() -> Value {
             "link_model": { "type": "string", "enum": ["slender", "exact"], "default": "slender" },
             "friction": { "type": "boolean", "default": true },
             "link_inertia": { "type": "boolean", "default": true },
-            "contributions": { "type": "boolean", "default": true },
+            "contributions": { "type": "boolean", "default": true, "description": "the split of the forces by source; not together with include" },
+            "include": { "type": "array", "items": { "type": "string", "enum": ["reactions", "friction", "contributions", "links", "angles", "stroke_margin", "singularity", "violations"] },
+                "description": "the optional groups of each sample's answer; absent: every group (contributions as `contributions` says, friction when on); []: only t, the slider motion and force. \"friction\" with friction off is refused (422)" },
             "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 },
             "wrench": reference("Wrench"),
             "payload": reference("Payload"),
@@ -230,18 +233,17 @@ fn base_schemas() -> Value {
             "wrench": reference("Wrench")
         }), true),
         "EvaluateResponse": object("The output of `hexaslide evaluate`.",
-            &["robot", "link_model", "friction", "link_inertia", "ok", "violation_count", "samples"], json!({
+            &["robot", "link_model", "friction", "link_inertia", "samples"], json!({
             "robot": { "type": "string" },
             "link_model": { "type": "string", "enum": ["slender", "exact"] },
             "friction": { "type": "boolean" },
             "link_inertia": { "type": "boolean" },
-            "ok": { "type": "boolean", "description": "no sample broke a limit" },
-            "violation_count": { "type": "integer", "minimum": 0 },
+            "ok": { "type": "boolean", "description": "no sample broke a limit (absent without the violations group)" },
+            "violation_count": { "type": "integer", "minimum": 0, "description": "absent without the violations group" },
             "samples": { "type": "array", "items": reference("SampleOut") }
         }), false),
-        "SampleOut": object("One evaluated sample; legs in order.",
-            &["t", "slider_position", "slider_velocity", "slider_acceleration", "force", "reactions", "links",
-              "u_angle", "s_angle", "stroke_margin", "singularity", "violations"], json!({
+        "SampleOut": object("One evaluated sample; legs in order. The groups not included are absent.",
+            &["t", "slider_position", "slider_velocity", "slider_acceleration", "force"], json!({
             "t": number("s"),
             "slider_position": numbers(6, "lambda (m)"),
             "slider_velocity": numbers(6, "m/s"),
@@ -329,7 +331,9 @@ fn base_schemas() -> Value {
             "link_inertia": { "type": "boolean", "default": true },
             "wrench": reference("Wrench"),
             "payload": reference("Payload"),
-            "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 }
+            "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 },
+            "include": { "type": "array", "items": { "type": "string", "enum": ["pose_state"] },
+                "description": "the optional groups of each sample: [\"pose_state\"] (absent: the default) or [] (only t, the slider motion and force)" }
         }), true),
         "PlanResponse": object("The output of `hexaslide plan`.",
             &["robot", "timing", "duration", "sample_period", "sample_count", "samples", "checks", "trajectory", "warnings"], json!({
@@ -339,11 +343,11 @@ fn base_schemas() -> Value {
             "sample_period": number("s"),
             "sample_count": { "type": "integer", "minimum": 0 },
             "samples": { "type": "array", "items": object("One sample.",
-                &["t", "pose", "velocity", "acceleration", "slider_position", "slider_velocity", "slider_acceleration", "force"], json!({
+                &["t", "slider_position", "slider_velocity", "slider_acceleration", "force"], json!({
                 "t": number("s"),
-                "pose": numbers(6, "[x, y, z, psi, theta, phi]"),
-                "velocity": numbers(6, "d pose / dt"),
-                "acceleration": numbers(6, "d² pose / dt²"),
+                "pose": numbers(6, "[x, y, z, psi, theta, phi] (the pose_state group)"),
+                "velocity": numbers(6, "d pose / dt (the pose_state group)"),
+                "acceleration": numbers(6, "d² pose / dt² (the pose_state group)"),
                 "slider_position": numbers(6, "lambda (m)"),
                 "slider_velocity": numbers(6, "m/s"),
                 "slider_acceleration": numbers(6, "m/s²"),

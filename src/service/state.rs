@@ -212,8 +212,8 @@ impl AppState {
                 match &mut all {
                     None => all = Some(part),
                     Some(a) => {
-                        a.violation_count += part.violation_count;
-                        a.ok &= part.ok;
+                        a.violation_count = a.violation_count.zip(part.violation_count).map(|(x, y)| x + y);
+                        a.ok = a.ok.zip(part.ok).map(|(x, y)| x && y);
                         a.samples.extend(part.samples);
                     }
                 }
@@ -222,7 +222,7 @@ impl AppState {
         };
         metrics::counter!("hexaslide_samples_total", "call" => "evaluate")
             .increment(resp.samples.len() as u64);
-        for v in resp.samples.iter().flat_map(|s| &s.violations) {
+        for v in resp.samples.iter().flat_map(|s| s.violations.iter().flatten()) {
             metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
         }
         Ok(resp)

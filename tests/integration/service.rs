@@ -168,7 +168,11 @@ fn pb_request(req: &EvaluateRequest) -> pb::EvaluateRequest {
                     .collect(),
             }
         }),
-        contributions: Some(req.contributions),
+        contributions: req.contributions,
+        include: req
+            .include
+            .as_ref()
+            .map(|g| pb::Groups { groups: g.iter().map(|g| g.as_str().to_string()).collect() }),
         friction_tolerance: req.friction_tolerance,
         samples: req
             .samples
@@ -195,7 +199,7 @@ fn bits(v: &[f64]) -> Vec<u64> {
 /// Asserts the gRPC answer carries exactly the library's numbers.
 fn assert_same_numbers(lib: &api::EvaluateResponse, got: &pb::EvaluateResponse) {
     assert_eq!(got.samples.len(), lib.samples.len());
-    assert_eq!((got.ok, got.violation_count), (lib.ok, lib.violation_count as u64));
+    assert_eq!((got.ok, got.violation_count), (lib.ok, lib.violation_count.map(|n| n as u64)));
     for (i, (l, g)) in lib.samples.iter().zip(&got.samples).enumerate() {
         let what = |f: &str| format!("sample {i}: {f} over gRPC differs from the library");
         assert_eq!(bits(&g.force), bits(&l.force), "{}", what("force"));
@@ -207,10 +211,17 @@ fn assert_same_numbers(lib: &api::EvaluateResponse, got: &pb::EvaluateResponse) 
             "{}",
             what("slider_acceleration")
         );
-        let r = g.reactions.as_ref().unwrap();
-        assert_eq!(bits(&r.f_a), bits(&flat3(&l.reactions.f_a)), "{}", what("reactions.f_a"));
-        assert_eq!(bits(&r.normal), bits(&flat3(&l.reactions.normal)), "{}", what("reactions.normal"));
-        assert_eq!(bits(&g.stroke_margin), bits(&l.stroke_margin), "{}", what("stroke_margin"));
+        assert_eq!(g.reactions.is_some(), l.reactions.is_some(), "{}", what("reactions presence"));
+        if let (Some(r), Some(lr)) = (&g.reactions, &l.reactions) {
+            assert_eq!(bits(&r.f_a), bits(&flat3(&lr.f_a)), "{}", what("reactions.f_a"));
+            assert_eq!(bits(&r.normal), bits(&flat3(&lr.normal)), "{}", what("reactions.normal"));
+        }
+        assert_eq!(
+            bits(&g.stroke_margin),
+            bits(l.stroke_margin.as_ref().map_or(&[][..], |m| &m[..])),
+            "{}",
+            what("stroke_margin")
+        );
         match (&g.contributions, &l.contributions) {
             (Some(gc), Some(lc)) => {
                 assert_eq!(bits(&gc.link_inertia), bits(&lc.link_inertia), "{}", what("contributions"));
@@ -220,7 +231,7 @@ fn assert_same_numbers(lib: &api::EvaluateResponse, got: &pb::EvaluateResponse) 
             _ => panic!("{}", what("contributions presence")),
         }
         assert_eq!(g.friction.is_some(), l.friction.is_some(), "{}", what("friction presence"));
-        assert_eq!(g.violations.len(), l.violations.len(), "{}", what("violations"));
+        assert_eq!(g.violations.len(), l.violations.as_ref().map_or(0, Vec::len), "{}", what("violations"));
     }
 }
 
@@ -700,7 +711,7 @@ async fn plan_gives_the_library_numbers_over_http_and_grpc() {
     let column =
         |f: fn(&api::plan::PlanSampleOut) -> [f64; 6]| lib.samples.iter().flat_map(f).collect::<Vec<_>>();
     assert_eq!(bits(&cols.t), bits(&lib.samples.iter().map(|x| x.t).collect::<Vec<_>>()), "t");
-    assert_eq!(bits(&cols.pose), bits(&column(|x| x.pose)), "pose");
+    assert_eq!(bits(&cols.pose), bits(&column(|x| x.pose.unwrap())), "pose");
     assert_eq!(bits(&cols.slider_position), bits(&column(|x| x.slider_position)), "slider_position");
     assert_eq!(bits(&cols.force), bits(&column(|x| x.force)), "force over gRPC, bitwise");
     let checks = got.checks.as_ref().unwrap();

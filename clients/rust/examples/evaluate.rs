@@ -36,7 +36,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     let s = &answer.samples[0];
     println!("slider positions (m): {:?}", s.slider_position);
     println!("actuator forces (N):  {:?}", s.force);
-    println!("ok: {}, violations: {}", answer.ok, answer.violation_count);
+    println!("ok: {:?}, violations: {:?}", answer.ok, answer.violation_count);
 
     let fk =
         client.fk(pb::FkRequest { slider_position: s.slider_position.clone(), ..Default::default() }).await?;

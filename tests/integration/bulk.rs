@@ -1,0 +1,290 @@
+//! Lean bulk answers (issue 13): `include` gives exactly the groups asked for, with the numbers
+//! of the full answer; `evaluate --csv` carries the JSON's numbers; gRPC carries the same.
+
+use std::collections::BTreeSet;
+
+use hexaslide::api::{self, Robots};
+use hexaslide::model::Robot;
+use hexaslide_client::pb;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde_json::{Value, json};
+
+/// Random moving samples near home, some of them over the force limit.
+fn samples(n: usize, seed: u64) -> Vec<Value> {
+    let home = Robot::paper().home();
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..n)
+        .map(|k| {
+            let mut u = |s: f64| rng.random_range(-s..s);
+            let pose: Vec<f64> = (0..6).map(|j| home[j] + u(if j < 3 { 0.03 } else { 0.1 })).collect();
+            let velocity: Vec<f64> = (0..6).map(|j| u(if j < 3 { 0.5 } else { 2.0 })).collect();
+            let acceleration: Vec<f64> = (0..6).map(|j| u(if j < 3 { 30.0 } else { 100.0 })).collect();
+            json!({ "t": 0.001 * k as f64, "pose": pose, "velocity": velocity, "acceleration": acceleration })
+        })
+        .collect()
+}
+
+fn evaluate(body: &Value) -> Result<Value, api::ApiError> {
+    let req = api::from_json(&body.to_string())?;
+    Ok(serde_json::to_value(api::evaluate(&Robots::builtin(), &req, 1_000_000)?).unwrap())
+}
+
+/// The keys each group adds to a sample.
+fn group_keys(group: &str) -> &'static [&'static str] {
+    match group {
+        "reactions" => &["reactions"],
+        "friction" => &["friction"],
+        "contributions" => &["contributions"],
+        "links" => &["links"],
+        "angles" => &["u_angle", "s_angle"],
+        "stroke_margin" => &["stroke_margin"],
+        "singularity" => &["singularity"],
+        "violations" => &["violations"],
+        other => panic!("no group {other}"),
+    }
+}
+
+const GROUPS: [&str; 8] = [
+    "reactions",
+    "friction",
+    "contributions",
+    "links",
+    "angles",
+    "stroke_margin",
+    "singularity",
+    "violations",
+];
+const BASE: [&str; 5] = ["t", "slider_position", "slider_velocity", "slider_acceleration", "force"];
+
+#[test]
+fn include_gives_exactly_the_listed_groups_with_the_full_answers_numbers() {
+    let body = json!({ "samples": samples(40, 1) });
+    let full = evaluate(&body).unwrap();
+    assert!(full["violation_count"].as_u64().unwrap() > 0, "no violation: the test cannot see the group");
+    let mut rng = StdRng::seed_from_u64(2);
+    let mut selections: Vec<Vec<&str>> = vec![vec![], GROUPS.to_vec()];
+    for _ in 0..10 {
+        selections.push(GROUPS.iter().copied().filter(|_| rng.random_bool(0.5)).collect());
+    }
+    for include in selections {
+        let mut req = body.clone();
+        req["include"] = json!(include);
+        let lean = evaluate(&req).unwrap();
+        let want: BTreeSet<&str> =
+            BASE.iter().copied().chain(include.iter().flat_map(|g| group_keys(g).iter().copied())).collect();
+        let has_violations = include.contains(&"violations");
+        for key in ["ok", "violation_count"] {
+            assert_eq!(lean.get(key).is_some(), has_violations, "{include:?}: top-level {key}");
+            if has_violations {
+                assert_eq!(lean[key], full[key], "{include:?}: {key}");
+            }
+        }
+        for (l, f) in lean["samples"].as_array().unwrap().iter().zip(full["samples"].as_array().unwrap()) {
+            let got: BTreeSet<&str> = l.as_object().unwrap().keys().map(String::as_str).collect();
+            assert_eq!(got, want, "{include:?}: the sample's keys");
+            for key in got {
+                // Equal JSON values: the same doubles, printed the same.
+                assert_eq!(l[key], f[key], "{include:?}: {key} differs from the full answer");
+            }
+        }
+    }
+}
+
+#[test]
+fn include_errors_name_the_entry() {
+    let base = json!({ "samples": samples(2, 3) });
+    let cases = [
+        (json!({ "include": ["reactions", "forces"] }), "include[1]", api::ErrorKind::InvalidInput),
+        (json!({ "include": ["pose_state"] }), "include[0]", api::ErrorKind::InvalidInput),
+        (json!({ "include": [], "contributions": true }), "contributions", api::ErrorKind::InvalidInput),
+        (
+            json!({ "include": ["links", "friction"], "friction": false }),
+            "include[1]",
+            api::ErrorKind::Infeasible,
+        ),
+    ];
+    for (extra, field, kind) in cases {
+        let mut req = base.clone();
+        for (k, v) in extra.as_object().unwrap() {
+            req[k] = v.clone();
+        }
+        let e = evaluate(&req).expect_err(&extra.to_string());
+        assert_eq!((e.field.as_str(), e.kind), (field, kind), "{extra}: {}", e.message);
+    }
+    // Friction off without include: no friction group, and no error.
+    let mut req = base.clone();
+    req["friction"] = json!(false);
+    assert!(evaluate(&req).unwrap()["samples"][0].get("friction").is_none());
+}
+
+/// Parses the CSV of `evaluate --csv` into (header, rows).
+fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    (header, lines.map(|l| l.split(',').map(str::to_string).collect()).collect())
+}
+
+fn legs(name: &str) -> Vec<String> {
+    (1..=6).map(|i| format!("{name}_{i}")).collect()
+}
+
+#[test]
+fn evaluate_csv_carries_the_json_numbers() {
+    for include in [Some(json!([])), None] {
+        let mut body = json!({ "samples": samples(25, 4) });
+        if let Some(i) = &include {
+            body["include"] = i.clone();
+        }
+        let text = body.to_string();
+        let json_out = crate::cli::run(&["evaluate", "--input", "-"], &text);
+        assert!(json_out.status.success(), "{}", String::from_utf8_lossy(&json_out.stderr));
+        let answer: Value = serde_json::from_slice(&json_out.stdout).unwrap();
+        let csv_out = crate::cli::run(&["evaluate", "--input", "-", "--csv"], &text);
+        assert!(csv_out.status.success(), "{}", String::from_utf8_lossy(&csv_out.stderr));
+        let (header, rows) = parse_csv(std::str::from_utf8(&csv_out.stdout).unwrap());
+        let mut want = vec!["t".to_string()];
+        for q in ["slider_position", "slider_velocity", "slider_acceleration", "force"] {
+            want.extend(legs(q));
+        }
+        if include.is_none() {
+            want.extend(legs("stroke_margin"));
+            want.extend(legs("u_angle"));
+            want.extend(legs("s_angle"));
+            want.extend(
+                ["t1_condition", "min_transmission", "min_transmission_leg", "violations"].map(String::from),
+            );
+            for q in [
+                "slider_inertia",
+                "link_inertia",
+                "platform",
+                "gravity",
+                "wrench",
+                "slider_friction",
+                "u_friction",
+                "s_friction",
+            ] {
+                want.extend(legs(q));
+            }
+        }
+        assert_eq!(header, want, "CSV columns ({include:?})");
+        let samples = answer["samples"].as_array().unwrap();
+        assert_eq!(rows.len(), samples.len());
+        for (row, s) in rows.iter().zip(samples) {
+            assert_eq!(row.len(), header.len());
+            for (name, cell) in header.iter().zip(row) {
+                let expected = match name.rsplit_once('_') {
+                    _ if name == "t" => s["t"].clone(),
+                    _ if name == "violations" => json!(s["violations"].as_array().unwrap().len()),
+                    _ if ["t1_condition", "min_transmission", "min_transmission_leg"]
+                        .contains(&name.as_str()) =>
+                    {
+                        s["singularity"][name].clone()
+                    }
+                    Some((q, leg)) => {
+                        let leg: usize = leg.parse::<usize>().unwrap() - 1;
+                        let v = if s.get(q).is_some() { &s[q] } else { &s["contributions"][q] };
+                        v[leg].clone()
+                    }
+                    None => panic!("column {name}"),
+                };
+                let got: f64 = cell.parse().unwrap_or_else(|e| panic!("{name}: {cell:?}: {e}"));
+                assert_eq!(
+                    got.to_bits(),
+                    expected.as_f64().unwrap().to_bits(),
+                    "column {name}: {cell} vs {expected}"
+                );
+            }
+        }
+    }
+}
+
+/// gRPC with `include`: the same groups and numbers as the JSON answer.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn grpc_include_matches_json() {
+    let s = crate::service::start_default().await;
+    let client = s.client().await;
+    let body = json!({ "samples": samples(5, 5), "include": ["stroke_margin", "violations"] });
+    let http = crate::service::post(&s.url("/v1/evaluate"), &body.to_string()).await.json();
+    let req = pb::EvaluateRequest {
+        samples: body["samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| {
+                let f = |k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                pb::SampleIn {
+                    t: v["t"].as_f64().unwrap(),
+                    pose: f("pose"),
+                    velocity: f("velocity"),
+                    acceleration: f("acceleration"),
+                    wrench: None,
+                }
+            })
+            .collect(),
+        include: Some(pb::Groups { groups: vec!["stroke_margin".into(), "violations".into()] }),
+        ..Default::default()
+    };
+    let got = client.evaluate(req.clone()).await.unwrap();
+    assert_eq!(got.ok, http["ok"].as_bool());
+    assert_eq!(got.violation_count, http["violation_count"].as_u64());
+    for (g, h) in got.samples.iter().zip(http["samples"].as_array().unwrap()) {
+        assert!(
+            g.reactions.is_none() && g.links.is_none() && g.singularity.is_none() && g.friction.is_none()
+        );
+        assert!(g.u_angle.is_empty() && g.contributions.is_none());
+        let margin: Vec<f64> =
+            h["stroke_margin"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(g.stroke_margin, margin);
+        let force: Vec<f64> = h["force"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(
+            g.force.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            force.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(g.violations.len(), h["violations"].as_array().unwrap().len());
+    }
+    // An unknown group names its entry.
+    let mut bad = req;
+    bad.include = Some(pb::Groups { groups: vec!["links".into(), "everything".into()] });
+    let st = client.evaluate(bad).await.expect_err("unknown group");
+    assert_eq!(hexaslide_client::bad_field(&st).as_deref(), Some("include[1]"));
+    s.stop().await;
+}
+
+#[test]
+fn plan_include_leaves_out_the_pose_state_and_nothing_else() {
+    let plan = json!({
+        "waypoints": [{"pose": [0, 0, 0.93, 0, 0, 0]}, {"pose": [0.05, 0.02, 0.93, 0, 0, 0.1]}],
+        "sample_period": 0.01,
+    });
+    let run = |body: &Value| {
+        let req: api::plan::PlanRequest = api::from_json(&body.to_string()).unwrap();
+        api::plan::run_plan(&Robots::builtin(), &req, 1_000_000).map(|r| serde_json::to_value(r).unwrap())
+    };
+    let full = run(&plan).unwrap();
+    for include in [json!(["pose_state"]), json!([])] {
+        let mut req = plan.clone();
+        req["include"] = include.clone();
+        let lean = run(&req).unwrap();
+        let with_pose = !include.as_array().unwrap().is_empty();
+        for (l, f) in lean["samples"].as_array().unwrap().iter().zip(full["samples"].as_array().unwrap()) {
+            for key in ["pose", "velocity", "acceleration"] {
+                assert_eq!(l.get(key).is_some(), with_pose, "{include}: {key}");
+            }
+            for (key, value) in l.as_object().unwrap() {
+                assert_eq!(value, &f[key], "{include}: {key}");
+            }
+        }
+        assert_eq!(lean["checks"], full["checks"]);
+        // The CSV drops the pose columns with the group.
+        let out = crate::cli::run(&["plan", "--input", "-", "--csv"], &req.to_string());
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let header = String::from_utf8_lossy(&out.stdout).lines().next().unwrap().to_string();
+        assert_eq!(header.starts_with("t,x,y,z,"), with_pose, "{header}");
+        assert!(header.contains(",force_6"));
+    }
+    let mut req = plan.clone();
+    req["include"] = json!(["pose_state", "reactions"]);
+    let e = run(&req).expect_err("reactions in a plan");
+    assert_eq!((e.field.as_str(), e.kind), ("include[1]", api::ErrorKind::InvalidInput), "{}", e.message);
+}
