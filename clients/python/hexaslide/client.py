@@ -1,0 +1,581 @@
+"""The client: a typed wrapper over the generated gRPC stub, with numpy arrays in and out."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+
+import grpc
+import numpy as np
+from google.protobuf import json_format
+
+from .errors import HexaslideError, InvalidInput, from_rpc_error
+from .v1 import hexaslide_pb2 as pb
+from .v1 import hexaslide_pb2_grpc as pb_grpc
+
+ArrayLike = Union[np.ndarray, Sequence[Sequence[float]], Sequence[float]]
+
+#: The optional groups of an evaluate answer (``include``).
+EVALUATE_GROUPS = (
+    "reactions",
+    "friction",
+    "contributions",
+    "links",
+    "angles",
+    "stroke_margin",
+    "singularity",
+    "violations",
+)
+#: The optional group of a plan answer.
+PLAN_GROUPS = ("pose_state",)
+
+_CONTRIBUTIONS = (
+    "slider_inertia",
+    "link_inertia",
+    "platform",
+    "gravity",
+    "wrench",
+    "slider_friction",
+    "u_friction",
+    "s_friction",
+)
+_LINK_MODELS = {"slender": pb.LINK_MODEL_SLENDER, "exact": pb.LINK_MODEL_EXACT}
+_TIMINGS = {"machine": pb.TIMING_MACHINE, "coordinate": pb.TIMING_COORDINATE}
+_TIMING_NAMES = {pb.TIMING_MACHINE: "machine", pb.TIMING_COORDINATE: "coordinate"}
+_POLICIES = {
+    "report": pb.ON_VIOLATION_REPORT,
+    "reject": pb.ON_VIOLATION_REJECT,
+    "slow_down": pb.ON_VIOLATION_SLOW_DOWN,
+}
+_MOVES = {"linear": pb.MOVE_LINEAR, "arc": pb.MOVE_ARC, "rapid": pb.MOVE_RAPID}
+_UNITS = {"mm": pb.GCODE_UNITS_MM, "inch": pb.GCODE_UNITS_INCH}
+_ANGLES = {
+    "direct": pb.GCODE_ANGLES_DIRECT,
+    "linuxcnc_rpy": pb.GCODE_ANGLES_LINUXCNC_RPY,
+    "pi_uvw": pb.GCODE_ANGLES_PI_UVW,
+}
+_RAPIDS = {"linear": pb.GCODE_RAPID_LINEAR, "slider": pb.GCODE_RAPID_SLIDER}
+
+
+def _rows(value: ArrayLike, name: str, width: int, count: Optional[int] = None) -> np.ndarray:
+    """`value` as an (N, width) float array, or InvalidInput naming `name`."""
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 1 and a.shape[0] == width:
+        a = a.reshape(1, width)
+    if a.ndim != 2 or a.shape[1] != width:
+        raise InvalidInput(f"{name}: expected N x {width} numbers, got shape {a.shape}", field=name)
+    if count is not None and a.shape[0] != count:
+        raise InvalidInput(f"{name}: {a.shape[0]} rows for {count} poses", field=name)
+    return a
+
+
+def _enum(table: Mapping[str, int], value: str, name: str) -> int:
+    try:
+        return table[value]
+    except KeyError:
+        raise InvalidInput(
+            f"{name}: unknown value {value!r}, expected one of {', '.join(table)}", field=name
+        ) from None
+
+
+def _stack(items: Sequence[Any], get, width: int) -> np.ndarray:
+    """The rows `get(item)` (each `width` numbers) of every item, as an (N, width) array."""
+    n = len(items)
+    flat = np.fromiter(itertools.chain.from_iterable(get(s) for s in items), dtype=float, count=n * width)
+    return flat.reshape(n, width)
+
+
+def _legs3(items: Sequence[Any], get) -> np.ndarray:
+    """Per-leg 3-vectors (18 numbers a sample, leg-major) as an (N, 6, 3) array."""
+    return _stack(items, get, 18).reshape(len(items), 6, 3)
+
+
+def _wrench(w: Mapping[str, Sequence[float]]) -> pb.Wrench:
+    unknown = set(w) - {"force", "moment"}
+    if unknown:
+        raise InvalidInput(f"wrench: unknown field {sorted(unknown)[0]!r}", field="wrench")
+    return pb.Wrench(force=list(w.get("force", ())), moment=list(w.get("moment", ())))
+
+
+def _body(b: Mapping[str, Any]) -> pb.Body:
+    unknown = set(b) - {"mass", "cg", "inertia"}
+    if unknown:
+        raise InvalidInput(f"payload: unknown field {sorted(unknown)[0]!r}", field="payload")
+    inertia = np.asarray(b.get("inertia", [0.0, 0.0, 0.0]), dtype=float).ravel().tolist()
+    return pb.Body(mass=float(b.get("mass", 0.0)), cg=list(b.get("cg", (0.0, 0.0, 0.0))), inertia=inertia)
+
+
+def _robot(robot: Union[str, Mapping[str, Any]]) -> pb.RobotRef:
+    if isinstance(robot, str):
+        return pb.RobotRef(name=robot)
+    # A robot file as a dict in the gRPC form (the `robot(name)` answer's shape).
+    return pb.RobotRef(inline=json_format.ParseDict(dict(robot), pb.Robot()))
+
+
+def _groups(include: Optional[Iterable[str]]) -> Optional[pb.Groups]:
+    return None if include is None else pb.Groups(groups=list(include))
+
+
+@dataclass
+class Evaluation:
+    """The answer of :meth:`Client.evaluate`: one row per sample, legs in columns.
+
+    ``t`` is (N,); ``slider_position``, ``slider_velocity``, ``slider_acceleration`` and
+    ``force`` are (N, 6) (m, m/s, m/s², N). The optional groups are ``None`` unless included:
+    ``reactions`` (dict of (N, 6, 3): ``f_a``, ``f_b``, ``normal``, ``u_moment``), ``friction``
+    (``slider`` (N, 6), ``u_joint``, ``s_joint`` (N, 6, 3), ``iterations``, ``change`` (N,),
+    ``method`` (list)), ``contributions`` (dict of (N, 6)), ``links`` (dict of (N, 6, 3)),
+    ``u_angle``, ``s_angle``, ``stroke_margin`` ((N, 6)), ``singularity`` (``t1_condition``
+    (N,), infinite where T1 is singular, ``min_transmission``, ``min_transmission_leg``),
+    ``violations`` (per sample, a list of dicts), and ``ok`` and ``violation_count``.
+    """
+
+    robot: str
+    link_model: str
+    friction_enabled: bool
+    link_inertia: bool
+    t: np.ndarray
+    slider_position: np.ndarray
+    slider_velocity: np.ndarray
+    slider_acceleration: np.ndarray
+    force: np.ndarray
+    ok: Optional[bool] = None
+    violation_count: Optional[int] = None
+    reactions: Optional[dict] = None
+    friction: Optional[dict] = None
+    contributions: Optional[dict] = None
+    links: Optional[dict] = None
+    u_angle: Optional[np.ndarray] = None
+    s_angle: Optional[np.ndarray] = None
+    stroke_margin: Optional[np.ndarray] = None
+    singularity: Optional[dict] = None
+    violations: Optional[list] = None
+
+
+@dataclass
+class Plan:
+    """The answer of :meth:`Client.plan`.
+
+    ``t`` is (N,); ``slider_position`` .. ``force`` are (N, 6); ``pose``, ``velocity`` and
+    ``acceleration`` are (N, 6), or ``None`` with ``include=[]``. ``checks`` holds ``ok``,
+    ``violations`` (dicts), ``peak_slider_speed``, ``peak_force``, ``min_stroke_margin`` and
+    ``max_condition``; ``trajectory`` the pieces (as the JSON answer's ``trajectory``).
+    """
+
+    robot: str
+    timing: str
+    duration: float
+    sample_period: float
+    t: np.ndarray
+    slider_position: np.ndarray
+    slider_velocity: np.ndarray
+    slider_acceleration: np.ndarray
+    force: np.ndarray
+    pose: Optional[np.ndarray]
+    velocity: Optional[np.ndarray]
+    acceleration: Optional[np.ndarray]
+    checks: dict
+    trajectory: dict
+    warnings: list = field(default_factory=list)
+    blocks: list = field(default_factory=list)
+
+
+@dataclass
+class ForwardKinematics:
+    """The answer of :meth:`Client.fk`: the pose (6,), Newton iterations, residual (m)."""
+
+    robot: str
+    pose: np.ndarray
+    iterations: int
+    residual: float
+    singularity: dict
+
+
+def _dict(message) -> dict:
+    return json_format.MessageToDict(message, preserving_proto_field_name=True)
+
+
+class Client:
+    """A connection to a hexaslide service over gRPC.
+
+    Args:
+        target: ``HOST:PORT``, ``http://HOST:PORT``, or ``https://HOST:PORT`` (TLS).
+        ca: the CA certificate (PEM file path or bytes) of the server's certificate; implies
+            TLS.
+        token: an access token (``hxs_...``), sent as ``authorization: Bearer TOKEN``.
+        timeout: per-call deadline (s); ``None``: none.
+        cert, key: a client certificate and key (PEM paths or bytes) for mutual TLS.
+        server_name: the name the server's certificate must carry (default: the host).
+
+    Every call raises a :class:`hexaslide.HexaslideError` subclass on failure.
+    """
+
+    def __init__(
+        self,
+        target: str,
+        *,
+        ca: Union[str, bytes, None] = None,
+        token: Optional[str] = None,
+        timeout: Optional[float] = None,
+        cert: Union[str, bytes, None] = None,
+        key: Union[str, bytes, None] = None,
+        server_name: Optional[str] = None,
+    ) -> None:
+        tls = target.startswith("https://") or ca is not None
+        address = target.split("://", 1)[1] if "://" in target else target
+        options = [
+            ("grpc.max_receive_message_length", 256 << 20),
+            ("grpc.max_send_message_length", 256 << 20),
+        ]
+        if server_name:
+            options.append(("grpc.ssl_target_name_override", server_name))
+        if tls:
+
+            def read(v):
+                if v is None or isinstance(v, bytes):
+                    return v
+                with open(v, "rb") as f:
+                    return f.read()
+
+            creds = grpc.ssl_channel_credentials(read(ca), read(key), read(cert))
+            self._channel = grpc.secure_channel(address, creds, options=options)
+        else:
+            self._channel = grpc.insecure_channel(address, options=options)
+        self._stub = pb_grpc.HexaslideStub(self._channel)
+        self._metadata = (("authorization", f"Bearer {token}"),) if token else None
+        self._timeout = timeout
+
+    def close(self) -> None:
+        """Closes the channel."""
+        self._channel.close()
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def _call(self, method, request):
+        try:
+            return method(request, timeout=self._timeout, metadata=self._metadata)
+        except grpc.RpcError as e:
+            raise from_rpc_error(e) from None
+
+    def robots(self) -> list:
+        """The names of the robots the server knows."""
+        return list(self._call(self._stub.ListRobots, pb.ListRobotsRequest()).names)
+
+    def robot(self, name: str) -> dict:
+        """One robot's description (the gRPC `Robot` as a dict; usable as ``robot=``)."""
+        return _dict(self._call(self._stub.GetRobot, pb.GetRobotRequest(name=name)))
+
+    def fk(
+        self,
+        slider_position: ArrayLike,
+        *,
+        robot: Union[str, Mapping[str, Any]] = "paper",
+        initial: Optional[ArrayLike] = None,
+        tolerance: Optional[float] = None,
+        max_iterations: Optional[int] = None,
+    ) -> ForwardKinematics:
+        """Forward kinematics: the pose with these six slider positions (m)."""
+        req = pb.FkRequest(
+            robot=_robot(robot),
+            slider_position=_rows(slider_position, "slider_position", 6)[0].tolist(),
+            initial=[] if initial is None else _rows(initial, "initial", 6)[0].tolist(),
+            tolerance=tolerance,
+            max_iterations=max_iterations,
+        )
+        r = self._call(self._stub.ForwardKinematics, req)
+        return ForwardKinematics(r.robot, np.array(r.pose), r.iterations, r.residual, _dict(r.singularity))
+
+    def evaluate(
+        self,
+        poses: ArrayLike,
+        velocities: Optional[ArrayLike] = None,
+        accelerations: Optional[ArrayLike] = None,
+        *,
+        robot: Union[str, Mapping[str, Any]] = "paper",
+        t: Optional[ArrayLike] = None,
+        include: Optional[Iterable[str]] = None,
+        link_model: Optional[str] = None,
+        friction: Optional[bool] = None,
+        link_inertia: Optional[bool] = None,
+        contributions: Optional[bool] = None,
+        friction_tolerance: Optional[float] = None,
+        wrench: Optional[Mapping[str, Sequence[float]]] = None,
+        payload: Optional[Mapping[str, Any]] = None,
+    ) -> Evaluation:
+        """Inverse kinematics and dynamics of N platform samples.
+
+        Args:
+            poses: N x 6 (``[x, y, z, psi, theta, phi]``, m and rad).
+            velocities, accelerations: N x 6 time derivatives of the poses; ``None``: zero.
+            robot: a robot name, or a robot dict (as :meth:`robot` answers).
+            t: N times (s), echoed; ``None``: zeros.
+            include: the optional groups (:data:`EVALUATE_GROUPS`); ``None``: all of them,
+                ``[]``: none (the fastest answer).
+            link_model: ``"slender"`` (default) or ``"exact"``.
+            friction, link_inertia: on by default.
+            contributions: the force split by source (default on; not with ``include``).
+            friction_tolerance: of the joint friction solve (N).
+            wrench: ``{"force": [3], "moment": [3]}`` on the platform (force at C).
+            payload: ``{"mass": kg, "cg": [3], "inertia": [3] or 3 x 3}``.
+        """
+        p = _rows(poses, "poses", 6)
+        n = p.shape[0]
+        v = None if velocities is None else _rows(velocities, "velocities", 6, n).tolist()
+        a = None if accelerations is None else _rows(accelerations, "accelerations", 6, n).tolist()
+        times = np.zeros(n) if t is None else np.asarray(t, dtype=float).reshape(-1)
+        if times.shape[0] != n:
+            raise InvalidInput(f"t: {times.shape[0]} times for {n} poses", field="t")
+        pl, tl = p.tolist(), times.tolist()
+        samples = [
+            pb.SampleIn(
+                t=tl[k],
+                pose=pl[k],
+                velocity=v[k] if v is not None else (),
+                acceleration=a[k] if a is not None else (),
+            )
+            for k in range(n)
+        ]
+        req = pb.EvaluateRequest(
+            robot=_robot(robot),
+            link_model=_enum(_LINK_MODELS, link_model, "link_model") if link_model else 0,
+            friction=friction,
+            link_inertia=link_inertia,
+            contributions=contributions,
+            friction_tolerance=friction_tolerance,
+            samples=samples,
+            include=_groups(include),
+        )
+        if wrench is not None:
+            req.wrench.CopyFrom(_wrench(wrench))
+        if payload is not None:
+            req.payload.CopyFrom(_body(payload))
+        r = self._call(self._stub.Evaluate, req)
+        return _evaluation(r)
+
+    def plan(
+        self,
+        waypoints: Optional[Sequence[Union[ArrayLike, Mapping[str, Any]]]] = None,
+        *,
+        gcode: Optional[str] = None,
+        robot: Union[str, Mapping[str, Any]] = "paper",
+        timing: Optional[str] = None,
+        limits: Optional[Mapping[str, Any]] = None,
+        slider_limits: Optional[Mapping[str, float]] = None,
+        blend_tolerance: Optional[float] = None,
+        sample_period: Optional[float] = None,
+        on_violation: Optional[str] = None,
+        link_model: Optional[str] = None,
+        friction: Optional[bool] = None,
+        link_inertia: Optional[bool] = None,
+        wrench: Optional[Mapping[str, Sequence[float]]] = None,
+        payload: Optional[Mapping[str, Any]] = None,
+        friction_tolerance: Optional[float] = None,
+        gcode_options: Optional[Mapping[str, Any]] = None,
+        include: Optional[Iterable[str]] = None,
+        chunk_samples: Optional[int] = None,
+    ) -> Plan:
+        """Plans a trajectory through waypoints (or a G-code program) and returns its samples.
+
+        Args:
+            waypoints: poses (6 numbers each) or dicts with ``pose`` and the move options
+                ``move`` (``"linear"``, ``"arc"``, ``"rapid"``), ``center``, ``normal``,
+                ``turns``, ``radius_tolerance``, ``feed``, ``blend_tolerance``, ``dwell``.
+            gcode: a G-code program in place of ``waypoints``; ``gcode_options`` as in the
+                README (``units`` ``"mm"``/``"inch"``, ``start``, ``work_origin``, ``angles``,
+                ``rapid``, ``plain_g64_tolerance``).
+            timing: ``"machine"`` (default) or ``"coordinate"``.
+            limits: ``{"velocity": [6], "acceleration": [6], "jerk": [6], "feed": m/s}``.
+            slider_limits: ``{"velocity", "acceleration", "jerk", "force"}``.
+            on_violation: ``"report"`` (default), ``"reject"`` or ``"slow_down"``.
+            include: ``["pose_state"]`` (default) or ``[]``.
+            chunk_samples: samples per streamed chunk (the plan streams underneath).
+
+        The other options are those of :meth:`evaluate` and of the README's plan request.
+        """
+        req = pb.PlanRequest(
+            robot=_robot(robot),
+            blend_tolerance=blend_tolerance,
+            sample_period=sample_period,
+            link_model=_enum(_LINK_MODELS, link_model, "link_model") if link_model else 0,
+            friction=friction,
+            link_inertia=link_inertia,
+            friction_tolerance=friction_tolerance,
+            chunk_samples=chunk_samples,
+            timing=_enum(_TIMINGS, timing, "timing") if timing else 0,
+            on_violation=_enum(_POLICIES, on_violation, "on_violation") if on_violation else 0,
+            gcode=gcode,
+            include=_groups(include),
+        )
+        for i, w in enumerate(waypoints or ()):
+            req.waypoints.append(_waypoint(w, f"waypoints[{i}]"))
+        if limits is not None:
+            unknown = set(limits) - {"velocity", "acceleration", "jerk", "feed"}
+            if unknown:
+                raise InvalidInput(f"limits: unknown field {sorted(unknown)[0]!r}", field="limits")
+            req.limits.CopyFrom(
+                pb.PoseLimits(
+                    velocity=list(limits.get("velocity", ())),
+                    acceleration=list(limits.get("acceleration", ())),
+                    jerk=list(limits.get("jerk", ())),
+                    feed=limits.get("feed"),
+                )
+            )
+        if slider_limits is not None:
+            req.slider_limits.CopyFrom(pb.SliderLimits(**dict(slider_limits)))
+        if wrench is not None:
+            req.wrench.CopyFrom(_wrench(wrench))
+        if payload is not None:
+            req.payload.CopyFrom(_body(payload))
+        if gcode_options is not None:
+            req.gcode_options.CopyFrom(_gcode_options(gcode_options))
+        try:
+            chunks = self._stub.PlanStream(req, timeout=self._timeout, metadata=self._metadata)
+            header = None
+            columns = []
+            for chunk in chunks:
+                if chunk.HasField("header"):
+                    header = chunk.header
+                else:
+                    columns.append(chunk.samples)
+        except grpc.RpcError as e:
+            raise from_rpc_error(e) from None
+        if header is None:
+            raise HexaslideError("the plan stream ended without a header")
+        return _plan(header, columns)
+
+
+def _waypoint(w: Union[ArrayLike, Mapping[str, Any]], name: str) -> pb.Waypoint:
+    if not isinstance(w, Mapping):
+        return pb.Waypoint(pose=_rows(w, f"{name}.pose", 6)[0].tolist())
+    known = {"pose", "move", "center", "normal", "turns", "radius_tolerance", "feed", "blend_tolerance", "dwell"}
+    unknown = set(w) - known
+    if unknown:
+        bad = sorted(unknown)[0]
+        raise InvalidInput(f"{name}.{bad}: unknown field", field=f"{name}.{bad}")
+    if "pose" not in w:
+        raise InvalidInput(f"{name}.pose: missing", field=f"{name}.pose")
+    return pb.Waypoint(
+        pose=_rows(w["pose"], f"{name}.pose", 6)[0].tolist(),
+        move=_enum(_MOVES, w["move"], f"{name}.move") if "move" in w else 0,
+        center=list(w.get("center", ())),
+        normal=list(w.get("normal", ())),
+        turns=w.get("turns"),
+        radius_tolerance=w.get("radius_tolerance"),
+        feed=w.get("feed"),
+        blend_tolerance=w.get("blend_tolerance"),
+        dwell=w.get("dwell"),
+    )
+
+
+def _gcode_options(o: Mapping[str, Any]) -> pb.GcodeOptions:
+    known = {"units", "start", "work_origin", "angles", "rapid", "plain_g64_tolerance"}
+    unknown = set(o) - known
+    if unknown:
+        bad = sorted(unknown)[0]
+        raise InvalidInput(f"gcode_options.{bad}: unknown field", field=f"gcode_options.{bad}")
+    return pb.GcodeOptions(
+        units=_enum(_UNITS, o["units"], "gcode_options.units") if "units" in o else 0,
+        start=list(o.get("start", ())),
+        work_origin=list(o.get("work_origin", ())),
+        angles=_enum(_ANGLES, o["angles"], "gcode_options.angles") if "angles" in o else 0,
+        rapid=_enum(_RAPIDS, o["rapid"], "gcode_options.rapid") if "rapid" in o else 0,
+        plain_g64_tolerance=o.get("plain_g64_tolerance"),
+    )
+
+
+def _evaluation(r: pb.EvaluateResponse) -> Evaluation:
+    s = r.samples
+    n = len(s)
+    out = Evaluation(
+        robot=r.robot,
+        link_model="exact" if r.link_model == pb.LINK_MODEL_EXACT else "slender",
+        friction_enabled=r.friction,
+        link_inertia=r.link_inertia,
+        t=np.fromiter((x.t for x in s), dtype=float, count=n),
+        slider_position=_stack(s, lambda x: x.slider_position, 6),
+        slider_velocity=_stack(s, lambda x: x.slider_velocity, 6),
+        slider_acceleration=_stack(s, lambda x: x.slider_acceleration, 6),
+        force=_stack(s, lambda x: x.force, 6),
+        ok=r.ok if r.HasField("ok") else None,
+        violation_count=r.violation_count if r.HasField("violation_count") else None,
+    )
+    if n == 0:
+        return out
+    first = s[0]
+    if first.HasField("reactions"):
+        out.reactions = {
+            k: _legs3(s, lambda x, k=k: getattr(x.reactions, k)) for k in ("f_a", "f_b", "normal", "u_moment")
+        }
+    if first.HasField("friction"):
+        out.friction = {
+            "slider": _stack(s, lambda x: x.friction.slider, 6),
+            "u_joint": _legs3(s, lambda x: x.friction.u_joint),
+            "s_joint": _legs3(s, lambda x: x.friction.s_joint),
+            "iterations": np.fromiter((x.friction.iterations for x in s), dtype=np.int64, count=n),
+            "change": np.fromiter((x.friction.change for x in s), dtype=float, count=n),
+            "method": [x.friction.method for x in s],
+        }
+    if first.HasField("contributions"):
+        out.contributions = {k: _stack(s, lambda x, k=k: getattr(x.contributions, k), 6) for k in _CONTRIBUTIONS}
+    if first.HasField("links"):
+        out.links = {
+            k: _legs3(s, lambda x, k=k: getattr(x.links, k))
+            for k in ("direction", "angular_velocity", "angular_acceleration")
+        }
+    if len(first.u_angle):
+        out.u_angle = _stack(s, lambda x: x.u_angle, 6)
+        out.s_angle = _stack(s, lambda x: x.s_angle, 6)
+    if len(first.stroke_margin):
+        out.stroke_margin = _stack(s, lambda x: x.stroke_margin, 6)
+    if first.HasField("singularity"):
+        out.singularity = {
+            "t1_condition": np.fromiter(
+                (x.singularity.t1_condition if x.singularity.HasField("t1_condition") else np.inf for x in s),
+                dtype=float,
+                count=n,
+            ),
+            "min_transmission": np.fromiter((x.singularity.min_transmission for x in s), dtype=float, count=n),
+            "min_transmission_leg": np.fromiter(
+                (x.singularity.min_transmission_leg for x in s), dtype=np.int64, count=n
+            ),
+        }
+    if r.HasField("violation_count"):
+        out.violations = [[_dict(v) for v in x.violations] for x in s]
+    return out
+
+
+def _plan(h: pb.PlanHeader, columns: list) -> Plan:
+    def col(name: str, width: int) -> Optional[np.ndarray]:
+        parts = [np.asarray(getattr(c, name), dtype=float) for c in columns]
+        flat = np.concatenate(parts) if parts else np.zeros(0)
+        if flat.size == 0 and h.sample_count > 0:
+            return None
+        return flat.reshape(-1, width) if width > 1 else flat
+
+    checks = _dict(h.checks)
+    checks.setdefault("ok", False)
+    checks.setdefault("violations", [])
+    return Plan(
+        robot=h.robot,
+        timing=_TIMING_NAMES.get(h.timing, "machine"),
+        duration=h.duration,
+        sample_period=h.sample_period,
+        t=col("t", 1),
+        slider_position=col("slider_position", 6),
+        slider_velocity=col("slider_velocity", 6),
+        slider_acceleration=col("slider_acceleration", 6),
+        force=col("force", 6),
+        pose=col("pose", 6),
+        velocity=col("velocity", 6),
+        acceleration=col("acceleration", 6),
+        checks=checks,
+        trajectory={"pieces": json.loads(h.trajectory.pieces_json or "[]"), "time_scale": list(h.trajectory.time_scale)},
+        warnings=[_dict(w) for w in h.warnings],
+        blocks=[_dict(b) for b in h.blocks],
+    )

@@ -1,0 +1,705 @@
+from google.protobuf.internal import containers as _containers
+from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
+from google.protobuf import descriptor as _descriptor
+from google.protobuf import message as _message
+from collections.abc import Iterable as _Iterable, Mapping as _Mapping
+from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
+
+DESCRIPTOR: _descriptor.FileDescriptor
+
+class LinkModel(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    LINK_MODEL_UNSPECIFIED: _ClassVar[LinkModel]
+    LINK_MODEL_SLENDER: _ClassVar[LinkModel]
+    LINK_MODEL_EXACT: _ClassVar[LinkModel]
+
+class Move(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    MOVE_UNSPECIFIED: _ClassVar[Move]
+    MOVE_LINEAR: _ClassVar[Move]
+    MOVE_ARC: _ClassVar[Move]
+    MOVE_RAPID: _ClassVar[Move]
+
+class OnViolation(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    ON_VIOLATION_UNSPECIFIED: _ClassVar[OnViolation]
+    ON_VIOLATION_REPORT: _ClassVar[OnViolation]
+    ON_VIOLATION_REJECT: _ClassVar[OnViolation]
+    ON_VIOLATION_SLOW_DOWN: _ClassVar[OnViolation]
+
+class Timing(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    TIMING_UNSPECIFIED: _ClassVar[Timing]
+    TIMING_MACHINE: _ClassVar[Timing]
+    TIMING_COORDINATE: _ClassVar[Timing]
+
+class GcodeUnits(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    GCODE_UNITS_UNSPECIFIED: _ClassVar[GcodeUnits]
+    GCODE_UNITS_MM: _ClassVar[GcodeUnits]
+    GCODE_UNITS_INCH: _ClassVar[GcodeUnits]
+
+class GcodeAngles(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    GCODE_ANGLES_UNSPECIFIED: _ClassVar[GcodeAngles]
+    GCODE_ANGLES_DIRECT: _ClassVar[GcodeAngles]
+    GCODE_ANGLES_LINUXCNC_RPY: _ClassVar[GcodeAngles]
+    GCODE_ANGLES_PI_UVW: _ClassVar[GcodeAngles]
+
+class GcodeRapid(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    GCODE_RAPID_UNSPECIFIED: _ClassVar[GcodeRapid]
+    GCODE_RAPID_LINEAR: _ClassVar[GcodeRapid]
+    GCODE_RAPID_SLIDER: _ClassVar[GcodeRapid]
+LINK_MODEL_UNSPECIFIED: LinkModel
+LINK_MODEL_SLENDER: LinkModel
+LINK_MODEL_EXACT: LinkModel
+MOVE_UNSPECIFIED: Move
+MOVE_LINEAR: Move
+MOVE_ARC: Move
+MOVE_RAPID: Move
+ON_VIOLATION_UNSPECIFIED: OnViolation
+ON_VIOLATION_REPORT: OnViolation
+ON_VIOLATION_REJECT: OnViolation
+ON_VIOLATION_SLOW_DOWN: OnViolation
+TIMING_UNSPECIFIED: Timing
+TIMING_MACHINE: Timing
+TIMING_COORDINATE: Timing
+GCODE_UNITS_UNSPECIFIED: GcodeUnits
+GCODE_UNITS_MM: GcodeUnits
+GCODE_UNITS_INCH: GcodeUnits
+GCODE_ANGLES_UNSPECIFIED: GcodeAngles
+GCODE_ANGLES_DIRECT: GcodeAngles
+GCODE_ANGLES_LINUXCNC_RPY: GcodeAngles
+GCODE_ANGLES_PI_UVW: GcodeAngles
+GCODE_RAPID_UNSPECIFIED: GcodeRapid
+GCODE_RAPID_LINEAR: GcodeRapid
+GCODE_RAPID_SLIDER: GcodeRapid
+
+class RobotRef(_message.Message):
+    __slots__ = ("name", "inline")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    INLINE_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    inline: Robot
+    def __init__(self, name: _Optional[str] = ..., inline: _Optional[_Union[Robot, _Mapping]] = ...) -> None: ...
+
+class Wrench(_message.Message):
+    __slots__ = ("force", "moment")
+    FORCE_FIELD_NUMBER: _ClassVar[int]
+    MOMENT_FIELD_NUMBER: _ClassVar[int]
+    force: _containers.RepeatedScalarFieldContainer[float]
+    moment: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, force: _Optional[_Iterable[float]] = ..., moment: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class Body(_message.Message):
+    __slots__ = ("mass", "cg", "inertia")
+    MASS_FIELD_NUMBER: _ClassVar[int]
+    CG_FIELD_NUMBER: _ClassVar[int]
+    INERTIA_FIELD_NUMBER: _ClassVar[int]
+    mass: float
+    cg: _containers.RepeatedScalarFieldContainer[float]
+    inertia: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, mass: _Optional[float] = ..., cg: _Optional[_Iterable[float]] = ..., inertia: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class Singularity(_message.Message):
+    __slots__ = ("t1_condition", "min_transmission", "min_transmission_leg")
+    T1_CONDITION_FIELD_NUMBER: _ClassVar[int]
+    MIN_TRANSMISSION_FIELD_NUMBER: _ClassVar[int]
+    MIN_TRANSMISSION_LEG_FIELD_NUMBER: _ClassVar[int]
+    t1_condition: float
+    min_transmission: float
+    min_transmission_leg: int
+    def __init__(self, t1_condition: _Optional[float] = ..., min_transmission: _Optional[float] = ..., min_transmission_leg: _Optional[int] = ...) -> None: ...
+
+class Violation(_message.Message):
+    __slots__ = ("kind", "leg", "value", "limit")
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    LEG_FIELD_NUMBER: _ClassVar[int]
+    VALUE_FIELD_NUMBER: _ClassVar[int]
+    LIMIT_FIELD_NUMBER: _ClassVar[int]
+    kind: str
+    leg: int
+    value: float
+    limit: float
+    def __init__(self, kind: _Optional[str] = ..., leg: _Optional[int] = ..., value: _Optional[float] = ..., limit: _Optional[float] = ...) -> None: ...
+
+class Robot(_message.Message):
+    __slots__ = ("name", "legs", "link", "slider", "platform", "gravity", "home", "friction", "limits")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    LEGS_FIELD_NUMBER: _ClassVar[int]
+    LINK_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_FIELD_NUMBER: _ClassVar[int]
+    PLATFORM_FIELD_NUMBER: _ClassVar[int]
+    GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    HOME_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    legs: _containers.RepeatedCompositeFieldContainer[Leg]
+    link: Link
+    slider: Slider
+    platform: Body
+    gravity: _containers.RepeatedScalarFieldContainer[float]
+    home: _containers.RepeatedScalarFieldContainer[float]
+    friction: Friction
+    limits: Limits
+    def __init__(self, name: _Optional[str] = ..., legs: _Optional[_Iterable[_Union[Leg, _Mapping]]] = ..., link: _Optional[_Union[Link, _Mapping]] = ..., slider: _Optional[_Union[Slider, _Mapping]] = ..., platform: _Optional[_Union[Body, _Mapping]] = ..., gravity: _Optional[_Iterable[float]] = ..., home: _Optional[_Iterable[float]] = ..., friction: _Optional[_Union[Friction, _Mapping]] = ..., limits: _Optional[_Union[Limits, _Mapping]] = ...) -> None: ...
+
+class Leg(_message.Message):
+    __slots__ = ("rail_start", "rail_end", "platform_joint", "u_axis")
+    RAIL_START_FIELD_NUMBER: _ClassVar[int]
+    RAIL_END_FIELD_NUMBER: _ClassVar[int]
+    PLATFORM_JOINT_FIELD_NUMBER: _ClassVar[int]
+    U_AXIS_FIELD_NUMBER: _ClassVar[int]
+    rail_start: _containers.RepeatedScalarFieldContainer[float]
+    rail_end: _containers.RepeatedScalarFieldContainer[float]
+    platform_joint: _containers.RepeatedScalarFieldContainer[float]
+    u_axis: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, rail_start: _Optional[_Iterable[float]] = ..., rail_end: _Optional[_Iterable[float]] = ..., platform_joint: _Optional[_Iterable[float]] = ..., u_axis: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class Link(_message.Message):
+    __slots__ = ("length", "mass", "inertia")
+    LENGTH_FIELD_NUMBER: _ClassVar[int]
+    MASS_FIELD_NUMBER: _ClassVar[int]
+    INERTIA_FIELD_NUMBER: _ClassVar[int]
+    length: float
+    mass: float
+    inertia: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, length: _Optional[float] = ..., mass: _Optional[float] = ..., inertia: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class Slider(_message.Message):
+    __slots__ = ("mass",)
+    MASS_FIELD_NUMBER: _ClassVar[int]
+    mass: float
+    def __init__(self, mass: _Optional[float] = ...) -> None: ...
+
+class Friction(_message.Message):
+    __slots__ = ("slider_viscous", "slider_coulomb", "screw_torque", "screw_lead", "u_viscous", "u_coulomb", "s_viscous", "s_coulomb")
+    SLIDER_VISCOUS_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_COULOMB_FIELD_NUMBER: _ClassVar[int]
+    SCREW_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    SCREW_LEAD_FIELD_NUMBER: _ClassVar[int]
+    U_VISCOUS_FIELD_NUMBER: _ClassVar[int]
+    U_COULOMB_FIELD_NUMBER: _ClassVar[int]
+    S_VISCOUS_FIELD_NUMBER: _ClassVar[int]
+    S_COULOMB_FIELD_NUMBER: _ClassVar[int]
+    slider_viscous: float
+    slider_coulomb: float
+    screw_torque: float
+    screw_lead: float
+    u_viscous: float
+    u_coulomb: float
+    s_viscous: float
+    s_coulomb: float
+    def __init__(self, slider_viscous: _Optional[float] = ..., slider_coulomb: _Optional[float] = ..., screw_torque: _Optional[float] = ..., screw_lead: _Optional[float] = ..., u_viscous: _Optional[float] = ..., u_coulomb: _Optional[float] = ..., s_viscous: _Optional[float] = ..., s_coulomb: _Optional[float] = ...) -> None: ...
+
+class Limits(_message.Message):
+    __slots__ = ("stroke_margin", "slider_speed", "slider_acceleration", "slider_jerk", "force", "u_angle", "s_angle", "max_condition")
+    STROKE_MARGIN_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_SPEED_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_JERK_FIELD_NUMBER: _ClassVar[int]
+    FORCE_FIELD_NUMBER: _ClassVar[int]
+    U_ANGLE_FIELD_NUMBER: _ClassVar[int]
+    S_ANGLE_FIELD_NUMBER: _ClassVar[int]
+    MAX_CONDITION_FIELD_NUMBER: _ClassVar[int]
+    stroke_margin: float
+    slider_speed: float
+    slider_acceleration: float
+    slider_jerk: float
+    force: float
+    u_angle: float
+    s_angle: float
+    max_condition: float
+    def __init__(self, stroke_margin: _Optional[float] = ..., slider_speed: _Optional[float] = ..., slider_acceleration: _Optional[float] = ..., slider_jerk: _Optional[float] = ..., force: _Optional[float] = ..., u_angle: _Optional[float] = ..., s_angle: _Optional[float] = ..., max_condition: _Optional[float] = ...) -> None: ...
+
+class ListRobotsRequest(_message.Message):
+    __slots__ = ()
+    def __init__(self) -> None: ...
+
+class ListRobotsResponse(_message.Message):
+    __slots__ = ("names",)
+    NAMES_FIELD_NUMBER: _ClassVar[int]
+    names: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, names: _Optional[_Iterable[str]] = ...) -> None: ...
+
+class GetRobotRequest(_message.Message):
+    __slots__ = ("name",)
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    def __init__(self, name: _Optional[str] = ...) -> None: ...
+
+class EvaluateRequest(_message.Message):
+    __slots__ = ("robot", "link_model", "friction", "link_inertia", "wrench", "payload", "contributions", "friction_tolerance", "samples", "include")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    LINK_MODEL_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_FIELD_NUMBER: _ClassVar[int]
+    LINK_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_FIELD_NUMBER: _ClassVar[int]
+    CONTRIBUTIONS_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    SAMPLES_FIELD_NUMBER: _ClassVar[int]
+    INCLUDE_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    link_model: LinkModel
+    friction: bool
+    link_inertia: bool
+    wrench: Wrench
+    payload: Body
+    contributions: bool
+    friction_tolerance: float
+    samples: _containers.RepeatedCompositeFieldContainer[SampleIn]
+    include: Groups
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., wrench: _Optional[_Union[Wrench, _Mapping]] = ..., payload: _Optional[_Union[Body, _Mapping]] = ..., contributions: _Optional[bool] = ..., friction_tolerance: _Optional[float] = ..., samples: _Optional[_Iterable[_Union[SampleIn, _Mapping]]] = ..., include: _Optional[_Union[Groups, _Mapping]] = ...) -> None: ...
+
+class Groups(_message.Message):
+    __slots__ = ("groups",)
+    GROUPS_FIELD_NUMBER: _ClassVar[int]
+    groups: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, groups: _Optional[_Iterable[str]] = ...) -> None: ...
+
+class SampleIn(_message.Message):
+    __slots__ = ("t", "pose", "velocity", "acceleration", "wrench")
+    T_FIELD_NUMBER: _ClassVar[int]
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    t: float
+    pose: _containers.RepeatedScalarFieldContainer[float]
+    velocity: _containers.RepeatedScalarFieldContainer[float]
+    acceleration: _containers.RepeatedScalarFieldContainer[float]
+    wrench: Wrench
+    def __init__(self, t: _Optional[float] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ..., wrench: _Optional[_Union[Wrench, _Mapping]] = ...) -> None: ...
+
+class EvaluateResponse(_message.Message):
+    __slots__ = ("robot", "link_model", "friction", "link_inertia", "ok", "violation_count", "samples")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    LINK_MODEL_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_FIELD_NUMBER: _ClassVar[int]
+    LINK_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    OK_FIELD_NUMBER: _ClassVar[int]
+    VIOLATION_COUNT_FIELD_NUMBER: _ClassVar[int]
+    SAMPLES_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    link_model: LinkModel
+    friction: bool
+    link_inertia: bool
+    ok: bool
+    violation_count: int
+    samples: _containers.RepeatedCompositeFieldContainer[SampleOut]
+    def __init__(self, robot: _Optional[str] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., ok: _Optional[bool] = ..., violation_count: _Optional[int] = ..., samples: _Optional[_Iterable[_Union[SampleOut, _Mapping]]] = ...) -> None: ...
+
+class SampleOut(_message.Message):
+    __slots__ = ("t", "slider_position", "slider_velocity", "slider_acceleration", "force", "reactions", "friction", "contributions", "links", "u_angle", "s_angle", "stroke_margin", "singularity", "violations")
+    T_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_POSITION_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    FORCE_FIELD_NUMBER: _ClassVar[int]
+    REACTIONS_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_FIELD_NUMBER: _ClassVar[int]
+    CONTRIBUTIONS_FIELD_NUMBER: _ClassVar[int]
+    LINKS_FIELD_NUMBER: _ClassVar[int]
+    U_ANGLE_FIELD_NUMBER: _ClassVar[int]
+    S_ANGLE_FIELD_NUMBER: _ClassVar[int]
+    STROKE_MARGIN_FIELD_NUMBER: _ClassVar[int]
+    SINGULARITY_FIELD_NUMBER: _ClassVar[int]
+    VIOLATIONS_FIELD_NUMBER: _ClassVar[int]
+    t: float
+    slider_position: _containers.RepeatedScalarFieldContainer[float]
+    slider_velocity: _containers.RepeatedScalarFieldContainer[float]
+    slider_acceleration: _containers.RepeatedScalarFieldContainer[float]
+    force: _containers.RepeatedScalarFieldContainer[float]
+    reactions: Reactions
+    friction: FrictionOut
+    contributions: Contributions
+    links: Links
+    u_angle: _containers.RepeatedScalarFieldContainer[float]
+    s_angle: _containers.RepeatedScalarFieldContainer[float]
+    stroke_margin: _containers.RepeatedScalarFieldContainer[float]
+    singularity: Singularity
+    violations: _containers.RepeatedCompositeFieldContainer[Violation]
+    def __init__(self, t: _Optional[float] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ..., reactions: _Optional[_Union[Reactions, _Mapping]] = ..., friction: _Optional[_Union[FrictionOut, _Mapping]] = ..., contributions: _Optional[_Union[Contributions, _Mapping]] = ..., links: _Optional[_Union[Links, _Mapping]] = ..., u_angle: _Optional[_Iterable[float]] = ..., s_angle: _Optional[_Iterable[float]] = ..., stroke_margin: _Optional[_Iterable[float]] = ..., singularity: _Optional[_Union[Singularity, _Mapping]] = ..., violations: _Optional[_Iterable[_Union[Violation, _Mapping]]] = ...) -> None: ...
+
+class Reactions(_message.Message):
+    __slots__ = ("f_a", "f_b", "normal", "u_moment")
+    F_A_FIELD_NUMBER: _ClassVar[int]
+    F_B_FIELD_NUMBER: _ClassVar[int]
+    NORMAL_FIELD_NUMBER: _ClassVar[int]
+    U_MOMENT_FIELD_NUMBER: _ClassVar[int]
+    f_a: _containers.RepeatedScalarFieldContainer[float]
+    f_b: _containers.RepeatedScalarFieldContainer[float]
+    normal: _containers.RepeatedScalarFieldContainer[float]
+    u_moment: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, f_a: _Optional[_Iterable[float]] = ..., f_b: _Optional[_Iterable[float]] = ..., normal: _Optional[_Iterable[float]] = ..., u_moment: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class FrictionOut(_message.Message):
+    __slots__ = ("slider", "u_joint", "s_joint", "iterations", "change", "method")
+    SLIDER_FIELD_NUMBER: _ClassVar[int]
+    U_JOINT_FIELD_NUMBER: _ClassVar[int]
+    S_JOINT_FIELD_NUMBER: _ClassVar[int]
+    ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    CHANGE_FIELD_NUMBER: _ClassVar[int]
+    METHOD_FIELD_NUMBER: _ClassVar[int]
+    slider: _containers.RepeatedScalarFieldContainer[float]
+    u_joint: _containers.RepeatedScalarFieldContainer[float]
+    s_joint: _containers.RepeatedScalarFieldContainer[float]
+    iterations: int
+    change: float
+    method: str
+    def __init__(self, slider: _Optional[_Iterable[float]] = ..., u_joint: _Optional[_Iterable[float]] = ..., s_joint: _Optional[_Iterable[float]] = ..., iterations: _Optional[int] = ..., change: _Optional[float] = ..., method: _Optional[str] = ...) -> None: ...
+
+class Contributions(_message.Message):
+    __slots__ = ("slider_inertia", "link_inertia", "platform", "gravity", "wrench", "slider_friction", "u_friction", "s_friction")
+    SLIDER_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    LINK_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    PLATFORM_FIELD_NUMBER: _ClassVar[int]
+    GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_FRICTION_FIELD_NUMBER: _ClassVar[int]
+    U_FRICTION_FIELD_NUMBER: _ClassVar[int]
+    S_FRICTION_FIELD_NUMBER: _ClassVar[int]
+    slider_inertia: _containers.RepeatedScalarFieldContainer[float]
+    link_inertia: _containers.RepeatedScalarFieldContainer[float]
+    platform: _containers.RepeatedScalarFieldContainer[float]
+    gravity: _containers.RepeatedScalarFieldContainer[float]
+    wrench: _containers.RepeatedScalarFieldContainer[float]
+    slider_friction: _containers.RepeatedScalarFieldContainer[float]
+    u_friction: _containers.RepeatedScalarFieldContainer[float]
+    s_friction: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, slider_inertia: _Optional[_Iterable[float]] = ..., link_inertia: _Optional[_Iterable[float]] = ..., platform: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ..., wrench: _Optional[_Iterable[float]] = ..., slider_friction: _Optional[_Iterable[float]] = ..., u_friction: _Optional[_Iterable[float]] = ..., s_friction: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class Links(_message.Message):
+    __slots__ = ("direction", "angular_velocity", "angular_acceleration")
+    DIRECTION_FIELD_NUMBER: _ClassVar[int]
+    ANGULAR_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    ANGULAR_ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    direction: _containers.RepeatedScalarFieldContainer[float]
+    angular_velocity: _containers.RepeatedScalarFieldContainer[float]
+    angular_acceleration: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, direction: _Optional[_Iterable[float]] = ..., angular_velocity: _Optional[_Iterable[float]] = ..., angular_acceleration: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class FkRequest(_message.Message):
+    __slots__ = ("robot", "slider_position", "initial", "tolerance", "max_iterations")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_POSITION_FIELD_NUMBER: _ClassVar[int]
+    INITIAL_FIELD_NUMBER: _ClassVar[int]
+    TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    MAX_ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    slider_position: _containers.RepeatedScalarFieldContainer[float]
+    initial: _containers.RepeatedScalarFieldContainer[float]
+    tolerance: float
+    max_iterations: int
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., slider_position: _Optional[_Iterable[float]] = ..., initial: _Optional[_Iterable[float]] = ..., tolerance: _Optional[float] = ..., max_iterations: _Optional[int] = ...) -> None: ...
+
+class FkResponse(_message.Message):
+    __slots__ = ("robot", "pose", "iterations", "residual", "singularity")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    RESIDUAL_FIELD_NUMBER: _ClassVar[int]
+    SINGULARITY_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    pose: _containers.RepeatedScalarFieldContainer[float]
+    iterations: int
+    residual: float
+    singularity: Singularity
+    def __init__(self, robot: _Optional[str] = ..., pose: _Optional[_Iterable[float]] = ..., iterations: _Optional[int] = ..., residual: _Optional[float] = ..., singularity: _Optional[_Union[Singularity, _Mapping]] = ...) -> None: ...
+
+class Waypoint(_message.Message):
+    __slots__ = ("pose", "move", "center", "normal", "turns", "radius_tolerance", "feed", "blend_tolerance", "dwell")
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    MOVE_FIELD_NUMBER: _ClassVar[int]
+    CENTER_FIELD_NUMBER: _ClassVar[int]
+    NORMAL_FIELD_NUMBER: _ClassVar[int]
+    TURNS_FIELD_NUMBER: _ClassVar[int]
+    RADIUS_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    FEED_FIELD_NUMBER: _ClassVar[int]
+    BLEND_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    DWELL_FIELD_NUMBER: _ClassVar[int]
+    pose: _containers.RepeatedScalarFieldContainer[float]
+    move: Move
+    center: _containers.RepeatedScalarFieldContainer[float]
+    normal: _containers.RepeatedScalarFieldContainer[float]
+    turns: int
+    radius_tolerance: float
+    feed: float
+    blend_tolerance: float
+    dwell: float
+    def __init__(self, pose: _Optional[_Iterable[float]] = ..., move: _Optional[_Union[Move, str]] = ..., center: _Optional[_Iterable[float]] = ..., normal: _Optional[_Iterable[float]] = ..., turns: _Optional[int] = ..., radius_tolerance: _Optional[float] = ..., feed: _Optional[float] = ..., blend_tolerance: _Optional[float] = ..., dwell: _Optional[float] = ...) -> None: ...
+
+class PoseLimits(_message.Message):
+    __slots__ = ("velocity", "acceleration", "jerk", "feed")
+    VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    JERK_FIELD_NUMBER: _ClassVar[int]
+    FEED_FIELD_NUMBER: _ClassVar[int]
+    velocity: _containers.RepeatedScalarFieldContainer[float]
+    acceleration: _containers.RepeatedScalarFieldContainer[float]
+    jerk: _containers.RepeatedScalarFieldContainer[float]
+    feed: float
+    def __init__(self, velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ..., jerk: _Optional[_Iterable[float]] = ..., feed: _Optional[float] = ...) -> None: ...
+
+class SliderLimits(_message.Message):
+    __slots__ = ("velocity", "acceleration", "jerk", "force")
+    VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    JERK_FIELD_NUMBER: _ClassVar[int]
+    FORCE_FIELD_NUMBER: _ClassVar[int]
+    velocity: float
+    acceleration: float
+    jerk: float
+    force: float
+    def __init__(self, velocity: _Optional[float] = ..., acceleration: _Optional[float] = ..., jerk: _Optional[float] = ..., force: _Optional[float] = ...) -> None: ...
+
+class PlanRequest(_message.Message):
+    __slots__ = ("robot", "waypoints", "limits", "slider_limits", "blend_tolerance", "sample_period", "on_violation", "link_model", "friction", "link_inertia", "wrench", "payload", "chunk_samples", "friction_tolerance", "timing", "gcode", "gcode_options", "include")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    WAYPOINTS_FIELD_NUMBER: _ClassVar[int]
+    LIMITS_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    BLEND_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_PERIOD_FIELD_NUMBER: _ClassVar[int]
+    ON_VIOLATION_FIELD_NUMBER: _ClassVar[int]
+    LINK_MODEL_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_FIELD_NUMBER: _ClassVar[int]
+    LINK_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_FIELD_NUMBER: _ClassVar[int]
+    CHUNK_SAMPLES_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    TIMING_FIELD_NUMBER: _ClassVar[int]
+    GCODE_FIELD_NUMBER: _ClassVar[int]
+    GCODE_OPTIONS_FIELD_NUMBER: _ClassVar[int]
+    INCLUDE_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    waypoints: _containers.RepeatedCompositeFieldContainer[Waypoint]
+    limits: PoseLimits
+    slider_limits: SliderLimits
+    blend_tolerance: float
+    sample_period: float
+    on_violation: OnViolation
+    link_model: LinkModel
+    friction: bool
+    link_inertia: bool
+    wrench: Wrench
+    payload: Body
+    chunk_samples: int
+    friction_tolerance: float
+    timing: Timing
+    gcode: str
+    gcode_options: GcodeOptions
+    include: Groups
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., waypoints: _Optional[_Iterable[_Union[Waypoint, _Mapping]]] = ..., limits: _Optional[_Union[PoseLimits, _Mapping]] = ..., slider_limits: _Optional[_Union[SliderLimits, _Mapping]] = ..., blend_tolerance: _Optional[float] = ..., sample_period: _Optional[float] = ..., on_violation: _Optional[_Union[OnViolation, str]] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., wrench: _Optional[_Union[Wrench, _Mapping]] = ..., payload: _Optional[_Union[Body, _Mapping]] = ..., chunk_samples: _Optional[int] = ..., friction_tolerance: _Optional[float] = ..., timing: _Optional[_Union[Timing, str]] = ..., gcode: _Optional[str] = ..., gcode_options: _Optional[_Union[GcodeOptions, _Mapping]] = ..., include: _Optional[_Union[Groups, _Mapping]] = ...) -> None: ...
+
+class SampleColumns(_message.Message):
+    __slots__ = ("first_index", "t", "pose", "velocity", "acceleration", "slider_position", "slider_velocity", "slider_acceleration", "force")
+    FIRST_INDEX_FIELD_NUMBER: _ClassVar[int]
+    T_FIELD_NUMBER: _ClassVar[int]
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_POSITION_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    FORCE_FIELD_NUMBER: _ClassVar[int]
+    first_index: int
+    t: _containers.RepeatedScalarFieldContainer[float]
+    pose: _containers.RepeatedScalarFieldContainer[float]
+    velocity: _containers.RepeatedScalarFieldContainer[float]
+    acceleration: _containers.RepeatedScalarFieldContainer[float]
+    slider_position: _containers.RepeatedScalarFieldContainer[float]
+    slider_velocity: _containers.RepeatedScalarFieldContainer[float]
+    slider_acceleration: _containers.RepeatedScalarFieldContainer[float]
+    force: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, first_index: _Optional[int] = ..., t: _Optional[_Iterable[float]] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class PlanViolation(_message.Message):
+    __slots__ = ("kind", "leg", "first_time", "worst_time", "worst_value", "limit")
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    LEG_FIELD_NUMBER: _ClassVar[int]
+    FIRST_TIME_FIELD_NUMBER: _ClassVar[int]
+    WORST_TIME_FIELD_NUMBER: _ClassVar[int]
+    WORST_VALUE_FIELD_NUMBER: _ClassVar[int]
+    LIMIT_FIELD_NUMBER: _ClassVar[int]
+    kind: str
+    leg: int
+    first_time: float
+    worst_time: float
+    worst_value: float
+    limit: float
+    def __init__(self, kind: _Optional[str] = ..., leg: _Optional[int] = ..., first_time: _Optional[float] = ..., worst_time: _Optional[float] = ..., worst_value: _Optional[float] = ..., limit: _Optional[float] = ...) -> None: ...
+
+class PlanChecks(_message.Message):
+    __slots__ = ("ok", "violations", "peak_slider_speed", "peak_force", "min_stroke_margin", "max_condition")
+    OK_FIELD_NUMBER: _ClassVar[int]
+    VIOLATIONS_FIELD_NUMBER: _ClassVar[int]
+    PEAK_SLIDER_SPEED_FIELD_NUMBER: _ClassVar[int]
+    PEAK_FORCE_FIELD_NUMBER: _ClassVar[int]
+    MIN_STROKE_MARGIN_FIELD_NUMBER: _ClassVar[int]
+    MAX_CONDITION_FIELD_NUMBER: _ClassVar[int]
+    ok: bool
+    violations: _containers.RepeatedCompositeFieldContainer[PlanViolation]
+    peak_slider_speed: _containers.RepeatedScalarFieldContainer[float]
+    peak_force: _containers.RepeatedScalarFieldContainer[float]
+    min_stroke_margin: _containers.RepeatedScalarFieldContainer[float]
+    max_condition: float
+    def __init__(self, ok: _Optional[bool] = ..., violations: _Optional[_Iterable[_Union[PlanViolation, _Mapping]]] = ..., peak_slider_speed: _Optional[_Iterable[float]] = ..., peak_force: _Optional[_Iterable[float]] = ..., min_stroke_margin: _Optional[_Iterable[float]] = ..., max_condition: _Optional[float] = ...) -> None: ...
+
+class PlanTrajectory(_message.Message):
+    __slots__ = ("pieces_json", "time_scale")
+    PIECES_JSON_FIELD_NUMBER: _ClassVar[int]
+    TIME_SCALE_FIELD_NUMBER: _ClassVar[int]
+    pieces_json: str
+    time_scale: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, pieces_json: _Optional[str] = ..., time_scale: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class PlanResponse(_message.Message):
+    __slots__ = ("robot", "duration", "sample_period", "sample_count", "samples", "checks", "trajectory", "timing", "warnings", "blocks")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    DURATION_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_PERIOD_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_COUNT_FIELD_NUMBER: _ClassVar[int]
+    SAMPLES_FIELD_NUMBER: _ClassVar[int]
+    CHECKS_FIELD_NUMBER: _ClassVar[int]
+    TRAJECTORY_FIELD_NUMBER: _ClassVar[int]
+    TIMING_FIELD_NUMBER: _ClassVar[int]
+    WARNINGS_FIELD_NUMBER: _ClassVar[int]
+    BLOCKS_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    duration: float
+    sample_period: float
+    sample_count: int
+    samples: SampleColumns
+    checks: PlanChecks
+    trajectory: PlanTrajectory
+    timing: Timing
+    warnings: _containers.RepeatedCompositeFieldContainer[PlanWarning]
+    blocks: _containers.RepeatedCompositeFieldContainer[Block]
+    def __init__(self, robot: _Optional[str] = ..., duration: _Optional[float] = ..., sample_period: _Optional[float] = ..., sample_count: _Optional[int] = ..., samples: _Optional[_Union[SampleColumns, _Mapping]] = ..., checks: _Optional[_Union[PlanChecks, _Mapping]] = ..., trajectory: _Optional[_Union[PlanTrajectory, _Mapping]] = ..., timing: _Optional[_Union[Timing, str]] = ..., warnings: _Optional[_Iterable[_Union[PlanWarning, _Mapping]]] = ..., blocks: _Optional[_Iterable[_Union[Block, _Mapping]]] = ...) -> None: ...
+
+class PlanWarning(_message.Message):
+    __slots__ = ("code", "field", "message", "line", "column", "count")
+    CODE_FIELD_NUMBER: _ClassVar[int]
+    FIELD_FIELD_NUMBER: _ClassVar[int]
+    MESSAGE_FIELD_NUMBER: _ClassVar[int]
+    LINE_FIELD_NUMBER: _ClassVar[int]
+    COLUMN_FIELD_NUMBER: _ClassVar[int]
+    COUNT_FIELD_NUMBER: _ClassVar[int]
+    code: str
+    field: str
+    message: str
+    line: int
+    column: int
+    count: int
+    def __init__(self, code: _Optional[str] = ..., field: _Optional[str] = ..., message: _Optional[str] = ..., line: _Optional[int] = ..., column: _Optional[int] = ..., count: _Optional[int] = ...) -> None: ...
+
+class PlanHeader(_message.Message):
+    __slots__ = ("robot", "duration", "sample_period", "sample_count", "checks", "trajectory", "timing", "warnings", "blocks")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    DURATION_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_PERIOD_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_COUNT_FIELD_NUMBER: _ClassVar[int]
+    CHECKS_FIELD_NUMBER: _ClassVar[int]
+    TRAJECTORY_FIELD_NUMBER: _ClassVar[int]
+    TIMING_FIELD_NUMBER: _ClassVar[int]
+    WARNINGS_FIELD_NUMBER: _ClassVar[int]
+    BLOCKS_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    duration: float
+    sample_period: float
+    sample_count: int
+    checks: PlanChecks
+    trajectory: PlanTrajectory
+    timing: Timing
+    warnings: _containers.RepeatedCompositeFieldContainer[PlanWarning]
+    blocks: _containers.RepeatedCompositeFieldContainer[Block]
+    def __init__(self, robot: _Optional[str] = ..., duration: _Optional[float] = ..., sample_period: _Optional[float] = ..., sample_count: _Optional[int] = ..., checks: _Optional[_Union[PlanChecks, _Mapping]] = ..., trajectory: _Optional[_Union[PlanTrajectory, _Mapping]] = ..., timing: _Optional[_Union[Timing, str]] = ..., warnings: _Optional[_Iterable[_Union[PlanWarning, _Mapping]]] = ..., blocks: _Optional[_Iterable[_Union[Block, _Mapping]]] = ...) -> None: ...
+
+class PlanChunk(_message.Message):
+    __slots__ = ("header", "samples")
+    HEADER_FIELD_NUMBER: _ClassVar[int]
+    SAMPLES_FIELD_NUMBER: _ClassVar[int]
+    header: PlanHeader
+    samples: SampleColumns
+    def __init__(self, header: _Optional[_Union[PlanHeader, _Mapping]] = ..., samples: _Optional[_Union[SampleColumns, _Mapping]] = ...) -> None: ...
+
+class GcodeOptions(_message.Message):
+    __slots__ = ("units", "start", "work_origin", "angles", "rapid", "plain_g64_tolerance")
+    UNITS_FIELD_NUMBER: _ClassVar[int]
+    START_FIELD_NUMBER: _ClassVar[int]
+    WORK_ORIGIN_FIELD_NUMBER: _ClassVar[int]
+    ANGLES_FIELD_NUMBER: _ClassVar[int]
+    RAPID_FIELD_NUMBER: _ClassVar[int]
+    PLAIN_G64_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    units: GcodeUnits
+    start: _containers.RepeatedScalarFieldContainer[float]
+    work_origin: _containers.RepeatedScalarFieldContainer[float]
+    angles: GcodeAngles
+    rapid: GcodeRapid
+    plain_g64_tolerance: float
+    def __init__(self, units: _Optional[_Union[GcodeUnits, str]] = ..., start: _Optional[_Iterable[float]] = ..., work_origin: _Optional[_Iterable[float]] = ..., angles: _Optional[_Union[GcodeAngles, str]] = ..., rapid: _Optional[_Union[GcodeRapid, str]] = ..., plain_g64_tolerance: _Optional[float] = ...) -> None: ...
+
+class TranslateGcodeRequest(_message.Message):
+    __slots__ = ("robot", "gcode", "gcode_options")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    GCODE_FIELD_NUMBER: _ClassVar[int]
+    GCODE_OPTIONS_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    gcode: str
+    gcode_options: GcodeOptions
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., gcode: _Optional[str] = ..., gcode_options: _Optional[_Union[GcodeOptions, _Mapping]] = ...) -> None: ...
+
+class GcodeWarning(_message.Message):
+    __slots__ = ("code", "line", "column", "count", "message")
+    CODE_FIELD_NUMBER: _ClassVar[int]
+    LINE_FIELD_NUMBER: _ClassVar[int]
+    COLUMN_FIELD_NUMBER: _ClassVar[int]
+    COUNT_FIELD_NUMBER: _ClassVar[int]
+    MESSAGE_FIELD_NUMBER: _ClassVar[int]
+    code: str
+    line: int
+    column: int
+    count: int
+    message: str
+    def __init__(self, code: _Optional[str] = ..., line: _Optional[int] = ..., column: _Optional[int] = ..., count: _Optional[int] = ..., message: _Optional[str] = ...) -> None: ...
+
+class SourceEntry(_message.Message):
+    __slots__ = ("waypoint", "line", "n", "kind", "seconds")
+    WAYPOINT_FIELD_NUMBER: _ClassVar[int]
+    LINE_FIELD_NUMBER: _ClassVar[int]
+    N_FIELD_NUMBER: _ClassVar[int]
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    SECONDS_FIELD_NUMBER: _ClassVar[int]
+    waypoint: int
+    line: int
+    n: float
+    kind: str
+    seconds: float
+    def __init__(self, waypoint: _Optional[int] = ..., line: _Optional[int] = ..., n: _Optional[float] = ..., kind: _Optional[str] = ..., seconds: _Optional[float] = ...) -> None: ...
+
+class TranslateGcodeResponse(_message.Message):
+    __slots__ = ("waypoints", "warnings", "source_map")
+    WAYPOINTS_FIELD_NUMBER: _ClassVar[int]
+    WARNINGS_FIELD_NUMBER: _ClassVar[int]
+    SOURCE_MAP_FIELD_NUMBER: _ClassVar[int]
+    waypoints: _containers.RepeatedCompositeFieldContainer[Waypoint]
+    warnings: _containers.RepeatedCompositeFieldContainer[GcodeWarning]
+    source_map: _containers.RepeatedCompositeFieldContainer[SourceEntry]
+    def __init__(self, waypoints: _Optional[_Iterable[_Union[Waypoint, _Mapping]]] = ..., warnings: _Optional[_Iterable[_Union[GcodeWarning, _Mapping]]] = ..., source_map: _Optional[_Iterable[_Union[SourceEntry, _Mapping]]] = ...) -> None: ...
+
+class Block(_message.Message):
+    __slots__ = ("line", "n", "t_start", "t_end")
+    LINE_FIELD_NUMBER: _ClassVar[int]
+    N_FIELD_NUMBER: _ClassVar[int]
+    T_START_FIELD_NUMBER: _ClassVar[int]
+    T_END_FIELD_NUMBER: _ClassVar[int]
+    line: int
+    n: float
+    t_start: float
+    t_end: float
+    def __init__(self, line: _Optional[int] = ..., n: _Optional[float] = ..., t_start: _Optional[float] = ..., t_end: _Optional[float] = ...) -> None: ...
