@@ -211,6 +211,16 @@ pub fn robot_ref(r: &Option<pb::RobotRef>) -> Result<RobotRef, ApiError> {
 
 /// An evaluate request as the JSON contract's request.
 pub fn evaluate_request(r: &pb::EvaluateRequest) -> Result<EvaluateRequest, ApiError> {
+    if let Some(c) = &r.sample_columns {
+        if !r.samples.is_empty() {
+            return Err(ApiError::invalid(
+                "sample_columns",
+                "give either samples or sample_columns, not both",
+            ));
+        }
+        let samples = samples_from_columns(c)?;
+        return evaluate_options(r, samples);
+    }
     let samples = r
         .samples
         .iter()
@@ -226,6 +236,37 @@ pub fn evaluate_request(r: &pb::EvaluateRequest) -> Result<EvaluateRequest, ApiE
             })
         })
         .collect::<Result<Vec<_>, ApiError>>()?;
+    evaluate_options(r, samples)
+}
+
+/// The samples of `sample_columns`, with errors naming the column.
+fn samples_from_columns(c: &pb::SampleInColumns) -> Result<Vec<SampleIn>, ApiError> {
+    let n = c.t.len();
+    for (name, col, optional) in
+        [("pose", &c.pose, false), ("velocity", &c.velocity, true), ("acceleration", &c.acceleration, true)]
+    {
+        if col.len() != 6 * n && !(optional && col.is_empty()) {
+            return Err(ApiError::invalid(
+                format!("sample_columns.{name}"),
+                format!("{} numbers for {n} samples (6 per sample, from the length of t)", col.len()),
+            ));
+        }
+    }
+    let six = |col: &[f64], k: usize| -> [f64; 6] {
+        if col.is_empty() { [0.0; 6] } else { std::array::from_fn(|j| col[6 * k + j]) }
+    };
+    Ok((0..n)
+        .map(|k| SampleIn {
+            t: c.t[k],
+            pose: six(&c.pose, k),
+            velocity: six(&c.velocity, k),
+            acceleration: six(&c.acceleration, k),
+            wrench: None,
+        })
+        .collect())
+}
+
+fn evaluate_options(r: &pb::EvaluateRequest, samples: Vec<SampleIn>) -> Result<EvaluateRequest, ApiError> {
     Ok(EvaluateRequest {
         robot: robot_ref(&r.robot)?,
         link_model: link_model(r.link_model, "link_model")?,
@@ -326,6 +367,89 @@ fn sample_out(s: &SampleOut) -> pb::SampleOut {
     }
 }
 
+/// An evaluate answer as protobuf, its samples column-oriented (the answer to
+/// `sample_columns`).
+pub fn evaluate_columns_response(r: &EvaluateResponse) -> pb::EvaluateResponse {
+    let s = &r.samples;
+    let n = s.len();
+    let mut c = pb::EvaluateColumns { t: s.iter().map(|x| x.t).collect(), ..Default::default() };
+    fn put<const K: usize>(col: &mut Vec<f64>, v: &[f64; K]) {
+        col.extend_from_slice(v);
+    }
+    fn put3(col: &mut Vec<f64>, v: &[[f64; 3]; 6]) {
+        col.extend(v.iter().flatten());
+    }
+    for (col, n_per) in [
+        (&mut c.slider_position, 6),
+        (&mut c.slider_velocity, 6),
+        (&mut c.slider_acceleration, 6),
+        (&mut c.force, 6),
+    ] {
+        col.reserve(n * n_per);
+    }
+    for (k, x) in s.iter().enumerate() {
+        put(&mut c.slider_position, &x.slider_position);
+        put(&mut c.slider_velocity, &x.slider_velocity);
+        put(&mut c.slider_acceleration, &x.slider_acceleration);
+        put(&mut c.force, &x.force);
+        if let Some(r) = &x.reactions {
+            put3(&mut c.f_a, &r.f_a);
+            put3(&mut c.f_b, &r.f_b);
+            put3(&mut c.normal, &r.normal);
+            put3(&mut c.u_moment, &r.u_moment);
+        }
+        if let Some(f) = &x.friction {
+            put(&mut c.friction_slider, &f.slider);
+            put3(&mut c.friction_u_joint, &f.u_joint);
+            put3(&mut c.friction_s_joint, &f.s_joint);
+            c.friction_iterations.push(f.iterations);
+            c.friction_change.push(f.change);
+            c.friction_method.push(f.method.clone());
+        }
+        if let Some(q) = &x.contributions {
+            put(&mut c.slider_inertia, &q.slider_inertia);
+            put(&mut c.link_inertia, &q.link_inertia);
+            put(&mut c.platform, &q.platform);
+            put(&mut c.gravity, &q.gravity);
+            put(&mut c.wrench, &q.wrench);
+            put(&mut c.slider_friction, &q.slider_friction);
+            put(&mut c.u_friction, &q.u_friction);
+            put(&mut c.s_friction, &q.s_friction);
+        }
+        if let Some(l) = &x.links {
+            put3(&mut c.link_direction, &l.direction);
+            put3(&mut c.link_angular_velocity, &l.angular_velocity);
+            put3(&mut c.link_angular_acceleration, &l.angular_acceleration);
+        }
+        if let (Some(u), Some(sa)) = (&x.u_angle, &x.s_angle) {
+            put(&mut c.u_angle, u);
+            put(&mut c.s_angle, sa);
+        }
+        if let Some(m) = &x.stroke_margin {
+            put(&mut c.stroke_margin, m);
+        }
+        if let Some(g) = &x.singularity {
+            c.t1_condition.push(g.t1_condition.unwrap_or(f64::INFINITY));
+            c.min_transmission.push(g.min_transmission);
+            c.min_transmission_leg.push(g.min_transmission_leg as u32);
+        }
+        for v in x.violations.iter().flatten() {
+            c.violations.push(violation_out(v));
+            c.violation_sample.push(k as u64);
+        }
+    }
+    pb::EvaluateResponse {
+        robot: r.robot.clone(),
+        link_model: link_model_out(r.link_model),
+        friction: r.friction,
+        link_inertia: r.link_inertia,
+        ok: r.ok,
+        violation_count: r.violation_count.map(|n| n as u64),
+        samples: Vec::new(),
+        columns: Some(c),
+    }
+}
+
 /// An evaluate answer as protobuf.
 pub fn evaluate_response(r: &EvaluateResponse) -> pb::EvaluateResponse {
     pb::EvaluateResponse {
@@ -336,6 +460,7 @@ pub fn evaluate_response(r: &EvaluateResponse) -> pb::EvaluateResponse {
         ok: r.ok,
         violation_count: r.violation_count.map(|n| n as u64),
         samples: r.samples.iter().map(sample_out).collect(),
+        columns: None,
     }
 }
 

@@ -115,14 +115,20 @@ impl Hexaslide for GrpcService {
         let deadline = self.state.deadline().min(client_deadline(&req));
         let req = req.into_inner();
         // Refused before any work, conversion included.
-        self.state.check_samples(req.samples.len())?;
-        let small = req.samples.len() <= INLINE_SAMPLES;
+        let columns = req.sample_columns.is_some();
+        let count = req.samples.len().max(req.sample_columns.as_ref().map_or(0, |c| c.t.len()));
+        self.state.check_samples(count)?;
+        let small = count <= INLINE_SAMPLES;
         let resp = self
             .state
             .run_small(small, deadline, move |state, deadline| {
                 let req = convert::evaluate_request(&req)?;
                 let resp = state.evaluate(req, deadline)?;
-                Ok(convert::evaluate_response(&resp))
+                Ok(if columns {
+                    convert::evaluate_columns_response(&resp)
+                } else {
+                    convert::evaluate_response(&resp)
+                })
             })
             .await?;
         Ok(Response::new(resp))

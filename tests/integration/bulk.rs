@@ -288,3 +288,100 @@ fn plan_include_leaves_out_the_pose_state_and_nothing_else() {
     let e = run(&req).expect_err("reactions in a plan");
     assert_eq!((e.field.as_str(), e.kind), ("include[1]", api::ErrorKind::InvalidInput), "{}", e.message);
 }
+
+/// The column form (`sample_columns` in, `columns` out) carries the row form's numbers, every
+/// group included, and refuses a column of the wrong length by name.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn grpc_columns_carry_the_rows_numbers() {
+    let s = crate::service::start_default().await;
+    let client = s.client().await;
+    let json = samples(30, 6);
+    let get = |v: &Value, k: &str| -> Vec<f64> {
+        v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let rows: Vec<pb::SampleIn> = json
+        .iter()
+        .map(|v| pb::SampleIn {
+            t: v["t"].as_f64().unwrap(),
+            pose: get(v, "pose"),
+            velocity: get(v, "velocity"),
+            acceleration: get(v, "acceleration"),
+            wrench: None,
+        })
+        .collect();
+    let columns = pb::SampleInColumns {
+        t: rows.iter().map(|r| r.t).collect(),
+        pose: rows.iter().flat_map(|r| r.pose.clone()).collect(),
+        velocity: rows.iter().flat_map(|r| r.velocity.clone()).collect(),
+        acceleration: rows.iter().flat_map(|r| r.acceleration.clone()).collect(),
+    };
+    let exact = pb::LinkModel::Exact as i32;
+    let by_rows = client
+        .evaluate(pb::EvaluateRequest { samples: rows, link_model: exact, ..Default::default() })
+        .await
+        .unwrap();
+    let by_cols = client
+        .evaluate(pb::EvaluateRequest {
+            sample_columns: Some(columns.clone()),
+            link_model: exact,
+            ..Default::default()
+        })
+        .await
+        .unwrap();
+    assert!(by_cols.samples.is_empty());
+    let c = by_cols.columns.as_ref().expect("columns");
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let rows = &by_rows.samples;
+    let cat = |f: &dyn Fn(&pb::SampleOut) -> Vec<f64>| rows.iter().flat_map(f).collect::<Vec<f64>>();
+    let checks: [(&str, &[f64], Vec<f64>); 12] = [
+        ("t", &c.t, cat(&|r| vec![r.t])),
+        ("force", &c.force, cat(&|r| r.force.clone())),
+        ("slider_position", &c.slider_position, cat(&|r| r.slider_position.clone())),
+        ("slider_acceleration", &c.slider_acceleration, cat(&|r| r.slider_acceleration.clone())),
+        ("f_b", &c.f_b, cat(&|r| r.reactions.as_ref().unwrap().f_b.clone())),
+        ("u_moment", &c.u_moment, cat(&|r| r.reactions.as_ref().unwrap().u_moment.clone())),
+        ("friction_s_joint", &c.friction_s_joint, cat(&|r| r.friction.as_ref().unwrap().s_joint.clone())),
+        ("s_friction", &c.s_friction, cat(&|r| r.contributions.as_ref().unwrap().s_friction.clone())),
+        (
+            "link_angular_velocity",
+            &c.link_angular_velocity,
+            cat(&|r| r.links.as_ref().unwrap().angular_velocity.clone()),
+        ),
+        ("s_angle", &c.s_angle, cat(&|r| r.s_angle.clone())),
+        ("stroke_margin", &c.stroke_margin, cat(&|r| r.stroke_margin.clone())),
+        (
+            "t1_condition",
+            &c.t1_condition,
+            cat(&|r| vec![r.singularity.as_ref().unwrap().t1_condition.unwrap()]),
+        ),
+    ];
+    for (name, got, want) in checks {
+        assert_eq!(bits(got), bits(&want), "column {name}");
+    }
+    let want_sample: Vec<u64> = rows
+        .iter()
+        .enumerate()
+        .flat_map(|(k, r)| std::iter::repeat_n(k as u64, r.violations.len()))
+        .collect();
+    assert!(!want_sample.is_empty(), "no violation: the test cannot see the column");
+    assert_eq!(c.violation_sample, want_sample);
+    assert_eq!((by_cols.ok, by_cols.violation_count), (by_rows.ok, by_rows.violation_count));
+    // A short column is named; rows and columns together are refused.
+    let mut bad = columns.clone();
+    bad.velocity.pop();
+    let st = client
+        .evaluate(pb::EvaluateRequest { sample_columns: Some(bad), ..Default::default() })
+        .await
+        .expect_err("short column");
+    assert_eq!(hexaslide_client::bad_field(&st).as_deref(), Some("sample_columns.velocity"));
+    let st = client
+        .evaluate(pb::EvaluateRequest {
+            sample_columns: Some(columns),
+            samples: vec![hexaslide_client::sample(0.0, Robot::paper().home())],
+            ..Default::default()
+        })
+        .await
+        .expect_err("both");
+    assert_eq!(hexaslide_client::bad_field(&st).as_deref(), Some("sample_columns"));
+    s.stop().await;
+}

@@ -169,6 +169,7 @@ fn pb_request(req: &EvaluateRequest) -> pb::EvaluateRequest {
             }
         }),
         contributions: req.contributions,
+        sample_columns: None,
         include: req
             .include
             .as_ref()

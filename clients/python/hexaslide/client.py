@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import json
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
@@ -78,18 +77,6 @@ def _enum(table: Mapping[str, int], value: str, name: str) -> int:
         raise InvalidInput(
             f"{name}: unknown value {value!r}, expected one of {', '.join(table)}", field=name
         ) from None
-
-
-def _stack(items: Sequence[Any], get, width: int) -> np.ndarray:
-    """The rows `get(item)` (each `width` numbers) of every item, as an (N, width) array."""
-    n = len(items)
-    flat = np.fromiter(itertools.chain.from_iterable(get(s) for s in items), dtype=float, count=n * width)
-    return flat.reshape(n, width)
-
-
-def _legs3(items: Sequence[Any], get) -> np.ndarray:
-    """Per-leg 3-vectors (18 numbers a sample, leg-major) as an (N, 6, 3) array."""
-    return _stack(items, get, 18).reshape(len(items), 6, 3)
 
 
 def _wrench(w: Mapping[str, Sequence[float]]) -> pb.Wrench:
@@ -326,21 +313,13 @@ class Client:
         """
         p = _rows(poses, "poses", 6)
         n = p.shape[0]
-        v = None if velocities is None else _rows(velocities, "velocities", 6, n).tolist()
-        a = None if accelerations is None else _rows(accelerations, "accelerations", 6, n).tolist()
+        v = () if velocities is None else _rows(velocities, "velocities", 6, n).ravel()
+        a = () if accelerations is None else _rows(accelerations, "accelerations", 6, n).ravel()
         times = np.zeros(n) if t is None else np.asarray(t, dtype=float).reshape(-1)
         if times.shape[0] != n:
             raise InvalidInput(f"t: {times.shape[0]} times for {n} poses", field="t")
-        pl, tl = p.tolist(), times.tolist()
-        samples = [
-            pb.SampleIn(
-                t=tl[k],
-                pose=pl[k],
-                velocity=v[k] if v is not None else (),
-                acceleration=a[k] if a is not None else (),
-            )
-            for k in range(n)
-        ]
+        # The column form: a handful of packed arrays instead of one message per sample.
+        columns = pb.SampleInColumns(t=times, pose=p.ravel(), velocity=v, acceleration=a)
         req = pb.EvaluateRequest(
             robot=_robot(robot),
             link_model=_enum(_LINK_MODELS, link_model, "link_model") if link_model else 0,
@@ -348,7 +327,7 @@ class Client:
             link_inertia=link_inertia,
             contributions=contributions,
             friction_tolerance=friction_tolerance,
-            samples=samples,
+            sample_columns=columns,
             include=_groups(include),
         )
         if wrench is not None:
@@ -490,63 +469,66 @@ def _gcode_options(o: Mapping[str, Any]) -> pb.GcodeOptions:
 
 
 def _evaluation(r: pb.EvaluateResponse) -> Evaluation:
-    s = r.samples
-    n = len(s)
+    c = r.columns
+    n = len(c.t)
+
+    def col(values, width: int = 1, dtype=float) -> Optional[np.ndarray]:
+        if len(values) == 0 and n > 0:
+            return None
+        a = np.asarray(values, dtype=dtype)
+        return a.reshape(n, width) if width > 1 else a
+
+    def legs3(values) -> Optional[np.ndarray]:
+        a = col(values, 18)
+        return None if a is None else a.reshape(n, 6, 3)
+
     out = Evaluation(
         robot=r.robot,
         link_model="exact" if r.link_model == pb.LINK_MODEL_EXACT else "slender",
         friction_enabled=r.friction,
         link_inertia=r.link_inertia,
-        t=np.fromiter((x.t for x in s), dtype=float, count=n),
-        slider_position=_stack(s, lambda x: x.slider_position, 6),
-        slider_velocity=_stack(s, lambda x: x.slider_velocity, 6),
-        slider_acceleration=_stack(s, lambda x: x.slider_acceleration, 6),
-        force=_stack(s, lambda x: x.force, 6),
+        t=np.asarray(c.t, dtype=float),
+        slider_position=col(c.slider_position, 6),
+        slider_velocity=col(c.slider_velocity, 6),
+        slider_acceleration=col(c.slider_acceleration, 6),
+        force=col(c.force, 6),
         ok=r.ok if r.HasField("ok") else None,
         violation_count=r.violation_count if r.HasField("violation_count") else None,
     )
     if n == 0:
         return out
-    first = s[0]
-    if first.HasField("reactions"):
-        out.reactions = {
-            k: _legs3(s, lambda x, k=k: getattr(x.reactions, k)) for k in ("f_a", "f_b", "normal", "u_moment")
-        }
-    if first.HasField("friction"):
+    if len(c.f_a):
+        out.reactions = {k: legs3(getattr(c, k)) for k in ("f_a", "f_b", "normal", "u_moment")}
+    if len(c.friction_slider):
         out.friction = {
-            "slider": _stack(s, lambda x: x.friction.slider, 6),
-            "u_joint": _legs3(s, lambda x: x.friction.u_joint),
-            "s_joint": _legs3(s, lambda x: x.friction.s_joint),
-            "iterations": np.fromiter((x.friction.iterations for x in s), dtype=np.int64, count=n),
-            "change": np.fromiter((x.friction.change for x in s), dtype=float, count=n),
-            "method": [x.friction.method for x in s],
+            "slider": col(c.friction_slider, 6),
+            "u_joint": legs3(c.friction_u_joint),
+            "s_joint": legs3(c.friction_s_joint),
+            "iterations": col(c.friction_iterations, dtype=np.int64),
+            "change": col(c.friction_change),
+            "method": list(c.friction_method),
         }
-    if first.HasField("contributions"):
-        out.contributions = {k: _stack(s, lambda x, k=k: getattr(x.contributions, k), 6) for k in _CONTRIBUTIONS}
-    if first.HasField("links"):
+    if len(c.slider_inertia):
+        out.contributions = {k: col(getattr(c, k), 6) for k in _CONTRIBUTIONS}
+    if len(c.link_direction):
         out.links = {
-            k: _legs3(s, lambda x, k=k: getattr(x.links, k))
-            for k in ("direction", "angular_velocity", "angular_acceleration")
+            "direction": legs3(c.link_direction),
+            "angular_velocity": legs3(c.link_angular_velocity),
+            "angular_acceleration": legs3(c.link_angular_acceleration),
         }
-    if len(first.u_angle):
-        out.u_angle = _stack(s, lambda x: x.u_angle, 6)
-        out.s_angle = _stack(s, lambda x: x.s_angle, 6)
-    if len(first.stroke_margin):
-        out.stroke_margin = _stack(s, lambda x: x.stroke_margin, 6)
-    if first.HasField("singularity"):
+    out.u_angle = col(c.u_angle, 6)
+    out.s_angle = col(c.s_angle, 6)
+    out.stroke_margin = col(c.stroke_margin, 6)
+    if len(c.t1_condition):
         out.singularity = {
-            "t1_condition": np.fromiter(
-                (x.singularity.t1_condition if x.singularity.HasField("t1_condition") else np.inf for x in s),
-                dtype=float,
-                count=n,
-            ),
-            "min_transmission": np.fromiter((x.singularity.min_transmission for x in s), dtype=float, count=n),
-            "min_transmission_leg": np.fromiter(
-                (x.singularity.min_transmission_leg for x in s), dtype=np.int64, count=n
-            ),
+            "t1_condition": col(c.t1_condition),
+            "min_transmission": col(c.min_transmission),
+            "min_transmission_leg": col(c.min_transmission_leg, dtype=np.int64),
         }
     if r.HasField("violation_count"):
-        out.violations = [[_dict(v) for v in x.violations] for x in s]
+        out.violations = [[] for _ in range(n)]
+        for k, v in zip(c.violation_sample, c.violations):
+            out.violations[k].append(_dict(v))
     return out
 
 

@@ -231,7 +231,7 @@ class GetRobotRequest(_message.Message):
     def __init__(self, name: _Optional[str] = ...) -> None: ...
 
 class EvaluateRequest(_message.Message):
-    __slots__ = ("robot", "link_model", "friction", "link_inertia", "wrench", "payload", "contributions", "friction_tolerance", "samples", "include")
+    __slots__ = ("robot", "link_model", "friction", "link_inertia", "wrench", "payload", "contributions", "friction_tolerance", "samples", "include", "sample_columns")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     LINK_MODEL_FIELD_NUMBER: _ClassVar[int]
     FRICTION_FIELD_NUMBER: _ClassVar[int]
@@ -242,6 +242,7 @@ class EvaluateRequest(_message.Message):
     FRICTION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
     SAMPLES_FIELD_NUMBER: _ClassVar[int]
     INCLUDE_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_COLUMNS_FIELD_NUMBER: _ClassVar[int]
     robot: RobotRef
     link_model: LinkModel
     friction: bool
@@ -252,7 +253,92 @@ class EvaluateRequest(_message.Message):
     friction_tolerance: float
     samples: _containers.RepeatedCompositeFieldContainer[SampleIn]
     include: Groups
-    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., wrench: _Optional[_Union[Wrench, _Mapping]] = ..., payload: _Optional[_Union[Body, _Mapping]] = ..., contributions: _Optional[bool] = ..., friction_tolerance: _Optional[float] = ..., samples: _Optional[_Iterable[_Union[SampleIn, _Mapping]]] = ..., include: _Optional[_Union[Groups, _Mapping]] = ...) -> None: ...
+    sample_columns: SampleInColumns
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., wrench: _Optional[_Union[Wrench, _Mapping]] = ..., payload: _Optional[_Union[Body, _Mapping]] = ..., contributions: _Optional[bool] = ..., friction_tolerance: _Optional[float] = ..., samples: _Optional[_Iterable[_Union[SampleIn, _Mapping]]] = ..., include: _Optional[_Union[Groups, _Mapping]] = ..., sample_columns: _Optional[_Union[SampleInColumns, _Mapping]] = ...) -> None: ...
+
+class SampleInColumns(_message.Message):
+    __slots__ = ("t", "pose", "velocity", "acceleration")
+    T_FIELD_NUMBER: _ClassVar[int]
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    t: _containers.RepeatedScalarFieldContainer[float]
+    pose: _containers.RepeatedScalarFieldContainer[float]
+    velocity: _containers.RepeatedScalarFieldContainer[float]
+    acceleration: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, t: _Optional[_Iterable[float]] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class EvaluateColumns(_message.Message):
+    __slots__ = ("t", "slider_position", "slider_velocity", "slider_acceleration", "force", "f_a", "f_b", "normal", "u_moment", "friction_slider", "friction_u_joint", "friction_s_joint", "friction_iterations", "friction_change", "friction_method", "slider_inertia", "link_inertia", "platform", "gravity", "wrench", "slider_friction", "u_friction", "s_friction", "link_direction", "link_angular_velocity", "link_angular_acceleration", "u_angle", "s_angle", "stroke_margin", "t1_condition", "min_transmission", "min_transmission_leg", "violations", "violation_sample")
+    T_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_POSITION_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    FORCE_FIELD_NUMBER: _ClassVar[int]
+    F_A_FIELD_NUMBER: _ClassVar[int]
+    F_B_FIELD_NUMBER: _ClassVar[int]
+    NORMAL_FIELD_NUMBER: _ClassVar[int]
+    U_MOMENT_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_SLIDER_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_U_JOINT_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_S_JOINT_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_CHANGE_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_METHOD_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    LINK_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    PLATFORM_FIELD_NUMBER: _ClassVar[int]
+    GRAVITY_FIELD_NUMBER: _ClassVar[int]
+    WRENCH_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_FRICTION_FIELD_NUMBER: _ClassVar[int]
+    U_FRICTION_FIELD_NUMBER: _ClassVar[int]
+    S_FRICTION_FIELD_NUMBER: _ClassVar[int]
+    LINK_DIRECTION_FIELD_NUMBER: _ClassVar[int]
+    LINK_ANGULAR_VELOCITY_FIELD_NUMBER: _ClassVar[int]
+    LINK_ANGULAR_ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    U_ANGLE_FIELD_NUMBER: _ClassVar[int]
+    S_ANGLE_FIELD_NUMBER: _ClassVar[int]
+    STROKE_MARGIN_FIELD_NUMBER: _ClassVar[int]
+    T1_CONDITION_FIELD_NUMBER: _ClassVar[int]
+    MIN_TRANSMISSION_FIELD_NUMBER: _ClassVar[int]
+    MIN_TRANSMISSION_LEG_FIELD_NUMBER: _ClassVar[int]
+    VIOLATIONS_FIELD_NUMBER: _ClassVar[int]
+    VIOLATION_SAMPLE_FIELD_NUMBER: _ClassVar[int]
+    t: _containers.RepeatedScalarFieldContainer[float]
+    slider_position: _containers.RepeatedScalarFieldContainer[float]
+    slider_velocity: _containers.RepeatedScalarFieldContainer[float]
+    slider_acceleration: _containers.RepeatedScalarFieldContainer[float]
+    force: _containers.RepeatedScalarFieldContainer[float]
+    f_a: _containers.RepeatedScalarFieldContainer[float]
+    f_b: _containers.RepeatedScalarFieldContainer[float]
+    normal: _containers.RepeatedScalarFieldContainer[float]
+    u_moment: _containers.RepeatedScalarFieldContainer[float]
+    friction_slider: _containers.RepeatedScalarFieldContainer[float]
+    friction_u_joint: _containers.RepeatedScalarFieldContainer[float]
+    friction_s_joint: _containers.RepeatedScalarFieldContainer[float]
+    friction_iterations: _containers.RepeatedScalarFieldContainer[int]
+    friction_change: _containers.RepeatedScalarFieldContainer[float]
+    friction_method: _containers.RepeatedScalarFieldContainer[str]
+    slider_inertia: _containers.RepeatedScalarFieldContainer[float]
+    link_inertia: _containers.RepeatedScalarFieldContainer[float]
+    platform: _containers.RepeatedScalarFieldContainer[float]
+    gravity: _containers.RepeatedScalarFieldContainer[float]
+    wrench: _containers.RepeatedScalarFieldContainer[float]
+    slider_friction: _containers.RepeatedScalarFieldContainer[float]
+    u_friction: _containers.RepeatedScalarFieldContainer[float]
+    s_friction: _containers.RepeatedScalarFieldContainer[float]
+    link_direction: _containers.RepeatedScalarFieldContainer[float]
+    link_angular_velocity: _containers.RepeatedScalarFieldContainer[float]
+    link_angular_acceleration: _containers.RepeatedScalarFieldContainer[float]
+    u_angle: _containers.RepeatedScalarFieldContainer[float]
+    s_angle: _containers.RepeatedScalarFieldContainer[float]
+    stroke_margin: _containers.RepeatedScalarFieldContainer[float]
+    t1_condition: _containers.RepeatedScalarFieldContainer[float]
+    min_transmission: _containers.RepeatedScalarFieldContainer[float]
+    min_transmission_leg: _containers.RepeatedScalarFieldContainer[int]
+    violations: _containers.RepeatedCompositeFieldContainer[Violation]
+    violation_sample: _containers.RepeatedScalarFieldContainer[int]
+    def __init__(self, t: _Optional[_Iterable[float]] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ..., f_a: _Optional[_Iterable[float]] = ..., f_b: _Optional[_Iterable[float]] = ..., normal: _Optional[_Iterable[float]] = ..., u_moment: _Optional[_Iterable[float]] = ..., friction_slider: _Optional[_Iterable[float]] = ..., friction_u_joint: _Optional[_Iterable[float]] = ..., friction_s_joint: _Optional[_Iterable[float]] = ..., friction_iterations: _Optional[_Iterable[int]] = ..., friction_change: _Optional[_Iterable[float]] = ..., friction_method: _Optional[_Iterable[str]] = ..., slider_inertia: _Optional[_Iterable[float]] = ..., link_inertia: _Optional[_Iterable[float]] = ..., platform: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ..., wrench: _Optional[_Iterable[float]] = ..., slider_friction: _Optional[_Iterable[float]] = ..., u_friction: _Optional[_Iterable[float]] = ..., s_friction: _Optional[_Iterable[float]] = ..., link_direction: _Optional[_Iterable[float]] = ..., link_angular_velocity: _Optional[_Iterable[float]] = ..., link_angular_acceleration: _Optional[_Iterable[float]] = ..., u_angle: _Optional[_Iterable[float]] = ..., s_angle: _Optional[_Iterable[float]] = ..., stroke_margin: _Optional[_Iterable[float]] = ..., t1_condition: _Optional[_Iterable[float]] = ..., min_transmission: _Optional[_Iterable[float]] = ..., min_transmission_leg: _Optional[_Iterable[int]] = ..., violations: _Optional[_Iterable[_Union[Violation, _Mapping]]] = ..., violation_sample: _Optional[_Iterable[int]] = ...) -> None: ...
 
 class Groups(_message.Message):
     __slots__ = ("groups",)
@@ -275,7 +361,7 @@ class SampleIn(_message.Message):
     def __init__(self, t: _Optional[float] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ..., wrench: _Optional[_Union[Wrench, _Mapping]] = ...) -> None: ...
 
 class EvaluateResponse(_message.Message):
-    __slots__ = ("robot", "link_model", "friction", "link_inertia", "ok", "violation_count", "samples")
+    __slots__ = ("robot", "link_model", "friction", "link_inertia", "ok", "violation_count", "samples", "columns")
     ROBOT_FIELD_NUMBER: _ClassVar[int]
     LINK_MODEL_FIELD_NUMBER: _ClassVar[int]
     FRICTION_FIELD_NUMBER: _ClassVar[int]
@@ -283,6 +369,7 @@ class EvaluateResponse(_message.Message):
     OK_FIELD_NUMBER: _ClassVar[int]
     VIOLATION_COUNT_FIELD_NUMBER: _ClassVar[int]
     SAMPLES_FIELD_NUMBER: _ClassVar[int]
+    COLUMNS_FIELD_NUMBER: _ClassVar[int]
     robot: str
     link_model: LinkModel
     friction: bool
@@ -290,7 +377,8 @@ class EvaluateResponse(_message.Message):
     ok: bool
     violation_count: int
     samples: _containers.RepeatedCompositeFieldContainer[SampleOut]
-    def __init__(self, robot: _Optional[str] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., ok: _Optional[bool] = ..., violation_count: _Optional[int] = ..., samples: _Optional[_Iterable[_Union[SampleOut, _Mapping]]] = ...) -> None: ...
+    columns: EvaluateColumns
+    def __init__(self, robot: _Optional[str] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., ok: _Optional[bool] = ..., violation_count: _Optional[int] = ..., samples: _Optional[_Iterable[_Union[SampleOut, _Mapping]]] = ..., columns: _Optional[_Union[EvaluateColumns, _Mapping]] = ...) -> None: ...
 
 class SampleOut(_message.Message):
     __slots__ = ("t", "slider_position", "slider_velocity", "slider_acceleration", "force", "reactions", "friction", "contributions", "links", "u_angle", "s_angle", "stroke_margin", "singularity", "violations")
