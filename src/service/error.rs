@@ -218,22 +218,27 @@ impl ServiceError {
         }
     }
 
-    /// As a gRPC status; a field, when there is one, also comes as a google.rpc.BadRequest
-    /// field violation, and structured detail as a google.rpc.ErrorInfo (domain "hexaslide",
-    /// metadata key "details": the JSON).
+    /// The error class as a gRPC ErrorInfo reason: the problem type's last part in upper
+    /// case (`INVALID_INPUT`, `SELF_LOCKING`, `TOO_LARGE`, `OVERLOADED`, ...; `INTERNAL` for
+    /// an internal error).
+    pub fn reason(&self) -> String {
+        let (_, kind, _) = self.http();
+        match kind.rsplit(':').next() {
+            Some(last) if kind.starts_with("urn:") => last.replace('-', "_").to_uppercase(),
+            _ => "INTERNAL".to_string(),
+        }
+    }
+
+    /// As a gRPC status. It always carries a google.rpc.ErrorInfo (domain "hexaslide", reason
+    /// [`ServiceError::reason`], and metadata key "details" with the structured detail's JSON
+    /// where there is one); a field, when there is one, also comes as a google.rpc.BadRequest
+    /// field violation, and a rate limit as a google.rpc.RetryInfo.
     pub fn to_status(&self) -> tonic::Status {
         let detail = self.detail();
-        if let Self::RateLimited(wait) = self {
-            return tonic::Status::with_error_details(
-                self.code(),
-                detail,
-                ErrorDetails::with_retry_info(Some(*wait)),
-            );
-        }
-        if self.field().is_empty() && self.details().is_none() {
-            return tonic::Status::new(self.code(), detail);
-        }
         let mut details = ErrorDetails::new();
+        if let Self::RateLimited(wait) = self {
+            details.set_retry_info(Some(*wait));
+        }
         if !self.field().is_empty() {
             let message = match self {
                 Self::Api(e) => e.message.clone(),
@@ -244,15 +249,11 @@ impl ServiceError {
             let field = self.api().map_or_else(|| self.field().to_string(), ApiError::location);
             details.add_bad_request_violation(field, message);
         }
-        if let Some(d) = self.details() {
-            let (_, kind, _) = self.http();
-            let reason = kind.rsplit(':').next().unwrap_or(kind).replace('-', "_").to_uppercase();
-            details.set_error_info(
-                reason,
-                "hexaslide",
-                std::collections::HashMap::from([("details".to_string(), d.to_string())]),
-            );
-        }
+        let metadata = match self.details() {
+            Some(d) => std::collections::HashMap::from([("details".to_string(), d.to_string())]),
+            None => std::collections::HashMap::new(),
+        };
+        details.set_error_info(self.reason(), "hexaslide", metadata);
         tonic::Status::with_error_details(self.code(), detail, details)
     }
 
