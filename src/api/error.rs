@@ -124,12 +124,20 @@ impl From<crate::model::ModelError> for ApiError {
 /// Parses JSON into `T`, reporting the path of the field that failed (e.g.
 /// `samples[2].pose: invalid length 5, expected an array of length 6`).
 pub fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ApiError> {
+    // The plain parser first (path tracking costs about a third of the parse of a large
+    // request); only a request that fails is parsed again, for the path of its error.
+    if let Ok(v) = serde_json::from_str(text) {
+        return Ok(v);
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
         let field = if path == "." { String::new() } else { path };
         ApiError::invalid(field, e.into_inner().to_string())
-    })
+    })?;
+    // What the plain parser refused after a whole value: trailing characters.
+    de.end().map_err(|e| ApiError::invalid("", e.to_string()))?;
+    Ok(value)
 }
 
 /// Parses TOML into `T`, with the same field paths as [`from_json`].

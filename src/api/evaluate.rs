@@ -393,16 +393,16 @@ pub struct SampleOut {
     pub force: [f64; LEGS],
     /// Joint reactions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reactions: Option<ReactionsOut>,
+    pub reactions: Option<Box<ReactionsOut>>,
     /// Friction (absent when friction is off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub friction: Option<FrictionOut>,
+    pub friction: Option<Box<FrictionOut>>,
     /// Force contributions (absent when not requested).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub contributions: Option<ContributionsOut>,
+    pub contributions: Option<Box<ContributionsOut>>,
     /// Link motion.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub links: Option<LinksOut>,
+    pub links: Option<Box<LinksOut>>,
     /// Universal-joint deflections (rad).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u_angle: Option<[f64; LEGS]>,
@@ -583,25 +583,31 @@ pub fn sample_out(
         slider_velocity: kin.lambda_dot(),
         slider_acceleration: kin.lambda_ddot(),
         force: dynamics.force,
-        reactions: has(Group::Reactions).then(|| ReactionsOut {
-            f_a: v3s(&dynamics.f_a),
-            f_b: v3s(&dynamics.f_b),
-            normal: v3s(&dynamics.normal),
-            u_moment: v3s(&dynamics.u_moment),
+        reactions: has(Group::Reactions).then(|| {
+            Box::new(ReactionsOut {
+                f_a: v3s(&dynamics.f_a),
+                f_b: v3s(&dynamics.f_b),
+                normal: v3s(&dynamics.normal),
+                u_moment: v3s(&dynamics.u_moment),
+            })
         }),
-        friction: (p.options.friction && has(Group::Friction)).then(|| FrictionOut {
-            slider: dynamics.friction.slider,
-            u_joint: v3s(&dynamics.friction.u_joint),
-            s_joint: v3s(&dynamics.friction.s_joint),
-            iterations: dynamics.friction.iterations,
-            change: dynamics.friction.change,
-            method: dynamics.friction.method.as_str().to_string(),
+        friction: (p.options.friction && has(Group::Friction)).then(|| {
+            Box::new(FrictionOut {
+                slider: dynamics.friction.slider,
+                u_joint: v3s(&dynamics.friction.u_joint),
+                s_joint: v3s(&dynamics.friction.s_joint),
+                iterations: dynamics.friction.iterations,
+                change: dynamics.friction.change,
+                method: dynamics.friction.method.as_str().to_string(),
+            })
         }),
-        contributions: contributions.filter(|_| has(Group::Contributions)).map(Into::into),
-        links: has(Group::Links).then(|| LinksOut {
-            direction: v3s(&kin.legs.map(|l| l.n)),
-            angular_velocity: v3s(&kin.legs.map(|l| l.omega)),
-            angular_acceleration: v3s(&kin.legs.map(|l| l.omega_dot)),
+        contributions: contributions.filter(|_| has(Group::Contributions)).map(|c| Box::new(c.into())),
+        links: has(Group::Links).then(|| {
+            Box::new(LinksOut {
+                direction: v3s(&kin.legs.map(|l| l.n)),
+                angular_velocity: v3s(&kin.legs.map(|l| l.omega)),
+                angular_acceleration: v3s(&kin.legs.map(|l| l.omega_dot)),
+            })
         }),
         u_angle: has(Group::Angles).then(|| kin.u_angles(robot)),
         s_angle: has(Group::Angles).then(|| kin.s_angles(robot)),

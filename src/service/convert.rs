@@ -328,13 +328,13 @@ fn sample_out(s: &SampleOut) -> pb::SampleOut {
         slider_velocity: s.slider_velocity.to_vec(),
         slider_acceleration: s.slider_acceleration.to_vec(),
         force: s.force.to_vec(),
-        reactions: s.reactions.as_ref().map(|ReactionsOut { f_a, f_b, normal, u_moment }| pb::Reactions {
+        reactions: s.reactions.as_deref().map(|ReactionsOut { f_a, f_b, normal, u_moment }| pb::Reactions {
             f_a: flat3(f_a),
             f_b: flat3(f_b),
             normal: flat3(normal),
             u_moment: flat3(u_moment),
         }),
-        friction: s.friction.as_ref().map(|f: &FrictionOut| pb::FrictionOut {
+        friction: s.friction.as_deref().map(|f: &FrictionOut| pb::FrictionOut {
             slider: f.slider.to_vec(),
             u_joint: flat3(&f.u_joint),
             s_joint: flat3(&f.s_joint),
@@ -342,7 +342,7 @@ fn sample_out(s: &SampleOut) -> pb::SampleOut {
             change: f.change,
             method: f.method.clone(),
         }),
-        contributions: s.contributions.as_ref().map(|c: &ContributionsOut| pb::Contributions {
+        contributions: s.contributions.as_deref().map(|c: &ContributionsOut| pb::Contributions {
             slider_inertia: c.slider_inertia.to_vec(),
             link_inertia: c.link_inertia.to_vec(),
             platform: c.platform.to_vec(),
@@ -352,7 +352,7 @@ fn sample_out(s: &SampleOut) -> pb::SampleOut {
             u_friction: c.u_friction.to_vec(),
             s_friction: c.s_friction.to_vec(),
         }),
-        links: s.links.as_ref().map(|LinksOut { direction, angular_velocity, angular_acceleration }| {
+        links: s.links.as_deref().map(|LinksOut { direction, angular_velocity, angular_acceleration }| {
             pb::Links {
                 direction: flat3(direction),
                 angular_velocity: flat3(angular_velocity),

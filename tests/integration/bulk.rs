@@ -385,3 +385,17 @@ async fn grpc_columns_carry_the_rows_numbers() {
     assert_eq!(hexaslide_client::bad_field(&st).as_deref(), Some("sample_columns"));
     s.stop().await;
 }
+
+/// The fast parse (no path tracking) refuses what the tracked one does, trailing characters
+/// included, and the error still names the field.
+#[test]
+fn the_fast_parse_refuses_what_the_tracked_one_does() {
+    let ok = json!({ "samples": samples(1, 7) }).to_string();
+    assert!(api::from_json::<api::EvaluateRequest>(&ok).is_ok());
+    let trailing = format!("{ok} x");
+    let e = api::from_json::<api::EvaluateRequest>(&trailing).expect_err("trailing characters");
+    assert!(e.message.contains("trailing"), "{}", e.message);
+    let bad = ok.replacen("\"pose\":[", "\"pose\":[1,", 1);
+    let e = api::from_json::<api::EvaluateRequest>(&bad).expect_err("seven numbers");
+    assert_eq!(e.field, "samples[0].pose");
+}
