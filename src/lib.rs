@@ -21,8 +21,9 @@
 //!
 //! The math core ([`frames`], [`model`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`],
 //! [`trajectories`], `linalg`) does no I/O, has no async code and knows no wire format. [`api`] holds the JSON
-//! and TOML data-transfer types and their conversion to the core; the binary (`src/main.rs`)
-//! holds the command line.
+//! and TOML data-transfer types and their conversion to the core; [`plot`] draws an answer as an
+//! SVG figure (pure, on top of `api`'s answer types); the binary (`src/main.rs`) holds the command
+//! line.
 
 // `!(x > limit)` is deliberate throughout: it is true for NaN, so a NaN fails every check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -37,6 +38,7 @@ pub mod kinematics;
 pub(crate) mod linalg;
 pub mod model;
 pub mod planner;
+pub mod plot;
 pub mod service;
 pub mod study;
 pub mod trajectories;

@@ -12,6 +12,7 @@ mod machine;
 mod model;
 mod openapi;
 mod plan;
+mod plot;
 mod profile;
 mod security;
 mod service;

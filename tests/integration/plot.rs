@@ -1,0 +1,605 @@
+//! The figures (`src/plot/`): the SVG read back as XML and its markup contract checked against
+//! the answer it draws. Expected pixels come from the `data-*` mapping of each plot area and the
+//! robot's limits as this file reads them from the model; expected violation spans are found
+//! here from the samples, and checked against the planner's own violation list; decimation
+//! keeps a synthetic spike; a golden file pins the bytes of a small plan's figure.
+
+use std::path::Path;
+
+use hexaslide::api::plan::{MAX_SAMPLES, PlanRequest, PlanResponse, run_plan};
+use hexaslide::api::{self, EvaluateRequest, Robots};
+use hexaslide::model::Robot;
+use hexaslide::plot::ticks::nice_ticks;
+use hexaslide::plot::{self, Band, Figure, Panel, PlotLimits, decimate};
+use roxmltree::{Document, Node};
+
+/// Coordinate timing only checks the machine's limits: this fast turn about z breaks the
+/// slider speed and acceleration limits over spans of many samples.
+pub(crate) const BREAKING_PLAN: &str = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0.5]}],"timing":"coordinate","limits":{"velocity":[0.1,0.1,0.1,100,100,100],"acceleration":[1,1,1,1000,1000,1000]},"sample_period":0.0005}"#;
+
+/// A 50 mm line and an arc back, sampled every 10 ms (the README's plan example): no violation.
+const SMALL_PLAN: &str = r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0.05,0,0.93,0,0,0]},{"pose":[0,0,0.93,0,0,0],"move":"arc","center":[0.025,0,0.93]}],"limits":{"velocity":[0.1,0.1,0.1,1,1,1],"acceleration":[1,1,1,10,10,10]},"sample_period":0.01}"#;
+
+const QUANTITIES: [&str; 4] = ["position", "velocity", "acceleration", "force"];
+
+fn plan_of(text: &str) -> PlanResponse {
+    let req: PlanRequest = api::from_json(text).expect("a valid plan request");
+    run_plan(&Robots::builtin(), &req, MAX_SAMPLES).expect("the plan succeeds")
+}
+
+fn paper_limits() -> PlotLimits {
+    PlotLimits::of(&Robot::paper())
+}
+
+fn class_is(n: &Node, class: &str) -> bool {
+    n.attribute("class").is_some_and(|c| c.split_whitespace().any(|x| x == class))
+}
+
+fn all<'a, 'i>(root: Node<'a, 'i>, tag: &str, class: &str) -> Vec<Node<'a, 'i>> {
+    root.descendants().filter(|n| n.has_tag_name(tag) && class_is(n, class)).collect()
+}
+
+fn num(n: &Node, name: &str) -> f64 {
+    let v = n.attribute(name).unwrap_or_else(|| panic!("<{}> has no {name}", n.tag_name().name()));
+    v.parse().unwrap_or_else(|e| panic!("{name}={v:?}: {e}"))
+}
+
+/// The panel of `quantity` (exactly one).
+fn panel<'a, 'i>(doc: &'a Document<'i>, quantity: &str) -> Node<'a, 'i> {
+    let panels: Vec<_> = all(doc.root(), "svg", "hx-plot")
+        .into_iter()
+        .filter(|n| n.attribute("data-quantity") == Some(quantity))
+        .collect();
+    assert_eq!(panels.len(), 1, "panels of {quantity}");
+    panels[0]
+}
+
+/// A plot area's mapping, read from its data attributes.
+struct Mapping {
+    t0: f64,
+    t1: f64,
+    x0: f64,
+    x1: f64,
+    v0: f64,
+    v1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+impl Mapping {
+    fn of(panel: Node) -> Self {
+        let areas = all(panel, "g", "hx-area");
+        assert_eq!(areas.len(), 1, "one plot area per panel");
+        let a = areas[0];
+        Self {
+            t0: num(&a, "data-t0"),
+            t1: num(&a, "data-t1"),
+            x0: num(&a, "data-x0"),
+            x1: num(&a, "data-x1"),
+            v0: num(&a, "data-v0"),
+            v1: num(&a, "data-v1"),
+            y0: num(&a, "data-y0"),
+            y1: num(&a, "data-y1"),
+        }
+    }
+
+    fn x(&self, t: f64) -> f64 {
+        self.x0 + (t - self.t0) * (self.x1 - self.x0) / (self.t1 - self.t0)
+    }
+
+    fn y(&self, v: f64) -> f64 {
+        self.y0 + (v - self.v0) * (self.y1 - self.y0) / (self.v1 - self.v0)
+    }
+}
+
+fn points(series: Node) -> Vec<(f64, f64)> {
+    series
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .flat_map(|p| {
+            p.attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').expect("x,y");
+                    (x.parse::<f64>().unwrap(), y.parse::<f64>().unwrap())
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Per-leg values of a quantity at every sample of a plan answer.
+fn plan_values(resp: &PlanResponse, quantity: &str, leg: usize) -> Vec<f64> {
+    resp.samples
+        .iter()
+        .map(|s| match quantity {
+            "position" => s.slider_position[leg],
+            "velocity" => s.slider_velocity[leg],
+            "acceleration" => s.slider_acceleration[leg],
+            _ => s.force[leg],
+        })
+        .collect()
+}
+
+#[test]
+fn a_plan_figure_has_four_panels_of_six_legs_a_legend_title_and_viewbox() {
+    let resp = plan_of(BREAKING_PLAN);
+    let svg = plot::plan_svg(&resp, &paper_limits());
+    let doc = Document::parse(&svg).expect("the figure is well-formed XML");
+    let root = doc.root_element();
+    assert!(class_is(&root, "hx-figure"));
+    let vb: Vec<f64> =
+        root.attribute("viewBox").expect("a viewBox").split(' ').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(vb.len(), 4);
+    assert_eq!((vb[2], vb[3]), (num(&root, "width"), num(&root, "height")));
+    let title = root.children().find(|n| n.has_tag_name("title")).expect("a <title>");
+    assert!(title.text().unwrap_or("").contains("robot paper"), "title: {:?}", title.text());
+    let legend: Vec<_> = all(root, "g", "hx-legend-item")
+        .iter()
+        .map(|n| n.attribute("data-leg").unwrap().to_string())
+        .collect();
+    assert_eq!(legend, ["1", "2", "3", "4", "5", "6"], "legend items");
+    assert_eq!(all(root, "svg", "hx-plot").len(), 4, "four panels");
+    for q in QUANTITIES {
+        let p = panel(&doc, q);
+        let legs: Vec<_> =
+            all(p, "g", "hx-series").iter().map(|n| n.attribute("data-leg").unwrap().to_string()).collect();
+        assert_eq!(legs, ["1", "2", "3", "4", "5", "6"], "series of {q}");
+        for s in all(p, "g", "hx-series") {
+            assert!(
+                points(s).len() >= 2,
+                "{q} leg {:?}: a line of at least two points",
+                s.attribute("data-leg")
+            );
+        }
+        let title: Vec<_> =
+            all(p, "text", "hx-axis-title").iter().map(|n| n.text().unwrap_or("").to_string()).collect();
+        let unit = match q {
+            "position" => "(m)",
+            "velocity" => "(m/s)",
+            "acceleration" => "(m/s²)",
+            _ => "(N)",
+        };
+        assert!(title.len() == 1 && title[0].ends_with(unit), "{q}: axis title {title:?} without {unit}");
+    }
+    // Deterministic: the same answer gives the same bytes.
+    assert_eq!(svg, plot::plan_svg(&resp, &paper_limits()));
+}
+
+#[test]
+fn every_drawn_point_is_a_sample_of_its_leg() {
+    let resp = plan_of(BREAKING_PLAN);
+    let svg = plot::plan_svg(&resp, &paper_limits());
+    let doc = Document::parse(&svg).unwrap();
+    let t: Vec<f64> = resp.samples.iter().map(|s| s.t).collect();
+    for q in QUANTITIES {
+        let p = panel(&doc, q);
+        let m = Mapping::of(p);
+        assert_eq!((m.t0, m.t1), (t[0], *t.last().unwrap()), "{q}: the time axis spans the samples");
+        for (leg, s) in all(p, "g", "hx-series").into_iter().enumerate() {
+            let v = plan_values(&resp, q, leg);
+            let pts = points(s);
+            let mut k = 0;
+            for &(x, y) in &pts {
+                // The next sample (in time order) at this x, to 0.05 px (coordinates are rounded to 0.1).
+                while k < t.len() && (m.x(t[k]) - x).abs() > 0.051 {
+                    k += 1;
+                }
+                assert!(k < t.len(), "{q} leg {}: point ({x}, {y}) is no sample's time", leg + 1);
+                assert!(
+                    (m.y(v[k]) - y).abs() <= 0.051,
+                    "{q} leg {}: point ({x}, {y}) vs sample {k} at y {}",
+                    leg + 1,
+                    m.y(v[k])
+                );
+            }
+            // The extremes of the series are drawn.
+            let (kmin, kmax) = (0..v.len())
+                .fold((0, 0), |(a, b), k| (if v[k] < v[a] { k } else { a }, if v[k] > v[b] { k } else { b }));
+            for k in [kmin, kmax] {
+                assert!(
+                    pts.iter()
+                        .any(|&(x, y)| (x - m.x(t[k])).abs() <= 0.051 && (y - m.y(v[k])).abs() <= 0.051),
+                    "{q} leg {}: the extreme at sample {k} is not drawn",
+                    leg + 1
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn limit_lines_sit_at_the_robots_limits() {
+    let resp = plan_of(BREAKING_PLAN);
+    let svg = plot::plan_svg(&resp, &paper_limits());
+    let doc = Document::parse(&svg).unwrap();
+    let robot = Robot::paper();
+    let lim = robot.limits();
+    // The tightest upper end (the rails are alike to 0.01 %: one line).
+    let stroke_max = robot.legs().iter().map(|l| l.stroke - lim.stroke_margin).fold(f64::INFINITY, f64::min);
+    assert!(
+        robot.legs().iter().all(|l| (l.stroke - lim.stroke_margin - stroke_max).abs() < 1e-4 * stroke_max),
+        "the paper's rails are alike (one stroke-max line)"
+    );
+    let expected: [(&str, Vec<(&str, f64)>); 4] = [
+        ("position", vec![("stroke-min", lim.stroke_margin), ("stroke-max", stroke_max)]),
+        ("velocity", vec![("speed-max", lim.slider_speed), ("speed-min", -lim.slider_speed)]),
+        (
+            "acceleration",
+            vec![
+                ("acceleration-max", lim.slider_acceleration),
+                ("acceleration-min", -lim.slider_acceleration),
+            ],
+        ),
+        ("force", vec![("force-max", lim.force), ("force-min", -lim.force)]),
+    ];
+    for (q, lines) in expected {
+        let p = panel(&doc, q);
+        let m = Mapping::of(p);
+        let drawn = all(p, "line", "hx-limit");
+        assert_eq!(drawn.len(), lines.len(), "{q}: limit lines");
+        for (name, value) in lines {
+            let l = drawn
+                .iter()
+                .find(|n| n.attribute("data-limit") == Some(name))
+                .unwrap_or_else(|| panic!("{q}: no line {name}"));
+            assert_eq!(num(l, "data-value"), value, "{q} {name}: value");
+            assert!(
+                m.v0 <= value && value <= m.v1,
+                "{q} {name}: {value} outside the axis [{}, {}]",
+                m.v0,
+                m.v1
+            );
+            let y = m.y(value);
+            for a in ["y1", "y2"] {
+                assert!((num(l, a) - y).abs() <= 0.051, "{q} {name}: {a} = {} px, expected {y}", num(l, a));
+            }
+            assert_eq!((num(l, "x1"), num(l, "x2")), (m.x0, m.x1), "{q} {name}: across the area");
+            assert!(l.attribute("stroke-dasharray").is_some(), "{q} {name}: dashed");
+        }
+    }
+}
+
+/// Spans of consecutive samples with |value - centre| > half-width (1 + 1e-9), found here.
+fn spans(t: &[f64], v: &[f64], centre: f64, half: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut open = false;
+    for k in 0..v.len() {
+        let over = (v[k] - centre).abs() > half * (1.0 + 1e-9);
+        if over && open {
+            out.last_mut().unwrap().1 = t[k];
+        } else if over {
+            out.push((t[k], t[k]));
+        }
+        open = over;
+    }
+    out
+}
+
+#[test]
+fn one_band_per_violating_span_at_the_right_times() {
+    let resp = plan_of(BREAKING_PLAN);
+    assert!(!resp.checks.ok, "the request breaks a limit");
+    let svg = plot::plan_svg(&resp, &paper_limits());
+    let doc = Document::parse(&svg).unwrap();
+    let robot = Robot::paper();
+    let lim = robot.limits();
+    let t: Vec<f64> = resp.samples.iter().map(|s| s.t).collect();
+    let mut total = 0;
+    for (q, kind) in QUANTITIES.iter().zip(["stroke", "slider_speed", "slider_acceleration", "force"]) {
+        let p = panel(&doc, q);
+        let m = Mapping::of(p);
+        let bands = all(p, "rect", "hx-violation");
+        for leg in 0..6 {
+            let (centre, half) = match *q {
+                "position" => {
+                    let (lo, hi) = (lim.stroke_margin, robot.legs()[leg].stroke - lim.stroke_margin);
+                    (0.5 * (lo + hi), 0.5 * (hi - lo))
+                }
+                "velocity" => (0.0, lim.slider_speed),
+                "acceleration" => (0.0, lim.slider_acceleration),
+                _ => (0.0, lim.force),
+            };
+            let expected = spans(&t, &plan_values(&resp, q, leg), centre, half);
+            let drawn: Vec<(f64, f64)> = bands
+                .iter()
+                .filter(|b| {
+                    b.attribute("data-leg") == Some(&(leg + 1).to_string())
+                        && b.attribute("data-refined").is_none()
+                })
+                .map(|b| (num(b, "data-t-start"), num(b, "data-t-end")))
+                .collect();
+            assert_eq!(drawn, expected, "{q} leg {}: bands vs spans", leg + 1);
+            total += expected.len();
+            for b in bands.iter().filter(|b| b.attribute("data-leg") == Some(&(leg + 1).to_string())) {
+                assert_eq!(b.attribute("data-kind"), Some(kind));
+                let (ts, te) = (num(b, "data-t-start"), num(b, "data-t-end"));
+                let (x, w) = (num(b, "x"), num(b, "width"));
+                assert!(
+                    x <= m.x(ts) + 0.101 && m.x(te) - 0.101 <= x + w,
+                    "{q} leg {}: the rect [{x}, {}] does not cover its times [{}, {}]",
+                    leg + 1,
+                    x + w,
+                    m.x(ts),
+                    m.x(te)
+                );
+            }
+            // Every violation the planner reports for this leg and kind lies in (or next to) a band.
+            for v in resp.checks.violations.iter().filter(|v| v.kind == kind && v.leg == Some(leg)) {
+                let period = resp.sample_period;
+                assert!(
+                    bands.iter().filter(|b| b.attribute("data-leg") == Some(&(leg + 1).to_string())).any(
+                        |b| {
+                            num(b, "data-t-start") - period <= v.first_time
+                                && v.first_time <= num(b, "data-t-end") + period
+                        }
+                    ),
+                    "{q} leg {}: the planner's violation first at {} s has no band",
+                    leg + 1,
+                    v.first_time
+                );
+            }
+        }
+    }
+    assert!(total >= 2, "the request breaks limits over several spans (got {total})");
+    // The caption lists every violation of the answer.
+    let caption: Vec<String> = all(doc.root(), "g", "hx-caption")[0]
+        .children()
+        .filter(|n| n.is_element())
+        .map(|n| n.text().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(caption.len(), resp.checks.violations.len(), "caption lines: {caption:?}");
+    for (line, v) in caption.iter().zip(&resp.checks.violations) {
+        assert!(
+            line.contains(&v.kind) && line.contains(&format!("leg {}", v.leg.unwrap() + 1)),
+            "{line:?} vs {v:?}"
+        );
+    }
+}
+
+#[test]
+fn an_evaluate_figure_bands_the_samples_that_break_the_force_limit() {
+    // Home pose at rest, except samples 4..=7 with a large vertical acceleration: the forces
+    // there exceed the robot's limit (checked below on the answer itself).
+    let samples: Vec<String> = (0..12)
+        .map(|k| {
+            let az = if (4..=7).contains(&k) { 400.0 } else { 0.0 };
+            format!(
+                r#"{{"t":{},"pose":[0,0,0.930172230640337,0,0,0],"acceleration":[0,0,{az},0,0,0]}}"#,
+                k as f64 * 0.1
+            )
+        })
+        .collect();
+    let text = format!(r#"{{"samples":[{}]}}"#, samples.join(","));
+    let req: EvaluateRequest = api::from_json(&text).unwrap();
+    let resp = api::evaluate(&Robots::builtin(), &req, 100).unwrap();
+    let force_limit = Robot::paper().limits().force;
+    let over: Vec<Vec<usize>> = (0..6)
+        .map(|leg| (0..12).filter(|&k| resp.samples[k].force[leg].abs() > force_limit).collect())
+        .collect();
+    assert!(over.iter().any(|o| !o.is_empty()), "the accelerated samples break the force limit");
+    let svg = plot::evaluate_svg(&resp, &paper_limits());
+    let doc = Document::parse(&svg).unwrap();
+    let p = panel(&doc, "force");
+    assert_eq!(all(p, "g", "hx-series").len(), 6);
+    let bands = all(p, "rect", "hx-violation");
+    for (leg, ks) in over.iter().enumerate() {
+        let drawn: Vec<(f64, f64)> = bands
+            .iter()
+            .filter(|b| b.attribute("data-leg") == Some(&(leg + 1).to_string()))
+            .map(|b| (num(b, "data-t-start"), num(b, "data-t-end")))
+            .collect();
+        let expected: Vec<(f64, f64)> = if ks.is_empty() {
+            vec![]
+        } else {
+            assert_eq!(ks.len(), ks[ks.len() - 1] - ks[0] + 1, "leg {}: one run", leg + 1);
+            vec![(resp.samples[ks[0]].t, resp.samples[*ks.last().unwrap()].t)]
+        };
+        assert_eq!(drawn, expected, "leg {}: force bands", leg + 1);
+    }
+}
+
+#[test]
+fn decimation_keeps_a_spike_every_column_extreme_and_forced_samples() {
+    let n = 100_000;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 * 1e-4).collect();
+    let mut v: Vec<f64> = t.iter().map(|&x| (x * 3.0).sin()).collect();
+    let spike = 54_321;
+    v[spike] = 10.0;
+    let dip = 7_777;
+    v[dip] = -10.0;
+    let mut keep = vec![false; n];
+    let forced = 33_333; // an ordinary sample, flagged
+    keep[forced] = true;
+    let columns = 700;
+    let (t0, t1) = (t[0], t[n - 1]);
+    let idx = decimate(&t, &v, &keep, t0, t1, columns);
+    assert!(idx.windows(2).all(|w| w[0] < w[1]), "indices ascending, no repeats");
+    assert!(idx.len() <= 2 * columns + 1, "{} points for {columns} columns", idx.len());
+    for k in [spike, dip, forced, 0, n - 1] {
+        assert!(idx.contains(&k), "sample {k} was dropped");
+    }
+    // Each column's min and max survive (columns computed here from the times).
+    let mut cols: std::collections::BTreeMap<usize, (usize, usize)> = Default::default();
+    for k in 0..n {
+        let c = (((t[k] - t0) / (t1 - t0)) * columns as f64).floor().min((columns - 1) as f64) as usize;
+        let e = cols.entry(c).or_insert((k, k));
+        if v[k] < v[e.0] {
+            e.0 = k;
+        }
+        if v[k] > v[e.1] {
+            e.1 = k;
+        }
+    }
+    for (c, (lo, hi)) in cols {
+        assert!(idx.contains(&lo) && idx.contains(&hi), "column {c}: extremes {lo}, {hi} dropped");
+    }
+    // Few samples: all kept.
+    assert_eq!(decimate(&t[..100], &v[..100], &[], t0, t1, columns), (0..100).collect::<Vec<_>>());
+
+    // Through the renderer: the spike is the topmost point of its series.
+    let panel = Panel {
+        quantity: "force".into(),
+        heading: None,
+        axis_title: "actuator force τ (N)".into(),
+        t: t.clone(),
+        series: std::array::from_fn(|_| v.clone()),
+        limits: vec![],
+        bands: vec![Band {
+            leg: 2,
+            kind: "force".into(),
+            t_start: t[forced],
+            t_end: t[forced],
+            samples: forced..forced + 1,
+            refined: false,
+        }],
+        range: None,
+    };
+    let fig =
+        Figure { title: "spike".into(), description: String::new(), panels: vec![panel], caption: vec![] };
+    let svg = plot::render(&fig);
+    assert!(svg.len() < 200_000, "decimated figure of 600k samples is {} bytes", svg.len());
+    let doc = Document::parse(&svg).unwrap();
+    let p = panel_of(&doc);
+    let m = Mapping::of(p);
+    for s in all(p, "g", "hx-series") {
+        let pts = points(s);
+        let top = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+        assert!(
+            (top - m.y(10.0)).abs() <= 0.051,
+            "leg {:?}: top {top}, spike at {}",
+            s.attribute("data-leg"),
+            m.y(10.0)
+        );
+        if s.attribute("data-leg") == Some("3") {
+            assert!(
+                pts.iter().any(|&(x, _)| (x - m.x(t[forced])).abs() <= 0.051),
+                "the flagged sample is drawn"
+            );
+        }
+    }
+}
+
+fn panel_of<'a, 'i>(doc: &'a Document<'i>) -> Node<'a, 'i> {
+    all(doc.root(), "svg", "hx-plot")[0]
+}
+
+#[test]
+fn ticks_step_by_one_two_or_five_times_a_power_of_ten() {
+    let cases = [
+        (0.0, 1.0),
+        (0.3, 0.37),
+        (-412.0, 398.0),
+        (1e-7, 3.3e-7),
+        (-0.0021, 0.0048),
+        (12.0, 12.5),
+        (0.0, 3.0),
+    ];
+    for (lo, hi) in cases {
+        for extend in [true, false] {
+            let ticks = nice_ticks(lo, hi, 5, extend);
+            let e = ticks.step.log10().floor();
+            let mantissa = ticks.step / 10f64.powf(e);
+            assert!(
+                [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-9),
+                "[{lo}, {hi}]: step {} is not 1, 2 or 5 x 10^k",
+                ticks.step
+            );
+            assert!((2..=11).contains(&ticks.values.len()), "[{lo}, {hi}]: {} ticks", ticks.values.len());
+            for w in ticks.values.windows(2) {
+                assert!(
+                    ((w[1] - w[0]) / ticks.step - 1.0).abs() < 1e-9,
+                    "[{lo}, {hi}]: uneven ticks {:?}",
+                    ticks.values
+                );
+            }
+            for &v in &ticks.values {
+                let q = v / ticks.step;
+                assert!((q - q.round()).abs() < 1e-9, "[{lo}, {hi}]: tick {v} off the step grid");
+            }
+            let slack = 1e-9 * ticks.step;
+            if extend {
+                assert!(
+                    ticks.first() <= lo + slack && ticks.last() >= hi - slack,
+                    "[{lo}, {hi}]: {:?} do not enclose",
+                    ticks.values
+                );
+                assert!(
+                    ticks.first() > lo - ticks.step && ticks.last() < hi + ticks.step,
+                    "[{lo}, {hi}]: {:?} overshoot",
+                    ticks.values
+                );
+            } else {
+                assert!(
+                    ticks.first() >= lo - slack && ticks.last() <= hi + slack,
+                    "[{lo}, {hi}]: {:?} leave the range",
+                    ticks.values
+                );
+            }
+        }
+    }
+    // Labels show the step's decimals and no "-0".
+    let t = nice_ticks(-0.01, 0.01, 5, true);
+    let labels: Vec<String> = t.values.iter().map(|&v| t.label(v)).collect();
+    assert_eq!(labels, ["-0.010", "-0.005", "0.000", "0.005", "0.010"]);
+}
+
+#[test]
+fn a_small_plan_matches_its_golden_figure() {
+    let resp = plan_of(SMALL_PLAN);
+    assert!(resp.checks.ok, "the small plan breaks nothing");
+    let svg = plot::plan_svg(&resp, &paper_limits());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/plot/small_plan.svg");
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&path, &svg).unwrap();
+    }
+    let golden =
+        std::fs::read_to_string(&path).expect("tests/data/plot/small_plan.svg (UPDATE_GOLDEN=1 writes it)");
+    if svg != golden {
+        let line = svg
+            .lines()
+            .zip(golden.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or(svg.lines().count().min(golden.lines().count()));
+        panic!(
+            "the figure differs from {} at line {}:\n  now:    {}\n  golden: {}\n(UPDATE_GOLDEN=1 rewrites it after a deliberate change)",
+            path.display(),
+            line + 1,
+            svg.lines().nth(line).unwrap_or("<end>"),
+            golden.lines().nth(line).unwrap_or("<end>")
+        );
+    }
+    assert!(svg.len() < 100_000, "a 1.9 s plan's figure is {} bytes", svg.len());
+}
+
+#[test]
+fn the_renderer_does_no_io_and_knows_no_wire_format() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/plot");
+    let forbidden = [
+        "std::fs",
+        "std::io",
+        "std::net",
+        "tokio",
+        "axum",
+        "tonic",
+        "serde",
+        "async ",
+        ".await",
+        "println!",
+        "eprintln!",
+    ];
+    let mut n = 0;
+    for e in std::fs::read_dir(&root).unwrap() {
+        let path = e.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        n += 1;
+        for (k, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for w in forbidden {
+                assert!(!code.contains(w), "{}:{}: `{w}` in the renderer", path.display(), k + 1);
+            }
+        }
+    }
+    assert!(n >= 3, "src/plot has {n} files");
+}
