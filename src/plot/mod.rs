@@ -19,7 +19,8 @@
 //!   (the times at its left and right edges), `data-x0 data-x1` (their x in px), `data-v0 data-v1`
 //!   (the values at its bottom and top) and `data-y0 data-y1` (their y in px), so that a script
 //!   converts pixels to values without re-deriving the layout; `rect.hx-frame` is the area;
-//! - in it, `g.hx-series[data-leg]` (one per leg), `line.hx-limit[data-limit][data-value]`, and
+//! - in it, `g.hx-series[data-leg]` (one per leg), `line.hx-limit[data-limit][data-value]` (a
+//!   limit far off the data's range is `text.hx-limit-off[data-limit][data-value]` at the edge), and
 //!   `rect.hx-violation[data-leg][data-kind][data-t-start][data-t-end]` (the times of the first
 //!   and last violating sample of a span; `data-refined` when the planner found the violation
 //!   between samples only).
@@ -138,15 +139,10 @@ struct Quantity {
 }
 
 const QUANTITIES: [Quantity; 4] = [
-    Quantity { name: "position", kind: "stroke", title: "slider position λ", unit: "m" },
-    Quantity { name: "velocity", kind: "slider_speed", title: "slider speed λ̇", unit: "m/s" },
-    Quantity {
-        name: "acceleration",
-        kind: "slider_acceleration",
-        title: "slider acceleration λ̈",
-        unit: "m/s²",
-    },
-    Quantity { name: "force", kind: "force", title: "actuator force τ", unit: "N" },
+    Quantity { name: "position", kind: "stroke", title: "position λ", unit: "m" },
+    Quantity { name: "velocity", kind: "slider_speed", title: "speed λ̇", unit: "m/s" },
+    Quantity { name: "acceleration", kind: "slider_acceleration", title: "accel. λ̈", unit: "m/s²" },
+    Quantity { name: "force", kind: "force", title: "force τ", unit: "N" },
 ];
 
 /// A number with `digits` significant digits, trailing zeros dropped ("0.1235", "400", "1.5e-7").
@@ -464,7 +460,7 @@ fn study_panel(
     Panel {
         quantity: quantity.into(),
         heading: Some(heading),
-        axis_title: "actuator force τ (N)".into(),
+        axis_title: "force τ (N)".into(),
         t: rows.iter().map(|r| r.t).collect(),
         series: std::array::from_fn(|leg| rows.iter().map(|r| part(r)[leg]).collect()),
         limits: Vec::new(),

@@ -19,7 +19,7 @@ const WIDTH: f64 = 800.0;
 const FONT: &str = "DejaVu Sans, Liberation Sans, Arial, sans-serif";
 const FONT_SIZE: f64 = 12.0;
 const HEADER: f64 = 48.0;
-const AREA_HEIGHT: f64 = 130.0;
+const AREA_HEIGHT: f64 = 140.0;
 const RIGHT_MARGIN: f64 = 84.0;
 const CAPTION_LINE: f64 = 16.0;
 const CAPTION_MAX_LINES: usize = 40;
@@ -62,14 +62,28 @@ fn text_width(s: &str, size: f64) -> f64 {
         * size
 }
 
-/// The value range of a panel: its fixed range, else the data's and its limits'; never empty.
+/// The value range of a panel: its fixed range, else the data's, widened to each limit that
+/// lies within one data span of it (a limit far from the data would squash the data into a
+/// line: it is named at the edge instead); never empty.
 fn value_range(p: &Panel) -> (f64, f64) {
-    let (mut lo, mut hi) = p.range.unwrap_or_else(|| {
-        let data = p.series.iter().flatten().copied();
-        let lims = p.limits.iter().map(|l| l.value);
-        data.chain(lims)
-            .filter(|v| v.is_finite())
+    let fold = |it: &mut dyn Iterator<Item = f64>| {
+        it.filter(|v| v.is_finite())
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    };
+    let (mut lo, mut hi) = p.range.unwrap_or_else(|| {
+        let (lo, hi) = fold(&mut p.series.iter().flatten().copied());
+        if !(lo <= hi) {
+            return fold(&mut p.limits.iter().map(|l| l.value));
+        }
+        let span = hi - lo;
+        fold(
+            &mut p
+                .limits
+                .iter()
+                .map(|l| l.value)
+                .filter(|&l| lo - span <= l && l <= hi + span)
+                .chain([lo, hi]),
+        )
     });
     if !(lo <= hi) {
         (lo, hi) = (-1.0, 1.0);
@@ -353,8 +367,30 @@ fn panel(
             px(a.y0 - a.y1)
         );
     }
-    // Limits.
+    // Limits: a dashed line across the area, or off the scale a note at its edge.
+    let mut off_top = 0.0;
+    let mut off_bottom = 0.0;
     for l in &p.limits {
+        if !(a.v0 <= l.value && l.value <= a.v1) {
+            let above = l.value > a.v1;
+            let y = if above { a.y1 + 9.0 + off_top } else { a.y0 - 3.0 - off_bottom };
+            if above {
+                off_top += 11.0;
+            } else {
+                off_bottom += 11.0;
+            }
+            let _ = writeln!(
+                s,
+                "<text class=\"hx-limit-off\" data-limit=\"{}\" data-value=\"{}\" x=\"{}\" y=\"{}\" font-size=\"10\" fill=\"#555555\">{} {}</text>",
+                esc(&l.name),
+                l.value,
+                px(a.x1 + 4.0),
+                px(y),
+                esc(&l.label),
+                if above { "↑" } else { "↓" }
+            );
+            continue;
+        }
         let y = px(a.y(l.value));
         let _ = writeln!(
             s,

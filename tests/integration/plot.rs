@@ -222,42 +222,89 @@ fn limit_lines_sit_at_the_robots_limits() {
         robot.legs().iter().all(|l| (l.stroke - lim.stroke_margin - stroke_max).abs() < 1e-4 * stroke_max),
         "the paper's rails are alike (one stroke-max line)"
     );
-    let expected: [(&str, Vec<(&str, f64)>); 4] = [
-        ("position", vec![("stroke-min", lim.stroke_margin), ("stroke-max", stroke_max)]),
-        ("velocity", vec![("speed-max", lim.slider_speed), ("speed-min", -lim.slider_speed)]),
+    // (quantity, violation kind, [(limit line, value)])
+    type Expected<'a> = [(&'a str, &'a str, Vec<(&'a str, f64)>); 4];
+    let expected: Expected = [
+        ("position", "stroke", vec![("stroke-min", lim.stroke_margin), ("stroke-max", stroke_max)]),
+        ("velocity", "slider_speed", vec![("speed-max", lim.slider_speed), ("speed-min", -lim.slider_speed)]),
         (
             "acceleration",
+            "slider_acceleration",
             vec![
                 ("acceleration-max", lim.slider_acceleration),
                 ("acceleration-min", -lim.slider_acceleration),
             ],
         ),
-        ("force", vec![("force-max", lim.force), ("force-min", -lim.force)]),
+        ("force", "force", vec![("force-max", lim.force), ("force-min", -lim.force)]),
     ];
-    for (q, lines) in expected {
+    for (q, kind, lines) in expected {
         let p = panel(&doc, q);
         let m = Mapping::of(p);
         let drawn = all(p, "line", "hx-limit");
-        assert_eq!(drawn.len(), lines.len(), "{q}: limit lines");
+        let off = all(p, "text", "hx-limit-off");
+        assert_eq!(drawn.len() + off.len(), lines.len(), "{q}: limits");
         for (name, value) in lines {
-            let l = drawn
-                .iter()
-                .find(|n| n.attribute("data-limit") == Some(name))
-                .unwrap_or_else(|| panic!("{q}: no line {name}"));
-            assert_eq!(num(l, "data-value"), value, "{q} {name}: value");
-            assert!(
-                m.v0 <= value && value <= m.v1,
-                "{q} {name}: {value} outside the axis [{}, {}]",
-                m.v0,
-                m.v1
-            );
-            let y = m.y(value);
-            for a in ["y1", "y2"] {
-                assert!((num(l, a) - y).abs() <= 0.051, "{q} {name}: {a} = {} px, expected {y}", num(l, a));
+            let line = drawn.iter().find(|n| n.attribute("data-limit") == Some(name)).copied();
+            let note = off.iter().find(|n| n.attribute("data-limit") == Some(name)).copied();
+            match (line, note) {
+                (Some(l), None) => {
+                    assert_eq!(num(&l, "data-value"), value, "{q} {name}: value");
+                    assert!(
+                        m.v0 <= value && value <= m.v1,
+                        "{q} {name}: {value} outside the axis [{}, {}]",
+                        m.v0,
+                        m.v1
+                    );
+                    let y = m.y(value);
+                    for a in ["y1", "y2"] {
+                        assert!(
+                            (num(&l, a) - y).abs() <= 0.051,
+                            "{q} {name}: {a} = {} px, expected {y}",
+                            num(&l, a)
+                        );
+                    }
+                    assert_eq!((num(&l, "x1"), num(&l, "x2")), (m.x0, m.x1), "{q} {name}: across the area");
+                    assert!(l.attribute("stroke-dasharray").is_some(), "{q} {name}: dashed");
+                }
+                (None, Some(t)) => {
+                    assert_eq!(num(&t, "data-value"), value, "{q} {name}: value");
+                    assert!(
+                        !(m.v0 <= value && value <= m.v1),
+                        "{q} {name}: {value} is on the axis but not drawn"
+                    );
+                    // Off the scale only when far from the data: more than one data span away.
+                    let v: Vec<f64> = (0..6).flat_map(|leg| plan_values(&resp, q, leg)).collect();
+                    let (lo, hi) =
+                        v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                    assert!(
+                        value < lo - (hi - lo) || value > hi + (hi - lo),
+                        "{q} {name}: {value} near the data [{lo}, {hi}]"
+                    );
+                }
+                other => panic!("{q} {name}: drawn {:?}", other),
             }
-            assert_eq!((num(l, "x1"), num(l, "x2")), (m.x0, m.x1), "{q} {name}: across the area");
-            assert!(l.attribute("stroke-dasharray").is_some(), "{q} {name}: dashed");
         }
+        // A broken limit is always on the scale.
+        for v in resp.checks.violations.iter().filter(|v| v.kind == kind) {
+            let name = match (q, v.worst_value.unwrap() > 0.0) {
+                ("position", true) => "stroke-max".to_string(),
+                ("position", false) => "stroke-min".to_string(),
+                (_, true) => format!("{}-max", lines_prefix(q)),
+                (_, false) => format!("{}-min", lines_prefix(q)),
+            };
+            assert!(
+                drawn.iter().any(|n| n.attribute("data-limit") == Some(&name)),
+                "{q}: the broken {name} is drawn"
+            );
+        }
+    }
+}
+
+fn lines_prefix(q: &str) -> &'static str {
+    match q {
+        "velocity" => "speed",
+        "acceleration" => "acceleration",
+        _ => "force",
     }
 }
 
@@ -442,7 +489,7 @@ fn decimation_keeps_a_spike_every_column_extreme_and_forced_samples() {
     let panel = Panel {
         quantity: "force".into(),
         heading: None,
-        axis_title: "actuator force τ (N)".into(),
+        axis_title: "force τ (N)".into(),
         t: t.clone(),
         series: std::array::from_fn(|_| v.clone()),
         limits: vec![],
