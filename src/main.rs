@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use hexaslide::api::plan::PlanRequest;
 use hexaslide::api::{self, ApiError, ErrorKind, EvaluateRequest, FkRequest, RobotFile, Robots};
 use hexaslide::kinematics::LinkModel;
+use hexaslide::plot::{self, PlotLimits};
 use hexaslide::study::{STUDY_RPMS, circle_study};
 
 #[derive(Parser)]
@@ -40,7 +41,14 @@ struct JsonIo {
 #[derive(Subcommand)]
 enum Command {
     /// Inverse kinematics and dynamics of platform samples: JSON request in, JSON answer out.
-    Evaluate(#[command(flatten)] JsonIo),
+    Evaluate {
+        #[command(flatten)]
+        io: JsonIo,
+        /// Also write the figure (SVG: slider position, speed, acceleration, force, limits and
+        /// violations) to this file.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+    },
     /// Plan a trajectory through Cartesian waypoints, or a G-code program: JSON request in; JSON
     /// (or CSV) samples with slider motion, feedforward forces and limit checks out.
     Plan {
@@ -61,6 +69,10 @@ enum Command {
         /// Print the samples as CSV instead of JSON (violations go to standard error).
         #[arg(long, conflicts_with = "pretty")]
         csv: bool,
+        /// Also write the figure (SVG: slider position, speed, acceleration, force, limits and
+        /// violations) to this file.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
     },
     /// Translate a G-code program into waypoints (the plan request's form), warnings and a
     /// source map (waypoint -> line), as JSON, without planning.
@@ -98,6 +110,10 @@ enum Command {
         /// Directory for the CSV files (one per speed).
         #[arg(long, default_value = "study")]
         out: PathBuf,
+        /// Also write the paper's figures (SVG) to this directory: forces.svg (all speeds),
+        /// link_inertia_<rpm>rpm.svg and friction_<rpm>rpm.svg (one per speed).
+        #[arg(long, value_name = "DIR")]
+        svg: Option<PathBuf>,
         /// Speeds (rpm).
         #[arg(long, value_delimiter = ',', default_values_t = STUDY_RPMS)]
         rpm: Vec<f64>,
@@ -275,6 +291,7 @@ fn plan_command(
     robot_files: &[PathBuf],
     pretty: bool,
     csv: bool,
+    svg: Option<&Path>,
 ) -> anyhow::Result<ExitCode> {
     let robots = match load_robots(robot_files)? {
         Ok(r) => r,
@@ -284,16 +301,51 @@ fn plan_command(
         Ok(r) => r,
         Err(e) => return Ok(fail("", &e)),
     };
+    let resp = match api::plan::run_plan(&robots, &req, api::plan::MAX_SAMPLES) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    if let Some(path) = svg {
+        // The robot resolved again for its limits (the plan succeeded, so it resolves).
+        let robot = match robots.resolve(&req.robot) {
+            Ok(r) => r,
+            Err(e) => return Ok(fail("", &e)),
+        };
+        write_file(path, &plot::plan_svg(&resp, &PlotLimits::of(&robot)))?;
+    }
     if csv {
-        return csv_command(&robots, &req);
+        return write_csv(&resp);
     }
-    match api::plan::run_plan(&robots, &req, api::plan::MAX_SAMPLES) {
-        Ok(resp) => {
-            write_json(&resp, pretty)?;
-            Ok(ExitCode::SUCCESS)
-        }
-        Err(e) => Ok(fail("", &e)),
+    write_json(&resp, pretty)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes a figure (or any text) to `path`.
+fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// `hexaslide evaluate`: the JSON answer, and with `svg` its figure.
+fn evaluate_command(io: &JsonIo, svg: Option<&Path>) -> anyhow::Result<ExitCode> {
+    let robots = match load_robots(&io.robot_files)? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
+    };
+    let req: EvaluateRequest = match api::from_json(&read_input(&io.input)?) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    let answer = api::evaluate(&robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
+        .and_then(|resp| Ok((robots.resolve(&req.robot)?, resp)));
+    let (robot, resp) = match answer {
+        Ok(a) => a,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    if let Some(path) = svg {
+        write_file(path, &plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))?;
     }
+    write_json(&resp, io.pretty)?;
+    Ok(ExitCode::SUCCESS)
 }
 
 fn write_json<T: serde::Serialize>(value: &T, pretty: bool) -> anyhow::Result<()> {
@@ -341,11 +393,7 @@ fn gcode_command(
 }
 
 /// `hexaslide plan --csv`: the samples as CSV on standard output, one row per sample.
-fn csv_command(robots: &Robots, req: &PlanRequest) -> anyhow::Result<ExitCode> {
-    let resp = match api::plan::run_plan(robots, req, api::plan::MAX_SAMPLES) {
-        Ok(r) => r,
-        Err(e) => return Ok(fail("", &e)),
-    };
+fn write_csv(resp: &api::plan::PlanResponse) -> anyhow::Result<ExitCode> {
     let mut out = std::io::stdout().lock();
     write!(out, "t")?;
     for name in ["x", "y", "z", "psi", "theta", "phi"] {
@@ -400,13 +448,9 @@ fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCod
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Evaluate(JsonIo { input, robot_files, pretty }) => {
-            json_command(&input, &robot_files, pretty, |robots, req: EvaluateRequest| {
-                api::evaluate(robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
-            })
-        }
-        Command::Plan { input, gcode, robot_files, pretty, csv } => {
-            plan_command(input.as_deref(), gcode.as_deref(), &robot_files, pretty, csv)
+        Command::Evaluate { io, svg } => evaluate_command(&io, svg.as_deref()),
+        Command::Plan { input, gcode, robot_files, pretty, csv, svg } => {
+            plan_command(input.as_deref(), gcode.as_deref(), &robot_files, pretty, csv, svg.as_deref())
         }
         Command::Gcode { file, options, robot, robot_files, pretty } => {
             gcode_command(&file, options.as_deref(), robot, &robot_files, pretty)
@@ -479,13 +523,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        Command::Study { out, rpm, link_model } => {
+        Command::Study { out, rpm, link_model, svg } => {
             let robot = hexaslide::model::Robot::paper();
             let model = match link_model {
                 Model::Slender => LinkModel::Slender,
                 Model::Exact => LinkModel::Exact,
             };
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            if let Some(dir) = &svg {
+                std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            }
+            let mut runs = Vec::new();
             let mut stdout = std::io::stdout().lock();
             writeln!(
                 stdout,
@@ -541,6 +589,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     )?;
                 }
                 writeln!(stdout, "        -> {}", path.display())?;
+                runs.push((speed, rows));
+            }
+            if let Some(dir) = &svg {
+                for (name, figure) in plot::study_figures(&runs) {
+                    let path = dir.join(name);
+                    write_file(&path, &plot::render(&figure))?;
+                    writeln!(stdout, "figure -> {}", path.display())?;
+                }
             }
             Ok(ExitCode::SUCCESS)
         }

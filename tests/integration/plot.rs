@@ -650,3 +650,190 @@ fn the_renderer_does_no_io_and_knows_no_wire_format() {
     }
     assert!(n >= 3, "src/plot has {n} files");
 }
+
+// ---------------------------------------------------------------------------------------------
+// The command line: `plan --svg`, `evaluate --svg`, `study --svg`, through the real binary.
+// ---------------------------------------------------------------------------------------------
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("hexaslide-plot-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok_stdout(what: &str, o: &std::process::Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{what}: exit {:?}: {err}", o.status.code());
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+#[test]
+fn plan_and_evaluate_write_the_figure_beside_the_json() {
+    let dir = temp_dir("cli");
+    let req = dir.join("plan.json");
+    std::fs::write(&req, BREAKING_PLAN).unwrap();
+    let svg = dir.join("plan.svg");
+    let plain = ok_stdout("plan", &super::cli::run(&["plan", "--input", req.to_str().unwrap()], ""));
+    let with = ok_stdout(
+        "plan --svg",
+        &super::cli::run(&["plan", "--input", req.to_str().unwrap(), "--svg", svg.to_str().unwrap()], ""),
+    );
+    assert_eq!(with, plain, "--svg leaves the JSON as it is");
+    let resp: PlanResponse = serde_json::from_str(&plain).unwrap();
+    let figure = std::fs::read_to_string(&svg).expect("the figure is written");
+    assert_eq!(
+        figure,
+        plot::plan_svg(&resp, &paper_limits()),
+        "the file is the figure of the printed answer"
+    );
+    let doc = Document::parse(&figure).unwrap();
+    assert_eq!(all(doc.root(), "svg", "hx-plot").len(), 4);
+    assert!(!all(doc.root(), "rect", "hx-violation").is_empty(), "the violations are shaded");
+
+    // With --csv too: the CSV on stdout, the same figure in the file.
+    std::fs::remove_file(&svg).unwrap();
+    let csv = ok_stdout(
+        "plan --csv --svg",
+        &super::cli::run(
+            &["plan", "--input", req.to_str().unwrap(), "--csv", "--svg", svg.to_str().unwrap()],
+            "",
+        ),
+    );
+    assert!(csv.starts_with("t,x,y,z"), "CSV on stdout");
+    assert_eq!(std::fs::read_to_string(&svg).unwrap(), figure);
+
+    // evaluate --svg, from standard input.
+    let ev = r#"{"samples":[{"t":0,"pose":[0,0,0.930172230640337,0,0,0]},{"t":0.1,"pose":[0.01,0,0.930172230640337,0,0,0]}]}"#;
+    let esvg = dir.join("evaluate.svg");
+    let out = ok_stdout(
+        "evaluate --svg",
+        &super::cli::run(&["evaluate", "--input", "-", "--svg", esvg.to_str().unwrap()], ev),
+    );
+    let resp: hexaslide::api::EvaluateResponse = serde_json::from_str(&out).unwrap();
+    assert_eq!(resp.samples.len(), 2);
+    assert_eq!(std::fs::read_to_string(&esvg).unwrap(), plot::evaluate_svg(&resp, &paper_limits()));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_unwritable_figure_is_a_clean_error() {
+    let dir = temp_dir("cli-bad");
+    let req = dir.join("plan.json");
+    std::fs::write(&req, SMALL_PLAN).unwrap();
+    let bad = dir.join("no/such/dir/plan.svg");
+    for args in [
+        vec!["plan", "--input", req.to_str().unwrap(), "--svg", bad.to_str().unwrap()],
+        vec!["evaluate", "--input", "-", "--svg", bad.to_str().unwrap()],
+    ] {
+        let o = super::cli::run(&args, r#"{"samples":[{"pose":[0,0,0.930172230640337,0,0,0]}]}"#);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.starts_with("error: writing ") && err.contains("plan.svg"), "{args:?}: {err:?}");
+        assert!(o.stdout.is_empty(), "{args:?}: no partial answer");
+    }
+    // A bad request still names its field, and writes no figure.
+    let good = dir.join("x.svg");
+    let o = super::cli::run(
+        &["evaluate", "--input", "-", "--svg", good.to_str().unwrap()],
+        r#"{"samples":[{"pose":[0,0]}]}"#,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("samples[0].pose"));
+    assert!(!good.exists(), "no figure for a refused request");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The CSV columns `prefix_1..6` of a study file.
+fn csv_columns(text: &str, prefix: &str) -> (Vec<f64>, [Vec<f64>; 6]) {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let cols: Vec<usize> =
+        (1..=6).map(|leg| header.iter().position(|h| *h == format!("{prefix}_{leg}")).unwrap()).collect();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    (
+        rows.iter().map(|r| r[0]).collect(),
+        std::array::from_fn(|leg| rows.iter().map(|r| r[cols[leg]]).collect()),
+    )
+}
+
+/// Every point of every series of `panel` is a sample (t, values[leg]) of the CSV, to 0.05 px.
+fn assert_panel_draws(panel: Node, t: &[f64], values: &[Vec<f64>; 6], what: &str) {
+    let m = Mapping::of(panel);
+    for (leg, s) in all(panel, "g", "hx-series").into_iter().enumerate() {
+        let pts = points(s);
+        assert!(pts.len() >= 2, "{what} leg {}: drawn", leg + 1);
+        let mut k = 0;
+        for &(x, y) in &pts {
+            while k < t.len() && !((m.x(t[k]) - x).abs() <= 0.051 && (m.y(values[leg][k]) - y).abs() <= 0.051)
+            {
+                k += 1;
+            }
+            assert!(k < t.len(), "{what} leg {}: point ({x}, {y}) is no CSV sample", leg + 1);
+        }
+    }
+}
+
+#[test]
+fn study_writes_the_papers_figures_from_the_same_numbers_as_its_csv() {
+    let dir = temp_dir("study");
+    let (csv_dir, svg_dir) = (dir.join("csv"), dir.join("svg"));
+    let out = ok_stdout(
+        "study --svg",
+        &super::cli::run(
+            &["study", "--out", csv_dir.to_str().unwrap(), "--svg", svg_dir.to_str().unwrap()],
+            "",
+        ),
+    );
+    let mut names: Vec<String> =
+        std::fs::read_dir(&svg_dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    names.sort();
+    let mut expected = vec!["forces.svg".to_string()];
+    for rpm in [20, 40, 60] {
+        expected.push(format!("friction_{rpm}rpm.svg"));
+        expected.push(format!("link_inertia_{rpm}rpm.svg"));
+    }
+    expected.sort();
+    assert_eq!(names, expected);
+    for n in &names {
+        assert!(out.contains(&svg_dir.join(n).display().to_string()), "stdout names {n}");
+    }
+    let read = |n: &str| std::fs::read_to_string(svg_dir.join(n)).unwrap();
+    let csv = |rpm: u32| std::fs::read_to_string(csv_dir.join(format!("circle_{rpm}rpm.csv"))).unwrap();
+
+    // Figs. 7-8 style: (a) 20, (b) 40, (c) 60 rpm, one scale, the totals of the CSV.
+    let text = read("forces.svg");
+    let doc = Document::parse(&text).unwrap();
+    let panels = all(doc.root(), "svg", "hx-plot");
+    assert_eq!(panels.len(), 3);
+    let scales: Vec<(f64, f64)> = panels.iter().map(|p| (Mapping::of(*p).v0, Mapping::of(*p).v1)).collect();
+    assert!(scales.iter().all(|s| *s == scales[0]), "one scale: {scales:?}");
+    for (p, (rpm, letter)) in panels.iter().zip([(20, 'a'), (40, 'b'), (60, 'c')]) {
+        let heading = all(*p, "text", "hx-heading")[0].text().unwrap().to_string();
+        assert_eq!(heading, format!("({letter}) {rpm} rpm"));
+        let (t, v) = csv_columns(&csv(rpm), "total");
+        assert_panel_draws(*p, &t, &v, &format!("forces {rpm} rpm"));
+    }
+    // Figs. 9-10: total and link inertia; Fig. 11: slider, universal and spherical friction.
+    for rpm in [20, 60] {
+        let c = csv(rpm);
+        let text = read(&format!("link_inertia_{rpm}rpm.svg"));
+        let doc = Document::parse(&text).unwrap();
+        let panels = all(doc.root(), "svg", "hx-plot");
+        let q: Vec<_> = panels.iter().map(|p| p.attribute("data-quantity").unwrap()).collect();
+        assert_eq!(q, ["force", "link_inertia"]);
+        let (t, v) = csv_columns(&c, "link_inertia");
+        assert_panel_draws(panels[1], &t, &v, &format!("link inertia {rpm} rpm"));
+        let text = read(&format!("friction_{rpm}rpm.svg"));
+        let doc = Document::parse(&text).unwrap();
+        let panels = all(doc.root(), "svg", "hx-plot");
+        let q: Vec<_> = panels.iter().map(|p| p.attribute("data-quantity").unwrap()).collect();
+        assert_eq!(q, ["slider_friction", "u_friction", "s_friction"]);
+        for (p, prefix) in panels.iter().zip(["slider_friction", "u_friction", "s_friction"]) {
+            let (t, v) = csv_columns(&c, prefix);
+            assert_panel_draws(*p, &t, &v, &format!("{prefix} {rpm} rpm"));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
