@@ -1,6 +1,7 @@
 //! The HTTP/JSON API: [`router`] and its handlers. Handlers are adapters: read the body, run
 //! the library call on the worker pool, write the same JSON as the CLI (`hexaslide evaluate`,
-//! `hexaslide fk`, `hexaslide plan`, `hexaslide robot --format json`), byte for byte.
+//! `hexaslide fk`, `hexaslide plan`, `hexaslide robot --format json`), byte for byte; plan and
+//! evaluate answer the CLI's `--svg` figure instead when the client accepts `image/svg+xml`.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -9,7 +10,7 @@ use axum::Router;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, PathRejection};
 use axum::extract::{DefaultBodyLimit, Path, Request, State};
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{MethodRouter, get, post};
@@ -19,6 +20,7 @@ use super::guard::TokenName;
 use super::state::{AppState, INLINE_BODY_BYTES};
 use super::telemetry;
 use crate::api::{self, ApiError, EvaluateRequest, FkRequest, RobotFile};
+use crate::plot::{self, PlotLimits};
 
 pub use super::routes::ROUTES;
 use super::routes::route_label;
@@ -127,23 +129,37 @@ fn json_response(body: Vec<u8>, samples: Option<usize>) -> Response {
     res
 }
 
-/// POST /v1/evaluate: the `hexaslide evaluate` JSON.
-async fn evaluate(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+/// POST /v1/evaluate: the `hexaslide evaluate` JSON, or with `Accept: image/svg+xml` its
+/// figure (the `evaluate --svg` file).
+async fn evaluate(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
     let body = match body {
         Ok(b) => b,
         Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
     };
+    let svg = wants_svg(&headers);
     let small = body.len() <= INLINE_BODY_BYTES;
     let answer = state
         .run_small(small, state.deadline(), move |state, deadline| {
             let req: EvaluateRequest = parse(&body)?;
+            let robot = svg.then(|| req.robot.clone());
             let resp = state.evaluate(req, deadline)?;
-            Ok((to_json(&resp, false)?, resp.samples.len()))
+            let out = match robot {
+                Some(r) => {
+                    let robot = state.robots().resolve(&r)?;
+                    Answer::Svg(plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))
+                }
+                None => Answer::Json(to_json(&resp, false)?),
+            };
+            Ok((out, resp.samples.len()))
         })
         .await;
     match answer {
-        Ok((json, n)) => json_response(json, Some(n)),
-        Err(e) => e.into_response(),
+        Ok((out, n)) => out.into_response(Some(n)),
+        Err(e) => negotiated(e.into_response()),
     }
 }
 
@@ -165,22 +181,95 @@ async fn fk(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) 
     }
 }
 
-/// POST /v1/plan: the `hexaslide plan` JSON.
-async fn plan(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+/// POST /v1/plan: the `hexaslide plan` JSON, or with `Accept: image/svg+xml` its figure (the
+/// `plan --svg` file).
+async fn plan(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
     let body = match body {
         Ok(b) => b,
         Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
     };
+    let svg = wants_svg(&headers);
     let answer = state
         .run(state.deadline(), move |state, deadline| {
             let req: api::plan::PlanRequest = parse(&body)?;
             let resp = state.plan(&req, deadline)?;
-            Ok((to_json(&resp, false)?, resp.samples.len()))
+            let out = if svg {
+                let robot = state.robots().resolve(&req.robot)?;
+                Answer::Svg(plot::plan_svg(&resp, &PlotLimits::of(&robot)))
+            } else {
+                Answer::Json(to_json(&resp, false)?)
+            };
+            Ok((out, resp.samples.len()))
         })
         .await;
     match answer {
-        Ok((json, n)) => json_response(json, Some(n)),
-        Err(e) => e.into_response(),
+        Ok((out, n)) => out.into_response(Some(n)),
+        Err(e) => negotiated(e.into_response()),
+    }
+}
+
+/// The SVG media type of a figure.
+pub const SVG: &str = "image/svg+xml";
+
+/// The answer of a call that can also draw it.
+enum Answer {
+    Json(Vec<u8>),
+    Svg(String),
+}
+
+impl Answer {
+    fn into_response(self, samples: Option<usize>) -> Response {
+        let res = match self {
+            Self::Json(body) => json_response(body, samples),
+            Self::Svg(body) => {
+                let mut res = ([(header::CONTENT_TYPE, SVG)], body).into_response();
+                if let Some(n) = samples {
+                    res.extensions_mut().insert(SampleCount(n));
+                }
+                res
+            }
+        };
+        negotiated(res)
+    }
+}
+
+/// Marks an answer that depends on the Accept header (for caches).
+fn negotiated(mut res: Response) -> Response {
+    res.headers_mut().insert(header::VARY, HeaderValue::from_static("accept"));
+    res
+}
+
+/// Whether the client asks for the figure: its Accept header names `image/svg+xml` with a q
+/// above 0, and above that of `application/json` (on a tie, whichever it lists first). No
+/// Accept, `*/*` or `image/*` alone: JSON, as before.
+pub fn wants_svg(headers: &HeaderMap) -> bool {
+    let (mut svg, mut json) = (None, None);
+    let mut position = 0usize;
+    for value in headers.get_all(header::ACCEPT) {
+        let Ok(text) = value.to_str() else { continue };
+        for item in text.split(',') {
+            let mut parts = item.split(';');
+            let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
+            let q = parts
+                .filter_map(|p| p.trim().strip_prefix("q=").or_else(|| p.trim().strip_prefix("Q=")))
+                .find_map(|q| q.trim().parse::<f64>().ok())
+                .unwrap_or(1.0);
+            position += 1;
+            match media.as_str() {
+                SVG if svg.is_none() => svg = Some((q, position)),
+                "application/json" if json.is_none() => json = Some((q, position)),
+                _ => {}
+            }
+        }
+    }
+    match (svg, json) {
+        (Some((qs, _)), None) => qs > 0.0,
+        (Some((qs, ps)), Some((qj, pj))) => qs > 0.0 && (qs > qj || (qs == qj && ps < pj)),
+        (None, _) => false,
     }
 }
 

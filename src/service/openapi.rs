@@ -460,22 +460,32 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "responses": responses
         })
     };
+    // Plan and evaluate also draw their answer: the figure of `--svg` (README "Figures").
+    let drawn = |mut op: Value| {
+        op["responses"]["200"]["content"]["image/svg+xml"] = json!({
+            "schema": { "type": "string", "description": "the answer's figure (SVG): stacked panels of slider position, speed, acceleration and force per leg, limit lines, violation bands (markup: README \"Figures\")" }
+        });
+        op["responses"]["200"]["description"] = json!(
+            "the answer: JSON, or its figure with `Accept: image/svg+xml` (errors stay application/problem+json)"
+        );
+        op
+    };
     Some(match (method, path) {
-        ("POST", "/v1/evaluate") => post(
-            "Inverse kinematics and Newton-Euler inverse dynamics of platform samples (the JSON of `hexaslide evaluate`)",
+        ("POST", "/v1/evaluate") => drawn(post(
+            "Inverse kinematics and Newton-Euler inverse dynamics of platform samples (the JSON of `hexaslide evaluate`; with `Accept: image/svg+xml` the figure of `evaluate --svg`)",
             "EvaluateRequest",
             "EvaluateResponse",
-        ),
+        )),
         ("POST", "/v1/fk") => post(
             "Forward kinematics: slider positions to platform pose (the JSON of `hexaslide fk`)",
             "FkRequest",
             "FkResponse",
         ),
-        ("POST", "/v1/plan") => post(
-            "Plan a time-parametrised trajectory through waypoints, with slider motion, feedforward forces and limit checks (the JSON of `hexaslide plan`)",
+        ("POST", "/v1/plan") => drawn(post(
+            "Plan a time-parametrised trajectory through waypoints, with slider motion, feedforward forces and limit checks (the JSON of `hexaslide plan`; with `Accept: image/svg+xml` the figure of `plan --svg`)",
             "PlanRequest",
             "PlanResponse",
-        ),
+        )),
         ("POST", "/v1/gcode/translate") => post(
             "Translate a G-code program into waypoints (the plan request's form), warnings and a source map, without planning (the JSON of `hexaslide gcode`)",
             "TranslateRequest",

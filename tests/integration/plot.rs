@@ -837,3 +837,152 @@ fn study_writes_the_papers_figures_from_the_same_numbers_as_its_csv() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The service: `Accept: image/svg+xml` on POST /v1/plan and /v1/evaluate, over real HTTP on
+// loopback (the service tests' harness).
+// ---------------------------------------------------------------------------------------------
+
+/// An HTTP answer: status, headers, body.
+pub(crate) struct Answer {
+    pub(crate) status: u16,
+    pub(crate) headers: hyper::HeaderMap,
+    pub(crate) body: Vec<u8>,
+}
+
+impl Answer {
+    pub(crate) fn header(&self, name: &str) -> &str {
+        self.headers.get(name).and_then(|v| v.to_str().ok()).unwrap_or("")
+    }
+
+    fn text(&self) -> String {
+        String::from_utf8_lossy(&self.body).into_owned()
+    }
+}
+
+/// `method url` with `headers` and `body`, over plain HTTP/1.1.
+pub(crate) async fn call(method: &str, url: &str, headers: &[(&str, &str)], body: &str) -> Answer {
+    use http_body_util::BodyExt;
+    let client = hyper_util::client::legacy::Client::builder(hyper_util::rt::TokioExecutor::new())
+        .build_http::<http_body_util::Full<bytes::Bytes>>();
+    let mut req = hyper::Request::builder().method(method).uri(url);
+    for (k, v) in headers {
+        req = req.header(*k, *v);
+    }
+    let req = req.body(http_body_util::Full::new(bytes::Bytes::from(body.to_string()))).unwrap();
+    let res = client.request(req).await.unwrap_or_else(|e| panic!("{method} {url}: {e}"));
+    let status = res.status().as_u16();
+    let headers = res.headers().clone();
+    let body = res.into_body().collect().await.unwrap().to_bytes().to_vec();
+    Answer { status, headers, body }
+}
+
+const EVALUATE: &str = r#"{"samples":[{"t":0,"pose":[0,0,0.930172230640337,0,0,0]},{"t":0.1,"pose":[0.01,0,0.930172230640337,0,0,0]}]}"#;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_service_answers_the_figure_when_the_client_accepts_svg() {
+    let s = super::service::start_default().await;
+    let svg = [("accept", "image/svg+xml"), ("content-type", "application/json")];
+    // Plan: the figure of the library's answer, as `plan --svg` writes it.
+    let r = call("POST", &s.url("/v1/plan"), &svg, BREAKING_PLAN).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.header("content-type"), "image/svg+xml");
+    assert_eq!(r.header("vary"), "accept");
+    assert_eq!(r.text(), plot::plan_svg(&plan_of(BREAKING_PLAN), &paper_limits()));
+    // Without the header: the JSON, as before.
+    let j = call("POST", &s.url("/v1/plan"), &[], BREAKING_PLAN).await;
+    assert_eq!((j.status, j.header("content-type")), (200, "application/json"));
+    let resp: PlanResponse = serde_json::from_slice(&j.body).unwrap();
+    assert_eq!(resp, plan_of(BREAKING_PLAN));
+    // Evaluate.
+    let r = call("POST", &s.url("/v1/evaluate"), &svg, EVALUATE).await;
+    assert_eq!((r.status, r.header("content-type")), (200, "image/svg+xml"), "{}", r.text());
+    let req: EvaluateRequest = api::from_json(EVALUATE).unwrap();
+    let lib = api::evaluate(&Robots::builtin(), &req, 100).unwrap();
+    assert_eq!(r.text(), plot::evaluate_svg(&lib, &paper_limits()));
+    Document::parse(&r.text()).expect("well-formed");
+
+    // Negotiation: the figure only when asked for above JSON.
+    for (accept, want_svg) in [
+        ("image/svg+xml", true),
+        ("text/html, image/svg+xml;q=0.9", true),
+        ("application/json;q=0.5, image/svg+xml", true),
+        ("image/svg+xml, application/json", true),
+        ("application/json, image/svg+xml", false),
+        ("image/svg+xml;q=0", false),
+        ("*/*", false),
+        ("image/*", false),
+        ("application/json", false),
+    ] {
+        let r = call("POST", &s.url("/v1/plan"), &[("accept", accept)], SMALL_PLAN).await;
+        let ct = if want_svg { "image/svg+xml" } else { "application/json" };
+        assert_eq!((r.status, r.header("content-type")), (200, ct), "Accept: {accept}");
+    }
+
+    // Errors stay problem+json and name the field.
+    for (path, body, status, field) in [
+        ("/v1/plan", r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]}]}"#, 400, "waypoints"),
+        (
+            "/v1/plan",
+            r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,3,0,0,0]}]}"#,
+            422,
+            "waypoints[1].pose",
+        ),
+        ("/v1/evaluate", r#"{"samples":[{"pose":[0,0,0.93,0,0]}]}"#, 400, "samples[0].pose"),
+        ("/v1/evaluate", r#"{"robot":"nope","samples":[{"pose":[0,0,0.93,0,0,0]}]}"#, 404, "robot"),
+        ("/v1/plan", "not json", 400, ""),
+    ] {
+        let r = call("POST", &s.url(path), &svg, body).await;
+        assert_eq!(r.status, status, "{path} {body}: {}", r.text());
+        assert_eq!(r.header("content-type"), "application/problem+json", "{path} {body}");
+        let p: serde_json::Value = serde_json::from_slice(&r.body).unwrap();
+        assert_eq!(p["field"].as_str(), Some(field), "{path} {body}: {p}");
+    }
+
+    // The API description lists the figure as a second answer of both calls.
+    let doc: serde_json::Value =
+        serde_json::from_slice(&call("GET", &s.url("/openapi.json"), &[], "").await.body).unwrap();
+    for path in ["/v1/plan", "/v1/evaluate"] {
+        let content = &doc["paths"][path]["post"]["responses"]["200"]["content"];
+        assert!(
+            content["application/json"].is_object() && content["image/svg+xml"].is_object(),
+            "{path}: {content}"
+        );
+        assert!(
+            doc["paths"][path]["post"]["responses"]["400"]["content"]["application/problem+json"].is_object()
+        );
+    }
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_readme_figure_curls_answer_svg() {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let curls: Vec<&str> = readme
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("curl ") && l.contains("Accept: image/svg+xml"))
+        .collect();
+    assert!(!curls.is_empty(), "the README shows the Accept header");
+    let s = super::service::start_default().await;
+    for line in curls {
+        let url = line.split_whitespace().find(|w| w.starts_with("http://127.0.0.1:8080")).unwrap();
+        let path = &url["http://127.0.0.1:8080".len()..];
+        let body = line.split("-d '").nth(1).and_then(|r| r.split('\'').next()).unwrap_or("");
+        let r = call("POST", &s.url(path), &[("accept", "image/svg+xml")], body).await;
+        assert_eq!(
+            (r.status, r.header("content-type")),
+            (200, "image/svg+xml"),
+            "README: {line}: {}",
+            r.text()
+        );
+        let text = r.text();
+        let doc = Document::parse(&text).unwrap();
+        assert_eq!(all(doc.root(), "svg", "hx-plot").len(), 4, "README: {line}");
+    }
+    // Every flag and header the figures add is documented.
+    for needle in ["--svg FILE", "--svg DIR", "Accept: image/svg+xml", "image/svg+xml", "## Figures"] {
+        assert!(readme.contains(needle), "the README does not mention {needle:?}");
+    }
+    s.stop().await;
+}
