@@ -355,7 +355,7 @@ fn panel(
         };
         let _ = writeln!(
             s,
-            "<rect class=\"hx-violation\" data-leg=\"{}\" data-kind=\"{}\" data-t-start=\"{}\" data-t-end=\"{}\"{} x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{BAND_COLOUR}\" fill-opacity=\"0.15\"/>",
+            "<rect class=\"hx-violation\" data-leg=\"{}\" data-kind=\"{}\" data-t-start=\"{}\" data-t-end=\"{}\"{} x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{BAND_COLOUR}\" fill-opacity=\"0.1\"/>",
             b.leg + 1,
             esc(&b.kind),
             b.t_start,

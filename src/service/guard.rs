@@ -75,7 +75,8 @@ impl Guard {
     /// What an HTTP route (a template of [`super::routes::ROUTES`], or "unmatched") needs.
     pub fn http_access(&self, route: &str) -> Access {
         match route {
-            "/healthz" | "/readyz" => Access::Open,
+            // Health, and the page's static files (its calls to the API carry the token).
+            "/healthz" | "/readyz" | "/" | "/app.js" | "/app.css" => Access::Open,
             "/metrics" if !self.0.protect_metrics => Access::Open,
             "/metrics" => Access::Scope(Scope::Metrics),
             "/v1/robots" | "/v1/robots/{name}" => Access::Scope(Scope::Robots),

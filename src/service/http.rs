@@ -57,6 +57,9 @@ fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
         ("GET", "/healthz") => get(healthz),
         ("GET", "/readyz") => get(readyz),
         ("GET", "/metrics") => get(metrics),
+        ("GET", "/") => get(|h: HeaderMap| async move { super::page::asset("/", &h) }),
+        ("GET", "/app.js") => get(|h: HeaderMap| async move { super::page::asset("/app.js", &h) }),
+        ("GET", "/app.css") => get(|h: HeaderMap| async move { super::page::asset("/app.css", &h) }),
         _ => unreachable!("ROUTES lists {method} {path} but no handler serves it"),
     }
 }

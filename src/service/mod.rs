@@ -25,6 +25,7 @@ pub mod guard;
 pub mod http;
 pub mod listen;
 pub mod openapi;
+pub mod page;
 pub mod ratelimit;
 pub mod routes;
 pub mod state;

@@ -516,6 +516,18 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "summary": "Prometheus metrics: requests by route and status, latency histograms, samples, violations",
             "responses": { "200": { "description": "Prometheus text format", "content": { "text/plain": {} } } }
         }),
+        ("GET", "/") => json!({
+            "summary": "The page: edit a plan request, plan it, see its figure with a time cursor, the violations, downloads (README \"The page\"); offline, Content-Security-Policy: default-src 'self'",
+            "responses": { "200": { "description": "HTML", "content": { "text/html": {} } }, "304": { "description": "unchanged (If-None-Match)" } }
+        }),
+        ("GET", "/app.js") => json!({
+            "summary": "The page's script",
+            "responses": { "200": { "description": "JavaScript", "content": { "text/javascript": {} } }, "304": { "description": "unchanged (If-None-Match)" } }
+        }),
+        ("GET", "/app.css") => json!({
+            "summary": "The page's style sheet",
+            "responses": { "200": { "description": "CSS", "content": { "text/css": {} } }, "304": { "description": "unchanged (If-None-Match)" } }
+        }),
         _ => return None,
     })
 }

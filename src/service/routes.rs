@@ -14,6 +14,9 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/healthz"),
     ("GET", "/readyz"),
     ("GET", "/metrics"),
+    ("GET", "/"),
+    ("GET", "/app.js"),
+    ("GET", "/app.css"),
 ];
 
 /// The `route` label of a path: its ROUTES template, or "unmatched" (bounded cardinality).

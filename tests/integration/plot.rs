@@ -986,3 +986,90 @@ async fn the_readme_figure_curls_answer_svg() {
     }
     s.stop().await;
 }
+
+// ---------------------------------------------------------------------------------------------
+// The page at `/`: its files over HTTP (headers, size, nothing from another origin, open under
+// tokens while its API calls are not).
+// ---------------------------------------------------------------------------------------------
+
+const PAGE: [(&str, &str, &str); 3] = [
+    ("/", "text/html; charset=utf-8", "web/index.html"),
+    ("/app.js", "text/javascript; charset=utf-8", "web/app.js"),
+    ("/app.css", "text/css; charset=utf-8", "web/app.css"),
+];
+
+#[test]
+fn the_page_is_small_and_names_no_other_origin() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut total = 0;
+    for (_, _, file) in PAGE {
+        let text = std::fs::read_to_string(root.join(file)).unwrap();
+        total += text.len();
+        // The SVG namespace is a name, not a place the page loads from.
+        let rest = text.replace("http://www.w3.org/2000/svg", "");
+        for bad in ["http://", "https://", "//cdn", "<style", "style=", "onclick=", "onload=", "eval("] {
+            assert!(!rest.contains(bad), "{file} contains {bad:?}");
+        }
+        if file.ends_with(".html") {
+            // Only the page's own files, by path.
+            for attr in ["src=\"", "href=\""] {
+                for part in rest.split(attr).skip(1) {
+                    let url = &part[..part.find('"').unwrap()];
+                    assert!(url == "/app.js" || url == "/app.css", "{file} loads {url}");
+                }
+            }
+            assert!(!rest.contains("<script>"), "no inline script");
+        }
+    }
+    assert!(total < 60_000, "the page is {total} bytes (budget 60 KB)");
+    // The test hooks exist.
+    let html = std::fs::read_to_string(root.join("web/index.html")).unwrap();
+    for id in ["request", "plan", "figure", "violations", "error", "token", "cursor-time", "readout"] {
+        assert!(html.contains(&format!("id=\"{id}\"")), "index.html has no #{id}");
+    }
+    assert!(html.contains("<textarea id=\"request\""), "#request is a textarea");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_is_served_with_a_strict_policy_and_stays_open_under_tokens() {
+    use hexaslide::service::Config;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("page-tokens");
+    let (entry_secret, entry) =
+        hexaslide::service::auth::mint("page", &[hexaslide::service::auth::Scope::Compute]).unwrap();
+    std::fs::write(dir.join("tokens.toml"), entry).unwrap();
+    let mut config = Config::default();
+    config.auth.tokens_file = Some(dir.join("tokens.toml"));
+    let s = super::service::start(config).await;
+    for (path, media, file) in PAGE {
+        let r = call("GET", &s.url(path), &[], "").await;
+        assert_eq!(r.status, 200, "GET {path} without a token: {}", r.text());
+        assert_eq!(r.header("content-type"), media, "{path}");
+        assert_eq!(r.header("content-security-policy"), "default-src 'self'", "{path}");
+        assert_eq!(r.header("cache-control"), "no-cache", "{path}");
+        assert_eq!(r.header("x-content-type-options"), "nosniff", "{path}");
+        assert_eq!(r.body, std::fs::read(root.join(file)).unwrap(), "{path} is {file}");
+        let tag = r.header("etag").to_string();
+        assert!(tag.starts_with('"') && tag.len() > 2, "{path}: ETag {tag:?}");
+        let again = call("GET", &s.url(path), &[("if-none-match", &tag)], "").await;
+        assert_eq!(again.status, 304, "{path} revalidated");
+        assert!(again.body.is_empty());
+        let other = call("GET", &s.url(path), &[("if-none-match", "\"other\"")], "").await;
+        assert_eq!(other.status, 200, "{path}: another tag");
+    }
+    // The page's API call needs the token; with it, the figure.
+    let r = call("POST", &s.url("/v1/plan"), &[("accept", "image/svg+xml")], SMALL_PLAN).await;
+    assert_eq!(r.status, 401);
+    assert_eq!(r.header("content-type"), "application/problem+json");
+    let auth = format!("Bearer {entry_secret}");
+    let r = call(
+        "POST",
+        &s.url("/v1/plan"),
+        &[("accept", "image/svg+xml"), ("authorization", &auth)],
+        SMALL_PLAN,
+    )
+    .await;
+    assert_eq!((r.status, r.header("content-type")), (200, "image/svg+xml"), "{}", r.text());
+    s.stop().await;
+    let _ = std::fs::remove_dir_all(&dir);
+}

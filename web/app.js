@@ -1,0 +1,350 @@
+// The page at `/` (README "The page"): edits a plan request, posts it to /v1/plan twice (the
+// JSON for the numbers and violations, `Accept: image/svg+xml` for the server's figure), and
+// adds the interactions over the figure's markup contract (src/plot/mod.rs): a time cursor
+// over all panels with each leg's values, legend clicks that hide a leg, the violation list,
+// downloads. Plain ES2020, no library, nothing from another origin.
+'use strict';
+
+const $ = (id) => document.getElementById(id);
+const SVG_NS = 'http://www.w3.org/2000/svg';
+const QUANTITIES = ['slider_position', 'slider_velocity', 'slider_acceleration', 'force'];
+const DEFAULT_REQUEST = {
+  waypoints: [
+    { pose: [0, 0, 0.93, 0, 0, 0] },
+    { pose: [0.05, 0, 0.93, 0, 0, 0] },
+    { pose: [0, 0, 0.93, 0, 0, 0], move: 'arc', center: [0.025, 0, 0.93] },
+  ],
+  limits: { velocity: [0.1, 0.1, 0.1, 1, 1, 1], acceleration: [1, 1, 1, 10, 10, 10] },
+  sample_period: 0.01,
+};
+
+const state = { answer: null, answerText: '', svgText: '', hidden: new Set(), waypoints: [] };
+
+// ---- numbers -------------------------------------------------------------------------------
+
+function sig(x, digits = 4) {
+  if (x === null || x === undefined) return '∞';
+  if (x === 0) return '0';
+  const s = Number(x).toPrecision(digits);
+  return s.includes('e') ? s : String(Number(s));
+}
+
+// ---- the request: JSON text <-> waypoint table and limits form ------------------------------
+
+function readRequest() {
+  try {
+    const r = JSON.parse($('request').value);
+    return r && typeof r === 'object' && !Array.isArray(r) ? r : null;
+  } catch (e) {
+    return null;
+  }
+}
+
+function writeRequest(req) {
+  $('request').value = JSON.stringify(req, null, 1);
+}
+
+const LIMIT_INPUTS = [['slider-velocity', 'velocity'], ['slider-acceleration', 'acceleration'], ['slider-force', 'force']];
+
+function fillForm(req) {
+  state.waypoints = Array.isArray(req.waypoints) ? req.waypoints.map((w) => Object.assign({}, w)) : [];
+  const body = document.querySelector('#waypoints tbody');
+  body.textContent = '';
+  state.waypoints.forEach((w, i) => {
+    const tr = document.createElement('tr');
+    const num = document.createElement('td');
+    num.textContent = String(i);
+    tr.appendChild(num);
+    for (let k = 0; k < 6; k++) {
+      const td = document.createElement('td');
+      const input = document.createElement('input');
+      input.type = 'number';
+      input.step = 'any';
+      input.value = Array.isArray(w.pose) && w.pose[k] !== undefined ? String(w.pose[k]) : '0';
+      input.addEventListener('input', () => {
+        const pose = Array.isArray(w.pose) ? w.pose.slice() : [0, 0, 0, 0, 0, 0];
+        pose[k] = Number(input.value);
+        w.pose = pose;
+        formToRequest();
+      });
+      td.appendChild(input);
+      tr.appendChild(td);
+    }
+    const td = document.createElement('td');
+    const sel = document.createElement('select');
+    for (const m of ['linear', 'arc', 'rapid']) sel.add(new Option(m, m, false, (w.move || 'linear') === m));
+    sel.addEventListener('change', () => {
+      if (sel.value === 'linear') delete w.move; else w.move = sel.value;
+      formToRequest();
+    });
+    td.appendChild(sel);
+    tr.appendChild(td);
+    const rm = document.createElement('td');
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = '×';
+    b.title = 'remove this waypoint';
+    b.addEventListener('click', () => {
+      state.waypoints.splice(i, 1);
+      formToRequest();
+      fillForm(readRequest() || {});
+    });
+    rm.appendChild(b);
+    tr.appendChild(rm);
+    body.appendChild(tr);
+  });
+  $('timing').value = req.timing || '';
+  const sl = req.slider_limits || {};
+  for (const [id, key] of LIMIT_INPUTS) $(id).value = sl[key] !== undefined ? String(sl[key]) : '';
+  $('sample-period').value = req.sample_period !== undefined ? String(req.sample_period) : '';
+}
+
+function formToRequest() {
+  const req = readRequest() || {};
+  if (state.waypoints.length || req.waypoints) req.waypoints = state.waypoints;
+  if ($('timing').value) req.timing = $('timing').value; else delete req.timing;
+  const sl = Object.assign({}, req.slider_limits || {});
+  for (const [id, key] of LIMIT_INPUTS) {
+    if ($(id).value !== '') sl[key] = Number($(id).value); else delete sl[key];
+  }
+  if (Object.keys(sl).length) req.slider_limits = sl; else delete req.slider_limits;
+  if ($('sample-period').value !== '') req.sample_period = Number($('sample-period').value); else delete req.sample_period;
+  writeRequest(req);
+}
+
+// ---- the URL fragment: #request=<base64url of the JSON> -------------------------------------
+
+function toFragment(text) {
+  const bytes = new TextEncoder().encode(text);
+  let bin = '';
+  for (const b of bytes) bin += String.fromCharCode(b);
+  return 'request=' + btoa(bin).replace(/\+/g, '-').replace(/\//g, '_').replace(/=+$/, '');
+}
+
+function fromFragment(hash) {
+  const m = /^#request=([A-Za-z0-9_-]*)$/.exec(hash);
+  if (!m) return null;
+  try {
+    const bin = atob(m[1].replace(/-/g, '+').replace(/_/g, '/'));
+    return new TextDecoder().decode(Uint8Array.from(bin, (c) => c.charCodeAt(0)));
+  } catch (e) {
+    return null;
+  }
+}
+
+// ---- calling the service ---------------------------------------------------------------------
+
+function showError(problem) {
+  const box = $('error');
+  box.querySelector('.title').textContent = problem.title || 'Error';
+  box.querySelector('.field').textContent = problem.field ? 'field ' + problem.field + (problem.line ? ' (line ' + problem.line + ', column ' + problem.column + ')' : '') : '';
+  box.querySelector('.detail').textContent = problem.detail || '';
+  box.hidden = false;
+}
+
+async function post(text, accept) {
+  const headers = { 'content-type': 'application/json', accept };
+  const token = $('token').value.trim();
+  if (token) headers.authorization = 'Bearer ' + token;
+  const r = await fetch('/v1/plan', { method: 'POST', headers, body: text });
+  const body = await r.text();
+  if (r.ok) return body;
+  let problem;
+  try {
+    problem = JSON.parse(body);
+  } catch (e) {
+    problem = { title: r.status + ' ' + r.statusText, detail: body };
+  }
+  throw problem;
+}
+
+async function plan() {
+  $('error').hidden = true;
+  const text = $('request').value;
+  try {
+    JSON.parse(text);
+  } catch (e) {
+    showError({ title: 'Invalid JSON', field: '', detail: e.message });
+    return;
+  }
+  history.replaceState(null, '', '#' + toFragment(text));
+  $('status').textContent = 'planning…';
+  $('plan').disabled = true;
+  try {
+    const [json, svg] = await Promise.all([post(text, 'application/json'), post(text, 'image/svg+xml')]);
+    state.answerText = json;
+    state.answer = JSON.parse(json);
+    state.svgText = svg;
+    render();
+    const a = state.answer;
+    $('status').textContent = a.sample_count + ' samples over ' + sig(a.duration) + ' s' + (a.checks.ok ? ', no violation' : ', ' + a.checks.violations.length + ' violation(s)');
+  } catch (problem) {
+    $('status').textContent = '';
+    showError(problem instanceof Error ? { title: 'Request failed', detail: problem.message } : problem);
+  } finally {
+    $('plan').disabled = false;
+  }
+}
+
+// ---- the figure and its interactions --------------------------------------------------------
+
+function render() {
+  const fig = $('figure');
+  fig.innerHTML = state.svgText;
+  for (const area of fig.querySelectorAll('g.hx-area')) {
+    const line = document.createElementNS(SVG_NS, 'line');
+    line.setAttribute('class', 'hx-cursor hx-hidden');
+    line.setAttribute('stroke', '#b00020');
+    line.setAttribute('stroke-width', '1');
+    line.setAttribute('y1', area.dataset.y1);
+    line.setAttribute('y2', area.dataset.y0);
+    area.appendChild(line);
+  }
+  for (const item of fig.querySelectorAll('g.hx-legend-item')) {
+    item.addEventListener('click', () => toggleLeg(item.dataset.leg));
+  }
+  applyHidden();
+  const list = $('violations');
+  list.textContent = '';
+  for (const v of state.answer.checks.violations) {
+    const li = document.createElement('li');
+    const who = v.leg === undefined || v.leg === null ? 'machine' : 'leg ' + (v.leg + 1);
+    li.textContent = who + ' ' + v.kind + ': first at t = ' + sig(v.first_time) + ' s, worst ' + sig(v.worst_value) + ' at t = ' + sig(v.worst_time) + ' s (limit ' + sig(v.limit) + ')';
+    li.dataset.t = String(v.first_time);
+    li.addEventListener('click', () => {
+      for (const o of list.children) o.classList.remove('on');
+      li.classList.add('on');
+      setCursor(v.first_time);
+    });
+    list.appendChild(li);
+  }
+  for (const id of ['download-json', 'download-csv', 'download-svg']) $(id).disabled = false;
+  $('cursor').hidden = true;
+}
+
+function toggleLeg(leg) {
+  if (state.hidden.has(leg)) state.hidden.delete(leg); else state.hidden.add(leg);
+  applyHidden();
+}
+
+function applyHidden() {
+  for (const g of $('figure').querySelectorAll('g.hx-series, circle.hx-marker')) g.classList.toggle('hx-hidden', state.hidden.has(g.dataset.leg));
+  for (const g of $('figure').querySelectorAll('g.hx-legend-item')) g.classList.toggle('hx-off', state.hidden.has(g.dataset.leg));
+  for (const tr of $('readout').querySelectorAll('tbody tr')) tr.classList.toggle('hx-off', state.hidden.has(tr.dataset.leg));
+}
+
+/// The index of the sample nearest to t.
+function nearest(samples, t) {
+  let lo = 0;
+  let hi = samples.length - 1;
+  while (hi - lo > 1) {
+    const mid = (lo + hi) >> 1;
+    if (samples[mid].t < t) lo = mid; else hi = mid;
+  }
+  return Math.abs(samples[hi].t - t) < Math.abs(samples[lo].t - t) ? hi : lo;
+}
+
+function setCursor(t) {
+  const samples = state.answer && state.answer.samples;
+  if (!samples || !samples.length) return;
+  const k = nearest(samples, t);
+  const s = samples[k];
+  for (const area of $('figure').querySelectorAll('g.hx-area')) {
+    const d = area.dataset;
+    const x = Number(d.x0) + (s.t - Number(d.t0)) / (Number(d.t1) - Number(d.t0)) * (Number(d.x1) - Number(d.x0));
+    const line = area.querySelector('line.hx-cursor');
+    line.setAttribute('x1', x.toFixed(1));
+    line.setAttribute('x2', x.toFixed(1));
+    line.classList.remove('hx-hidden');
+  }
+  $('cursor').hidden = false;
+  $('cursor-time').textContent = 't = ' + sig(s.t, 6) + ' s (sample ' + k + ')';
+  const body = $('readout').querySelector('tbody');
+  body.textContent = '';
+  for (let leg = 0; leg < 6; leg++) {
+    const tr = document.createElement('tr');
+    tr.dataset.leg = String(leg + 1);
+    const cells = ['leg ' + (leg + 1)].concat(QUANTITIES.map((q) => sig(s[q][leg])));
+    for (const c of cells) {
+      const td = document.createElement('td');
+      td.textContent = c;
+      tr.appendChild(td);
+    }
+    body.appendChild(tr);
+  }
+  applyHidden();
+}
+
+function onMove(e) {
+  const plot = e.target.closest && e.target.closest('svg.hx-plot');
+  if (!plot || !state.answer) return;
+  const area = plot.querySelector('g.hx-area');
+  const r = area.querySelector('rect.hx-frame').getBoundingClientRect();
+  if (r.width <= 0) return;
+  const f = Math.min(1, Math.max(0, (e.clientX - r.left) / r.width));
+  const d = area.dataset;
+  setCursor(Number(d.t0) + f * (Number(d.t1) - Number(d.t0)));
+}
+
+// ---- downloads -------------------------------------------------------------------------------
+
+function download(name, type, text) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  setTimeout(() => {
+    URL.revokeObjectURL(a.href);
+    a.remove();
+  }, 0);
+}
+
+/// The samples as CSV, in the columns of `hexaslide plan --csv`.
+function csv(answer) {
+  const head = ['t', 'x', 'y', 'z', 'psi', 'theta', 'phi', 'vx', 'vy', 'vz', 'vpsi', 'vtheta', 'vphi', 'ax', 'ay', 'az', 'apsi', 'atheta', 'aphi'];
+  for (const q of QUANTITIES) for (let leg = 1; leg <= 6; leg++) head.push(q + '_' + leg);
+  const lines = [head.join(',')];
+  for (const s of answer.samples) {
+    lines.push([s.t].concat(s.pose, s.velocity, s.acceleration, s.slider_position, s.slider_velocity, s.slider_acceleration, s.force).join(','));
+  }
+  return lines.join('\n') + '\n';
+}
+
+// ---- start -----------------------------------------------------------------------------------
+
+function loadFragment() {
+  const text = fromFragment(location.hash);
+  if (text === null) return false;
+  $('request').value = text;
+  const req = readRequest();
+  if (req) fillForm(req);
+  plan();
+  return true;
+}
+
+document.addEventListener('DOMContentLoaded', () => {
+  $('plan').addEventListener('click', plan);
+  $('request').addEventListener('input', () => {
+    const req = readRequest();
+    if (req) fillForm(req);
+  });
+  $('add-row').addEventListener('click', () => {
+    const last = state.waypoints[state.waypoints.length - 1];
+    state.waypoints.push({ pose: last && Array.isArray(last.pose) ? last.pose.slice() : [0, 0, 0.93, 0, 0, 0] });
+    formToRequest();
+    fillForm(readRequest() || {});
+  });
+  for (const id of ['timing', 'slider-velocity', 'slider-acceleration', 'slider-force', 'sample-period']) {
+    $(id).addEventListener('input', formToRequest);
+  }
+  $('figure').addEventListener('mousemove', onMove);
+  $('download-json').addEventListener('click', () => download('plan.json', 'application/json', state.answerText));
+  $('download-csv').addEventListener('click', () => download('plan.csv', 'text/csv', csv(state.answer)));
+  $('download-svg').addEventListener('click', () => download('plan.svg', 'image/svg+xml', state.svgText));
+  window.addEventListener('hashchange', loadFragment);
+  if (!loadFragment()) {
+    writeRequest(DEFAULT_REQUEST);
+    fillForm(DEFAULT_REQUEST);
+  }
+});
