@@ -188,7 +188,8 @@ pub(super) fn render(f: &Figure) -> String {
         let x = left + leg as f64 * 96.0;
         let _ = writeln!(
             s,
-            "<g class=\"hx-legend-item\" data-leg=\"{n}\"><line x1=\"{}\" y1=\"36\" x2=\"{}\" y2=\"36\" stroke=\"{}\" stroke-width=\"2\"{}/><text x=\"{}\" y=\"40\">leg {n}</text></g>",
+            "<g class=\"hx-legend-item\" data-leg=\"{n}\"><rect x=\"{}\" y=\"26\" width=\"88\" height=\"18\" fill=\"#ffffff\" fill-opacity=\"0\"/><line x1=\"{}\" y1=\"36\" x2=\"{}\" y2=\"36\" stroke=\"{}\" stroke-width=\"2\"{}/><text x=\"{}\" y=\"40\">leg {n}</text></g>",
+            px(x - 2.0),
             px(x),
             px(x + 28.0),
             colour,

@@ -1073,3 +1073,274 @@ async fn the_page_is_served_with_a_strict_policy_and_stays_open_under_tokens() {
     s.stop().await;
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The page in a real browser: Debian's chromium through chromedriver (WebDriver), driven with
+// fantoccini. Skipped with a message when no browser is installed, a failure under CI=true.
+// On failure a screenshot and the page source are kept in the target tmp dir.
+// ---------------------------------------------------------------------------------------------
+
+/// The first of `names` found on PATH (or as an absolute path).
+fn find_program(names: &[&str]) -> Option<std::path::PathBuf> {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    for n in names {
+        let p = Path::new(n);
+        if p.is_absolute() && p.is_file() {
+            return Some(p.to_path_buf());
+        }
+        for dir in std::env::split_paths(&path) {
+            let c = dir.join(n);
+            if c.is_file() {
+                return Some(c);
+            }
+        }
+    }
+    None
+}
+
+/// chromedriver, killed (it and its browser) on drop.
+struct Driver(std::process::Child);
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+macro_rules! check {
+    ($cond:expr, $($msg:tt)+) => {
+        let ok: bool = $cond;
+        if !ok {
+            return Err(format!($($msg)+));
+        }
+    };
+}
+
+fn wd<T, E: std::fmt::Display>(what: &str, r: Result<T, E>) -> Result<T, String> {
+    r.map_err(|e| format!("{what}: {e}"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_plans_in_a_real_browser() {
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    let (Some(driver), Some(browser)) = (
+        find_program(&["chromedriver"]),
+        find_program(&["chromium", "/usr/bin/chromium", "chromium-browser"]),
+    ) else {
+        assert!(!ci, "CI=true but no chromium and chromedriver (apt-get install chromium chromium-driver)");
+        eprintln!("skipped: no chromium/chromedriver installed (apt-get install chromium chromium-driver)");
+        return;
+    };
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let _driver = Driver(
+        std::process::Command::new(&driver)
+            .arg(format!("--port={port}"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("start chromedriver"),
+    );
+    let webdriver = format!("http://127.0.0.1:{port}");
+    let start = std::time::Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err()
+        || call("GET", &format!("{webdriver}/status"), &[], "").await.status != 200
+    {
+        assert!(start.elapsed().as_secs() < 20, "chromedriver did not start");
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    let profile = temp_dir("chromium-profile");
+    let mut caps = serde_json::Map::new();
+    caps.insert(
+        "goog:chromeOptions".into(),
+        serde_json::json!({
+            "binary": browser,
+            "args": [
+                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                "--no-first-run", "--window-size=1400,1300", format!("--user-data-dir={}", profile.display())
+            ]
+        }),
+    );
+    let client = fantoccini::ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+        .capabilities(caps)
+        .connect(&webdriver)
+        .await
+        .expect("a WebDriver session");
+    let s = super::service::start_default().await;
+    let result = browse(&client, &s.url("/")).await;
+    if let Err(e) = &result {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("browser-artifacts");
+        let _ = std::fs::create_dir_all(&dir);
+        if let Ok(png) = client.screenshot().await {
+            let _ = std::fs::write(dir.join("page.png"), png);
+        }
+        if let Ok(html) = client.source().await {
+            let _ = std::fs::write(dir.join("page.html"), html);
+        }
+        eprintln!("browser test failed: {e}; screenshot and source in {}", dir.display());
+    }
+    let _ = client.close().await;
+    s.stop().await;
+    let _ = std::fs::remove_dir_all(&profile);
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+async fn click(c: &fantoccini::Client, css: &str) -> Result<(), String> {
+    let e = wd(css, c.find(fantoccini::Locator::Css(css)).await)?;
+    wd(&format!("click {css}"), e.click().await)
+}
+
+async fn text_of(c: &fantoccini::Client, css: &str) -> Result<String, String> {
+    let e = wd(css, c.find(fantoccini::Locator::Css(css)).await)?;
+    wd(&format!("text of {css}"), e.text().await)
+}
+
+/// The page's journey; an error names the step.
+async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
+    use fantoccini::Locator;
+    use fantoccini::actions::{InputSource, MouseActions, PointerAction};
+    use std::time::Duration;
+    let wait = Duration::from_secs(20);
+    wd("open /", c.goto(url).await)?;
+    let request = wd("#request", c.wait().at_most(wait).for_element(Locator::Css("#request")).await)?;
+    let text = wd("read #request", request.prop("value").await)?.unwrap_or_default();
+    check!(text.contains("waypoints"), "#request holds an example request: {text:?}");
+
+    // Paste a request that breaks limits, plan it.
+    wd("clear #request", request.clear().await)?;
+    wd("type the request", request.send_keys(BREAKING_PLAN).await)?;
+    click(c, "#plan").await?;
+    wd(
+        "the force panel",
+        c.wait().at_most(wait).for_element(Locator::Css("#figure svg.hx-plot[data-quantity=force]")).await,
+    )?;
+    let expected = plan_of(BREAKING_PLAN);
+    for q in QUANTITIES {
+        let n = wd(
+            "series",
+            c.find_all(Locator::Css(&format!("#figure svg.hx-plot[data-quantity={q}] g.hx-series"))).await,
+        )?
+        .len();
+        check!(n == 6, "{q}: {n} series, expected 6");
+    }
+    let items = wd("#violations li", c.find_all(Locator::Css("#violations li")).await)?;
+    check!(
+        !items.is_empty() && items.len() == expected.checks.violations.len(),
+        "{} violations listed, the answer has {}",
+        items.len(),
+        expected.checks.violations.len()
+    );
+    let first = wd("li text", items[0].text().await)?;
+    let v0 = &expected.checks.violations[0];
+    check!(
+        first.contains(&format!("leg {}", v0.leg.unwrap() + 1))
+            && first.contains(&v0.kind)
+            && first.contains("t ="),
+        "first violation {first:?} vs {v0:?}"
+    );
+    // Nothing left the origin.
+    let resources = wd(
+        "resources",
+        c.execute(
+            "return performance.getEntriesByType('resource').map(e => e.name).concat([location.href]);",
+            vec![],
+        )
+        .await,
+    )?;
+    let origin = url.trim_end_matches('/');
+    for r in resources.as_array().cloned().unwrap_or_default() {
+        let r = r.as_str().unwrap_or("").to_string();
+        check!(r.starts_with(origin), "a request left the origin {origin}: {r}");
+    }
+
+    // Hover: the cursor moves and its values follow.
+    let frame =
+        wd("frame", c.find(Locator::Css("#figure svg.hx-plot[data-quantity=force] rect.hx-frame")).await)?;
+    let width: f64 = wd("frame width", c.execute("return document.querySelector('#figure svg.hx-plot[data-quantity=force] rect.hx-frame').getBoundingClientRect().width;", vec![]).await)?
+        .as_f64()
+        .unwrap_or(0.0);
+    let mut seen = Vec::new();
+    for dx in [-0.3, 0.3] {
+        let m = MouseActions::new("mouse".into()).then(PointerAction::MoveToElement {
+            element: frame.clone(),
+            duration: None,
+            x: (dx * width).round(),
+            y: 0.0,
+        });
+        wd("hover", c.perform_actions(m).await)?;
+        let t = text_of(c, "#cursor-time").await?;
+        let force = wd(
+            "readout",
+            c.execute("return Array.from(document.querySelectorAll('#readout tbody tr')).map(r => r.cells[4].textContent);", vec![]).await,
+        )?;
+        let line = wd("cursor line", c.execute("return Array.from(document.querySelectorAll('#figure line.hx-cursor:not(.hx-hidden)')).map(l => l.getAttribute('x1'));", vec![]).await)?;
+        check!(line.as_array().map_or(0, Vec::len) == 4, "a cursor line in each of the 4 panels: {line}");
+        check!(force.as_array().map_or(0, Vec::len) == 6, "six legs' values: {force}");
+        seen.push((t, force, line));
+    }
+    check!(
+        seen[0].0 != seen[1].0 && seen[0].0.starts_with("t = "),
+        "the cursor time follows the pointer: {seen:?}"
+    );
+    check!(seen[0].1 != seen[1].1, "the values follow the pointer: {seen:?}");
+    // The cursor's time is the time under the pointer: left of the middle, before the middle.
+    let tmid = 0.5 * (expected.samples[0].t + expected.samples.last().unwrap().t);
+    let t_of = |s: &str| s.trim_start_matches("t = ").split(' ').next().and_then(|x| x.parse::<f64>().ok());
+    check!(
+        t_of(&seen[0].0).is_some_and(|t| t < tmid) && t_of(&seen[1].0).is_some_and(|t| t > tmid),
+        "cursor times {seen:?} around {tmid}"
+    );
+
+    // A legend click hides the leg in every panel; a second shows it again.
+    let legend = wd("legend", c.find(Locator::Css("#figure g.hx-legend-item[data-leg=\"2\"]")).await)?;
+    let hidden = "return document.querySelectorAll('#figure g.hx-series[data-leg=\"2\"].hx-hidden').length;";
+    wd("legend click", legend.click().await)?;
+    check!(wd("hidden", c.execute(hidden, vec![]).await)?.as_u64() == Some(4), "leg 2 hidden in 4 panels");
+    wd("legend click", legend.click().await)?;
+    check!(wd("shown", c.execute(hidden, vec![]).await)?.as_u64() == Some(0), "leg 2 shown again");
+
+    // A violation click puts the cursor at its first time.
+    wd("violation click", items[items.len() - 1].click().await)?;
+    let t = text_of(c, "#cursor-time").await?;
+    let last = &expected.checks.violations[items.len() - 1];
+    let tc = t_of(&t).ok_or_else(|| format!("cursor time {t:?}"))?;
+    check!(
+        (tc - last.first_time).abs() <= expected.sample_period,
+        "cursor at {tc} s, violation first at {} s",
+        last.first_time
+    );
+
+    // The CSV download's content: a header and one row per sample.
+    let csv = wd("csv", c.execute("return csv(state.answer);", vec![]).await)?;
+    let csv = csv.as_str().unwrap_or("");
+    check!(
+        csv.starts_with("t,x,y,z,psi") && csv.lines().count() == expected.samples.len() + 1,
+        "CSV: {} lines",
+        csv.lines().count()
+    );
+
+    // The address reproduces the plan.
+    let here = wd("url", c.current_url().await)?.to_string();
+    check!(here.contains("#request="), "the request is in the address: {here}");
+    wd("leave", c.goto("about:blank").await)?;
+    wd("come back", c.goto(&here).await)?;
+    wd(
+        "replanned",
+        c.wait().at_most(wait).for_element(Locator::Css("#figure svg.hx-plot[data-quantity=force]")).await,
+    )?;
+    let again = wd("#violations li", c.find_all(Locator::Css("#violations li")).await)?.len();
+    check!(again == expected.checks.violations.len(), "the link reproduces the plan: {again} violations");
+
+    // A bad request shows the problem's title and field.
+    let request = wd("#request", c.find(Locator::Css("#request")).await)?;
+    wd("clear", request.clear().await)?;
+    wd("type", request.send_keys(r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]}]}"#).await)?;
+    click(c, "#plan").await?;
+    let error = wd("#error", c.wait().at_most(wait).for_element(Locator::Css("#error:not([hidden])")).await)?;
+    let e = wd("error text", error.text().await)?;
+    check!(e.contains("Invalid input") && e.contains("waypoints"), "the error box: {e:?}");
+    Ok(())
+}
