@@ -373,7 +373,7 @@ mod tests {
         for (_, route) in super::super::http::ROUTES {
             let a = g.http_access(route);
             let want = match *route {
-                "/healthz" | "/readyz" | "/metrics" => Access::Open,
+                "/healthz" | "/readyz" | "/metrics" | "/" | "/app.js" | "/app.css" => Access::Open,
                 "/openapi.json" => Access::Authenticated,
                 r if r.starts_with("/v1/robots") => Access::Scope(Scope::Robots),
                 _ => Access::Scope(Scope::Compute),

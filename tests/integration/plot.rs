@@ -1281,6 +1281,11 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
         check!(force.as_array().map_or(0, Vec::len) == 6, "six legs' values: {force}");
         seen.push((t, force, line));
     }
+    // The README's screenshot of the page (HEXASLIDE_SCREENSHOTS=web/screenshots), cursor shown.
+    if let Some(dir) = std::env::var_os("HEXASLIDE_SCREENSHOTS") {
+        let png = wd("screenshot", c.screenshot().await)?;
+        wd("write page.png", std::fs::write(Path::new(&dir).join("page.png"), png))?;
+    }
     check!(
         seen[0].0 != seen[1].0 && seen[0].0.starts_with("t = "),
         "the cursor time follows the pointer: {seen:?}"
@@ -1342,5 +1347,27 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
     let error = wd("#error", c.wait().at_most(wait).for_element(Locator::Css("#error:not([hidden])")).await)?;
     let e = wd("error text", error.text().await)?;
     check!(e.contains("Invalid input") && e.contains("waypoints"), "the error box: {e:?}");
+
+    // The README's screenshot of a study figure: the browser renders forces.svg.
+    if let Some(dir) = std::env::var_os("HEXASLIDE_SCREENSHOTS") {
+        let robot = Robot::paper();
+        let runs: Vec<_> = [20.0, 40.0, 60.0]
+            .iter()
+            .map(|&rpm| {
+                (
+                    rpm,
+                    hexaslide::study::circle_study(&robot, rpm, hexaslide::kinematics::LinkModel::Slender)
+                        .unwrap(),
+                )
+            })
+            .collect();
+        let (_, fig) = plot::study_figures(&runs).into_iter().next().unwrap();
+        let file = temp_dir("screenshot").join("forces.svg");
+        wd("write forces.svg", std::fs::write(&file, plot::render(&fig)))?;
+        wd("open forces.svg", c.goto(&format!("file://{}", file.display())).await)?;
+        let svg = wd("svg", c.find(Locator::Css("svg")).await)?;
+        let png = wd("screenshot", svg.screenshot().await)?;
+        wd("write study-forces.png", std::fs::write(Path::new(&dir).join("study-forces.png"), png))?;
+    }
     Ok(())
 }
