@@ -1,8 +1,9 @@
 // The page at `/` (README "The page"): edits a plan request, posts it to /v1/plan twice (the
 // JSON for the numbers and violations, `Accept: image/svg+xml` for the server's figure), and
 // adds the interactions over the figure's markup contract (src/plot/mod.rs): a time cursor
-// over all panels with each leg's values, legend clicks that hide a leg, the violation list,
-// downloads. Plain ES2020, no library, nothing from another origin.
+// over all panels with each leg's values, legend clicks that hide a leg, drag to zoom the time
+// axis (double-click resets), the violation list, downloads. Plain ES2020, no library, nothing
+// from another origin.
 'use strict';
 
 const $ = (id) => document.getElementById(id);
@@ -203,6 +204,7 @@ function render() {
   for (const item of fig.querySelectorAll('g.hx-legend-item')) {
     item.addEventListener('click', () => toggleLeg(item.dataset.leg));
   }
+  prepareZoom();
   applyHidden();
   const list = $('violations');
   list.textContent = '';
@@ -255,7 +257,7 @@ function setCursor(t) {
     const line = area.querySelector('line.hx-cursor');
     line.setAttribute('x1', x.toFixed(1));
     line.setAttribute('x2', x.toFixed(1));
-    line.classList.remove('hx-hidden');
+    line.classList.toggle('hx-hidden', x < Number(d.x0) - 0.5 || x > Number(d.x1) + 0.5);
   }
   $('cursor').hidden = false;
   $('cursor-time').textContent = 't = ' + sig(s.t, 6) + ' s (sample ' + k + ')';
@@ -284,6 +286,103 @@ function onMove(e) {
   const f = Math.min(1, Math.max(0, (e.clientX - r.left) / r.width));
   const d = area.dataset;
   setCursor(Number(d.t0) + f * (Number(d.t1) - Number(d.t0)));
+}
+
+// ---- zoom: drag across a panel to zoom every panel's time axis, double-click to reset -------
+
+/// Ticks of 1, 2 or 5 x 10^k inside [lo, hi] (the renderer's rule, src/plot/ticks.rs).
+function niceTicks(lo, hi, target) {
+  const nice = (x, round) => {
+    const e = Math.floor(Math.log10(x));
+    const f = x / 10 ** e;
+    const m = round ? (f < 1.5 ? 1 : f < 3 ? 2 : f < 7 ? 5 : 10) : (f <= 1 ? 1 : f <= 2 ? 2 : f <= 5 ? 5 : 10);
+    return m * 10 ** e;
+  };
+  const step = nice(nice(hi - lo, false) / (target - 1), true);
+  const values = [];
+  for (let i = Math.ceil(lo / step - 1e-9); i <= Math.floor(hi / step + 1e-9); i++) values.push(i * step);
+  return { values, decimals: Math.max(0, -Math.floor(Math.log10(step) + 1e-9)) };
+}
+
+function svgEl(name, attrs) {
+  const e = document.createElementNS(SVG_NS, name);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, String(v));
+  return e;
+}
+
+/// Moves each panel's bands, series and markers into a clipped group that zoom() transforms.
+function prepareZoom() {
+  let n = 0;
+  for (const area of $('figure').querySelectorAll('g.hx-area')) {
+    const d = area.dataset;
+    d.t0full = d.t0;
+    d.t1full = d.t1;
+    const frame = area.querySelector('rect.hx-frame');
+    const clip = svgEl('clipPath', { id: 'hx-clip-' + n++ });
+    clip.appendChild(svgEl('rect', { x: frame.getAttribute('x'), y: frame.getAttribute('y'), width: frame.getAttribute('width'), height: frame.getAttribute('height') }));
+    area.appendChild(clip);
+    // The clip outside the transform: a clip path is in the user space of the element it clips.
+    const outer = svgEl('g', { class: 'hx-clip', 'clip-path': 'url(#' + clip.id + ')' });
+    const g = svgEl('g', { class: 'hx-zoomed' });
+    for (const e of area.querySelectorAll('rect.hx-violation, g.hx-series, circle.hx-marker')) g.appendChild(e);
+    for (const p of g.querySelectorAll('polyline')) p.setAttribute('vector-effect', 'non-scaling-stroke');
+    outer.appendChild(g);
+    area.insertBefore(outer, area.querySelector('line.hx-cursor'));
+  }
+}
+
+/// Shows [ta, tb] of the answer on every panel (the full span: no zoom).
+function zoom(ta, tb) {
+  for (const area of $('figure').querySelectorAll('g.hx-area')) {
+    const d = area.dataset;
+    const [t0, t1, x0, x1] = [Number(d.t0full), Number(d.t1full), Number(d.x0), Number(d.x1)];
+    const full = ta <= t0 && tb >= t1;
+    const [a, b] = full ? [t0, t1] : [Math.max(ta, t0), Math.min(tb, t1)];
+    const k = (t1 - t0) / (b - a);
+    const e = x0 - k * (x0 + (a - t0) / (t1 - t0) * (x1 - x0));
+    const g = area.querySelector('g.hx-zoomed');
+    if (full) g.removeAttribute('transform'); else g.setAttribute('transform', 'matrix(' + k + ' 0 0 1 ' + e + ' 0)');
+    d.t0 = String(a);
+    d.t1 = String(b);
+    for (const el of area.querySelectorAll('text.hx-tick-t, line.hx-grid-t, circle.hx-marker')) el.classList.toggle('hx-zoomhide', !full);
+    const old = area.querySelector('g.hx-zoom-ticks');
+    if (old) old.remove();
+    if (full) continue;
+    const ticks = svgEl('g', { class: 'hx-zoom-ticks', 'font-size': 10, fill: '#333333' });
+    const ts = niceTicks(a, b, 9);
+    for (const t of ts.values) {
+      const x = (x0 + (t - a) / (b - a) * (x1 - x0)).toFixed(1);
+      ticks.appendChild(svgEl('line', { x1: x, x2: x, y1: d.y1, y2: d.y0, stroke: '#e6e6e6' }));
+      const label = svgEl('text', { x, y: Number(d.y0) + 13, 'text-anchor': 'middle' });
+      label.textContent = t.toFixed(ts.decimals);
+      ticks.appendChild(label);
+    }
+    area.insertBefore(ticks, area.querySelector('g.hx-clip'));
+  }
+}
+
+const drag = { area: null, x: 0 };
+
+function timeAt(area, clientX) {
+  const r = area.querySelector('rect.hx-frame').getBoundingClientRect();
+  const f = Math.min(1, Math.max(0, (clientX - r.left) / r.width));
+  return Number(area.dataset.t0) + f * (Number(area.dataset.t1) - Number(area.dataset.t0));
+}
+
+function onDown(e) {
+  const plot = e.target.closest && e.target.closest('svg.hx-plot');
+  if (!plot || e.button !== 0) return;
+  e.preventDefault();
+  drag.area = plot.querySelector('g.hx-area');
+  drag.x = e.clientX;
+}
+
+function onUp(e) {
+  const area = drag.area;
+  drag.area = null;
+  if (!area || Math.abs(e.clientX - drag.x) < 6) return;
+  const [ta, tb] = [timeAt(area, drag.x), timeAt(area, e.clientX)].sort((p, q) => p - q);
+  if (tb > ta) zoom(ta, tb);
 }
 
 // ---- downloads -------------------------------------------------------------------------------
@@ -339,6 +438,9 @@ document.addEventListener('DOMContentLoaded', () => {
     $(id).addEventListener('input', formToRequest);
   }
   $('figure').addEventListener('mousemove', onMove);
+  $('figure').addEventListener('mousedown', onDown);
+  window.addEventListener('mouseup', onUp);
+  $('figure').addEventListener('dblclick', () => zoom(-Infinity, Infinity));
   $('download-json').addEventListener('click', () => download('plan.json', 'application/json', state.answerText));
   $('download-csv').addEventListener('click', () => download('plan.csv', 'text/csv', csv(state.answer)));
   $('download-svg').addEventListener('click', () => download('plan.svg', 'image/svg+xml', state.svgText));

@@ -319,7 +319,7 @@ fn panel(
     for &t in &time_ticks.values {
         let _ = writeln!(
             s,
-            "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\"/>",
+            "<line class=\"hx-grid-t\" x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\"/>",
             px(a.y1),
             px(a.y0),
             x = px(a.x(t))

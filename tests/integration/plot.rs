@@ -1307,6 +1307,69 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
     wd("legend click", legend.click().await)?;
     check!(wd("shown", c.execute(hidden, vec![]).await)?.as_u64() == Some(0), "leg 2 shown again");
 
+    // Drag across a panel: every panel shows that time window; a double-click resets.
+    let windows = "return Array.from(document.querySelectorAll('#figure g.hx-area')).map(a => [Number(a.dataset.t0), Number(a.dataset.t1)]);";
+    let read_windows = |v: serde_json::Value| -> Vec<(f64, f64)> {
+        v.as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|w| (w[0].as_f64().unwrap_or(f64::NAN), w[1].as_f64().unwrap_or(f64::NAN)))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let full = read_windows(wd("windows", c.execute(windows, vec![]).await)?);
+    let (t0, t1) = (expected.samples[0].t, expected.samples.last().unwrap().t);
+    check!(full.len() == 4 && full.iter().all(|&w| w == (t0, t1)), "full windows {full:?}");
+    let at = |dx: f64| PointerAction::MoveToElement {
+        element: frame.clone(),
+        duration: None,
+        x: (dx * width).round(),
+        y: 0.0,
+    };
+    let dragging = MouseActions::new("mouse".into())
+        .then(at(-0.3))
+        .then(PointerAction::Down { button: fantoccini::actions::MOUSE_BUTTON_LEFT })
+        .then(at(0.0))
+        .then(PointerAction::Up { button: fantoccini::actions::MOUSE_BUTTON_LEFT });
+    wd("drag", c.perform_actions(dragging).await)?;
+    let zoomed = read_windows(wd("windows", c.execute(windows, vec![]).await)?);
+    let span = t1 - t0;
+    check!(
+        zoomed.len() == 4
+            && zoomed.iter().all(|&w| w == zoomed[0])
+            && (zoomed[0].0 - (t0 + 0.2 * span)).abs() < 0.02 * span
+            && (zoomed[0].1 - (t0 + 0.5 * span)).abs() < 0.02 * span,
+        "after a drag over [0.2, 0.5] of the span: windows {zoomed:?} (full {t0}..{t1})"
+    );
+    let labels = wd(
+        "zoom ticks",
+        c.execute("return document.querySelectorAll('#figure g.hx-zoom-ticks text').length;", vec![]).await,
+    )?;
+    check!(labels.as_u64().unwrap_or(0) >= 8, "new time ticks on the zoomed panels: {labels}");
+    // Clipped to the plot area, by a group outside the transform (a clip moves with its element).
+    let clipped = wd(
+        "clip",
+        c.execute(
+            "return Array.from(document.querySelectorAll('#figure g.hx-zoomed')).every(g => !g.hasAttribute('clip-path') && g.parentNode.hasAttribute('clip-path') && g.hasAttribute('transform'));",
+            vec![],
+        )
+        .await,
+    )?;
+    check!(clipped.as_bool() == Some(true), "the zoomed groups are clipped outside their transform");
+    let hover = MouseActions::new("mouse".into()).then(at(0.4));
+    wd("hover zoomed", c.perform_actions(hover).await)?;
+    let tz = t_of(&text_of(c, "#cursor-time").await?).unwrap_or(f64::NAN);
+    let want = zoomed[0].0 + 0.9 * (zoomed[0].1 - zoomed[0].0);
+    check!(
+        (tz - want).abs() <= 0.03 * span,
+        "the cursor maps the zoomed axis: {tz} s, expected about {want} s"
+    );
+    wd("double-click", c.execute("document.querySelector('#figure svg.hx-plot').dispatchEvent(new MouseEvent('dblclick', {bubbles: true}));", vec![]).await)?;
+    let back = read_windows(wd("windows", c.execute(windows, vec![]).await)?);
+    check!(back == full, "a double-click resets the windows: {back:?}");
+    let _ = c.release_actions().await;
+
     // A violation click puts the cursor at its first time.
     wd("violation click", items[items.len() - 1].click().await)?;
     let t = text_of(c, "#cursor-time").await?;
