@@ -399,13 +399,21 @@ function download(name, type, text) {
   }, 0);
 }
 
-/// The samples as CSV, in the columns of `hexaslide plan --csv`.
+/// The samples as CSV, in the columns of `hexaslide plan --csv`: t, the pose state when the
+/// answer has it, then each leg's slider motion and force.
 function csv(answer) {
-  const head = ['t', 'x', 'y', 'z', 'psi', 'theta', 'phi', 'vx', 'vy', 'vz', 'vpsi', 'vtheta', 'vphi', 'ax', 'ay', 'az', 'apsi', 'atheta', 'aphi'];
+  const first = answer.samples[0] || {};
+  const poseKeys = ['pose', 'velocity', 'acceleration'].filter((k) => Array.isArray(first[k]));
+  const names = { pose: ['x', 'y', 'z', 'psi', 'theta', 'phi'], velocity: ['vx', 'vy', 'vz', 'vpsi', 'vtheta', 'vphi'], acceleration: ['ax', 'ay', 'az', 'apsi', 'atheta', 'aphi'] };
+  const head = ['t'];
+  for (const k of poseKeys) head.push(...names[k]);
   for (const q of QUANTITIES) for (let leg = 1; leg <= 6; leg++) head.push(q + '_' + leg);
   const lines = [head.join(',')];
   for (const s of answer.samples) {
-    lines.push([s.t].concat(s.pose, s.velocity, s.acceleration, s.slider_position, s.slider_velocity, s.slider_acceleration, s.force).join(','));
+    const row = [s.t];
+    for (const k of poseKeys) row.push(...s[k]);
+    for (const q of QUANTITIES) row.push(...s[q]);
+    lines.push(row.join(','));
   }
   return lines.join('\n') + '\n';
 }

@@ -1385,7 +1385,9 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
     let csv = wd("csv", c.execute("return csv(state.answer);", vec![]).await)?;
     let csv = csv.as_str().unwrap_or("");
     check!(
-        csv.starts_with("t,x,y,z,psi") && csv.lines().count() == expected.samples.len() + 1,
+        csv.starts_with("t,")
+            && csv.lines().next().unwrap_or("").ends_with(",force_6")
+            && csv.lines().count() == expected.samples.len() + 1,
         "CSV: {} lines",
         csv.lines().count()
     );
