@@ -48,6 +48,9 @@ enum Command {
         /// violations) to this file.
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
+        /// Also write the figure as PNG to this file (a build with the `png` feature).
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
     },
     /// Plan a trajectory through Cartesian waypoints, or a G-code program: JSON request in; JSON
     /// (or CSV) samples with slider motion, feedforward forces and limit checks out.
@@ -73,6 +76,9 @@ enum Command {
         /// violations) to this file.
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
+        /// Also write the figure as PNG to this file (a build with the `png` feature).
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
     },
     /// Translate a G-code program into waypoints (the plan request's form), warnings and a
     /// source map (waypoint -> line), as JSON, without planning.
@@ -114,6 +120,9 @@ enum Command {
         /// link_inertia_<rpm>rpm.svg and friction_<rpm>rpm.svg (one per speed).
         #[arg(long, value_name = "DIR")]
         svg: Option<PathBuf>,
+        /// Also write the same figures as PNG to this directory (a build with the `png` feature).
+        #[arg(long, value_name = "DIR")]
+        png: Option<PathBuf>,
         /// Speeds (rpm).
         #[arg(long, value_delimiter = ',', default_values_t = STUDY_RPMS)]
         rpm: Vec<f64>,
@@ -292,7 +301,11 @@ fn plan_command(
     pretty: bool,
     csv: bool,
     svg: Option<&Path>,
+    png: Option<&Path>,
 ) -> anyhow::Result<ExitCode> {
+    if let Err(e) = png_available(png) {
+        return Ok(fail("", &e));
+    }
     let robots = match load_robots(robot_files)? {
         Ok(r) => r,
         Err(code) => return Ok(code),
@@ -305,13 +318,13 @@ fn plan_command(
         Ok(r) => r,
         Err(e) => return Ok(fail("", &e)),
     };
-    if let Some(path) = svg {
+    if svg.is_some() || png.is_some() {
         // The robot resolved again for its limits (the plan succeeded, so it resolves).
         let robot = match robots.resolve(&req.robot) {
             Ok(r) => r,
             Err(e) => return Ok(fail("", &e)),
         };
-        write_file(path, &plot::plan_svg(&resp, &PlotLimits::of(&robot)))?;
+        write_figure(svg, png, &plot::plan_svg(&resp, &PlotLimits::of(&robot)))?;
     }
     if csv {
         return write_csv(&resp);
@@ -321,12 +334,48 @@ fn plan_command(
 }
 
 /// Writes a figure (or any text) to `path`.
-fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
+fn write_file(path: &Path, text: impl AsRef<[u8]>) -> anyhow::Result<()> {
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
+/// Refuses `--png` in a build without the `png` feature, before any work.
+fn png_available(png: Option<&Path>) -> Result<(), ApiError> {
+    if png.is_some() && !cfg!(feature = "png") {
+        return Err(ApiError::invalid(
+            "--png",
+            "this hexaslide is built without PNG support (cargo build --features png)",
+        ));
+    }
+    Ok(())
+}
+
+/// The PNG of a figure, at twice its size (crisp on screens and in print).
+#[cfg(feature = "png")]
+fn png_of(svg: &str) -> anyhow::Result<Vec<u8>> {
+    Ok(plot::png::svg_to_png(svg, 2.0)?)
+}
+
+#[cfg(not(feature = "png"))]
+fn png_of(_svg: &str) -> anyhow::Result<Vec<u8>> {
+    anyhow::bail!("--png: this hexaslide is built without PNG support (cargo build --features png)")
+}
+
+/// Writes the figure `svg` where asked: as SVG and as PNG.
+fn write_figure(svg_path: Option<&Path>, png_path: Option<&Path>, svg: &str) -> anyhow::Result<()> {
+    if let Some(p) = svg_path {
+        write_file(p, svg)?;
+    }
+    if let Some(p) = png_path {
+        write_file(p, png_of(svg)?)?;
+    }
+    Ok(())
+}
+
 /// `hexaslide evaluate`: the JSON answer, and with `svg` its figure.
-fn evaluate_command(io: &JsonIo, svg: Option<&Path>) -> anyhow::Result<ExitCode> {
+fn evaluate_command(io: &JsonIo, svg: Option<&Path>, png: Option<&Path>) -> anyhow::Result<ExitCode> {
+    if let Err(e) = png_available(png) {
+        return Ok(fail("", &e));
+    }
     let robots = match load_robots(&io.robot_files)? {
         Ok(r) => r,
         Err(code) => return Ok(code),
@@ -341,8 +390,8 @@ fn evaluate_command(io: &JsonIo, svg: Option<&Path>) -> anyhow::Result<ExitCode>
         Ok(a) => a,
         Err(e) => return Ok(fail("", &e)),
     };
-    if let Some(path) = svg {
-        write_file(path, &plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))?;
+    if svg.is_some() || png.is_some() {
+        write_figure(svg, png, &plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))?;
     }
     write_json(&resp, io.pretty)?;
     Ok(ExitCode::SUCCESS)
@@ -448,10 +497,16 @@ fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCod
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Evaluate { io, svg } => evaluate_command(&io, svg.as_deref()),
-        Command::Plan { input, gcode, robot_files, pretty, csv, svg } => {
-            plan_command(input.as_deref(), gcode.as_deref(), &robot_files, pretty, csv, svg.as_deref())
-        }
+        Command::Evaluate { io, svg, png } => evaluate_command(&io, svg.as_deref(), png.as_deref()),
+        Command::Plan { input, gcode, robot_files, pretty, csv, svg, png } => plan_command(
+            input.as_deref(),
+            gcode.as_deref(),
+            &robot_files,
+            pretty,
+            csv,
+            svg.as_deref(),
+            png.as_deref(),
+        ),
         Command::Gcode { file, options, robot, robot_files, pretty } => {
             gcode_command(&file, options.as_deref(), robot, &robot_files, pretty)
         }
@@ -523,14 +578,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        Command::Study { out, rpm, link_model, svg } => {
+        Command::Study { out, rpm, link_model, svg, png } => {
+            if let Err(e) = png_available(png.as_deref()) {
+                return Ok(fail("", &e));
+            }
             let robot = hexaslide::model::Robot::paper();
             let model = match link_model {
                 Model::Slender => LinkModel::Slender,
                 Model::Exact => LinkModel::Exact,
             };
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-            if let Some(dir) = &svg {
+            for dir in svg.iter().chain(&png) {
                 std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             }
             let mut runs = Vec::new();
@@ -591,11 +649,19 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 writeln!(stdout, "        -> {}", path.display())?;
                 runs.push((speed, rows));
             }
-            if let Some(dir) = &svg {
+            if svg.is_some() || png.is_some() {
                 for (name, figure) in plot::study_figures(&runs) {
-                    let path = dir.join(name);
-                    write_file(&path, &plot::render(&figure))?;
-                    writeln!(stdout, "figure -> {}", path.display())?;
+                    let text = plot::render(&figure);
+                    if let Some(dir) = &svg {
+                        let path = dir.join(&name);
+                        write_file(&path, &text)?;
+                        writeln!(stdout, "figure -> {}", path.display())?;
+                    }
+                    if let Some(dir) = &png {
+                        let path = dir.join(name.replace(".svg", ".png"));
+                        write_file(&path, png_of(&text)?)?;
+                        writeln!(stdout, "figure -> {}", path.display())?;
+                    }
                 }
             }
             Ok(ExitCode::SUCCESS)

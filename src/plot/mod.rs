@@ -26,6 +26,8 @@
 //!   between samples only).
 
 mod decimate;
+#[cfg(feature = "png")]
+pub mod png;
 mod svg;
 pub mod ticks;
 

@@ -639,6 +639,9 @@ fn the_renderer_does_no_io_and_knows_no_wire_format() {
     let mut n = 0;
     for e in std::fs::read_dir(&root).unwrap() {
         let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "rs") {
+            continue; // fonts/
+        }
         let text = std::fs::read_to_string(&path).unwrap();
         n += 1;
         for (k, line) in text.lines().enumerate() {
@@ -981,7 +984,15 @@ async fn the_readme_figure_curls_answer_svg() {
         assert_eq!(all(doc.root(), "svg", "hx-plot").len(), 4, "README: {line}");
     }
     // Every flag and header the figures add is documented.
-    for needle in ["--svg FILE", "--svg DIR", "Accept: image/svg+xml", "image/svg+xml", "## Figures"] {
+    for needle in [
+        "--svg FILE",
+        "--svg DIR",
+        "--png FILE",
+        "--png DIR",
+        "--features png",
+        "Accept: image/svg+xml",
+        "## Figures",
+    ] {
         assert!(readme.contains(needle), "the README does not mention {needle:?}");
     }
     s.stop().await;
@@ -1435,4 +1446,68 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
         wd("write study-forces.png", std::fs::write(Path::new(&dir).join("study-forces.png"), png))?;
     }
     Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// PNG (feature `png`): resvg with the embedded font; without the feature, --png is refused.
+// ---------------------------------------------------------------------------------------------
+
+#[cfg(feature = "png")]
+#[test]
+fn a_figure_rasterises_with_its_own_font() {
+    use resvg::tiny_skia::Pixmap;
+    let resp = plan_of(BREAKING_PLAN);
+    let svg = plot::plan_svg(&resp, &paper_limits());
+    let png = plot::png::svg_to_png(&svg, 1.0).expect("the figure rasterises");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "a PNG");
+    let doc = Document::parse(&svg).unwrap();
+    let root = doc.root_element();
+    let pix = Pixmap::decode_png(&png).unwrap();
+    assert_eq!(
+        (f64::from(pix.width()), f64::from(pix.height())),
+        (num(&root, "width"), num(&root, "height"))
+    );
+    let at = |x: u32, y: u32| {
+        let p = pix.pixel(x, y).unwrap().demultiply();
+        (p.red(), p.green(), p.blue())
+    };
+    // The title is drawn (only the embedded font can draw it: no system font is loaded).
+    let dark = (0..400).flat_map(|x| (4..22).map(move |y| (x, y))).filter(|&(x, y)| at(x, y).0 < 100).count();
+    assert!(dark > 100, "the title's text is drawn: {dark} dark pixels");
+    // The Okabe-Ito orange of leg 2 and the background white are there.
+    let orange = (0..pix.width())
+        .flat_map(|x| (0..pix.height()).map(move |y| (x, y)))
+        .filter(|&(x, y)| {
+            let (r, g, b) = at(x, y);
+            r > 200 && (130..190).contains(&g) && b < 60
+        })
+        .count();
+    assert!(orange > 50, "leg 2's orange: {orange} pixels");
+    assert_eq!(at(2, pix.height() - 2), (255, 255, 255), "white background");
+    // Twice the size at scale 2.
+    let big = Pixmap::decode_png(&plot::png::svg_to_png(&svg, 2.0).unwrap()).unwrap();
+    assert_eq!((big.width(), big.height()), (2 * pix.width(), 2 * pix.height()));
+}
+
+#[test]
+fn png_on_the_command_line() {
+    let dir = temp_dir("png");
+    let req = dir.join("plan.json");
+    std::fs::write(&req, SMALL_PLAN).unwrap();
+    let png = dir.join("plan.png");
+    let o = super::cli::run(&["plan", "--input", req.to_str().unwrap(), "--png", png.to_str().unwrap()], "");
+    if cfg!(feature = "png") {
+        let out = ok_stdout("plan --png", &o);
+        assert!(out.starts_with('{'), "the JSON on stdout");
+        let bytes = std::fs::read(&png).expect("the PNG is written");
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        // IHDR: width and height (big-endian) at bytes 16..24; twice the SVG's 800 px.
+        assert_eq!(u32::from_be_bytes(bytes[16..20].try_into().unwrap()), 1600);
+    } else {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.starts_with("error: --png: ") && err.contains("--features png"), "{err:?}");
+        assert!(o.stdout.is_empty() && !png.exists(), "refused before any work");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
