@@ -94,6 +94,7 @@ function fillForm(req) {
     tr.appendChild(rm);
     body.appendChild(tr);
   });
+  if (document.activeElement !== $('gcode')) $('gcode').value = typeof req.gcode === 'string' ? req.gcode : '';
   $('timing').value = req.timing || '';
   const sl = req.slider_limits || {};
   for (const [id, key] of LIMIT_INPUTS) $(id).value = sl[key] !== undefined ? String(sl[key]) : '';
@@ -103,6 +104,14 @@ function fillForm(req) {
 function formToRequest() {
   const req = readRequest() || {};
   if (state.waypoints.length || req.waypoints) req.waypoints = state.waypoints;
+  // A G-code program replaces the waypoints (the plan takes exactly one of the two).
+  const gcode = $('gcode').value;
+  if (gcode.trim()) {
+    req.gcode = gcode;
+    delete req.waypoints;
+  } else {
+    delete req.gcode;
+  }
   if ($('timing').value) req.timing = $('timing').value; else delete req.timing;
   const sl = Object.assign({}, req.slider_limits || {});
   for (const [id, key] of LIMIT_INPUTS) {
@@ -442,7 +451,7 @@ document.addEventListener('DOMContentLoaded', () => {
     formToRequest();
     fillForm(readRequest() || {});
   });
-  for (const id of ['timing', 'slider-velocity', 'slider-acceleration', 'slider-force', 'sample-period']) {
+  for (const id of ['gcode', 'timing', 'slider-velocity', 'slider-acceleration', 'slider-force', 'sample-period']) {
     $(id).addEventListener('input', formToRequest);
   }
   $('figure').addEventListener('mousemove', onMove);

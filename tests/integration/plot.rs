@@ -1424,6 +1424,41 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
     let e = wd("error text", error.text().await)?;
     check!(e.contains("Invalid input") && e.contains("waypoints"), "the error box: {e:?}");
 
+    // A G-code program in place of the waypoints: the JSON follows, the plan has its blocks.
+    let gcode = wd("#gcode", c.find(Locator::Css("#gcode")).await)?;
+    wd("type G-code", gcode.send_keys("G21 G1 X10 F600\nG2 X20 Y0 R5\nM30").await)?;
+    let editor = wd("#request", c.find(Locator::Css("#request")).await)?;
+    let text = wd("#request value", editor.prop("value").await)?.unwrap_or_default();
+    let req: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("#request after G-code: {e}: {text}"))?;
+    check!(
+        req["gcode"].as_str().is_some_and(|g| g.starts_with("G21")) && req.get("waypoints").is_none(),
+        "the G-code replaces the waypoints in the JSON: {req}"
+    );
+    click(c, "#plan").await?;
+    let mut blocks = serde_json::Value::Null;
+    for _ in 0..200 {
+        blocks = wd(
+            "blocks",
+            c.execute(
+                "return state.answer && state.answer.blocks ? state.answer.blocks.length : null;",
+                vec![],
+            )
+            .await,
+        )?;
+        if blocks.is_u64() {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    check!(blocks.as_u64().is_some_and(|n| n >= 2), "a G-code plan with its blocks: {blocks}");
+    check!(
+        wd("error hidden", c.execute("return document.getElementById('error').hidden;", vec![]).await)?
+            .as_bool()
+            == Some(true),
+        "the error box is gone after a good plan"
+    );
+
     // The README's screenshot of a study figure: the browser renders forces.svg.
     if let Some(dir) = std::env::var_os("HEXASLIDE_SCREENSHOTS") {
         let robot = Robot::paper();
