@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use hexaslide::api::plan::PlanRequest;
 use hexaslide::api::{self, ApiError, ErrorKind, EvaluateRequest, FkRequest, RobotFile, Robots};
 use hexaslide::kinematics::LinkModel;
+use hexaslide::plot::{self, PlotLimits};
 use hexaslide::study::{STUDY_RPMS, circle_study};
 
 #[derive(Parser)]
@@ -47,6 +48,13 @@ enum Command {
         /// Print the samples as CSV instead of JSON (columns named as in `plan --csv`).
         #[arg(long, conflicts_with = "pretty")]
         csv: bool,
+        /// Also write the figure (SVG: slider position, speed, acceleration, force, limits and
+        /// violations) to this file.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+        /// Also write the figure as PNG to this file (a build with the `png` feature).
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
     },
     /// Plan a trajectory through Cartesian waypoints, or a G-code program: JSON request in; JSON
     /// (or CSV) samples with slider motion, feedforward forces and limit checks out.
@@ -68,6 +76,13 @@ enum Command {
         /// Print the samples as CSV instead of JSON (violations go to standard error).
         #[arg(long, conflicts_with = "pretty")]
         csv: bool,
+        /// Also write the figure (SVG: slider position, speed, acceleration, force, limits and
+        /// violations) to this file.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+        /// Also write the figure as PNG to this file (a build with the `png` feature).
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
     },
     /// Translate a G-code program into waypoints (the plan request's form), warnings and a
     /// source map (waypoint -> line), as JSON, without planning.
@@ -105,6 +120,13 @@ enum Command {
         /// Directory for the CSV files (one per speed).
         #[arg(long, default_value = "study")]
         out: PathBuf,
+        /// Also write the paper's figures (SVG) to this directory: forces.svg (all speeds),
+        /// link_inertia_<rpm>rpm.svg and friction_<rpm>rpm.svg (one per speed).
+        #[arg(long, value_name = "DIR")]
+        svg: Option<PathBuf>,
+        /// Also write the same figures as PNG to this directory (a build with the `png` feature).
+        #[arg(long, value_name = "DIR")]
+        png: Option<PathBuf>,
         /// Speeds (rpm).
         #[arg(long, value_delimiter = ',', default_values_t = STUDY_RPMS)]
         rpm: Vec<f64>,
@@ -306,7 +328,12 @@ fn plan_command(
     robot_files: &[PathBuf],
     pretty: bool,
     csv: bool,
+    svg: Option<&Path>,
+    png: Option<&Path>,
 ) -> anyhow::Result<ExitCode> {
+    if let Err(e) = png_available(png) {
+        return Ok(fail("", &e));
+    }
     let robots = match load_robots(robot_files)? {
         Ok(r) => r,
         Err(code) => return Ok(code),
@@ -315,16 +342,98 @@ fn plan_command(
         Ok(r) => r,
         Err(e) => return Ok(fail("", &e)),
     };
+    let resp = match api::plan::run_plan(&robots, &req, api::plan::MAX_SAMPLES) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    if svg.is_some() || png.is_some() {
+        // The robot resolved again for its limits (the plan succeeded, so it resolves).
+        let robot = match robots.resolve(&req.robot) {
+            Ok(r) => r,
+            Err(e) => return Ok(fail("", &e)),
+        };
+        write_figure(svg, png, &plot::plan_svg(&resp, &PlotLimits::of(&robot)))?;
+    }
     if csv {
-        return csv_command(&robots, &req);
+        return write_csv(&resp);
     }
-    match api::plan::run_plan(&robots, &req, api::plan::MAX_SAMPLES) {
-        Ok(resp) => {
-            write_json(&resp, pretty)?;
-            Ok(ExitCode::SUCCESS)
-        }
-        Err(e) => Ok(fail("", &e)),
+    write_json(&resp, pretty)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes a figure (or any text) to `path`.
+fn write_file(path: &Path, text: impl AsRef<[u8]>) -> anyhow::Result<()> {
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Refuses `--png` in a build without the `png` feature, before any work.
+fn png_available(png: Option<&Path>) -> Result<(), ApiError> {
+    if png.is_some() && !cfg!(feature = "png") {
+        return Err(ApiError::invalid(
+            "--png",
+            "this hexaslide is built without PNG support (cargo build --features png)",
+        ));
     }
+    Ok(())
+}
+
+/// The PNG of a figure, at twice its size (crisp on screens and in print).
+#[cfg(feature = "png")]
+fn png_of(svg: &str) -> anyhow::Result<Vec<u8>> {
+    Ok(plot::png::svg_to_png(svg, 2.0)?)
+}
+
+#[cfg(not(feature = "png"))]
+fn png_of(_svg: &str) -> anyhow::Result<Vec<u8>> {
+    anyhow::bail!("--png: this hexaslide is built without PNG support (cargo build --features png)")
+}
+
+/// Writes the figure `svg` where asked: as SVG and as PNG.
+fn write_figure(svg_path: Option<&Path>, png_path: Option<&Path>, svg: &str) -> anyhow::Result<()> {
+    if let Some(p) = svg_path {
+        write_file(p, svg)?;
+    }
+    if let Some(p) = png_path {
+        write_file(p, png_of(svg)?)?;
+    }
+    Ok(())
+}
+
+/// `hexaslide evaluate`: the JSON answer, and with `svg` its figure.
+fn evaluate_command(
+    io: &JsonIo,
+    csv: bool,
+    svg: Option<&Path>,
+    png: Option<&Path>,
+) -> anyhow::Result<ExitCode> {
+    if let Err(e) = png_available(png) {
+        return Ok(fail("", &e));
+    }
+    let robots = match load_robots(&io.robot_files)? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
+    };
+    let req: EvaluateRequest = match api::from_json(&read_input(&io.input)?) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    let answer = api::evaluate(&robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
+        .and_then(|resp| Ok((robots.resolve(&req.robot)?, resp)));
+    let (robot, resp) = match answer {
+        Ok(a) => a,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    if svg.is_some() || png.is_some() {
+        write_figure(svg, png, &plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))?;
+    }
+    if csv {
+        let mut out = stdout();
+        api::csv::write_evaluate(&mut out, &resp)?;
+        out.flush()?;
+    } else {
+        write_json(&resp, io.pretty)?;
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn write_json<T: serde::Serialize>(value: &T, pretty: bool) -> anyhow::Result<()> {
@@ -373,13 +482,9 @@ fn gcode_command(
 }
 
 /// `hexaslide plan --csv`: the samples as CSV on standard output, one row per sample.
-fn csv_command(robots: &Robots, req: &PlanRequest) -> anyhow::Result<ExitCode> {
-    let resp = match api::plan::run_plan(robots, req, api::plan::MAX_SAMPLES) {
-        Ok(r) => r,
-        Err(e) => return Ok(fail("", &e)),
-    };
+fn write_csv(resp: &api::plan::PlanResponse) -> anyhow::Result<ExitCode> {
     let mut out = stdout();
-    api::csv::write_plan(&mut out, &resp)?;
+    api::csv::write_plan(&mut out, resp)?;
     out.flush()?;
     for v in &resp.checks.violations {
         eprintln!(
@@ -409,21 +514,16 @@ fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCod
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Evaluate { io: JsonIo { input, robot_files, pretty }, csv } => {
-            let run = |robots: &Robots, req: EvaluateRequest| {
-                api::evaluate(robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES)
-            };
-            if csv {
-                output_command(&input, &robot_files, run, |out, resp| {
-                    Ok(api::csv::write_evaluate(out, resp)?)
-                })
-            } else {
-                json_command(&input, &robot_files, pretty, run)
-            }
-        }
-        Command::Plan { input, gcode, robot_files, pretty, csv } => {
-            plan_command(input.as_deref(), gcode.as_deref(), &robot_files, pretty, csv)
-        }
+        Command::Evaluate { io, csv, svg, png } => evaluate_command(&io, csv, svg.as_deref(), png.as_deref()),
+        Command::Plan { input, gcode, robot_files, pretty, csv, svg, png } => plan_command(
+            input.as_deref(),
+            gcode.as_deref(),
+            &robot_files,
+            pretty,
+            csv,
+            svg.as_deref(),
+            png.as_deref(),
+        ),
         Command::Gcode { file, options, robot, robot_files, pretty } => {
             gcode_command(&file, options.as_deref(), robot, &robot_files, pretty)
         }
@@ -495,13 +595,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        Command::Study { out, rpm, link_model } => {
+        Command::Study { out, rpm, link_model, svg, png } => {
+            if let Err(e) = png_available(png.as_deref()) {
+                return Ok(fail("", &e));
+            }
             let robot = hexaslide::model::Robot::paper();
             let model = match link_model {
                 Model::Slender => LinkModel::Slender,
                 Model::Exact => LinkModel::Exact,
             };
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            for dir in svg.iter().chain(&png) {
+                std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            }
+            let mut runs = Vec::new();
             let mut stdout = std::io::stdout().lock();
             writeln!(
                 stdout,
@@ -557,6 +664,22 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     )?;
                 }
                 writeln!(stdout, "        -> {}", path.display())?;
+                runs.push((speed, rows));
+            }
+            if svg.is_some() || png.is_some() {
+                for (name, figure) in plot::study_figures(&runs) {
+                    let text = plot::render(&figure);
+                    if let Some(dir) = &svg {
+                        let path = dir.join(&name);
+                        write_file(&path, &text)?;
+                        writeln!(stdout, "figure -> {}", path.display())?;
+                    }
+                    if let Some(dir) = &png {
+                        let path = dir.join(name.replace(".svg", ".png"));
+                        write_file(&path, png_of(&text)?)?;
+                        writeln!(stdout, "figure -> {}", path.display())?;
+                    }
+                }
             }
             Ok(ExitCode::SUCCESS)
         }
