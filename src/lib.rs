@@ -16,10 +16,11 @@
 //! | Eqs. 20-29 (Newton-Euler), Eqs. 30-32 (friction), Eq. 34 (contributions) | [`dynamics`] |
 //! | Appendix A.1 (the built-in machine "paper") | [`model`] |
 //! | Section 4 test trajectories (circle, constant acceleration) | [`trajectories`] |
+//! | Datasheet figures and workspace maps (issue 14) | [`capacity`] |
 //!
 //! ## Layers
 //!
-//! The math core ([`frames`], [`model`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`],
+//! The math core ([`frames`], [`model`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`], [`capacity`],
 //! [`trajectories`], `linalg`) does no I/O, has no async code and knows no wire format. [`api`] holds the JSON
 //! and TOML data-transfer types and their conversion to the core; the binary (`src/main.rs`)
 //! holds the command line.
@@ -28,6 +29,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod api;
+pub mod capacity;
 pub mod checks;
 pub mod dynamics;
 pub mod frames;

@@ -11,6 +11,7 @@ const CORE: &[&str] = &[
     "src/dynamics",
     "src/planner",
     "src/gcode",
+    "src/capacity",
     "src/frames.rs",
     "src/linalg.rs",
     "src/checks.rs",

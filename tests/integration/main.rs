@@ -3,6 +3,7 @@
 //! energy balance, a second formulation), never from the code under test.
 
 mod architecture;
+mod capacity;
 mod cli;
 mod dynamics;
 mod friction;

@@ -1,0 +1,434 @@
+//! Datasheet figures and workspace maps (issue 14), each checked against a computation written
+//! here: a bisection on inverse kinematics for the travel, affine bounds on the forces of the
+//! inverse dynamics for the load, statics by virtual work (Jacobian transpose, the Jacobian by
+//! finite differences of inverse kinematics) for the tool force, the paper machine's
+//! three-fold symmetry, and direct limit checks at random points for the reachable flags.
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use hexaslide::capacity::workspace::{Grid, tilted};
+use hexaslide::capacity::{Axis, CapacityOptions, Limit, datasheet, workspace};
+use hexaslide::dynamics::{DynamicsOptions, inverse_dynamics};
+use hexaslide::frames::rotation;
+use hexaslide::kinematics::{LinkModel, PoseState, inverse_kinematics, inverse_kinematics_position};
+use hexaslide::model::{MassProperties, PAPER_HOME_Z, Pose, Robot};
+
+fn home() -> Pose {
+    [0.0, 0.0, PAPER_HOME_Z, 0.0, 0.0, 0.0]
+}
+
+fn payload_5kg() -> MassProperties {
+    MassProperties { mass: 5.0, cg: Vector3::new(0.0, 0.0, 0.05), inertia: Matrix3::zeros() }
+}
+
+/// The geometric limits at a pose, from inverse kinematics positions only: every margin in its
+/// own unit (stroke m, joint angles rad, condition number), `None` where a leg cannot reach.
+/// Order: stroke legs 0..5, U joints, S joints, condition (as the limit kinds below).
+fn margins(robot: &Robot, pose: &Pose) -> Option<Vec<(Limit, Option<usize>, f64)>> {
+    let (lambda, n) = inverse_kinematics_position(robot, pose).ok()?;
+    let lim = robot.limits();
+    let r = rotation(pose[3], pose[4], pose[5]);
+    let c = Vector3::new(pose[0], pose[1], pose[2]);
+    let g = c + r * robot.platform().cg;
+    let angle = |u: &Vector3<f64>, v: &Vector3<f64>| u.cross(v).norm().atan2(u.dot(v));
+    let mut out = Vec::new();
+    for (i, leg) in robot.legs().iter().enumerate() {
+        let m = lim.stroke_margin;
+        out.push((Limit::Stroke, Some(i), (lambda[i] - m).min(leg.stroke - m - lambda[i])));
+    }
+    for (i, leg) in robot.legs().iter().enumerate() {
+        out.push((Limit::UJoint, Some(i), lim.u_angle - angle(&n[i], &leg.home_dir)));
+    }
+    for (i, leg) in robot.legs().iter().enumerate() {
+        out.push((
+            Limit::SJoint,
+            Some(i),
+            lim.s_angle - angle(&(r.transpose() * n[i]), &leg.home_dir_platform),
+        ));
+    }
+    // T1 (Eq. 26): columns [n_i ; GB_i x n_i].
+    let t1 = Matrix6::from_fn(|row, col| {
+        let b = c + r * robot.legs()[col].platform_joint;
+        let m = (b - g).cross(&n[col]);
+        if row < 3 { n[col][row] } else { m[row - 3] }
+    });
+    let sv = t1.singular_values();
+    out.push((Limit::Singularity, None, lim.max_condition - sv.max() / sv.min()));
+    Some(out)
+}
+
+fn feasible(robot: &Robot, pose: &Pose) -> bool {
+    margins(robot, pose).is_some_and(|m| m.iter().all(|(_, _, v)| *v >= 0.0))
+}
+
+/// Travel along one coordinate by a fine scan (0.5 mm / 1 mrad) and bisection on `feasible`.
+fn bisected_travel(robot: &Robot, reference: &Pose, k: usize, sign: f64) -> f64 {
+    let step = if k < 3 { 5e-4 } else { 1e-3 };
+    let at = |s: f64| {
+        let mut p = *reference;
+        p[k] += sign * s;
+        p
+    };
+    let mut lo = 0.0;
+    while feasible(robot, &at(lo + step)) {
+        lo += step;
+        assert!(lo < 2.0, "no limit found");
+    }
+    let mut hi = lo + step;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if feasible(robot, &at(mid)) { lo = mid } else { hi = mid }
+    }
+    lo
+}
+
+fn opts() -> CapacityOptions {
+    CapacityOptions::default()
+}
+
+#[test]
+fn capacity_travel_matches_a_bisection_on_inverse_kinematics_and_ends_on_its_binding_limit() {
+    let robot = Robot::paper();
+    let loaded = robot.with_payload(&payload_5kg()).unwrap();
+    let off_centre = [0.03, -0.02, PAPER_HOME_Z + 0.02, 0.02, -0.03, 0.05];
+    for (r, reference) in [(&robot, home()), (&loaded, off_centre)] {
+        let sheet = datasheet(r, None, &reference, &opts()).unwrap();
+        for k in 0..6 {
+            for (sign, bound) in [(1.0, sheet.travel[k].plus), (-1.0, sheet.travel[k].minus)] {
+                let expected = bisected_travel(r, &reference, k, sign);
+                assert!(
+                    (bound.value - expected).abs() <= 1e-6,
+                    "coordinate {k} sign {sign}: travel {} vs bisection {expected}",
+                    bound.value
+                );
+                let b = bound.binding.expect("a binding limit");
+                let mut at = reference;
+                at[k] += sign * bound.value;
+                let m = margins(r, &at).expect("reachable at the travel");
+                let active =
+                    m.iter().find(|(l, leg, _)| *l == b.limit && *leg == b.leg).expect("the binding limit");
+                let scale = if b.limit == Limit::Singularity { r.limits().max_condition } else { 1.0 };
+                assert!(
+                    active.2.abs() <= 1e-6 * scale,
+                    "coordinate {k} sign {sign}: {b:?} margin {}",
+                    active.2
+                );
+                let mut inside = reference;
+                inside[k] += sign * (bound.value - 1e-6);
+                assert!(feasible(r, &inside), "coordinate {k} sign {sign}: not feasible just inside");
+            }
+        }
+    }
+}
+
+/// The holding forces at rest (N).
+fn rest_force(robot: &Robot, pose: &Pose, d: &DynamicsOptions) -> [f64; 6] {
+    let kin = inverse_kinematics(robot, &PoseState::at_rest(*pose), LinkModel::Slender).unwrap();
+    inverse_dynamics(robot, &kin, d).unwrap().force
+}
+
+fn max_abs(f: &[f64; 6]) -> f64 {
+    f.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+#[test]
+fn capacity_payload_mass_is_linear_and_reaches_the_force_limit() {
+    let robot = Robot::paper();
+    let f_max = robot.limits().force;
+    for (payload, pose) in [
+        (None, home()),
+        (Some(payload_5kg()), home()),
+        (
+            Some(MassProperties {
+                mass: 2.0,
+                cg: Vector3::new(0.04, -0.03, 0.08),
+                inertia: Matrix3::identity() * 0.01,
+            }),
+            [0.05, 0.04, PAPER_HOME_Z - 0.03, 0.03, 0.0, -0.1],
+        ),
+    ] {
+        let sheet = datasheet(&robot, payload.as_ref(), &pose, &opts()).unwrap();
+        let m = sheet.load.mass.value;
+        assert!(m.is_finite() && m > 0.0);
+        let shape = |mass: f64| match &payload {
+            Some(p) => MassProperties { mass, cg: p.cg, inertia: p.inertia * (mass / p.mass) },
+            None => MassProperties { mass, cg: Vector3::zeros(), inertia: Matrix3::zeros() },
+        };
+        let d = DynamicsOptions::default();
+        let f = |mass: f64| rest_force(&robot.with_payload(&shape(mass)).unwrap(), &pose, &d);
+        let (f0, fh, f1) = (f(1e-9), f(0.5 * m), f(m));
+        for i in 0..6 {
+            assert!((fh[i] - 0.5 * (f0[i] + f1[i])).abs() <= 1e-9 * f_max, "not linear in mass, leg {i}");
+        }
+        assert!((max_abs(&f1) - f_max).abs() <= 1e-6, "at the found mass {m}: max |tau| {}", max_abs(&f1));
+        let leg = sheet.load.mass.binding.unwrap().leg.unwrap();
+        assert!((f1[leg].abs() - f_max).abs() <= 1e-6);
+        assert!(max_abs(&f(m * (1.0 - 1e-6))) < f_max);
+    }
+}
+
+/// E such that the platform's angular velocity is E [psidot, thetadot, phidot], by finite
+/// differences of the rotation: omega^x = Rdot Rᵀ.
+fn euler_rate_columns(pose: &Pose) -> Matrix3<f64> {
+    let h = 1e-6;
+    let mut e = Matrix3::zeros();
+    for k in 0..3 {
+        let mut p = *pose;
+        let mut q = *pose;
+        p[3 + k] += h;
+        q[3 + k] -= h;
+        let r = rotation(pose[3], pose[4], pose[5]);
+        let dr = (rotation(p[3], p[4], p[5]) - rotation(q[3], q[4], q[5])) / (2.0 * h);
+        let w = dr * r.transpose();
+        e.set_column(k, &Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]));
+    }
+    e
+}
+
+#[test]
+fn capacity_tool_force_matches_statics_by_virtual_work() {
+    let robot = Robot::paper();
+    let payload = payload_5kg();
+    let loaded = robot.with_payload(&payload).unwrap();
+    let f_max = robot.limits().force;
+    for pose in [home(), [0.04, -0.05, PAPER_HOME_Z + 0.03, -0.04, 0.05, 0.1]] {
+        let sheet = datasheet(&robot, Some(&payload), &pose, &opts()).unwrap();
+        // J = d lambda / d X by central differences of inverse kinematics.
+        let h = 1e-6;
+        let j = Matrix6::from_fn(|_, _| 0.0);
+        let mut j = j;
+        for k in 0..6 {
+            let (mut p, mut q) = (pose, pose);
+            p[k] += h;
+            q[k] -= h;
+            let (lp, _) = inverse_kinematics_position(&loaded, &p).unwrap();
+            let (lq, _) = inverse_kinematics_position(&loaded, &q).unwrap();
+            for i in 0..6 {
+                j[(i, k)] = (lp[i] - lq[i]) / (2.0 * h);
+            }
+        }
+        let e = euler_rate_columns(&pose);
+        let c = rest_force(&loaded, &pose, &DynamicsOptions::default());
+        // Virtual work: tauᵀ dlambda + f·dC + M·(E dangles) = 0, so Jᵀ tau_w = -[f ; Eᵀ M].
+        let jt = j.transpose().lu();
+        for moment in [false, true] {
+            for axis in 0..3 {
+                let mut q = Vector6::zeros();
+                if moment {
+                    let m = Vector3::ith(axis, 1.0);
+                    q.fixed_rows_mut::<3>(3).copy_from(&(e.transpose() * m));
+                } else {
+                    q[axis] = 1.0;
+                }
+                let t = jt.solve(&(-q)).unwrap();
+                for (sign, bound) in if moment {
+                    [(1.0, sheet.load.moment[axis].plus), (-1.0, sheet.load.moment[axis].minus)]
+                } else {
+                    [(1.0, sheet.load.force[axis].plus), (-1.0, sheet.load.force[axis].minus)]
+                } {
+                    // The largest s with |c_i + sign s t_i| <= F for every leg.
+                    let mut best = f64::INFINITY;
+                    for i in 0..6 {
+                        let a = sign * t[i];
+                        let s = if a > 0.0 { (f_max - c[i]) / a } else { (f_max + c[i]) / -a };
+                        best = best.min(s);
+                    }
+                    assert!(
+                        (bound.value - best).abs() <= 1e-5 * best,
+                        "moment {moment} axis {axis} sign {sign}: {} vs virtual work {best}",
+                        bound.value
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn capacity_speed_and_acceleration_meet_their_limits_on_the_named_leg() {
+    let robot = Robot::paper();
+    let payload = payload_5kg();
+    let loaded = robot.with_payload(&payload).unwrap();
+    let pose = [0.02, 0.03, PAPER_HOME_Z - 0.02, 0.01, 0.02, -0.03];
+    let sheet = datasheet(&robot, Some(&payload), &pose, &opts()).unwrap();
+    let lim = robot.limits();
+    for k in 0..6 {
+        // Speed: the slider speeds of that pose rate, from inverse kinematics.
+        let v = sheet.speed[k].value;
+        let mut vel = [0.0; 6];
+        vel[k] = v;
+        let st = PoseState { pose, velocity: vel, acceleration: [0.0; 6] };
+        let kin = inverse_kinematics(&loaded, &st, LinkModel::Slender).unwrap();
+        let leg = sheet.speed[k].binding.unwrap().leg.unwrap();
+        assert!((kin.legs[leg].lambda_dot.abs() - lim.slider_speed).abs() <= 1e-9);
+        assert!(kin.legs.iter().all(|l| l.lambda_dot.abs() <= lim.slider_speed * (1.0 + 1e-12)));
+        // Acceleration from rest: the binding limit is met, every other one kept.
+        for (sign, b) in [(1.0, sheet.acceleration[k].plus), (-1.0, sheet.acceleration[k].minus)] {
+            let mut acc = [0.0; 6];
+            acc[k] = sign * b.value;
+            let st = PoseState { pose, velocity: [0.0; 6], acceleration: acc };
+            let kin = inverse_kinematics(&loaded, &st, LinkModel::Slender).unwrap();
+            let f = inverse_dynamics(&loaded, &kin, &DynamicsOptions::default()).unwrap().force;
+            let bind = b.binding.unwrap();
+            let leg = bind.leg.unwrap();
+            match bind.limit {
+                Limit::Force => assert!((f[leg].abs() - lim.force).abs() <= 1e-6),
+                Limit::SliderAcceleration => {
+                    assert!((kin.legs[leg].lambda_ddot.abs() - lim.slider_acceleration).abs() <= 1e-9)
+                }
+                other => panic!("unexpected binding {other:?}"),
+            }
+            assert!(max_abs(&f) <= lim.force + 1e-6);
+            assert!(kin.legs.iter().all(|l| l.lambda_ddot.abs() <= lim.slider_acceleration + 1e-9));
+        }
+    }
+}
+
+fn rot120(p: &Pose, turns: f64) -> Pose {
+    let a = turns * 2.0 * std::f64::consts::PI / 3.0;
+    let (s, c) = a.sin_cos();
+    [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2], p[3], p[4], p[5]]
+}
+
+/// The paper machine is three-fold symmetric about the base z axis (to its 4-digit data): a
+/// slice map at zero orientation is unchanged by a turn of 120° about z.
+#[test]
+fn capacity_slice_maps_of_the_paper_machine_are_three_fold_symmetric() {
+    let robot = Robot::paper();
+    let a = Axis { min: -0.5, max: 0.5, step: 0.025 };
+    let slice = |z: f64| Grid::Positions { x: a, y: a, z: Axis::single(z), orientation: [0.0; 3] };
+    let grid = slice(PAPER_HOME_Z);
+    let map = workspace(&robot, &grid, &home(), &opts(), 2);
+    assert!(map.summary.reachable > 100 && map.summary.reachable < map.summary.points, "{:?}", map.summary);
+    let mut compared = 0;
+    for p in &map.points {
+        for turns in [1.0, 2.0] {
+            let q = rot120(&p.pose, turns);
+            let one = Grid::Positions {
+                x: Axis::single(q[0]),
+                y: Axis::single(q[1]),
+                z: Axis::single(q[2]),
+                orientation: [0.0; 3],
+            };
+            let r = &workspace(&robot, &one, &home(), &opts(), 1).points[0];
+            let near = |x: Option<f64>, y: Option<f64>, tol: f64| match (x, y) {
+                (Some(x), Some(y)) => (x - y).abs() <= tol * (1.0 + x.abs()),
+                (None, None) => true,
+                _ => false,
+            };
+            // The geometry is symmetric to about 1e-4 m: the measures agree to that.
+            assert!(near(p.stroke_margin, r.stroke_margin, 5e-4), "{:?} vs {:?}", p, r);
+            assert!(near(p.joint_angle, r.joint_angle, 2e-3), "{:?} vs {:?}", p, r);
+            assert!(near(p.force_ratio, r.force_ratio, 5e-3), "{:?} vs {:?}", p, r);
+            assert!(near(p.t1_condition, r.t1_condition, 2e-2), "{:?} vs {:?}", p, r);
+            // The flag where no margin is within the data's asymmetry of its limit.
+            let clear = margins(&robot, &p.pose).is_none_or(|m| {
+                m.iter().all(|(l, _, v)| v.abs() > if *l == Limit::Singularity { 5.0 } else { 2e-3 })
+            });
+            if clear {
+                assert_eq!(p.reachable, r.reachable, "{:?} vs {:?}", p, r);
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 1000, "only {compared} points compared");
+    // A tilt map about the vertical through C: azimuths 120° apart give the same map.
+    let tilts = Grid::Tilts {
+        position: [0.0, 0.0, PAPER_HOME_Z],
+        orientation: [0.0; 3],
+        tilt: Axis { min: 0.0, max: 0.6, step: 0.02 },
+        azimuth: Axis {
+            min: 0.0,
+            max: 2.0 * std::f64::consts::PI * (1.0 - 1.0 / 36.0),
+            step: std::f64::consts::PI / 18.0,
+        },
+    };
+    let t = workspace(&robot, &tilts, &home(), &opts(), 2);
+    let [n0, n1, _] = tilts.dims();
+    assert_eq!(n1, 36);
+    for j in 0..n1 {
+        for i in 0..n0 {
+            let (p, q) = (&t.points[i + n0 * j], &t.points[i + n0 * ((j + 12) % n1)]);
+            let (a, b) = (p.stroke_margin.unwrap_or(-1.0), q.stroke_margin.unwrap_or(-1.0));
+            assert!((a - b).abs() <= 5e-4, "tilt {i} azimuth {j}: {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn capacity_reachable_flags_match_direct_limit_checks_at_random_points() {
+    let robot = Robot::paper().with_payload(&payload_5kg()).unwrap();
+    let mut rng = StdRng::seed_from_u64(14);
+    let mut agree = 0;
+    for _ in 0..400 {
+        let pose: Pose = [
+            rng.random_range(-0.35..0.35),
+            rng.random_range(-0.35..0.35),
+            PAPER_HOME_Z + rng.random_range(-0.25..0.25),
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.5..0.5),
+        ];
+        let grid = Grid::Positions {
+            x: Axis::single(pose[0]),
+            y: Axis::single(pose[1]),
+            z: Axis::single(pose[2]),
+            orientation: [pose[3], pose[4], pose[5]],
+        };
+        let p = workspace(&robot, &grid, &home(), &opts(), 1).points[0];
+        assert_eq!(p.reachable, feasible(&robot, &pose), "at {pose:?}: {p:?}");
+        if let Some(m) = margins(&robot, &pose) {
+            let least =
+                m.iter().filter(|(l, _, _)| *l == Limit::Stroke).map(|x| x.2).fold(f64::INFINITY, f64::min);
+            assert!((p.stroke_margin.unwrap() - least).abs() <= 1e-12);
+            if !p.reachable {
+                let b = p.binding.unwrap();
+                let first = m.iter().find(|(_, _, v)| *v < 0.0).unwrap();
+                assert_eq!((b.limit, b.leg), (first.0, first.1));
+            }
+        } else {
+            assert!(matches!(p.binding.unwrap().limit, Limit::Unreachable | Limit::UJointLocked));
+        }
+        agree += 1;
+    }
+    assert_eq!(agree, 400);
+}
+
+#[test]
+fn capacity_box_summaries_bound_a_cube_and_cylinder_of_reachable_points() {
+    let robot = Robot::paper();
+    let a = Axis { min: -0.2, max: 0.2, step: 0.02 };
+    let z = Axis { min: PAPER_HOME_Z - 0.2, max: PAPER_HOME_Z + 0.2, step: 0.02 };
+    let grid = Grid::Positions { x: a, y: a, z, orientation: [0.0; 3] };
+    let map = workspace(&robot, &grid, &home(), &opts(), 2);
+    let one = workspace(&robot, &grid, &home(), &opts(), 1);
+    assert_eq!(map, one, "two threads and one give the same map");
+    let s = map.summary;
+    assert_eq!(s.dimension, 3);
+    assert!((s.measure - s.reachable as f64 * 0.02f64.powi(3)).abs() < 1e-15);
+    let cube = s.cube.unwrap();
+    let cyl = s.cylinder.unwrap();
+    assert!(cube.size > 0.0 && cyl.size > 0.0);
+    let c = home();
+    for p in &map.points {
+        let d = [p.pose[0] - c[0], p.pose[1] - c[1], p.pose[2] - c[2]];
+        if d.iter().all(|x| x.abs() <= cube.size + 1e-12) {
+            assert!(p.reachable, "inside the cube but unreachable: {p:?}");
+        }
+        if d[0].hypot(d[1]) <= cyl.size + 1e-12 && d[2].abs() <= cyl.size + 1e-12 {
+            assert!(p.reachable, "inside the cylinder but unreachable: {p:?}");
+        }
+    }
+    // One step further out there is an unreachable point, or the grid ends.
+    let next = cube.size + 0.02 + 1e-9;
+    let blocked = map.points.iter().any(|p| !p.reachable && (0..3).all(|k| (p.pose[k] - c[k]).abs() <= next));
+    assert!(blocked || cube.limited_by_grid);
+    // The tilted orientation of a tilt grid is the reference turned about a horizontal axis.
+    let e = tilted(&[0.0, 0.0, 0.3], 0.2, 1.0);
+    let r = rotation(e[0], e[1], e[2]) * rotation(0.0, 0.0, 0.3).transpose();
+    let axis = Vector3::new(1.0f64.cos(), 1.0f64.sin(), 0.0);
+    assert!((r * axis - axis).norm() < 1e-12);
+    assert!((((r.trace() - 1.0) / 2.0).acos() - 0.2).abs() < 1e-12);
+}
