@@ -83,6 +83,28 @@ enum Command {
     },
     /// Forward kinematics: slider positions -> platform pose. JSON request in, JSON answer out.
     Fk(#[command(flatten)] JsonIo),
+    /// The datasheet at a reference pose (default home), with a payload: travel per coordinate,
+    /// speed, acceleration and load capacity, each with its binding limit and leg. JSON in and out.
+    Capacity(#[command(flatten)] JsonIo),
+    /// A workspace map (a slice, a box of positions or a grid of tilts) with per-point limit
+    /// measures and summaries: JSON request in; JSON, CSV or an SVG heat map out.
+    Workspace {
+        /// Request file (JSON), or `-` for standard input.
+        #[arg(long, short)]
+        input: PathBuf,
+        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Indent the JSON output.
+        #[arg(long)]
+        pretty: bool,
+        /// Print the points as CSV instead of JSON (the summary goes to standard error).
+        #[arg(long, conflicts_with_all = ["pretty", "svg"])]
+        csv: bool,
+        /// Print an SVG heat map of this measure instead of JSON (a slice or tilt grid).
+        #[arg(long, value_enum, value_name = "MEASURE", conflicts_with = "pretty")]
+        svg: Option<Heat>,
+    },
     /// Print a robot's description (the built-in "paper" by default) as a robot file.
     Robot {
         /// Robot name.
@@ -158,6 +180,15 @@ enum Command {
 enum Format {
     Toml,
     Json,
+}
+
+/// The measure of a workspace heat map.
+#[derive(Clone, Copy, ValueEnum)]
+enum Heat {
+    StrokeMargin,
+    JointAngle,
+    T1Condition,
+    ForceRatio,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -387,6 +418,48 @@ fn csv_command(robots: &Robots, req: &PlanRequest) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `hexaslide workspace`: the map as JSON, CSV (`csv`) or an SVG heat map (`svg`).
+fn workspace_command(
+    input: &Path,
+    robot_files: &[PathBuf],
+    pretty: bool,
+    csv: bool,
+    svg: Option<Heat>,
+) -> anyhow::Result<ExitCode> {
+    use api::capacity::{DEFAULT_MAX_POINTS, HeatValueDto, WorkspaceRequest, default_threads, run_workspace};
+    let robots = match load_robots(robot_files)? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
+    };
+    let mut req: WorkspaceRequest = match api::from_json(&read_input(input)?) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    if let Some(h) = svg {
+        req.heatmap = Some(match h {
+            Heat::StrokeMargin => HeatValueDto::StrokeMargin,
+            Heat::JointAngle => HeatValueDto::JointAngle,
+            Heat::T1Condition => HeatValueDto::T1Condition,
+            Heat::ForceRatio => HeatValueDto::ForceRatio,
+        });
+    }
+    let resp = match run_workspace(&robots, &req, DEFAULT_MAX_POINTS, default_threads()) {
+        Ok(r) => r,
+        Err(e) => return Ok(fail("", &e)),
+    };
+    let mut out = std::io::stdout().lock();
+    if csv {
+        out.write_all(api::capacity::workspace_csv(&resp).as_bytes())?;
+        eprintln!("summary: {}", serde_json::to_string(&resp.summary)?);
+    } else if svg.is_some() {
+        out.write_all(resp.svg.as_deref().unwrap_or_default().as_bytes())?;
+    } else {
+        drop(out);
+        write_json(&resp, pretty)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// The built-in robots plus the robot files; a bad file is reported and its exit code returned.
 fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCode>> {
     let mut robots = Robots::builtin();
@@ -414,6 +487,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Fk(JsonIo { input, robot_files, pretty }) => {
             json_command(&input, &robot_files, pretty, |robots, req: FkRequest| api::forward(robots, &req))
+        }
+        Command::Capacity(JsonIo { input, robot_files, pretty }) => {
+            json_command(&input, &robot_files, pretty, |robots, req: api::capacity::CapacityRequest| {
+                api::capacity::capacity(robots, &req)
+            })
+        }
+        Command::Workspace { input, robot_files, pretty, csv, svg } => {
+            workspace_command(&input, &robot_files, pretty, csv, svg)
         }
         Command::Robot { name, format } => {
             let robots = Robots::builtin();

@@ -2,6 +2,7 @@
 //! core. Field names here are the public contract of `hexaslide evaluate`, `POST /v1/evaluate`
 //! and the robot files.
 
+pub mod capacity;
 pub mod error;
 pub mod evaluate;
 pub mod fk;

@@ -432,3 +432,160 @@ fn capacity_box_summaries_bound_a_cube_and_cylinder_of_reachable_points() {
     assert!((r * axis - axis).norm() < 1e-12);
     assert!((((r.trace() - 1.0) / 2.0).acos() - 0.2).abs() < 1e-12);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The command line: `hexaslide capacity`, `hexaslide workspace`
+// ---------------------------------------------------------------------------------------------
+
+fn stderr_of(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn fails(what: &str, o: &std::process::Output, code: i32, needles: &[&str]) {
+    let err = stderr_of(o);
+    assert!(!err.contains("panicked"), "{what}: panicked: {err}");
+    assert_eq!(o.status.code(), Some(code), "{what}: {err}");
+    assert!(o.stdout.is_empty(), "{what}: partial answer");
+    for n in needles {
+        assert!(err.contains(n), "{what}: {err:?} does not mention {n:?}");
+    }
+}
+
+#[test]
+fn capacity_cli_prints_the_library_datasheet() {
+    let req = r#"{"payload": {"mass": 5, "cg": [0, 0, 0.05], "inertia": [0, 0, 0]}}"#;
+    let o = crate::cli::run(&["capacity", "--input", "-"], req);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let sheet = datasheet(&Robot::paper(), Some(&payload_5kg()), &home(), &opts()).unwrap();
+    assert_eq!(v["payload_mass"], 5.0);
+    let names = ["x", "y", "z", "psi", "theta", "phi"];
+    for (k, name) in names.iter().enumerate() {
+        let t = &v["travel"][name]["plus"];
+        assert_eq!(t["value"].as_f64().unwrap(), sheet.travel[k].plus.value, "{name}");
+        let b = sheet.travel[k].plus.binding.unwrap();
+        assert_eq!(t["limit"], b.limit.as_str());
+        assert_eq!(t["leg"].as_u64().map(|l| l as usize), b.leg);
+        assert_eq!(v["speed"][name]["value"].as_f64().unwrap(), sheet.speed[k].value);
+        assert_eq!(
+            v["acceleration"][name]["minus"]["value"].as_f64().unwrap(),
+            sheet.acceleration[k].minus.value
+        );
+    }
+    assert_eq!(v["load"]["mass"]["value"].as_f64().unwrap(), sheet.load.mass.value);
+    assert_eq!(v["load"]["force"]["z"]["minus"]["value"].as_f64().unwrap(), sheet.load.force[2].minus.value);
+    assert_eq!(v["load"]["moment"]["y"]["plus"]["value"].as_f64().unwrap(), sheet.load.moment[1].plus.value);
+    assert_eq!(v["load"]["mass"]["limit"], "force");
+}
+
+#[test]
+fn capacity_cli_refuses_bad_requests_naming_the_field() {
+    let run = |args: &[&str], req: &str| crate::cli::run(args, req);
+    let cap = ["capacity", "--input", "-"];
+    fails("NaN reference", &run(&cap, r#"{"reference": [0, 0, 1e999, 0, 0, 0]}"#), 2, &["error: "]);
+    fails("unknown field", &run(&cap, r#"{"referense": [0, 0, 0.9, 0, 0, 0]}"#), 2, &["referense"]);
+    fails(
+        "reference outside",
+        &run(&cap, r#"{"reference": [0, 0, 0.3, 0, 0, 0]}"#),
+        3,
+        &["reference: the reference pose breaks a limit"],
+    );
+    fails(
+        "negative payload",
+        &run(&cap, r#"{"payload": {"mass": -1, "cg": [0, 0, 0], "inertia": [0, 0, 0]}}"#),
+        2,
+        &["payload.mass"],
+    );
+    fails(
+        "too heavy to hold",
+        &run(&cap, r#"{"payload": {"mass": 400, "cg": [0, 0, 0], "inertia": [0, 0, 0]}}"#),
+        3,
+        &["reference: holding the reference pose at rest takes", "over the force limit 400 N"],
+    );
+    let ws = ["workspace", "--input", "-"];
+    let slice = |x: &str| {
+        format!(r#"{{"grid": {{"kind": "slice", "x": {x}, "y": {{"min": 0, "max": 0.1, "step": 0.05}}}}}}"#)
+    };
+    fails(
+        "zero step",
+        &run(&ws, &slice(r#"{"min": 0, "max": 1, "step": 0}"#)),
+        2,
+        &["grid.x.step: must be > 0"],
+    );
+    fails(
+        "max < min",
+        &run(&ws, &slice(r#"{"min": 1, "max": 0, "step": 0.1}"#)),
+        2,
+        &["grid.x.max: must be >= min"],
+    );
+    fails(
+        "too many values along one direction",
+        &run(&ws, &slice(r#"{"min": 0, "max": 1, "step": 1e-5}"#)),
+        2,
+        &["grid.x.step: 100001 values from 0 to 1", "more than 100000 along one direction"],
+    );
+    fails(
+        "too many points",
+        &run(
+            &ws,
+            r#"{"grid": {"x": {"min": 0, "max": 0.5, "step": 1e-5}, "y": {"min": 0, "max": 0.1, "step": 1e-5}}}"#,
+        ),
+        2,
+        &["grid: 50001 x 10001 x 1 = 500060001 grid points exceed the limit of 1000000 per request"],
+    );
+    fails(
+        "missing y",
+        &run(&ws, r#"{"grid": {"kind": "box", "x": {"min": 0, "max": 1, "step": 0.5}}}"#),
+        2,
+        &["grid.y: required"],
+    );
+    fails(
+        "z on a slice",
+        &run(
+            &ws,
+            r#"{"grid": {"x": {"min": 0, "max": 1, "step": 0.5}, "y": {"min": 0, "max": 1, "step": 0.5}, "z": {"min": 0, "max": 1, "step": 0.5}}}"#,
+        ),
+        2,
+        &["grid.z: not a field of a slice grid"],
+    );
+    fails(
+        "tilt range",
+        &run(&ws, r#"{"grid": {"kind": "tilt", "tilt": {"min": -0.1, "max": 0.5, "step": 0.1}}}"#),
+        2,
+        &["grid.tilt: must lie in [0, pi]"],
+    );
+}
+
+#[test]
+fn capacity_cli_workspace_answers_json_csv_and_svg() {
+    let req = r#"{"grid": {"kind": "slice", "x": {"min": -0.4, "max": 0.4, "step": 0.1}, "y": {"min": -0.4, "max": 0.4, "step": 0.1}}}"#;
+    let o = crate::cli::run(&["workspace", "--input", "-"], req);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["dims"], serde_json::json!([9, 9, 1]));
+    assert_eq!(v["points"].as_array().unwrap().len(), 81);
+    let reachable = v["points"].as_array().unwrap().iter().filter(|p| p["reachable"] == true).count();
+    assert_eq!(v["summary"]["reachable"].as_u64().unwrap() as usize, reachable);
+    assert!((v["summary"]["area"].as_f64().unwrap() - reachable as f64 * 0.01).abs() < 1e-12);
+    let csv = crate::cli::run(&["workspace", "--input", "-", "--csv"], req);
+    assert!(csv.status.success());
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "x,y,z,psi,theta,phi,reachable,limit,leg,stroke_margin,joint_angle,t1_condition,force_ratio"
+    );
+    assert_eq!(lines.count(), 81);
+    let svg = crate::cli::run(&["workspace", "--input", "-", "--svg", "force-ratio"], req);
+    assert!(svg.status.success());
+    let text = String::from_utf8(svg.stdout).unwrap();
+    assert!(text.starts_with("<svg ") && text.trim_end().ends_with("</svg>"));
+    assert!(text.contains("static force ratio") && text.contains("unreachable"));
+    let boxed = r#"{"grid": {"kind": "box", "x": {"min": 0, "max": 0.1, "step": 0.1}, "y": {"min": 0, "max": 0.1, "step": 0.1}, "z": {"min": 0.9, "max": 1.0, "step": 0.1}}}"#;
+    fails(
+        "svg of a box",
+        &crate::cli::run(&["workspace", "--input", "-", "--svg", "stroke-margin"], boxed),
+        2,
+        &["heatmap"],
+    );
+}
