@@ -635,6 +635,144 @@ pub fn plan_header(r: &PlanResponse) -> pb::PlanHeader {
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Capacity and workspace (issue 14)
+
+fn reference(v: &[f64]) -> Result<Option<[f64; 6]>, ApiError> {
+    optional_fixed(v, "reference")
+}
+
+/// A capacity request as the JSON contract's request.
+pub fn capacity_request(r: &pb::CapacityRequest) -> Result<crate::api::capacity::CapacityRequest, ApiError> {
+    Ok(crate::api::capacity::CapacityRequest {
+        robot: robot_ref(&r.robot)?,
+        link_model: link_model(r.link_model, "link_model")?,
+        friction: r.friction.unwrap_or(true),
+        link_inertia: r.link_inertia.unwrap_or(true),
+        payload: r.payload.as_ref().map(|b| body(b, "payload")).transpose()?,
+        friction_tolerance: r.friction_tolerance,
+        reference: reference(&r.reference)?,
+    })
+}
+
+fn bound_out(b: &crate::api::capacity::BoundOut) -> pb::CapacityBound {
+    pb::CapacityBound { value: b.value, limit: b.limit.clone(), leg: b.leg.map(|l| l as u32) }
+}
+
+fn range_out(r: &crate::api::capacity::RangeOut) -> pb::CapacityRange {
+    pb::CapacityRange { plus: Some(bound_out(&r.plus)), minus: Some(bound_out(&r.minus)) }
+}
+
+fn per_coordinate<T, U>(p: &crate::api::capacity::PerCoordinate<T>, f: impl Fn(&T) -> U) -> Vec<U> {
+    [&p.x, &p.y, &p.z, &p.psi, &p.theta, &p.phi].into_iter().map(f).collect()
+}
+
+/// A datasheet as the Capacity answer.
+pub fn capacity_response(r: &crate::api::capacity::CapacityResponse) -> pb::CapacityResponse {
+    let axes = |a: &crate::api::capacity::PerAxis<crate::api::capacity::RangeOut>| {
+        [&a.x, &a.y, &a.z].into_iter().map(range_out).collect()
+    };
+    pb::CapacityResponse {
+        robot: r.robot.clone(),
+        reference: r.reference.to_vec(),
+        payload_mass: r.payload_mass,
+        holding_force: r.holding_force.to_vec(),
+        travel: per_coordinate(&r.travel, range_out),
+        speed: per_coordinate(&r.speed, bound_out),
+        acceleration: per_coordinate(&r.acceleration, range_out),
+        load_mass: Some(bound_out(&r.load.mass)),
+        load_force: axes(&r.load.force),
+        load_moment: axes(&r.load.moment),
+    }
+}
+
+fn grid_axis(a: &Option<pb::GridAxis>) -> Option<crate::api::capacity::AxisDto> {
+    a.as_ref().map(|a| crate::api::capacity::AxisDto { min: a.min, max: a.max, step: a.step })
+}
+
+/// A workspace request as the JSON contract's request.
+pub fn workspace_request(
+    r: &pb::WorkspaceRequest,
+) -> Result<crate::api::capacity::WorkspaceRequest, ApiError> {
+    use crate::api::capacity::{GridDto, GridKind, HeatValueDto};
+    let g = required(&r.grid, "", "grid")?;
+    let kind = match pb::GridKind::try_from(g.kind) {
+        Ok(pb::GridKind::Unspecified | pb::GridKind::Slice) => GridKind::Slice,
+        Ok(pb::GridKind::Box) => GridKind::Box,
+        Ok(pb::GridKind::Tilt) => GridKind::Tilt,
+        Err(_) => return Err(ApiError::invalid("grid.kind", format!("unknown grid kind {}", g.kind))),
+    };
+    let heatmap = match pb::HeatValue::try_from(r.heatmap) {
+        Ok(pb::HeatValue::Unspecified) => None,
+        Ok(pb::HeatValue::StrokeMargin) => Some(HeatValueDto::StrokeMargin),
+        Ok(pb::HeatValue::JointAngle) => Some(HeatValueDto::JointAngle),
+        Ok(pb::HeatValue::T1Condition) => Some(HeatValueDto::T1Condition),
+        Ok(pb::HeatValue::ForceRatio) => Some(HeatValueDto::ForceRatio),
+        Err(_) => {
+            return Err(ApiError::invalid("heatmap", format!("unknown heat map measure {}", r.heatmap)));
+        }
+    };
+    Ok(crate::api::capacity::WorkspaceRequest {
+        robot: robot_ref(&r.robot)?,
+        link_model: link_model(r.link_model, "link_model")?,
+        friction: r.friction.unwrap_or(true),
+        link_inertia: r.link_inertia.unwrap_or(true),
+        payload: r.payload.as_ref().map(|b| body(b, "payload")).transpose()?,
+        friction_tolerance: r.friction_tolerance,
+        reference: reference(&r.reference)?,
+        grid: GridDto {
+            kind,
+            x: grid_axis(&g.x),
+            y: grid_axis(&g.y),
+            z: grid_axis(&g.z),
+            height: g.height,
+            tilt: grid_axis(&g.tilt),
+            azimuth: grid_axis(&g.azimuth),
+        },
+        heatmap,
+    })
+}
+
+/// A workspace map as the Workspace answer (points column-oriented, absent values NaN).
+pub fn workspace_response(r: &crate::api::capacity::WorkspaceResponse) -> pb::WorkspaceResponse {
+    use crate::api::capacity::{ExtentOut, GridKind};
+    let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let extent = |e: &Option<ExtentOut>| {
+        e.as_ref().map(|e| pb::WorkspaceExtent { size: e.size, limited_by: e.limited_by.clone() })
+    };
+    let p = &r.points;
+    pb::WorkspaceResponse {
+        robot: r.robot.clone(),
+        reference: r.reference.to_vec(),
+        kind: match r.kind {
+            GridKind::Slice => pb::GridKind::Slice,
+            GridKind::Box => pb::GridKind::Box,
+            GridKind::Tilt => pb::GridKind::Tilt,
+        } as i32,
+        dims: r.dims.iter().map(|&n| n as u32).collect(),
+        summary: Some(pb::WorkspaceSummary {
+            points: r.summary.points as u64,
+            reachable: r.summary.reachable as u64,
+            area: r.summary.area,
+            volume: r.summary.volume,
+            cube: extent(&r.summary.cube),
+            cylinder: extent(&r.summary.cylinder),
+            cone: extent(&r.summary.cone),
+        }),
+        points: Some(pb::WorkspacePoints {
+            pose: p.iter().flat_map(|q| q.pose).collect(),
+            reachable: p.iter().map(|q| q.reachable).collect(),
+            limit: p.iter().map(|q| q.limit.clone().unwrap_or_default()).collect(),
+            leg: p.iter().map(|q| q.leg.map_or(-1, |l| l as i32)).collect(),
+            stroke_margin: p.iter().map(|q| nan(q.stroke_margin)).collect(),
+            joint_angle: p.iter().map(|q| nan(q.joint_angle)).collect(),
+            t1_condition: p.iter().map(|q| nan(q.t1_condition)).collect(),
+            force_ratio: p.iter().map(|q| nan(q.force_ratio)).collect(),
+        }),
+        svg: r.svg.clone(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

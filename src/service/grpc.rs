@@ -172,6 +172,38 @@ impl Hexaslide for GrpcService {
             .await?;
         Ok(Response::new(resp))
     }
+
+    async fn capacity(
+        &self,
+        req: Request<pb::CapacityRequest>,
+    ) -> Result<Response<pb::CapacityResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let resp = self
+            .state
+            .run(deadline, move |state, _| {
+                let req = convert::capacity_request(&req)?;
+                Ok(convert::capacity_response(&state.capacity(&req)?))
+            })
+            .await?;
+        Ok(Response::new(resp))
+    }
+
+    async fn workspace(
+        &self,
+        req: Request<pb::WorkspaceRequest>,
+    ) -> Result<Response<pb::WorkspaceResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let resp = self
+            .state
+            .run(deadline, move |state, deadline| {
+                let req = convert::workspace_request(&req)?;
+                Ok(convert::workspace_response(&state.workspace(&req, deadline)?))
+            })
+            .await?;
+        Ok(Response::new(resp))
+    }
 }
 
 /// Tower layer for tonic's server: request id (`x-request-id`, echoed), one log line and the

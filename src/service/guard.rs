@@ -79,7 +79,12 @@ impl Guard {
             "/metrics" if !self.0.protect_metrics => Access::Open,
             "/metrics" => Access::Scope(Scope::Metrics),
             "/v1/robots" | "/v1/robots/{name}" => Access::Scope(Scope::Robots),
-            "/v1/evaluate" | "/v1/fk" | "/v1/plan" | "/v1/gcode/translate" => Access::Scope(Scope::Compute),
+            "/v1/evaluate"
+            | "/v1/fk"
+            | "/v1/plan"
+            | "/v1/gcode/translate"
+            | "/v1/capacity"
+            | "/v1/workspace" => Access::Scope(Scope::Compute),
             // The API description and paths that do not exist: any valid token.
             _ => Access::Authenticated,
         }
@@ -96,7 +101,9 @@ impl Guard {
             | "/hexaslide.v1.Hexaslide/ForwardKinematics"
             | "/hexaslide.v1.Hexaslide/Plan"
             | "/hexaslide.v1.Hexaslide/PlanStream"
-            | "/hexaslide.v1.Hexaslide/TranslateGcode" => Access::Scope(Scope::Compute),
+            | "/hexaslide.v1.Hexaslide/TranslateGcode"
+            | "/hexaslide.v1.Hexaslide/Capacity"
+            | "/hexaslide.v1.Hexaslide/Workspace" => Access::Scope(Scope::Compute),
             // Reflection and unknown methods: any valid token.
             _ => Access::Authenticated,
         }

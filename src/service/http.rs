@@ -49,6 +49,8 @@ fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
         ("POST", "/v1/fk") => post(fk),
         ("POST", "/v1/plan") => post(plan),
         ("POST", "/v1/gcode/translate") => post(translate_gcode),
+        ("POST", "/v1/capacity") => post(capacity),
+        ("POST", "/v1/workspace") => post(workspace),
         ("GET", "/v1/robots") => get(list_robots),
         ("GET", "/v1/robots/{name}") => get(get_robot),
         ("GET", "/openapi.json") => get(openapi),
@@ -198,6 +200,43 @@ async fn translate_gcode(State(state): State<AppState>, body: Result<Bytes, Byte
         .await;
     match answer {
         Ok(json) => json_response(json, None),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// POST /v1/capacity: the `hexaslide capacity` JSON.
+async fn capacity(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, _| {
+            let req: api::capacity::CapacityRequest = parse(&body)?;
+            to_json(&state.capacity(&req)?, false)
+        })
+        .await;
+    match answer {
+        Ok(json) => json_response(json, Some(1)),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// POST /v1/workspace: the `hexaslide workspace` JSON (`svg` inside it when `heatmap` asks).
+async fn workspace(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, deadline| {
+            let req: api::capacity::WorkspaceRequest = parse(&body)?;
+            let resp = state.workspace(&req, deadline)?;
+            Ok((to_json(&resp, false)?, resp.points.len()))
+        })
+        .await;
+    match answer {
+        Ok((json, n)) => json_response(json, Some(n)),
         Err(e) => e.into_response(),
     }
 }

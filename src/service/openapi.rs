@@ -133,9 +133,140 @@ fn waypoint_and_gcode_schemas() -> Value {
     })
 }
 
+/// The schemas of `/v1/capacity` and `/v1/workspace` (issue 14).
+fn capacity_schemas() -> Value {
+    let common = |extra: Value| {
+        let mut p = json!({
+            "robot": reference("RobotRef"),
+            "link_model": { "type": "string", "enum": ["slender", "exact"], "default": "slender" },
+            "friction": { "type": "boolean", "default": true, "description": "joint friction (zero at rest: no figure changes)" },
+            "link_inertia": { "type": "boolean", "default": true },
+            "friction_tolerance": { "type": "number", "exclusiveMinimum": 0, "default": 1e-10 },
+            "payload": reference("Payload"),
+            "reference": coordinates(6, "reference pose [x, y, z, psi, theta, phi] (m, rad); default the robot's home")
+        });
+        if let (Some(p), Value::Object(e)) = (p.as_object_mut(), extra) {
+            p.extend(e);
+        }
+        p
+    };
+    let bound = object(
+        "One figure: its value (null when no limit bounds it), the limit that ends it and its leg (0-based; absent for singularity and search_range).",
+        &["value", "limit"],
+        json!({
+            "value": { "type": ["number", "null"], "description": "m, rad, m/s, rad/s, m/s², rad/s², kg, N or N·m" },
+            "limit": { "type": ["string", "null"], "enum": ["stroke", "u_joint", "s_joint", "singularity", "unreachable", "u_joint_locked", "slider_speed", "slider_acceleration", "force", "search_range", null] },
+            "leg": { "type": "integer", "minimum": 0, "maximum": 5 }
+        }),
+        false,
+    );
+    let range = object(
+        "Figures along + and - (magnitudes).",
+        &["plus", "minus"],
+        json!({ "plus": reference("CapacityBound"), "minus": reference("CapacityBound") }),
+        false,
+    );
+    let per = |what: &str, item: &str| {
+        let props: Map<String, Value> =
+            ["x", "y", "z", "psi", "theta", "phi"].iter().map(|k| (k.to_string(), reference(item))).collect();
+        object(what, &["x", "y", "z", "psi", "theta", "phi"], Value::Object(props), false)
+    };
+    let per_axis = |what: &str| {
+        let props: Map<String, Value> =
+            ["x", "y", "z"].iter().map(|k| (k.to_string(), reference("CapacityRange"))).collect();
+        object(what, &["x", "y", "z"], Value::Object(props), false)
+    };
+    let axis = |what: &str| {
+        object(
+            what,
+            &["min", "max", "step"],
+            json!({
+                "min": coordinates(1, "")["items"].clone(),
+                "max": coordinates(1, "")["items"].clone(),
+                "step": bounded_positive("spacing (> 0); at most 100000 values along one direction")
+            }),
+            true,
+        )
+    };
+    let extent = |what: &str| {
+        object(
+            what,
+            &["size", "limited_by"],
+            json!({
+                "size": non_negative("m or rad"),
+                "limited_by": { "type": "string", "enum": ["unreachable", "grid"] }
+            }),
+            false,
+        )
+    };
+    json!({
+        "CapacityRequest": object("A datasheet request (the input of `hexaslide capacity`).", &[], Value::Object(common(json!({})).as_object().cloned().unwrap_or_default()), true),
+        "CapacityBound": bound,
+        "CapacityRange": range,
+        "CapacityResponse": object("The datasheet (the output of `hexaslide capacity`).", &["robot", "reference", "payload_mass", "holding_force", "travel", "speed", "acceleration", "load"], json!({
+            "robot": { "type": "string" },
+            "reference": numbers(6, "the reference pose"),
+            "payload_mass": non_negative("kg"),
+            "holding_force": numbers(6, "actuator forces holding the reference at rest (N)"),
+            "travel": per("Travel from the reference along ± each coordinate, the other five held (m, rad), to 1e-6.", "CapacityRange"),
+            "speed": per("Largest pose rate along each coordinate by the slider speed limit (m/s, rad/s).", "CapacityBound"),
+            "acceleration": per("Largest acceleration from rest along ± each coordinate (m/s², rad/s²) by the force and slider acceleration limits.", "CapacityRange"),
+            "load": object("Load capacity at rest, within the force limit.", &["mass", "force", "moment"], json!({
+                "mass": reference("CapacityBound"),
+                "force": per_axis("Largest external force at C along ± x, y, z (N)."),
+                "moment": per_axis("Largest external moment about ± x, y, z (N·m).")
+            }), false)
+        }), false),
+        "GridAxis": axis("Evenly spaced values min, min + step, ... <= max."),
+        "WorkspaceGrid": object("What is gridded: slice (x, y; height), box (x, y, z) or tilt (tilt, azimuth). Fields of another kind are refused (400).", &[], json!({
+            "kind": { "type": "string", "enum": ["slice", "box", "tilt"], "default": "slice" },
+            "x": reference("GridAxis"),
+            "y": reference("GridAxis"),
+            "z": reference("GridAxis"),
+            "height": coordinates(1, "")["items"].clone(),
+            "tilt": reference("GridAxis"),
+            "azimuth": reference("GridAxis")
+        }), true),
+        "WorkspaceRequest": object("A workspace map request (the input of `hexaslide workspace`). Over limits.max_samples grid points: 413.", &["grid"], Value::Object(common(json!({
+            "grid": reference("WorkspaceGrid"),
+            "heatmap": { "type": "string", "enum": ["stroke_margin", "joint_angle", "t1_condition", "force_ratio"], "description": "include an SVG heat map of this measure (slice or tilt grids)" }
+        })).as_object().cloned().unwrap_or_default()), true),
+        "WorkspaceExtent": extent("A region about the reference whose grid points are all reachable."),
+        "WorkspaceResponse": object("A workspace map (the output of `hexaslide workspace`).", &["robot", "reference", "kind", "dims", "summary", "points"], json!({
+            "robot": { "type": "string" },
+            "reference": numbers(6, "the reference pose"),
+            "kind": { "type": "string", "enum": ["slice", "box", "tilt"] },
+            "dims": { "type": "array", "items": { "type": "integer", "minimum": 1 }, "minItems": 3, "maxItems": 3, "description": "values along the grid directions; points list the first fastest" },
+            "summary": object("Summaries.", &["points", "reachable"], json!({
+                "points": { "type": "integer", "minimum": 1 },
+                "reachable": { "type": "integer", "minimum": 0 },
+                "area": non_negative("slice: reachable area (m²)"),
+                "volume": non_negative("box: reachable volume (m³)"),
+                "cube": reference("WorkspaceExtent"),
+                "cylinder": reference("WorkspaceExtent"),
+                "cone": reference("WorkspaceExtent")
+            }), false),
+            "points": { "type": "array", "items": object("One grid point.", &["pose", "reachable", "limit", "stroke_margin", "joint_angle", "t1_condition", "force_ratio"], json!({
+                "pose": numbers(6, "[x, y, z, psi, theta, phi]"),
+                "reachable": { "type": "boolean" },
+                "limit": { "type": ["string", "null"], "enum": ["stroke", "u_joint", "s_joint", "singularity", "unreachable", "u_joint_locked", null] },
+                "leg": { "type": "integer", "minimum": 0, "maximum": 5 },
+                "stroke_margin": { "type": ["number", "null"], "description": "least stroke margin (m)" },
+                "joint_angle": { "type": ["number", "null"], "description": "largest joint deflection (rad)" },
+                "t1_condition": { "type": ["number", "null"] },
+                "force_ratio": { "type": ["number", "null"], "description": "max |tau| / force limit at rest" }
+            }), false) },
+            "svg": { "type": "string", "description": "the SVG heat map, when asked for" }
+        }), false)
+    })
+}
+
 fn schemas() -> Value {
     let mut all = base_schemas();
     if let (Some(all), Value::Object(more)) = (all.as_object_mut(), waypoint_and_gcode_schemas()) {
+        all.extend(more);
+    }
+    if let (Some(all), Value::Object(more)) = (all.as_object_mut(), capacity_schemas()) {
         all.extend(more);
     }
     cross_field_rules(&mut all);
@@ -482,6 +613,16 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "Translate a G-code program into waypoints (the plan request's form), warnings and a source map, without planning (the JSON of `hexaslide gcode`)",
             "TranslateRequest",
             "TranslateResponse",
+        ),
+        ("POST", "/v1/capacity") => post(
+            "The datasheet at a reference pose with a payload: travel, speed, acceleration and load capacity, each with its binding limit and leg (the JSON of `hexaslide capacity`)",
+            "CapacityRequest",
+            "CapacityResponse",
+        ),
+        ("POST", "/v1/workspace") => post(
+            "A workspace map over a slice, a box or a grid of tilts, with per-point limit measures and summaries (the JSON of `hexaslide workspace`)",
+            "WorkspaceRequest",
+            "WorkspaceResponse",
         ),
         ("GET", "/v1/robots") => json!({
             "summary": "The names of the robots the server knows",

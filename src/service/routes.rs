@@ -8,6 +8,8 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/fk"),
     ("POST", "/v1/plan"),
     ("POST", "/v1/gcode/translate"),
+    ("POST", "/v1/capacity"),
+    ("POST", "/v1/workspace"),
     ("GET", "/v1/robots"),
     ("GET", "/v1/robots/{name}"),
     ("GET", "/openapi.json"),

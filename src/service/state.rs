@@ -265,6 +265,37 @@ impl AppState {
         Ok(api::gcode::translate(&self.0.robots, req)?)
     }
 
+    /// `api::capacity::capacity`: the datasheet.
+    pub fn capacity(
+        &self,
+        req: &api::capacity::CapacityRequest,
+    ) -> Result<api::capacity::CapacityResponse, ServiceError> {
+        let resp = api::capacity::capacity(&self.0.robots, req)?;
+        metrics::counter!("hexaslide_samples_total", "call" => "capacity").increment(1);
+        Ok(resp)
+    }
+
+    /// `api::capacity::run_workspace` with the server's point limit (`limits.max_samples`,
+    /// refused with 413 / RESOURCE_EXHAUSTED before any point is computed); the deadline is
+    /// checked before the map starts.
+    pub fn workspace(
+        &self,
+        req: &api::capacity::WorkspaceRequest,
+        deadline: &Deadline,
+    ) -> Result<api::capacity::WorkspaceResponse, ServiceError> {
+        let max = self.0.limits.max_samples;
+        let (_, grid) = api::capacity::workspace_grid(&self.0.robots, req)?;
+        if grid.len() > max {
+            let e = api::capacity::too_many_points(&grid, max);
+            return Err(ServiceError::TooLarge { field: e.field, message: e.message });
+        }
+        deadline.check()?;
+        let resp = api::capacity::run_workspace(&self.0.robots, req, max, api::capacity::default_threads())?;
+        metrics::counter!("hexaslide_samples_total", "call" => "workspace")
+            .increment(resp.points.len() as u64);
+        Ok(resp)
+    }
+
     /// `api::forward`.
     pub fn forward(&self, req: &FkRequest) -> Result<FkResponse, ServiceError> {
         let resp = api::forward(&self.0.robots, req)?;

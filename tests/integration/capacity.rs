@@ -589,3 +589,258 @@ fn capacity_cli_workspace_answers_json_csv_and_svg() {
         &["heatmap"],
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// The service: POST /v1/capacity, POST /v1/workspace, gRPC Capacity and Workspace
+// ---------------------------------------------------------------------------------------------
+
+mod service {
+    use hexaslide::api::capacity::{
+        CapacityRequest, DEFAULT_MAX_POINTS, WorkspaceRequest, capacity, default_threads, run_workspace,
+    };
+    use hexaslide::api::{Robots, from_json};
+    use hexaslide::service::Config;
+    use hexaslide_client::{Code, pb};
+
+    use crate::service::{post, start, start_default};
+
+    const CAPACITY: &str = r#"{"payload": {"mass": 5, "cg": [0, 0, 0.05], "inertia": [0, 0, 0]}}"#;
+    const SLICE: &str = r#"{"grid": {"kind": "slice", "x": {"min": -0.3, "max": 0.3, "step": 0.1}, "y": {"min": -0.3, "max": 0.3, "step": 0.1}}, "heatmap": "stroke_margin"}"#;
+
+    fn cli_json<T: serde::Serialize>(v: &T) -> String {
+        serde_json::to_string(v).unwrap() + "\n"
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn capacity_service_answers_the_cli_json_on_http_and_the_same_numbers_on_grpc() {
+        let s = start_default().await;
+        let robots = Robots::builtin();
+        // HTTP: the CLI's JSON byte for byte.
+        let req: CapacityRequest = from_json(CAPACITY).unwrap();
+        let want = capacity(&robots, &req).unwrap();
+        let r = post(&s.url("/v1/capacity"), CAPACITY).await;
+        assert_eq!(r.status, 200, "{}", String::from_utf8_lossy(&r.body));
+        assert_eq!(String::from_utf8(r.body.clone()).unwrap(), cli_json(&want));
+        let ws: WorkspaceRequest = from_json(SLICE).unwrap();
+        let want_ws = run_workspace(&robots, &ws, DEFAULT_MAX_POINTS, default_threads()).unwrap();
+        let r = post(&s.url("/v1/workspace"), SLICE).await;
+        assert_eq!(r.status, 200);
+        assert_eq!(String::from_utf8(r.body.clone()).unwrap(), cli_json(&want_ws));
+        assert!(r.json()["svg"].as_str().unwrap().starts_with("<svg "));
+        // gRPC: the same numbers.
+        let c = s.client().await;
+        let g = c
+            .capacity(pb::CapacityRequest {
+                payload: Some(pb::Body { mass: 5.0, cg: vec![0.0, 0.0, 0.05], inertia: vec![0.0; 3] }),
+                ..Default::default()
+            })
+            .await
+            .unwrap();
+        assert_eq!(g.travel.len(), 6);
+        assert_eq!(g.travel[2].plus.as_ref().unwrap().value, want.travel.z.plus.value);
+        assert_eq!(g.travel[2].plus.as_ref().unwrap().limit, want.travel.z.plus.limit);
+        assert_eq!(g.speed[4].value, want.speed.theta.value);
+        assert_eq!(g.acceleration[0].minus.as_ref().unwrap().value, want.acceleration.x.minus.value);
+        assert_eq!(g.load_mass.as_ref().unwrap().value, want.load.mass.value);
+        assert_eq!(
+            g.load_moment[2].plus.as_ref().unwrap().leg,
+            want.load.moment.z.plus.leg.map(|l| l as u32)
+        );
+        assert_eq!(g.holding_force, want.holding_force.to_vec());
+        let axis = |min: f64, max: f64, step: f64| Some(pb::GridAxis { min, max, step });
+        let w = c
+            .workspace(pb::WorkspaceRequest {
+                grid: Some(pb::WorkspaceGrid {
+                    kind: pb::GridKind::Slice as i32,
+                    x: axis(-0.3, 0.3, 0.1),
+                    y: axis(-0.3, 0.3, 0.1),
+                    ..Default::default()
+                }),
+                heatmap: pb::HeatValue::StrokeMargin as i32,
+                ..Default::default()
+            })
+            .await
+            .unwrap();
+        assert_eq!(w.dims, vec![7, 7, 1]);
+        let sum = w.summary.unwrap();
+        assert_eq!(sum.reachable as usize, want_ws.summary.reachable);
+        assert_eq!(sum.area, want_ws.summary.area);
+        let pts = w.points.unwrap();
+        assert_eq!(pts.reachable.len(), 49);
+        for (i, p) in want_ws.points.iter().enumerate() {
+            assert_eq!(pts.reachable[i], p.reachable);
+            assert_eq!(pts.stroke_margin[i], p.stroke_margin.unwrap_or(f64::NAN));
+            assert_eq!(pts.pose[6 * i..6 * i + 6], p.pose);
+        }
+        assert_eq!(w.svg, want_ws.svg);
+        s.stop().await;
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn capacity_service_errors_name_the_field_on_both_wires() {
+        let mut config = Config::default();
+        config.limits.max_samples = 1000;
+        let s = start(config).await;
+        let c = s.client().await;
+        // 413 / RESOURCE_EXHAUSTED over limits.max_samples grid points.
+        let big = r#"{"grid": {"x": {"min": -0.5, "max": 0.5, "step": 0.01}, "y": {"min": -0.5, "max": 0.5, "step": 0.01}}}"#;
+        let r = post(&s.url("/v1/workspace"), big).await;
+        assert_eq!(r.status, 413);
+        let p = r.problem();
+        assert_eq!(p.field, "grid");
+        assert!(
+            p.detail.contains("101 x 101 x 1 = 10201 grid points exceed the limit of 1000"),
+            "{}",
+            p.detail
+        );
+        let axis = |min: f64, max: f64, step: f64| Some(pb::GridAxis { min, max, step });
+        let e = c
+            .workspace(pb::WorkspaceRequest {
+                grid: Some(pb::WorkspaceGrid {
+                    x: axis(-0.5, 0.5, 0.01),
+                    y: axis(-0.5, 0.5, 0.01),
+                    ..Default::default()
+                }),
+                ..Default::default()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::ResourceExhausted);
+        // 400 / INVALID_ARGUMENT naming the field.
+        let r = post(
+            &s.url("/v1/workspace"),
+            r#"{"grid": {"x": {"min": 0, "max": 1, "step": -1}, "y": {"min": 0, "max": 1, "step": 1}}}"#,
+        )
+        .await;
+        assert_eq!(r.status, 400);
+        assert_eq!(r.problem().field, "grid.x.step");
+        let e = c
+            .workspace(pb::WorkspaceRequest {
+                grid: Some(pb::WorkspaceGrid {
+                    x: axis(0.0, 1.0, 0.0),
+                    y: axis(0.0, 1.0, 1.0),
+                    ..Default::default()
+                }),
+                ..Default::default()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument);
+        assert_eq!(hexaslide_client::bad_field(&e).as_deref(), Some("grid.x.step"));
+        let r = post(&s.url("/v1/capacity"), r#"{"reference": [0, 0, 0.93]}"#).await;
+        assert_eq!(r.status, 400);
+        assert_eq!(r.problem().field, "reference");
+        // 422 / FAILED_PRECONDITION: a reference pose out of reach, a payload too heavy to hold.
+        let r = post(&s.url("/v1/capacity"), r#"{"reference": [0, 0, 0.3, 0, 0, 0]}"#).await;
+        assert_eq!(r.status, 422);
+        let p = r.problem();
+        assert_eq!(p.field, "reference");
+        assert!(p.detail.contains("the reference pose breaks a limit"), "{}", p.detail);
+        let e = c
+            .capacity(pb::CapacityRequest {
+                payload: Some(pb::Body { mass: 400.0, cg: vec![0.0; 3], inertia: vec![0.0; 3] }),
+                ..Default::default()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::FailedPrecondition);
+        assert!(e.message().contains("over the force limit 400 N"), "{}", e.message());
+        let e = c
+            .capacity(pb::CapacityRequest { reference: vec![0.0; 5], ..Default::default() })
+            .await
+            .unwrap_err();
+        assert_eq!(hexaslide_client::bad_field(&e).as_deref(), Some("reference"));
+        s.stop().await;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The README's datasheet and picture
+// ---------------------------------------------------------------------------------------------
+
+fn readme() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap()
+}
+
+/// `"0.5095 m"` -> (0.5095, 4 decimals); `"unbounded"` -> None.
+fn printed(cell: &str) -> Option<(f64, i32)> {
+    let num = cell.split_whitespace().next()?;
+    let v: f64 = num.parse().ok()?;
+    let decimals = num.split('.').nth(1).map_or(0, |d| d.len() as i32);
+    Some((v, decimals))
+}
+
+fn binding_text(b: &hexaslide::capacity::Bound) -> String {
+    match b.binding {
+        None => "none".into(),
+        Some(x) => match x.leg {
+            Some(l) => format!("{}, leg {l}", x.limit.as_str()),
+            None => x.limit.as_str().to_string(),
+        },
+    }
+}
+
+#[test]
+fn capacity_readme_datasheet_is_what_the_code_computes() {
+    let robot = Robot::paper();
+    let sheets = [
+        datasheet(&robot, None, &home(), &opts()).unwrap(),
+        datasheet(&robot, Some(&payload_5kg()), &home(), &opts()).unwrap(),
+    ];
+    let text = readme();
+    let start =
+        text.find("| figure | coordinate | direction | no payload |").expect("the README's datasheet");
+    let rows: Vec<Vec<String>> = text[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    assert_eq!(rows.len(), 12 + 6 + 12 + 1 + 12, "rows of the datasheet");
+    let coord = |c: &str| ["x", "y", "z", "psi", "theta", "phi"].iter().position(|n| *n == c);
+    for row in &rows {
+        let (fig, c, dir) = (row[0].as_str(), row[1].as_str(), row[2].as_str());
+        for (k, sheet) in sheets.iter().enumerate() {
+            let pick = |r: &hexaslide::capacity::Range| if dir == "+" { r.plus } else { r.minus };
+            let b = match fig {
+                "travel" => pick(&sheet.travel[coord(c).unwrap()]),
+                "speed" => sheet.speed[coord(c).unwrap()],
+                "acceleration" => pick(&sheet.acceleration[coord(c).unwrap()]),
+                "payload mass" => sheet.load.mass,
+                "tool force" => pick(&sheet.load.force[coord(c).unwrap()]),
+                "tool moment" => pick(&sheet.load.moment[coord(c).unwrap()]),
+                other => panic!("unknown row {other}"),
+            };
+            let (value, binding) = (&row[3 + 2 * k], &row[4 + 2 * k]);
+            let (v, d) = printed(value).unwrap_or_else(|| panic!("{row:?}"));
+            assert!((b.value - v).abs() <= 0.5 * 10f64.powi(-d) + 1e-12, "{row:?}: computed {}", b.value);
+            assert_eq!(binding, &binding_text(&b), "{row:?}");
+        }
+    }
+}
+
+/// The README's request of the slice picture.
+const README_SLICE: &str = r#"{"payload": {"mass": 5, "cg": [0, 0, 0.05], "inertia": [0, 0, 0]},
+ "grid": {"kind": "slice", "x": {"min": -0.55, "max": 0.55, "step": 0.01}, "y": {"min": -0.55, "max": 0.55, "step": 0.01}},
+ "heatmap": "stroke_margin"}"#;
+
+#[test]
+fn capacity_readme_slice_picture_is_current() {
+    let text = readme();
+    assert!(text.contains(README_SLICE), "the README shows the picture's request");
+    let req: hexaslide::api::capacity::WorkspaceRequest = hexaslide::api::from_json(README_SLICE).unwrap();
+    let resp =
+        hexaslide::api::capacity::run_workspace(&hexaslide::api::Robots::builtin(), &req, 1_000_000, 2)
+            .unwrap();
+    let svg = resp.svg.unwrap();
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/workspace-slice.svg");
+    if std::env::var_os("UPDATE_PICTURES").is_some() {
+        std::fs::write(path, &svg).unwrap();
+    }
+    let kept = std::fs::read_to_string(path)
+        .expect("tests/fixtures/workspace-slice.svg (UPDATE_PICTURES=1 writes it)");
+    assert!(
+        kept == svg,
+        "tests/fixtures/workspace-slice.svg is not what the code draws: run with UPDATE_PICTURES=1"
+    );
+}

@@ -441,6 +441,10 @@ async fn tokens_on_every_route_and_method() {
             "/v1/fk" => FK,
             "/v1/plan" => PLAN,
             "/v1/gcode/translate" => r#"{"gcode":"G21 G0 X1\nM2"}"#,
+            "/v1/capacity" => "{}",
+            "/v1/workspace" => {
+                r#"{"grid":{"x":{"min":0,"max":0.1,"step":0.1},"y":{"min":0,"max":0.1,"step":0.1}}}"#
+            }
             _ => "",
         };
         let (right, under): (Option<&str>, Option<&str>) = match *template {

@@ -288,6 +288,16 @@ impl Client {
         Ok(self.inner.clone().translate_gcode(req).await?.into_inner())
     }
 
+    /// The datasheet at a reference pose with a payload (`POST /v1/capacity`).
+    pub async fn capacity(&self, req: pb::CapacityRequest) -> Result<pb::CapacityResponse, Status> {
+        Ok(self.inner.clone().capacity(req).await?.into_inner())
+    }
+
+    /// A workspace map over a grid of positions or tilts (`POST /v1/workspace`).
+    pub async fn workspace(&self, req: pb::WorkspaceRequest) -> Result<pb::WorkspaceResponse, Status> {
+        Ok(self.inner.clone().workspace(req).await?.into_inner())
+    }
+
     /// Plans a trajectory, answered as a stream: a [`pb::PlanHeader`], then chunks of samples.
     /// [`collect_plan`] joins them.
     pub async fn plan_stream(&self, req: pb::PlanRequest) -> Result<tonic::Streaming<pb::PlanChunk>, Status> {
