@@ -1,6 +1,7 @@
 //! The capacity figures (issue 14): the datasheet at home with a 5 kg payload, a 1 mm slice
 //! grid of 201 x 201 points, and a 5 mm box grid over the paper machine's reachable region at
-//! zero orientation, on both cores.
+//! zero orientation on both cores (reachability only, as `"points": false` computes it, and
+//! with every measure).
 //!
 //! Run: `cargo bench --bench capacity`. Figures and machine in README.md ("Capacity").
 
@@ -8,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hexaslide::capacity::workspace::Grid;
-use hexaslide::capacity::{Axis, CapacityOptions, datasheet, workspace};
+use hexaslide::capacity::{Axis, CapacityOptions, Detail, datasheet, workspace, workspace_with};
 use hexaslide::model::{MassProperties, PAPER_HOME_Z, Robot};
 use nalgebra::{Matrix3, Vector3};
 
@@ -36,6 +37,29 @@ fn benches(c: &mut Criterion) {
         b.iter(|| datasheet(&robot, Some(&p), black_box(&home), &opts).unwrap())
     });
     let loaded = robot.with_payload(&p).unwrap();
+    // The T1 condition number at a pose near home: Jacobi on the Gram matrix, nalgebra's SVD,
+    // and the 1-norm bound that decides most points of a reachability map.
+    let t1: [[f64; 6]; 6] = {
+        let near = [0.05, -0.03, PAPER_HOME_Z + 0.02, 0.02, 0.01, -0.03];
+        let (_, n) = hexaslide::kinematics::inverse_kinematics_position(&loaded, &near).unwrap();
+        let r = hexaslide::frames::rotation(near[3], near[4], near[5]);
+        let c = Vector3::new(near[0], near[1], near[2]);
+        let g = c + r * loaded.platform().cg;
+        let gb = std::array::from_fn(|i| c + r * loaded.legs()[i].platform_joint - g);
+        hexaslide::kinematics::forward::t1_matrix(&n, &gb)
+    };
+    c.bench_function("t1 condition, jacobi", |b| {
+        b.iter(|| hexaslide::capacity::condition_number(black_box(&t1)))
+    });
+    c.bench_function("t1 condition, svd", |b| {
+        b.iter(|| {
+            let sv = nalgebra::Matrix6::from_fn(|r, c| black_box(&t1)[r][c]).singular_values();
+            sv.max() / sv.min()
+        })
+    });
+    c.bench_function("t1 condition within 1000, lu bound", |b| {
+        b.iter(|| hexaslide::capacity::condition_within(black_box(&t1), 1000.0))
+    });
     let a = Axis { min: -0.1, max: 0.1, step: 0.001 };
     let slice = Grid::Positions { x: a, y: a, z: Axis::single(PAPER_HOME_Z), orientation: [0.0; 3] };
     for threads in [1, 2] {
@@ -46,7 +70,10 @@ fn benches(c: &mut Criterion) {
     let boxed = reachable_box();
     let mut group = c.benchmark_group("box");
     group.sample_size(10);
-    group.bench_function(format!("box at 5 mm ({} points), 2 threads", boxed.len()), |b| {
+    group.bench_function(format!("box at 5 mm ({} points), reachability, 2 threads", boxed.len()), |b| {
+        b.iter(|| workspace_with(&loaded, black_box(&boxed), &home, &opts, 2, Detail::Reachability))
+    });
+    group.bench_function(format!("box at 5 mm ({} points), every measure, 2 threads", boxed.len()), |b| {
         b.iter(|| workspace(&loaded, black_box(&boxed), &home, &opts, 2))
     });
     group.finish();

@@ -11,8 +11,8 @@ use super::robots::{RobotRef, Robots};
 use crate::capacity::heatmap::{HeatValue, heatmap_svg};
 use crate::capacity::workspace::{Extent, Grid, GridPoint};
 use crate::capacity::{
-    Axis, Binding, Bound, CapacityError, CapacityOptions, Datasheet, Range, WorkspaceMap, datasheet,
-    workspace,
+    Axis, Binding, Bound, CapacityError, CapacityOptions, Datasheet, Detail, Range, WorkspaceMap, datasheet,
+    workspace_with,
 };
 use crate::model::Pose;
 
@@ -330,6 +330,10 @@ pub struct WorkspaceRequest {
     /// "joint_angle", "t1_condition" or "force_ratio".
     #[serde(default)]
     pub heatmap: Option<HeatValueDto>,
+    /// Include the points (default true). False: the summary only (`points` empty), computed
+    /// with reachability checks alone, which large boxes need.
+    #[serde(default = "yes")]
+    pub points: bool,
 }
 
 /// A heat-map measure on the wire.
@@ -450,7 +454,7 @@ pub struct WorkspaceResponse {
     pub dims: [usize; 3],
     /// Summaries.
     pub summary: SummaryOut,
-    /// The points.
+    /// The points (empty with `"points": false`).
     pub points: Vec<PointOut>,
     /// The SVG heat map, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -584,6 +588,9 @@ pub fn run_workspace(
         return Err(too_many_points(&grid, max_points));
     }
     let heat = req.heatmap.map(HeatValue::from);
+    if heat.is_some() && !req.points {
+        return Err(ApiError::invalid("heatmap", "a heat map needs the points: not with \"points\": false"));
+    }
     if heat.is_some() && grid.dims()[2] != 1 {
         return Err(ApiError::invalid("heatmap", "a heat map needs a slice or tilt grid, not a box"));
     }
@@ -599,7 +606,8 @@ pub fn run_workspace(
             friction_tolerance: req.friction_tolerance,
         },
     )?;
-    let map = workspace(&p.robot, &grid, &reference, &options(&p), threads);
+    let detail = if req.points { Detail::Full } else { Detail::Reachability };
+    let map = workspace_with(&p.robot, &grid, &reference, &options(&p), threads, detail);
     let svg = match heat {
         Some(h) => {
             let mark = match grid {
@@ -615,7 +623,11 @@ pub fn run_workspace(
         }
         None => None,
     };
-    Ok(workspace_response(p.robot.name(), req.grid.kind, &reference, &map, svg))
+    let mut resp = workspace_response(p.robot.name(), req.grid.kind, &reference, &map, svg);
+    if !req.points {
+        resp.points.clear();
+    }
+    Ok(resp)
 }
 
 /// The error of a grid over `max_points` points (the service answers it with 413).

@@ -3,11 +3,13 @@
 //! it breaks, and how near it is to the others; with summaries (reachable area or volume, the
 //! largest cube and cylinder about the reference, the largest tilt cone).
 
-use super::{Binding, CapacityOptions, pose_measures};
+use super::{Binding, CapacityOptions, Limit, condition_within, pose_measures};
 use crate::dynamics::Dynamics;
 use crate::frames::rotation;
-use crate::kinematics::Kinematics;
-use crate::model::{Pose, Robot};
+use crate::kinematics::forward::t1_matrix;
+use crate::kinematics::inverse::{MIN_U_JOINT_SINE, angle_between};
+use crate::kinematics::{IkError, Kinematics, inverse_kinematics_position};
+use crate::model::{LEGS, Pose, Robot};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 /// Relative slack on the last grid value: `max` is on the grid when (max - min)/step is an
@@ -204,6 +206,84 @@ pub struct WorkspaceMap {
     pub summary: Summary,
 }
 
+/// How much a map computes per point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Detail {
+    /// Every measure at every point.
+    #[default]
+    Full,
+    /// Only what decides `reachable` and `binding`, stopping at the first limit broken (in the
+    /// order stroke, U joint, S joint, singularity): `stroke_margin` where inverse kinematics
+    /// answers, `joint_angle` where the strokes are kept, `t1_condition` only where the
+    /// 1-norm bound of one LU factorisation does not decide the condition limit, no
+    /// `force_ratio`. For summaries of large grids.
+    Reachability,
+}
+
+/// The reachability of one pose, with the measures met on the way ([`Detail::Reachability`]):
+/// inverse kinematics positions only, no dynamics.
+pub fn grid_point_reachability(robot: &Robot, pose: &Pose) -> GridPoint {
+    let mut p = GridPoint {
+        pose: *pose,
+        reachable: false,
+        binding: None,
+        stroke_margin: None,
+        joint_angle: None,
+        t1_condition: None,
+        force_ratio: None,
+    };
+    let (lambda, n) = match inverse_kinematics_position(robot, pose) {
+        Ok(x) => x,
+        Err(IkError::Unreachable { legs }) => {
+            p.binding = Some(Binding { limit: Limit::Unreachable, leg: legs.first().map(|u| u.leg) });
+            return p;
+        }
+        Err(_) => {
+            p.binding = Some(Binding { limit: Limit::Unreachable, leg: None });
+            return p;
+        }
+    };
+    let legs = robot.legs();
+    if let Some(i) = (0..LEGS)
+        .find(|&i| !(n[i].cross(&legs[i].u_axis).norm_squared() > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE))
+    {
+        p.binding = Some(Binding { limit: Limit::UJointLocked, leg: Some(i) });
+        return p;
+    }
+    let lim = robot.limits();
+    let m = lim.stroke_margin;
+    let margins: [f64; LEGS] = std::array::from_fn(|i| (lambda[i] - m).min(legs[i].stroke - m - lambda[i]));
+    p.stroke_margin = Some(margins.iter().fold(f64::INFINITY, |a, &b| a.min(b)));
+    if let Some(i) = (0..LEGS).find(|&i| !(margins[i] >= 0.0)) {
+        p.binding = Some(Binding { limit: Limit::Stroke, leg: Some(i) });
+        return p;
+    }
+    let r = rotation(pose[3], pose[4], pose[5]);
+    let u: [f64; LEGS] = std::array::from_fn(|i| angle_between(&n[i], &legs[i].home_dir));
+    let s: [f64; LEGS] =
+        std::array::from_fn(|i| angle_between(&(r.transpose() * n[i]), &legs[i].home_dir_platform));
+    p.joint_angle = Some(u.iter().chain(&s).fold(0.0_f64, |a, &b| a.max(b)));
+    if let Some(i) = (0..LEGS).find(|&i| !(u[i] <= lim.u_angle)) {
+        p.binding = Some(Binding { limit: Limit::UJoint, leg: Some(i) });
+        return p;
+    }
+    if let Some(i) = (0..LEGS).find(|&i| !(s[i] <= lim.s_angle)) {
+        p.binding = Some(Binding { limit: Limit::SJoint, leg: Some(i) });
+        return p;
+    }
+    let c = Vector3::new(pose[0], pose[1], pose[2]);
+    let g = c + r * robot.platform().cg;
+    let gb: [Vector3<f64>; LEGS] = std::array::from_fn(|i| c + r * legs[i].platform_joint - g);
+    let (within, cond) = condition_within(&t1_matrix(&n, &gb), lim.max_condition);
+    p.t1_condition = cond;
+    if !within {
+        p.binding = Some(Binding { limit: Limit::Singularity, leg: None });
+        return p;
+    }
+    p.reachable = true;
+    p
+}
+
 /// The measures at one pose (at rest; friction is zero at rest, so it is left out).
 pub fn grid_point(
     robot: &Robot,
@@ -255,6 +335,18 @@ pub fn workspace(
     opts: &CapacityOptions,
     threads: usize,
 ) -> WorkspaceMap {
+    workspace_with(robot, grid, reference, opts, threads, Detail::Full)
+}
+
+/// [`workspace`] with the given [`Detail`].
+pub fn workspace_with(
+    robot: &Robot,
+    grid: &Grid,
+    reference: &Pose,
+    opts: &CapacityOptions,
+    threads: usize,
+    detail: Detail,
+) -> WorkspaceMap {
     let n = grid.len();
     let threads = threads.clamp(1, 64).min(n.max(1));
     let mut points = vec![
@@ -274,7 +366,11 @@ pub fn workspace(
         let mut kin = Kinematics::default();
         let mut dynamics = Dynamics::default();
         for (k, p) in out.iter_mut().enumerate() {
-            *p = grid_point(robot, &grid.pose(start + k), opts, &mut kin, &mut dynamics);
+            let pose = grid.pose(start + k);
+            *p = match detail {
+                Detail::Full => grid_point(robot, &pose, opts, &mut kin, &mut dynamics),
+                Detail::Reachability => grid_point_reachability(robot, &pose),
+            };
         }
     };
     if threads == 1 {

@@ -730,6 +730,7 @@ pub fn workspace_request(
             azimuth: grid_axis(&g.azimuth),
         },
         heatmap,
+        points: r.points.unwrap_or(true),
     })
 }
 

@@ -229,7 +229,8 @@ fn capacity_schemas() -> Value {
         }), true),
         "WorkspaceRequest": object("A workspace map request (the input of `hexaslide workspace`). Over limits.max_samples grid points: 413.", &["grid"], Value::Object(common(json!({
             "grid": reference("WorkspaceGrid"),
-            "heatmap": { "type": "string", "enum": ["stroke_margin", "joint_angle", "t1_condition", "force_ratio"], "description": "include an SVG heat map of this measure (slice or tilt grids)" }
+            "heatmap": { "type": "string", "enum": ["stroke_margin", "joint_angle", "t1_condition", "force_ratio"], "description": "include an SVG heat map of this measure (slice or tilt grids; not with points false)" },
+            "points": { "type": "boolean", "default": true, "description": "include the points; false: the summary only, from reachability checks alone" }
         })).as_object().cloned().unwrap_or_default()), true),
         "WorkspaceExtent": extent("A region about the reference whose grid points are all reachable."),
         "WorkspaceResponse": object("A workspace map (the output of `hexaslide workspace`).", &["robot", "reference", "kind", "dims", "summary", "points"], json!({

@@ -405,6 +405,28 @@ fn capacity_box_summaries_bound_a_cube_and_cylinder_of_reachable_points() {
     let map = workspace(&robot, &grid, &home(), &opts(), 2);
     let one = workspace(&robot, &grid, &home(), &opts(), 1);
     assert_eq!(map, one, "two threads and one give the same map");
+    // The reachability-only map has the same flags, bindings and summaries.
+    let quick = hexaslide::capacity::workspace_with(
+        &robot,
+        &grid,
+        &home(),
+        &opts(),
+        2,
+        hexaslide::capacity::Detail::Reachability,
+    );
+    assert_eq!(quick.summary, map.summary);
+    for (q, p) in quick.points.iter().zip(&map.points) {
+        assert_eq!((q.reachable, q.binding), (p.reachable, p.binding), "{p:?}");
+        if p.stroke_margin.is_some() {
+            assert_eq!(q.stroke_margin, p.stroke_margin);
+        }
+        if let Some(c) = q.t1_condition {
+            assert!((c - p.t1_condition.unwrap()).abs() <= 1e-12 * c);
+        }
+        if q.reachable {
+            assert!((q.joint_angle.unwrap() - p.joint_angle.unwrap()).abs() <= 1e-12);
+        }
+    }
     let s = map.summary;
     assert_eq!(s.dimension, 3);
     assert!((s.measure - s.reachable as f64 * 0.02f64.powi(3)).abs() < 1e-15);
@@ -567,6 +589,12 @@ fn capacity_cli_workspace_answers_json_csv_and_svg() {
     let reachable = v["points"].as_array().unwrap().iter().filter(|p| p["reachable"] == true).count();
     assert_eq!(v["summary"]["reachable"].as_u64().unwrap() as usize, reachable);
     assert!((v["summary"]["area"].as_f64().unwrap() - reachable as f64 * 0.01).abs() < 1e-12);
+    let summary_only = req.replacen("{\"grid\"", "{\"points\": false, \"grid\"", 1);
+    let o = crate::cli::run(&["workspace", "--input", "-"], &summary_only);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let q: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(q["points"], serde_json::json!([]));
+    assert_eq!(q["summary"], v["summary"]);
     let csv = crate::cli::run(&["workspace", "--input", "-", "--csv"], req);
     assert!(csv.status.success());
     let text = String::from_utf8(csv.stdout).unwrap();
