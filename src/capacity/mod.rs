@@ -229,67 +229,13 @@ pub fn condition_within(a: &[[f64; 6]; 6], limit: f64) -> (bool, Option<f64>) {
     (exact <= limit, exact.is_finite().then_some(exact))
 }
 
-/// Relative size of the off-diagonal part at which the Jacobi sweeps of [`condition_number`]
-/// stop.
-const JACOBI_TOLERANCE: f64 = 1e-30;
-
-/// The 2-norm condition number of a 6x6 matrix A (row-major): sqrt(lambda_max / lambda_min) of
-/// the Gram matrix AᵀA, its eigenvalues by cyclic Jacobi rotations. Infinite when A is
-/// singular. The eigenvalues are accurate to about 1e-16 lambda_max, so the condition number is
-/// accurate to about 1e-16 cond² relative: 1e-10 at cond = 1000 (the bench `capacity`
-/// compares its cost with nalgebra's singular value decomposition).
-// Index arithmetic over the rows and columns of a 6x6 matrix is the clearest form here.
-#[allow(clippy::needless_range_loop)]
+/// The 2-norm condition number of a 6x6 matrix A (row-major): the ratio of its largest and
+/// smallest singular values (nalgebra's SVD; a Jacobi eigen-solve of AᵀA was tried and is
+/// slower, 2.6 µs against 1.9 µs). Infinite when A is singular.
 pub fn condition_number(a: &[[f64; 6]; 6]) -> f64 {
-    let mut g = [[0.0; 6]; 6];
-    for i in 0..6 {
-        for j in i..6 {
-            let s: f64 = (0..6).map(|k| a[k][i] * a[k][j]).sum();
-            g[i][j] = s;
-            g[j][i] = s;
-        }
-    }
-    for _ in 0..50 {
-        let mut off = 0.0;
-        let mut diag = 0.0;
-        for i in 0..6 {
-            diag += g[i][i] * g[i][i];
-            for j in i + 1..6 {
-                off += g[i][j] * g[i][j];
-            }
-        }
-        if !(off > JACOBI_TOLERANCE * diag) {
-            break;
-        }
-        for p in 0..5 {
-            for q in p + 1..6 {
-                let apq = g[p][q];
-                if apq == 0.0 {
-                    continue;
-                }
-                let theta = (g[q][q] - g[p][p]) / (2.0 * apq);
-                let t = if theta >= 0.0 { 1.0 } else { -1.0 } / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for row in g.iter_mut() {
-                    let (kp, kq) = (row[p], row[q]);
-                    row[p] = c * kp - s * kq;
-                    row[q] = s * kp + c * kq;
-                }
-                for k in 0..6 {
-                    let (pk, qk) = (g[p][k], g[q][k]);
-                    g[p][k] = c * pk - s * qk;
-                    g[q][k] = s * pk + c * qk;
-                }
-            }
-        }
-    }
-    let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
-    for (i, row) in g.iter().enumerate() {
-        lo = lo.min(row[i]);
-        hi = hi.max(row[i]);
-    }
-    if lo > 0.0 && hi.is_finite() { (hi / lo).sqrt() } else { f64::INFINITY }
+    let sv = nalgebra::Matrix6::from_fn(|r, c| a[r][c]).singular_values();
+    let (max, min) = (sv.max(), sv.min());
+    if min > 0.0 { max / min } else { f64::INFINITY }
 }
 
 impl PoseMeasures {
@@ -437,32 +383,4 @@ pub fn check_holding(robot: &Robot, force: &[f64; LEGS]) -> Result<(), CapacityE
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The Jacobi condition number agrees with nalgebra's singular values.
-    #[test]
-    fn condition_number_matches_the_singular_values() {
-        let mut x = 0.37_f64;
-        let mut next = || {
-            x = (x * 9301.0 + 49297.0) % 233280.0;
-            x / 233280.0 - 0.5
-        };
-        for scale in [1.0, 1e-2, 1e-4] {
-            for _ in 0..50 {
-                let mut a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
-                // Make one column nearly dependent on another, to reach large condition numbers.
-                for r in a.iter_mut() {
-                    r[5] = r[4] + scale * r[5];
-                }
-                let sv = nalgebra::Matrix6::from_fn(|r, c| a[r][c]).singular_values();
-                let want = sv.max() / sv.min();
-                let got = condition_number(&a);
-                assert!((got - want).abs() <= want * (1e-9 + 1e-15 * want * want), "{got} vs {want}");
-            }
-        }
-    }
 }

@@ -6,9 +6,9 @@
 use super::{Binding, CapacityOptions, Limit, condition_within, pose_measures};
 use crate::dynamics::Dynamics;
 use crate::frames::rotation;
+use crate::kinematics::Kinematics;
 use crate::kinematics::forward::t1_matrix;
-use crate::kinematics::inverse::{MIN_U_JOINT_SINE, angle_between};
-use crate::kinematics::{IkError, Kinematics, inverse_kinematics_position};
+use crate::kinematics::inverse::{MIN_DISCRIMINANT, MIN_U_JOINT_SINE};
 use crate::model::{LEGS, Pose, Robot};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
@@ -214,15 +214,49 @@ pub enum Detail {
     Full,
     /// Only what decides `reachable` and `binding`, stopping at the first limit broken (in the
     /// order stroke, U joint, S joint, singularity): `stroke_margin` where inverse kinematics
-    /// answers, `joint_angle` where the strokes are kept, `t1_condition` only where the
-    /// 1-norm bound of one LU factorisation does not decide the condition limit, no
-    /// `force_ratio`. For summaries of large grids.
+    /// answers, `t1_condition` only where the 1-norm bound of one LU factorisation does not
+    /// decide the condition limit, no `joint_angle` (the deflections are compared through
+    /// their cosines) and no `force_ratio`. For summaries of large grids.
     Reachability,
 }
 
-/// The reachability of one pose, with the measures met on the way ([`Detail::Reachability`]):
-/// inverse kinematics positions only, no dynamics.
-pub fn grid_point_reachability(robot: &Robot, pose: &Pose) -> GridPoint {
+/// What a reachability check needs of the platform's orientation, computed once per
+/// orientation (once per map for a grid of positions).
+#[derive(Debug, Clone, Copy)]
+pub struct Oriented {
+    /// R CB'_i (m).
+    rcb: [Vector3<f64>; LEGS],
+    /// B_i - G = R (CB'_i - CG') (m).
+    gb: [Vector3<f64>; LEGS],
+    /// The home link directions in the platform frame, turned by R.
+    home_s: [Vector3<f64>; LEGS],
+}
+
+impl Oriented {
+    /// For the orientation [psi, theta, phi].
+    pub fn new(robot: &Robot, o: &[f64; 3]) -> Self {
+        let r = rotation(o[0], o[1], o[2]);
+        let legs = robot.legs();
+        let cg = robot.platform().cg;
+        Self {
+            rcb: std::array::from_fn(|i| r * legs[i].platform_joint),
+            gb: std::array::from_fn(|i| r * (legs[i].platform_joint - cg)),
+            home_s: std::array::from_fn(|i| r * legs[i].home_dir_platform),
+        }
+    }
+}
+
+/// cos(limit) for a deflection limit: angle(u, v) <= limit exactly when u·v >= cos(limit)
+/// for unit vectors (the angle lies in [0, pi], where cos decreases).
+fn cos_limit(limit: f64) -> f64 {
+    if limit >= std::f64::consts::PI { f64::NEG_INFINITY } else { limit.cos() }
+}
+
+/// The reachability of one pose ([`Detail::Reachability`]): the positions of Eq. 8 from the
+/// precomputed orientation, then the limits in the order of [`super::PoseMeasures::margins`],
+/// stopping at the first broken. Fills `stroke_margin` where the legs reach, and
+/// `t1_condition` where the 1-norm bound does not decide the condition limit.
+pub fn grid_point_reachability(robot: &Robot, pose: &Pose, o: &Oriented) -> GridPoint {
     let mut p = GridPoint {
         pose: *pose,
         reachable: false,
@@ -232,21 +266,30 @@ pub fn grid_point_reachability(robot: &Robot, pose: &Pose) -> GridPoint {
         t1_condition: None,
         force_ratio: None,
     };
-    let (lambda, n) = match inverse_kinematics_position(robot, pose) {
-        Ok(x) => x,
-        Err(IkError::Unreachable { legs }) => {
-            p.binding = Some(Binding { limit: Limit::Unreachable, leg: legs.first().map(|u| u.leg) });
-            return p;
-        }
-        Err(_) => {
-            p.binding = Some(Binding { limit: Limit::Unreachable, leg: None });
-            return p;
-        }
-    };
     let legs = robot.legs();
-    if let Some(i) = (0..LEGS)
-        .find(|&i| !(n[i].cross(&legs[i].u_axis).norm_squared() > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE))
-    {
+    let c = Vector3::new(pose[0], pose[1], pose[2]);
+    let mut lambda = [0.0; LEGS];
+    let mut n = [Vector3::zeros(); LEGS];
+    let mut bad = None;
+    for i in 0..LEGS {
+        let leg = &legs[i];
+        let d = c + o.rcb[i] - leg.rail_start;
+        let ad = leg.rail_axis.dot(&d);
+        let k = ad * ad - d.dot(&d) + leg.link_length * leg.link_length;
+        if !(k > MIN_DISCRIMINANT) {
+            bad.get_or_insert(i);
+            continue;
+        }
+        lambda[i] = ad - k.sqrt();
+        n[i] = (d - lambda[i] * leg.rail_axis) / leg.link_length;
+    }
+    if let Some(i) = bad {
+        p.binding = Some(Binding { limit: Limit::Unreachable, leg: Some(i) });
+        return p;
+    }
+    let locked = (0..LEGS)
+        .find(|&i| !(n[i].cross(&legs[i].u_axis).norm_squared() > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE));
+    if let Some(i) = locked {
         p.binding = Some(Binding { limit: Limit::UJointLocked, leg: Some(i) });
         return p;
     }
@@ -258,23 +301,16 @@ pub fn grid_point_reachability(robot: &Robot, pose: &Pose) -> GridPoint {
         p.binding = Some(Binding { limit: Limit::Stroke, leg: Some(i) });
         return p;
     }
-    let r = rotation(pose[3], pose[4], pose[5]);
-    let u: [f64; LEGS] = std::array::from_fn(|i| angle_between(&n[i], &legs[i].home_dir));
-    let s: [f64; LEGS] =
-        std::array::from_fn(|i| angle_between(&(r.transpose() * n[i]), &legs[i].home_dir_platform));
-    p.joint_angle = Some(u.iter().chain(&s).fold(0.0_f64, |a, &b| a.max(b)));
-    if let Some(i) = (0..LEGS).find(|&i| !(u[i] <= lim.u_angle)) {
+    let (cu, cs) = (cos_limit(lim.u_angle), cos_limit(lim.s_angle));
+    if let Some(i) = (0..LEGS).find(|&i| !(n[i].dot(&legs[i].home_dir) >= cu)) {
         p.binding = Some(Binding { limit: Limit::UJoint, leg: Some(i) });
         return p;
     }
-    if let Some(i) = (0..LEGS).find(|&i| !(s[i] <= lim.s_angle)) {
+    if let Some(i) = (0..LEGS).find(|&i| !(n[i].dot(&o.home_s[i]) >= cs)) {
         p.binding = Some(Binding { limit: Limit::SJoint, leg: Some(i) });
         return p;
     }
-    let c = Vector3::new(pose[0], pose[1], pose[2]);
-    let g = c + r * robot.platform().cg;
-    let gb: [Vector3<f64>; LEGS] = std::array::from_fn(|i| c + r * legs[i].platform_joint - g);
-    let (within, cond) = condition_within(&t1_matrix(&n, &gb), lim.max_condition);
+    let (within, cond) = condition_within(&t1_matrix(&n, &o.gb), lim.max_condition);
     p.t1_condition = cond;
     if !within {
         p.binding = Some(Binding { limit: Limit::Singularity, leg: None });
@@ -365,11 +401,19 @@ pub fn workspace_with(
     let fill = |start: usize, out: &mut [GridPoint]| {
         let mut kin = Kinematics::default();
         let mut dynamics = Dynamics::default();
+        // A grid of positions has one orientation: its rotations are computed once.
+        let fixed = match grid {
+            Grid::Positions { orientation, .. } => Some(Oriented::new(robot, orientation)),
+            Grid::Tilts { .. } => None,
+        };
         for (k, p) in out.iter_mut().enumerate() {
             let pose = grid.pose(start + k);
             *p = match detail {
                 Detail::Full => grid_point(robot, &pose, opts, &mut kin, &mut dynamics),
-                Detail::Reachability => grid_point_reachability(robot, &pose),
+                Detail::Reachability => {
+                    let o = fixed.unwrap_or_else(|| Oriented::new(robot, &[pose[3], pose[4], pose[5]]));
+                    grid_point_reachability(robot, &pose, &o)
+                }
             };
         }
     };

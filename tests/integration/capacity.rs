@@ -423,9 +423,7 @@ fn capacity_box_summaries_bound_a_cube_and_cylinder_of_reachable_points() {
         if let Some(c) = q.t1_condition {
             assert!((c - p.t1_condition.unwrap()).abs() <= 1e-12 * c);
         }
-        if q.reachable {
-            assert!((q.joint_angle.unwrap() - p.joint_angle.unwrap()).abs() <= 1e-12);
-        }
+        assert_eq!(q.joint_angle, None);
     }
     let s = map.summary;
     assert_eq!(s.dimension, 3);

@@ -552,3 +552,8 @@ fn evaluate_requests_generated_from_the_document_are_accepted_or_infeasible() {
 fn plan_requests_generated_from_the_document_are_accepted_or_infeasible() {
     generated_requests_are_never_400_nor_5xx("/v1/plan", "PlanRequest", 100);
 }
+
+#[test]
+fn capacity_requests_generated_from_the_document_are_accepted_or_infeasible() {
+    generated_requests_are_never_400_nor_5xx("/v1/capacity", "CapacityRequest", 40);
+}
