@@ -37,8 +37,8 @@ fn benches(c: &mut Criterion) {
         b.iter(|| datasheet(&robot, Some(&p), black_box(&home), &opts).unwrap())
     });
     let loaded = robot.with_payload(&p).unwrap();
-    // The T1 condition number at a pose near home: Jacobi on the Gram matrix, nalgebra's SVD,
-    // and the 1-norm bound that decides most points of a reachability map.
+    // The T1 condition number at a pose near home: nalgebra's SVD (as `condition_number`), and
+    // the 1-norm bound that decides most points of a reachability map.
     let t1: [[f64; 6]; 6] = {
         let near = [0.05, -0.03, PAPER_HOME_Z + 0.02, 0.02, 0.01, -0.03];
         let (_, n) = hexaslide::kinematics::inverse_kinematics_position(&loaded, &near).unwrap();
@@ -48,14 +48,8 @@ fn benches(c: &mut Criterion) {
         let gb = std::array::from_fn(|i| c + r * loaded.legs()[i].platform_joint - g);
         hexaslide::kinematics::forward::t1_matrix(&n, &gb)
     };
-    c.bench_function("t1 condition, jacobi", |b| {
-        b.iter(|| hexaslide::capacity::condition_number(black_box(&t1)))
-    });
     c.bench_function("t1 condition, svd", |b| {
-        b.iter(|| {
-            let sv = nalgebra::Matrix6::from_fn(|r, c| black_box(&t1)[r][c]).singular_values();
-            sv.max() / sv.min()
-        })
+        b.iter(|| hexaslide::capacity::condition_number(black_box(&t1)))
     });
     c.bench_function("t1 condition within 1000, lu bound", |b| {
         b.iter(|| hexaslide::capacity::condition_within(black_box(&t1), 1000.0))

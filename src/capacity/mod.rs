@@ -230,8 +230,8 @@ pub fn condition_within(a: &[[f64; 6]; 6], limit: f64) -> (bool, Option<f64>) {
 }
 
 /// The 2-norm condition number of a 6x6 matrix A (row-major): the ratio of its largest and
-/// smallest singular values (nalgebra's SVD; a Jacobi eigen-solve of AᵀA was tried and is
-/// slower, 2.6 µs against 1.9 µs). Infinite when A is singular.
+/// smallest singular values (nalgebra's SVD, about 1.9 µs; a Jacobi eigen-solve of AᵀA was
+/// tried and was slower). Infinite when A is singular.
 pub fn condition_number(a: &[[f64; 6]; 6]) -> f64 {
     let sv = nalgebra::Matrix6::from_fn(|r, c| a[r][c]).singular_values();
     let (max, min) = (sv.max(), sv.min());
