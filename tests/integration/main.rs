@@ -4,6 +4,7 @@
 
 mod architecture;
 mod bulk;
+mod capacity;
 mod cli;
 mod dynamics;
 mod friction;

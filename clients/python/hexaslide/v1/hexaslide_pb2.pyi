@@ -51,6 +51,21 @@ class GcodeRapid(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     GCODE_RAPID_UNSPECIFIED: _ClassVar[GcodeRapid]
     GCODE_RAPID_LINEAR: _ClassVar[GcodeRapid]
     GCODE_RAPID_SLIDER: _ClassVar[GcodeRapid]
+
+class GridKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    GRID_KIND_UNSPECIFIED: _ClassVar[GridKind]
+    GRID_KIND_SLICE: _ClassVar[GridKind]
+    GRID_KIND_BOX: _ClassVar[GridKind]
+    GRID_KIND_TILT: _ClassVar[GridKind]
+
+class HeatValue(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    HEAT_VALUE_UNSPECIFIED: _ClassVar[HeatValue]
+    HEAT_VALUE_STROKE_MARGIN: _ClassVar[HeatValue]
+    HEAT_VALUE_JOINT_ANGLE: _ClassVar[HeatValue]
+    HEAT_VALUE_T1_CONDITION: _ClassVar[HeatValue]
+    HEAT_VALUE_FORCE_RATIO: _ClassVar[HeatValue]
 LINK_MODEL_UNSPECIFIED: LinkModel
 LINK_MODEL_SLENDER: LinkModel
 LINK_MODEL_EXACT: LinkModel
@@ -75,6 +90,15 @@ GCODE_ANGLES_PI_UVW: GcodeAngles
 GCODE_RAPID_UNSPECIFIED: GcodeRapid
 GCODE_RAPID_LINEAR: GcodeRapid
 GCODE_RAPID_SLIDER: GcodeRapid
+GRID_KIND_UNSPECIFIED: GridKind
+GRID_KIND_SLICE: GridKind
+GRID_KIND_BOX: GridKind
+GRID_KIND_TILT: GridKind
+HEAT_VALUE_UNSPECIFIED: HeatValue
+HEAT_VALUE_STROKE_MARGIN: HeatValue
+HEAT_VALUE_JOINT_ANGLE: HeatValue
+HEAT_VALUE_T1_CONDITION: HeatValue
+HEAT_VALUE_FORCE_RATIO: HeatValue
 
 class RobotRef(_message.Message):
     __slots__ = ("name", "inline")
@@ -791,3 +815,179 @@ class Block(_message.Message):
     t_start: float
     t_end: float
     def __init__(self, line: _Optional[int] = ..., n: _Optional[float] = ..., t_start: _Optional[float] = ..., t_end: _Optional[float] = ...) -> None: ...
+
+class CapacityRequest(_message.Message):
+    __slots__ = ("robot", "link_model", "friction", "link_inertia", "payload", "friction_tolerance", "reference")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    LINK_MODEL_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_FIELD_NUMBER: _ClassVar[int]
+    LINK_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    link_model: LinkModel
+    friction: bool
+    link_inertia: bool
+    payload: Body
+    friction_tolerance: float
+    reference: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., payload: _Optional[_Union[Body, _Mapping]] = ..., friction_tolerance: _Optional[float] = ..., reference: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class CapacityBound(_message.Message):
+    __slots__ = ("value", "limit", "leg")
+    VALUE_FIELD_NUMBER: _ClassVar[int]
+    LIMIT_FIELD_NUMBER: _ClassVar[int]
+    LEG_FIELD_NUMBER: _ClassVar[int]
+    value: float
+    limit: str
+    leg: int
+    def __init__(self, value: _Optional[float] = ..., limit: _Optional[str] = ..., leg: _Optional[int] = ...) -> None: ...
+
+class CapacityRange(_message.Message):
+    __slots__ = ("plus", "minus")
+    PLUS_FIELD_NUMBER: _ClassVar[int]
+    MINUS_FIELD_NUMBER: _ClassVar[int]
+    plus: CapacityBound
+    minus: CapacityBound
+    def __init__(self, plus: _Optional[_Union[CapacityBound, _Mapping]] = ..., minus: _Optional[_Union[CapacityBound, _Mapping]] = ...) -> None: ...
+
+class CapacityResponse(_message.Message):
+    __slots__ = ("robot", "reference", "payload_mass", "holding_force", "travel", "speed", "acceleration", "load_mass", "load_force", "load_moment")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_MASS_FIELD_NUMBER: _ClassVar[int]
+    HOLDING_FORCE_FIELD_NUMBER: _ClassVar[int]
+    TRAVEL_FIELD_NUMBER: _ClassVar[int]
+    SPEED_FIELD_NUMBER: _ClassVar[int]
+    ACCELERATION_FIELD_NUMBER: _ClassVar[int]
+    LOAD_MASS_FIELD_NUMBER: _ClassVar[int]
+    LOAD_FORCE_FIELD_NUMBER: _ClassVar[int]
+    LOAD_MOMENT_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    reference: _containers.RepeatedScalarFieldContainer[float]
+    payload_mass: float
+    holding_force: _containers.RepeatedScalarFieldContainer[float]
+    travel: _containers.RepeatedCompositeFieldContainer[CapacityRange]
+    speed: _containers.RepeatedCompositeFieldContainer[CapacityBound]
+    acceleration: _containers.RepeatedCompositeFieldContainer[CapacityRange]
+    load_mass: CapacityBound
+    load_force: _containers.RepeatedCompositeFieldContainer[CapacityRange]
+    load_moment: _containers.RepeatedCompositeFieldContainer[CapacityRange]
+    def __init__(self, robot: _Optional[str] = ..., reference: _Optional[_Iterable[float]] = ..., payload_mass: _Optional[float] = ..., holding_force: _Optional[_Iterable[float]] = ..., travel: _Optional[_Iterable[_Union[CapacityRange, _Mapping]]] = ..., speed: _Optional[_Iterable[_Union[CapacityBound, _Mapping]]] = ..., acceleration: _Optional[_Iterable[_Union[CapacityRange, _Mapping]]] = ..., load_mass: _Optional[_Union[CapacityBound, _Mapping]] = ..., load_force: _Optional[_Iterable[_Union[CapacityRange, _Mapping]]] = ..., load_moment: _Optional[_Iterable[_Union[CapacityRange, _Mapping]]] = ...) -> None: ...
+
+class GridAxis(_message.Message):
+    __slots__ = ("min", "max", "step")
+    MIN_FIELD_NUMBER: _ClassVar[int]
+    MAX_FIELD_NUMBER: _ClassVar[int]
+    STEP_FIELD_NUMBER: _ClassVar[int]
+    min: float
+    max: float
+    step: float
+    def __init__(self, min: _Optional[float] = ..., max: _Optional[float] = ..., step: _Optional[float] = ...) -> None: ...
+
+class WorkspaceGrid(_message.Message):
+    __slots__ = ("kind", "x", "y", "z", "height", "tilt", "azimuth")
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    X_FIELD_NUMBER: _ClassVar[int]
+    Y_FIELD_NUMBER: _ClassVar[int]
+    Z_FIELD_NUMBER: _ClassVar[int]
+    HEIGHT_FIELD_NUMBER: _ClassVar[int]
+    TILT_FIELD_NUMBER: _ClassVar[int]
+    AZIMUTH_FIELD_NUMBER: _ClassVar[int]
+    kind: GridKind
+    x: GridAxis
+    y: GridAxis
+    z: GridAxis
+    height: float
+    tilt: GridAxis
+    azimuth: GridAxis
+    def __init__(self, kind: _Optional[_Union[GridKind, str]] = ..., x: _Optional[_Union[GridAxis, _Mapping]] = ..., y: _Optional[_Union[GridAxis, _Mapping]] = ..., z: _Optional[_Union[GridAxis, _Mapping]] = ..., height: _Optional[float] = ..., tilt: _Optional[_Union[GridAxis, _Mapping]] = ..., azimuth: _Optional[_Union[GridAxis, _Mapping]] = ...) -> None: ...
+
+class WorkspaceRequest(_message.Message):
+    __slots__ = ("robot", "link_model", "friction", "link_inertia", "payload", "friction_tolerance", "reference", "grid", "heatmap", "points")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    LINK_MODEL_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_FIELD_NUMBER: _ClassVar[int]
+    LINK_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    PAYLOAD_FIELD_NUMBER: _ClassVar[int]
+    FRICTION_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    GRID_FIELD_NUMBER: _ClassVar[int]
+    HEATMAP_FIELD_NUMBER: _ClassVar[int]
+    POINTS_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    link_model: LinkModel
+    friction: bool
+    link_inertia: bool
+    payload: Body
+    friction_tolerance: float
+    reference: _containers.RepeatedScalarFieldContainer[float]
+    grid: WorkspaceGrid
+    heatmap: HeatValue
+    points: bool
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., payload: _Optional[_Union[Body, _Mapping]] = ..., friction_tolerance: _Optional[float] = ..., reference: _Optional[_Iterable[float]] = ..., grid: _Optional[_Union[WorkspaceGrid, _Mapping]] = ..., heatmap: _Optional[_Union[HeatValue, str]] = ..., points: _Optional[bool] = ...) -> None: ...
+
+class WorkspaceExtent(_message.Message):
+    __slots__ = ("size", "limited_by")
+    SIZE_FIELD_NUMBER: _ClassVar[int]
+    LIMITED_BY_FIELD_NUMBER: _ClassVar[int]
+    size: float
+    limited_by: str
+    def __init__(self, size: _Optional[float] = ..., limited_by: _Optional[str] = ...) -> None: ...
+
+class WorkspaceSummary(_message.Message):
+    __slots__ = ("points", "reachable", "area", "volume", "cube", "cylinder", "cone")
+    POINTS_FIELD_NUMBER: _ClassVar[int]
+    REACHABLE_FIELD_NUMBER: _ClassVar[int]
+    AREA_FIELD_NUMBER: _ClassVar[int]
+    VOLUME_FIELD_NUMBER: _ClassVar[int]
+    CUBE_FIELD_NUMBER: _ClassVar[int]
+    CYLINDER_FIELD_NUMBER: _ClassVar[int]
+    CONE_FIELD_NUMBER: _ClassVar[int]
+    points: int
+    reachable: int
+    area: float
+    volume: float
+    cube: WorkspaceExtent
+    cylinder: WorkspaceExtent
+    cone: WorkspaceExtent
+    def __init__(self, points: _Optional[int] = ..., reachable: _Optional[int] = ..., area: _Optional[float] = ..., volume: _Optional[float] = ..., cube: _Optional[_Union[WorkspaceExtent, _Mapping]] = ..., cylinder: _Optional[_Union[WorkspaceExtent, _Mapping]] = ..., cone: _Optional[_Union[WorkspaceExtent, _Mapping]] = ...) -> None: ...
+
+class WorkspacePoints(_message.Message):
+    __slots__ = ("pose", "reachable", "limit", "leg", "stroke_margin", "joint_angle", "t1_condition", "force_ratio")
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    REACHABLE_FIELD_NUMBER: _ClassVar[int]
+    LIMIT_FIELD_NUMBER: _ClassVar[int]
+    LEG_FIELD_NUMBER: _ClassVar[int]
+    STROKE_MARGIN_FIELD_NUMBER: _ClassVar[int]
+    JOINT_ANGLE_FIELD_NUMBER: _ClassVar[int]
+    T1_CONDITION_FIELD_NUMBER: _ClassVar[int]
+    FORCE_RATIO_FIELD_NUMBER: _ClassVar[int]
+    pose: _containers.RepeatedScalarFieldContainer[float]
+    reachable: _containers.RepeatedScalarFieldContainer[bool]
+    limit: _containers.RepeatedScalarFieldContainer[str]
+    leg: _containers.RepeatedScalarFieldContainer[int]
+    stroke_margin: _containers.RepeatedScalarFieldContainer[float]
+    joint_angle: _containers.RepeatedScalarFieldContainer[float]
+    t1_condition: _containers.RepeatedScalarFieldContainer[float]
+    force_ratio: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, pose: _Optional[_Iterable[float]] = ..., reachable: _Optional[_Iterable[bool]] = ..., limit: _Optional[_Iterable[str]] = ..., leg: _Optional[_Iterable[int]] = ..., stroke_margin: _Optional[_Iterable[float]] = ..., joint_angle: _Optional[_Iterable[float]] = ..., t1_condition: _Optional[_Iterable[float]] = ..., force_ratio: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class WorkspaceResponse(_message.Message):
+    __slots__ = ("robot", "reference", "kind", "dims", "summary", "points", "svg")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    REFERENCE_FIELD_NUMBER: _ClassVar[int]
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    DIMS_FIELD_NUMBER: _ClassVar[int]
+    SUMMARY_FIELD_NUMBER: _ClassVar[int]
+    POINTS_FIELD_NUMBER: _ClassVar[int]
+    SVG_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    reference: _containers.RepeatedScalarFieldContainer[float]
+    kind: GridKind
+    dims: _containers.RepeatedScalarFieldContainer[int]
+    summary: WorkspaceSummary
+    points: WorkspacePoints
+    svg: str
+    def __init__(self, robot: _Optional[str] = ..., reference: _Optional[_Iterable[float]] = ..., kind: _Optional[_Union[GridKind, str]] = ..., dims: _Optional[_Iterable[int]] = ..., summary: _Optional[_Union[WorkspaceSummary, _Mapping]] = ..., points: _Optional[_Union[WorkspacePoints, _Mapping]] = ..., svg: _Optional[str] = ...) -> None: ...

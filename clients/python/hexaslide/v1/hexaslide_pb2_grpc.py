@@ -69,6 +69,16 @@ class HexaslideStub:
                 request_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.TranslateGcodeRequest.SerializeToString,
                 response_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.TranslateGcodeResponse.FromString,
                 _registered_method=True)
+        self.Capacity = channel.unary_unary(
+                '/hexaslide.v1.Hexaslide/Capacity',
+                request_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.CapacityRequest.SerializeToString,
+                response_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.CapacityResponse.FromString,
+                _registered_method=True)
+        self.Workspace = channel.unary_unary(
+                '/hexaslide.v1.Hexaslide/Workspace',
+                request_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceRequest.SerializeToString,
+                response_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceResponse.FromString,
+                _registered_method=True)
 
 
 class HexaslideServicer:
@@ -128,6 +138,22 @@ class HexaslideServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def Capacity(self, request, context):
+        """The datasheet at a reference pose with a payload: travel, speed, acceleration and load
+        capacity, each with its binding limit and leg (`POST /v1/capacity`).
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def Workspace(self, request, context):
+        """A workspace map over a grid of positions or tilts, with summaries (`POST /v1/workspace`).
+        Over the server's `limits.max_samples` grid points: RESOURCE_EXHAUSTED.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_HexaslideServicer_to_server(servicer, server):
     rpc_method_handlers = {
@@ -165,6 +191,16 @@ def add_HexaslideServicer_to_server(servicer, server):
                     servicer.TranslateGcode,
                     request_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.TranslateGcodeRequest.FromString,
                     response_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.TranslateGcodeResponse.SerializeToString,
+            ),
+            'Capacity': grpc.unary_unary_rpc_method_handler(
+                    servicer.Capacity,
+                    request_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.CapacityRequest.FromString,
+                    response_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.CapacityResponse.SerializeToString,
+            ),
+            'Workspace': grpc.unary_unary_rpc_method_handler(
+                    servicer.Workspace,
+                    request_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceRequest.FromString,
+                    response_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceResponse.SerializeToString,
             ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
@@ -356,6 +392,60 @@ class Hexaslide:
             '/hexaslide.v1.Hexaslide/TranslateGcode',
             hexaslide_dot_v1_dot_hexaslide__pb2.TranslateGcodeRequest.SerializeToString,
             hexaslide_dot_v1_dot_hexaslide__pb2.TranslateGcodeResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def Capacity(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/hexaslide.v1.Hexaslide/Capacity',
+            hexaslide_dot_v1_dot_hexaslide__pb2.CapacityRequest.SerializeToString,
+            hexaslide_dot_v1_dot_hexaslide__pb2.CapacityResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def Workspace(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/hexaslide.v1.Hexaslide/Workspace',
+            hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceRequest.SerializeToString,
+            hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceResponse.FromString,
             options,
             channel_credentials,
             insecure,
