@@ -19,7 +19,7 @@ const DEFAULT_REQUEST = {
   sample_period: 0.01,
 };
 
-const state = { answer: null, answerText: '', svgText: '', hidden: new Set(), waypoints: [] };
+const state = { answer: null, answerText: '', svgText: '', hidden: new Set(), waypoints: [], robot: null };
 
 // ---- numbers -------------------------------------------------------------------------------
 
@@ -168,6 +168,22 @@ async function post(text, accept) {
   throw problem;
 }
 
+/// The robot file of a request: its inline robot, or the named one from the service (null when
+/// it cannot be read, e.g. a token without the robots scope: the machine view is then left out).
+async function robotOf(req) {
+  if (req.robot && typeof req.robot === 'object') return req.robot;
+  const name = typeof req.robot === 'string' ? req.robot : 'paper';
+  const headers = {};
+  const token = $('token').value.trim();
+  if (token) headers.authorization = 'Bearer ' + token;
+  try {
+    const r = await fetch('/v1/robots/' + encodeURIComponent(name), { headers });
+    return r.ok ? await r.json() : null;
+  } catch (e) {
+    return null;
+  }
+}
+
 async function plan() {
   $('error').hidden = true;
   const text = $('request').value;
@@ -185,6 +201,7 @@ async function plan() {
     state.answerText = json;
     state.answer = JSON.parse(json);
     state.svgText = svg;
+    state.robot = await robotOf(JSON.parse(text));
     render();
     const a = state.answer;
     $('status').textContent = a.sample_count + ' samples over ' + sig(a.duration) + ' s' + (a.checks.ok ? ', no violation' : ', ' + a.checks.violations.length + ' violation(s)');
@@ -268,6 +285,7 @@ function setCursor(t) {
     line.setAttribute('x2', x.toFixed(1));
     line.classList.toggle('hx-hidden', x < Number(d.x0) - 0.5 || x > Number(d.x1) + 0.5);
   }
+  drawMachine(s);
   $('cursor').hidden = false;
   $('cursor-time').textContent = 't = ' + sig(s.t, 6) + ' s (sample ' + k + ')';
   const body = $('readout').querySelector('tbody');
@@ -295,6 +313,87 @@ function onMove(e) {
   const f = Math.min(1, Math.max(0, (e.clientX - r.left) / r.width));
   const d = area.dataset;
   setCursor(Number(d.t0) + f * (Number(d.t1) - Number(d.t0)));
+}
+
+// ---- the machine at the cursor: an orthographic wireframe of rails, sliders, links, platform --
+
+const LEG_COLOURS = ['#000000', '#e69f00', '#56b4e9', '#009e73', '#0072b2', '#d55e00'];
+
+/// Eq. 1: R = R_Y(theta) R_X(psi) R_z(phi), rows.
+function rotation(psi, theta, phi) {
+  const [sp, cp, st, ct, sf, cf] = [Math.sin(psi), Math.cos(psi), Math.sin(theta), Math.cos(theta), Math.sin(phi), Math.cos(phi)];
+  return [
+    [ct * cf + sp * st * sf, -ct * sf + sp * st * cf, cp * st],
+    [cp * sf, cp * cf, -sp],
+    [-st * cf + sp * ct * sf, st * sf + sp * ct * cf, cp * ct],
+  ];
+}
+
+const add = (a, b) => a.map((x, i) => x + b[i]);
+const sub3 = (a, b) => a.map((x, i) => x - b[i]);
+const scale = (a, k) => a.map((x) => x * k);
+const norm = (a) => Math.hypot(a[0], a[1], a[2]);
+
+/// The machine's points at a sample: the rails' ends, A_i = A0_i + lambda_i a_i and
+/// B_i = C + R CB'_i (base frame, z along gravity).
+function machinePoints(robot, s) {
+  const R = rotation(s.pose[3], s.pose[4], s.pose[5]);
+  const c = s.pose.slice(0, 3);
+  return robot.legs.map((leg, i) => {
+    const axis = sub3(leg.rail_end, leg.rail_start);
+    const a = add(leg.rail_start, scale(axis, s.slider_position[i] / norm(axis)));
+    const p = leg.platform_joint;
+    const b = add(c, R.map((row) => row[0] * p[0] + row[1] * p[1] + row[2] * p[2]));
+    return { a0: leg.rail_start, a1: leg.rail_end, a, b };
+  });
+}
+
+/// Orthographic view from azimuth 35 degrees, 25 degrees above; gravity points down the page.
+function project(p) {
+  const [az, el] = [35 * Math.PI / 180, 25 * Math.PI / 180];
+  const x = Math.cos(az) * p[0] - Math.sin(az) * p[1];
+  const depth = Math.sin(az) * p[0] + Math.cos(az) * p[1];
+  return [x, -p[2] * Math.cos(el) - depth * Math.sin(el)];
+}
+
+function drawMachine(s) {
+  const box = $('machine');
+  const robot = state.robot;
+  if (!robot || !s.pose) {
+    box.hidden = true;
+    return;
+  }
+  box.hidden = false;
+  const pts = machinePoints(robot, s);
+  // The frame fits the rails and the platform at home, so that it stays put along the plan.
+  const home = machinePoints(robot, { pose: robot.home, slider_position: s.slider_position });
+  const all = home.flatMap((q) => [q.a0, q.a1, q.b]).map(project);
+  const xs = all.map((q) => q[0]);
+  const ys = all.map((q) => q[1]);
+  const [x0, x1, y0, y1] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+  const size = 280;
+  const k = (size - 30) / Math.max(x1 - x0, y1 - y0, 1e-9);
+  const view = (p) => {
+    const q = project(p);
+    return [15 + (q[0] - x0) * k, size - 15 - (q[1] - y0) * k];
+  };
+  const svg = box.querySelector('svg');
+  svg.textContent = '';
+  svg.setAttribute('viewBox', '0 0 ' + size + ' ' + size);
+  const line = (cls, leg, p, q, extra) => {
+    const [u, v] = [view(p), view(q)];
+    svg.appendChild(svgEl('line', Object.assign({ class: cls, 'data-leg': String(leg + 1), x1: u[0].toFixed(1), y1: u[1].toFixed(1), x2: v[0].toFixed(1), y2: v[1].toFixed(1) }, extra)));
+  };
+  pts.forEach((q, i) => line('hx-rail', i, q.a0, q.a1, { stroke: '#999', 'stroke-width': '3' }));
+  const corners = pts.map((q) => view(q.b).map((v) => v.toFixed(1)).join(',')).join(' ');
+  svg.appendChild(svgEl('polygon', { class: 'hx-platform', points: corners, fill: '#1f3b57', 'fill-opacity': '0.15', stroke: '#1f3b57' }));
+  pts.forEach((q, i) => {
+    const hidden = state.hidden.has(String(i + 1));
+    line('hx-link' + (hidden ? ' hx-off' : ''), i, q.a, q.b, { stroke: LEG_COLOURS[i], 'stroke-width': '2', 'data-length': String(norm(sub3(q.b, q.a))) });
+    const u = view(q.a);
+    svg.appendChild(svgEl('circle', { class: 'hx-slider', 'data-leg': String(i + 1), cx: u[0].toFixed(1), cy: u[1].toFixed(1), r: '4', fill: LEG_COLOURS[i] }));
+  });
+  $('machine-caption').textContent = 'C = (' + s.pose.slice(0, 3).map((v) => sig(v)).join(', ') + ') m';
 }
 
 // ---- zoom: drag across a panel to zoom every panel's time axis, double-click to reset -------

@@ -1290,6 +1290,30 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
         let line = wd("cursor line", c.execute("return Array.from(document.querySelectorAll('#figure line.hx-cursor:not(.hx-hidden)')).map(l => l.getAttribute('x1'));", vec![]).await)?;
         check!(line.as_array().map_or(0, Vec::len) == 4, "a cursor line in each of the 4 panels: {line}");
         check!(force.as_array().map_or(0, Vec::len) == 6, "six legs' values: {force}");
+        // The machine at the cursor: six rails, sliders and links, one platform; each drawn
+        // link is as long as the robot's links (0.9 m), which holds only if the page's rail
+        // positions and Eq. 1 agree with the service's inverse kinematics.
+        let machine = wd(
+            "machine",
+            c.execute(
+                "const m = document.getElementById('machine'); return [m.hidden, \
+                 m.querySelectorAll('line.hx-rail').length, m.querySelectorAll('circle.hx-slider').length, \
+                 m.querySelectorAll('polygon.hx-platform').length, \
+                 Array.from(m.querySelectorAll('line.hx-link')).map(l => Number(l.dataset.length))];",
+                vec![],
+            )
+            .await,
+        )?;
+        check!(machine[0] == false, "the machine view is shown at the cursor: {machine}");
+        check!(machine[1] == 6 && machine[2] == 6 && machine[3] == 1, "rails, sliders, platform: {machine}");
+        let lengths: Vec<f64> = machine[4]
+            .as_array()
+            .map(|v| v.iter().filter_map(serde_json::Value::as_f64).collect())
+            .unwrap_or_default();
+        check!(
+            lengths.len() == 6 && lengths.iter().all(|l| (l - 0.9).abs() < 1e-9),
+            "each drawn link is 0.9 m long: {lengths:?}"
+        );
         seen.push((t, force, line));
     }
     // The README's screenshot of the page (HEXASLIDE_SCREENSHOTS=web/screenshots), cursor shown.
