@@ -51,7 +51,7 @@ impl HeatValue {
 }
 
 /// Colour levels of the ramp (neighbouring cells of one level are drawn as one rectangle).
-const LEVELS: usize = 64;
+const LEVELS: usize = 16;
 /// A viridis-like ramp: dark blue, blue, teal, green, yellow.
 const RAMP: [[f64; 3]; 5] =
     [[68.0, 1.0, 84.0], [59.0, 82.0, 139.0], [33.0, 145.0, 140.0], [94.0, 201.0, 98.0], [253.0, 231.0, 37.0]];
