@@ -13,8 +13,9 @@
 //! 1. **Fixed point** (the fast path): x ← g(x) from the friction-free magnitudes. It contracts
 //!    with a factor of the order of the Coulomb coefficients over the link lengths (up to about
 //!    0.1 on the paper machine): seven steps reach 1e-10 N.
-//! 2. **Newton** on r(x) = g(x) - x with a backtracking line search on max |r|, from the fixed
-//!    point's best iterate, when the fixed point grows or runs out of its budget (stiffer joints).
+//! 2. **Newton** on r(x) = g(x) - x with a backtracking line search on max |r|, when the fixed
+//!    point grows (from the friction-free magnitudes) or runs out of its budget (from its last
+//!    iterate): stiffer joints.
 //! 3. **Continuation** in the Coulomb coefficients, scaled by μ from 0 (where g is constant and
 //!    x = g exactly) to 1, Newton at each step from the last solution, halving the step when
 //!    Newton fails. The branch of solutions that starts at the friction-free reactions either
@@ -121,6 +122,7 @@ struct System {
 }
 
 impl System {
+    #[inline]
     fn new(robot: &Robot, kin: &Kinematics, geo: &Geometry, out: &Dynamics) -> Self {
         let fr = robot.friction();
         let z3 = [[0.0; LEGS]; 3];
@@ -236,6 +238,8 @@ impl System {
 
     /// Newton on r(x) = g(x) - x at the Coulomb scale `scale` from `x`, with a backtracking
     /// line search on max |r|; the solution and the steps taken, or None.
+    #[cold]
+    #[inline(never)]
     fn newton(&self, geo: &Geometry, x: &Vec12, scale: f64, tol: f64) -> (Option<Vec12>, u32) {
         let mut x = *x;
         let mut jac = Mat12::zeros();
@@ -303,6 +307,7 @@ impl System {
 /// friction-free answer in `out` (see the module docs for the three solves). The iteration
 /// stops when max |g(x) - x| <= tolerance; the forces returned are exactly the response to
 /// the friction returned, which was evaluated at x.
+#[inline]
 pub(super) fn joint_friction(
     robot: &Robot,
     kin: &Kinematics,
@@ -317,8 +322,9 @@ pub(super) fn joint_friction(
     let mut iterations = 0;
     let mut growing = 0;
     let mut last_change = f64::INFINITY;
-    // The fixed point's best iterate, where Newton starts if the fixed point gives up.
-    let mut best = (f64::INFINITY, xa, xb);
+    // Where Newton starts if the fixed point gives up: the friction-free magnitudes when it
+    // grows, its last iterate when it runs out of steps while still contracting.
+    let start = (xa, xb);
     loop {
         iterations += 1;
         let mut t = sys.t0;
@@ -354,23 +360,42 @@ pub(super) fn joint_friction(
             out.friction.method = FrictionMethod::FixedPoint;
             return Ok(());
         }
-        if change < best.0 {
-            best = (change, xa, xb);
-        }
         growing = if change >= last_change { growing + 1 } else { 0 };
         last_change = change;
-        if !change.is_finite() || growing >= GROWING_STEPS || iterations >= opts.friction_max_iterations {
+        if !change.is_finite() || growing >= GROWING_STEPS {
+            (xa, xb) = start;
+            break;
+        }
+        if iterations >= opts.friction_max_iterations {
             break;
         }
         (xa, xb) = (ga, gb);
     }
-    let from_best = Vec12::from_fn(|j, _| if j < LEGS { best.1[j] } else { best.2[j - LEGS] });
-    let (solution, steps) = sys.newton(geo, &from_best, 1.0, tol);
+    fallback(robot, geo, &sys, &xa, &xb, iterations, tol, out)
+}
+
+/// Newton from (xa, xb), then the continuation: the slow path, kept out of the fixed point's
+/// frame.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn fallback(
+    robot: &Robot,
+    geo: &Geometry,
+    sys: &System,
+    xa: &[f64; LEGS],
+    xb: &[f64; LEGS],
+    mut iterations: u32,
+    tol: f64,
+    out: &mut Dynamics,
+) -> Result<(), DynamicsError> {
+    let from = Vec12::from_fn(|j, _| if j < LEGS { xa[j] } else { xb[j - LEGS] });
+    let (solution, steps) = sys.newton(geo, &from, 1.0, tol);
     iterations += steps;
     let (x, method) = match solution {
         Some(x) => (x, FrictionMethod::Newton),
         None => {
-            let (x, steps) = continuation(&sys, geo, tol)?;
+            let (x, steps) = continuation(sys, geo, tol)?;
             iterations += steps;
             (x, FrictionMethod::Continuation)
         }
@@ -379,7 +404,7 @@ pub(super) fn joint_friction(
     let xb: [f64; LEGS] = std::array::from_fn(|i| x[LEGS + i]);
     let s = sys.along(geo, &xa, &xb, 1.0);
     let change = (sys.g(geo, &x, 1.0, None) - x).amax();
-    finish(robot, geo, &sys, &xa, &xb, &s, out);
+    finish(robot, geo, sys, &xa, &xb, &s, out);
     out.friction.iterations = iterations;
     out.friction.change = change;
     out.friction.method = method;
@@ -388,6 +413,8 @@ pub(super) fn joint_friction(
 
 /// Continuation from μ = 0 (the friction-free magnitudes with viscous friction, exact) to 1:
 /// the solution at μ = 1 and the Newton steps taken, or the fold where the branch ends.
+#[cold]
+#[inline(never)]
 fn continuation(sys: &System, geo: &Geometry, tol: f64) -> Result<(Vec12, u32), DynamicsError> {
     let mut x = sys.g(geo, &Vec12::zeros(), 0.0, None);
     let (mut scale, mut step, mut steps) = (0.0_f64, FIRST_STEP, 0);
@@ -418,6 +445,7 @@ fn continuation(sys: &System, geo: &Geometry, tol: f64) -> Result<(Vec12, u32), 
 }
 
 /// Writes the friction at x and the reactions it causes into `out`.
+#[inline]
 fn finish(
     robot: &Robot,
     geo: &Geometry,
