@@ -120,8 +120,19 @@ fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ServiceError>
 
 /// The CLI's output: compact JSON and a newline (`pretty` as `--pretty` / `robot --format json`).
 fn to_json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<Vec<u8>, ServiceError> {
-    let mut out = if pretty { serde_json::to_vec_pretty(value) } else { serde_json::to_vec(value) }
-        .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?;
+    to_json_sized(value, pretty, 128)
+}
+
+/// [`to_json`] into a buffer of `hint` bytes to start with (a long answer grown from 128 bytes
+/// by doubling would be copied about twice over).
+fn to_json_sized<T: serde::Serialize>(value: &T, pretty: bool, hint: usize) -> Result<Vec<u8>, ServiceError> {
+    let mut out = Vec::with_capacity(hint);
+    if pretty {
+        serde_json::to_writer_pretty(&mut out, value)
+    } else {
+        serde_json::to_writer(&mut out, value)
+    }
+    .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?;
     out.push(b'\n');
     Ok(out)
 }
@@ -157,7 +168,9 @@ async fn evaluate(
                     let robot = state.robots().resolve(&r)?;
                     Answer::Svg(plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))
                 }
-                None => Answer::Json(to_json(&resp, false)?),
+                // The answer is about 1.3 times the request with no optional group (and up
+                // to 10 times with every group): start there.
+                None => Answer::Json(to_json_sized(&resp, false, body.len() + body.len() / 3)?),
             };
             Ok((out, resp.samples.len()))
         })

@@ -210,7 +210,11 @@ impl AppState {
                 req.samples = chunk.to_vec();
                 let part = api::evaluate(robots, &req, max).map_err(|e| rebase(e, k * CHUNK_SAMPLES))?;
                 match &mut all {
-                    None => all = Some(part),
+                    None => {
+                        let mut first = part;
+                        first.samples.reserve_exact(samples.len() - first.samples.len());
+                        all = Some(first);
+                    }
                     Some(a) => {
                         a.violation_count = a.violation_count.zip(part.violation_count).map(|(x, y)| x + y);
                         a.ok = a.ok.zip(part.ok).map(|(x, y)| x && y);
