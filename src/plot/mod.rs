@@ -379,10 +379,16 @@ pub fn evaluate_figure(resp: &EvaluateResponse, limits: &PlotLimits) -> Figure {
                 .collect()
         });
         let mut bands = Vec::new();
-        for leg in 0..LEGS {
+        for (leg, values) in series.iter().enumerate() {
+            // The answer's own violations where it has them; without the `violations` group
+            // (`"include"`), the limits, as for a plan.
             let flags: Vec<bool> = samples
                 .iter()
-                .map(|s| s.violations.iter().flatten().any(|v| v.kind == q.kind && v.leg == Some(leg)))
+                .zip(values)
+                .map(|(s, &value)| match &s.violations {
+                    Some(list) => list.iter().any(|v| v.kind == q.kind && v.leg == Some(leg)),
+                    None => over_limit(q, limits, leg, value),
+                })
                 .collect();
             bands.extend(runs(&flags).into_iter().map(|r| band(leg, q.kind, &t, r)));
         }

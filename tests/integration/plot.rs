@@ -426,24 +426,31 @@ fn an_evaluate_figure_bands_the_samples_that_break_the_force_limit() {
         .map(|leg| (0..12).filter(|&k| resp.samples[k].force[leg].abs() > force_limit).collect())
         .collect();
     assert!(over.iter().any(|o| !o.is_empty()), "the accelerated samples break the force limit");
-    let svg = plot::evaluate_svg(&resp, &paper_limits());
-    let doc = Document::parse(&svg).unwrap();
-    let p = panel(&doc, "force");
-    assert_eq!(all(p, "g", "hx-series").len(), 6);
-    let bands = all(p, "rect", "hx-violation");
-    for (leg, ks) in over.iter().enumerate() {
-        let drawn: Vec<(f64, f64)> = bands
-            .iter()
-            .filter(|b| b.attribute("data-leg") == Some(&(leg + 1).to_string()))
-            .map(|b| (num(b, "data-t-start"), num(b, "data-t-end")))
-            .collect();
-        let expected: Vec<(f64, f64)> = if ks.is_empty() {
-            vec![]
-        } else {
-            assert_eq!(ks.len(), ks[ks.len() - 1] - ks[0] + 1, "leg {}: one run", leg + 1);
-            vec![(resp.samples[ks[0]].t, resp.samples[*ks.last().unwrap()].t)]
-        };
-        assert_eq!(drawn, expected, "leg {}: force bands", leg + 1);
+    // The same bands with and without the answer's violations group (`"include": []`: the
+    // figure then reads the limits).
+    let lean_text = format!(r#"{{"include":[],"samples":[{}]}}"#, samples.join(","));
+    let lean = api::evaluate(&Robots::builtin(), &api::from_json(&lean_text).unwrap(), 100).unwrap();
+    assert!(lean.samples[0].violations.is_none());
+    for resp in [&resp, &lean] {
+        let svg = plot::evaluate_svg(resp, &paper_limits());
+        let doc = Document::parse(&svg).unwrap();
+        let p = panel(&doc, "force");
+        assert_eq!(all(p, "g", "hx-series").len(), 6);
+        let bands = all(p, "rect", "hx-violation");
+        for (leg, ks) in over.iter().enumerate() {
+            let drawn: Vec<(f64, f64)> = bands
+                .iter()
+                .filter(|b| b.attribute("data-leg") == Some(&(leg + 1).to_string()))
+                .map(|b| (num(b, "data-t-start"), num(b, "data-t-end")))
+                .collect();
+            let expected: Vec<(f64, f64)> = if ks.is_empty() {
+                vec![]
+            } else {
+                assert_eq!(ks.len(), ks[ks.len() - 1] - ks[0] + 1, "leg {}: one run", leg + 1);
+                vec![(resp.samples[ks[0]].t, resp.samples[*ks.last().unwrap()].t)]
+            };
+            assert_eq!(drawn, expected, "leg {}: force bands", leg + 1);
+        }
     }
 }
 
