@@ -98,7 +98,11 @@ type Vec12 = SVector<f64, 12>;
 type Mat12 = SMatrix<f64, 12, 12>;
 
 /// The affine system of one sample (see the module docs), laid out leg-fastest so that the
-/// fixed point's loops work on two legs at once.
+/// fixed point's loops work on two legs at once. Every field is a multiple of 16 bytes long and
+/// the struct 16-byte aligned, so each row pair is aligned and SSE2 folds its loads into the
+/// arithmetic (8-byte aligned, every pair cost a separate unaligned load: 15% more instructions
+/// per step).
+#[repr(C, align(16))]
 struct System {
     /// Viscous parts and Coulomb directions (per unit reaction magnitude) of f_u and f_p.
     u_visc: [Vector3<f64>; LEGS],
@@ -113,35 +117,34 @@ struct System {
     /// F_A and F_B with the viscous friction only.
     fa: [[f64; LEGS]; 3],
     fb: [[f64; LEGS]; 3],
-    /// Eq. 26's right-hand side: T0 + Σ (x_A TU + x_B TS), [row][leg].
+    /// Eq. 26's right-hand side: T0 + Σ (x_A TU + x_B TS), [leg][row]: each leg's column is
+    /// contiguous, so the sum is three pairs of rows scaled by each magnitude (no shuffles).
     t0: [f64; 6],
-    tu: [[f64; LEGS]; 6],
-    ts: [[f64; LEGS]; 6],
+    tu: [[f64; 6]; LEGS],
+    ts: [[f64; 6]; LEGS],
     /// Whether any joint has Coulomb friction (else x = g(x) in one step).
     coulomb: bool,
 }
 
 impl System {
-    #[inline]
+    // Always inlined: built in the caller's frame (returned, the 2 KB struct was copied).
+    #[inline(always)]
     fn new(robot: &Robot, kin: &Kinematics, geo: &Geometry, out: &Dynamics) -> Self {
         let fr = robot.friction();
-        let z3 = [[0.0; LEGS]; 3];
-        let z6 = [[0.0; LEGS]; 6];
-        let zv = [Vector3::zeros(); LEGS];
         let mut sys = Self {
-            u_visc: zv,
-            u_dir: zv,
-            s_visc: zv,
-            s_dir: zv,
-            p0: z3,
-            pu: z3,
-            ps: z3,
-            n: z3,
-            fa: z3,
-            fb: z3,
+            u_visc: [Vector3::zeros(); LEGS],
+            u_dir: [Vector3::zeros(); LEGS],
+            s_visc: [Vector3::zeros(); LEGS],
+            s_dir: [Vector3::zeros(); LEGS],
+            p0: [[0.0; LEGS]; 3],
+            pu: [[0.0; LEGS]; 3],
+            ps: [[0.0; LEGS]; 3],
+            n: [[0.0; LEGS]; 3],
+            fa: [[0.0; LEGS]; 3],
+            fb: [[0.0; LEGS]; 3],
             t0: [0.0; 6],
-            tu: z6,
-            ts: z6,
+            tu: [[0.0; 6]; LEGS],
+            ts: [[0.0; 6]; LEGS],
             coulomb: fr.u_coulomb > 0.0 || fr.s_coulomb > 0.0,
         };
         for (i, k) in kin.legs.iter().enumerate() {
@@ -169,22 +172,22 @@ impl System {
                 sys.fb[r][i] = out.f_b[i][r] + v0[r];
                 sys.t0[r] -= v0[r];
                 sys.t0[3 + r] -= m0[r];
-                sys.tu[r][i] = -vu[r];
-                sys.tu[3 + r][i] = -mu[r];
-                sys.ts[r][i] = -vs[r];
-                sys.ts[3 + r][i] = -ms[r];
+                sys.tu[i][r] = -vu[r];
+                sys.tu[i][3 + r] = -mu[r];
+                sys.ts[i][r] = -vs[r];
+                sys.ts[i][3 + r] = -ms[r];
             }
         }
         sys
     }
 
     /// s of Eq. 26 for the magnitudes x and the Coulomb scale `scale`.
-    #[inline]
+    #[inline(always)]
     fn along(&self, geo: &Geometry, xa: &[f64; LEGS], xb: &[f64; LEGS], scale: f64) -> [f64; 6] {
         let mut t = [0.0; 6];
-        for r in 0..6 {
-            for i in 0..LEGS {
-                t[r] += self.tu[r][i] * xa[i] + self.ts[r][i] * xb[i];
+        for i in 0..LEGS {
+            for r in 0..6 {
+                t[r] += self.tu[i][r] * xa[i] + self.ts[i][r] * xb[i];
             }
         }
         for r in 0..6 {
@@ -220,7 +223,7 @@ impl System {
             // d|F_A,i| = -û_A·dΔ and d|F_B,i| = û_B·dΔ.
             for j in 0..2 * LEGS {
                 let (leg, cols) = if j < LEGS { (j, &self.tu) } else { (j - LEGS, &self.ts) };
-                let col: [f64; 6] = std::array::from_fn(|r| scale * cols[r][leg]);
+                let col: [f64; 6] = std::array::from_fn(|r| scale * cols[leg][r]);
                 let ds = geo.lu.solve(&col);
                 for i in 0..LEGS {
                     let mut dd = Vector3::from_fn(|r, _| ds[i] * self.n[r][i]);
@@ -327,13 +330,7 @@ pub(super) fn joint_friction(
     let start = (xa, xb);
     loop {
         iterations += 1;
-        let mut t = sys.t0;
-        for r in 0..6 {
-            for i in 0..LEGS {
-                t[r] += sys.tu[r][i] * xa[i] + sys.ts[r][i] * xb[i];
-            }
-        }
-        let s = geo.lu.solve(&t);
+        let s = sys.along(geo, &xa, &xb, 1.0);
         // g(x): the magnitudes of F_A = F_A,0 - ΔF_B and F_B = F_B,0 + ΔF_B.
         let mut ga2 = [0.0; LEGS];
         let mut gb2 = [0.0; LEGS];
@@ -345,13 +342,20 @@ pub(super) fn joint_friction(
                 gb2[i] += eb * eb;
             }
         }
-        let mut change = 0.0_f64;
+        // max |g(x) - x| by plain compares (a NaN drops out of them), with the sum of the
+        // changes, which a NaN or an infinity reaches, standing in when it is not finite.
+        let (mut change, mut total) = (0.0_f64, 0.0_f64);
         let (mut ga, mut gb) = ([0.0; LEGS], [0.0; LEGS]);
         for i in 0..LEGS {
             ga[i] = ga2[i].sqrt();
             gb[i] = gb2[i].sqrt();
-            let d = f64::max((ga[i] - xa[i]).abs(), (gb[i] - xb[i]).abs());
-            change = if d > change || d.is_nan() { d } else { change };
+            let (da, db) = ((ga[i] - xa[i]).abs(), (gb[i] - xb[i]).abs());
+            let d = if da > db { da } else { db };
+            change = if d > change { d } else { change };
+            total += da + db;
+        }
+        if !total.is_finite() {
+            change = total;
         }
         if !sys.coulomb || change <= tol {
             finish(robot, geo, &sys, &xa, &xb, &s, out);
@@ -445,7 +449,7 @@ fn continuation(sys: &System, geo: &Geometry, tol: f64) -> Result<(Vec12, u32), 
 }
 
 /// Writes the friction at x and the reactions it causes into `out`.
-#[inline]
+#[inline(always)]
 fn finish(
     robot: &Robot,
     geo: &Geometry,
