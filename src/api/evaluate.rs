@@ -10,10 +10,10 @@ use super::robots::{RobotRef, Robots};
 use crate::checks::{self, Violation};
 use crate::dynamics::{
     Contributions, Dynamics, DynamicsError, DynamicsOptions, FRICTION_MAX_ITERATIONS, FRICTION_TOLERANCE,
-    LockedJoint, Wrench, force_contributions, inverse_dynamics,
+    LockedJoint, Wrench, force_contributions,
 };
 use crate::kinematics::forward::singularity_from;
-use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState, Singularity, inverse_kinematics};
+use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState, Singularity};
 use crate::model::{LEGS, Robot};
 
 /// Default cap on the number of samples of one request.
@@ -505,12 +505,28 @@ pub fn prepare(robots: &Robots, o: &CommonOptions<'_>) -> Result<Prepared, ApiEr
 
 /// The kinematics of one sample, with errors naming `field` (e.g. `samples[3]`).
 pub fn sample_kinematics(p: &Prepared, state: &PoseState, field: &str) -> Result<Kinematics, ApiError> {
-    inverse_kinematics(&p.robot, state, p.link_model).map_err(|e| match e {
-        IkError::NotFinite { field: f, index, value } => ApiError::invalid(
-            format!("{field}.{f}[{index}]"),
-            format!("must be a finite number, got {value}"),
-        ),
-        other => ApiError::infeasible(format!("{field}.pose"), other.to_string()),
+    let mut kin = Kinematics::default();
+    update_kinematics(p, state, &mut kin, || field.to_string())?;
+    Ok(kin)
+}
+
+/// [`sample_kinematics`] in place (for loops over many samples: the answer is written where
+/// it lives), the sample's field built by `field` only for an error.
+pub fn update_kinematics(
+    p: &Prepared,
+    state: &PoseState,
+    kin: &mut Kinematics,
+    field: impl FnOnce() -> String,
+) -> Result<(), ApiError> {
+    kin.update(&p.robot, state, p.link_model).map_err(|e| {
+        let field = field();
+        match e {
+            IkError::NotFinite { field: f, index, value } => ApiError::invalid(
+                format!("{field}.{f}[{index}]"),
+                format!("must be a finite number, got {value}"),
+            ),
+            other => ApiError::infeasible(format!("{field}.pose"), other.to_string()),
+        }
     })
 }
 
@@ -541,16 +557,31 @@ pub fn sample_dynamics(
     options: &DynamicsOptions,
     field: &str,
 ) -> Result<Dynamics, ApiError> {
-    let d = inverse_dynamics(&p.robot, kin, options).map_err(|e| dynamics_error(e, field))?;
+    let mut d = Dynamics::default();
+    update_dynamics(p, kin, options, &mut d, || field.to_string())?;
+    Ok(d)
+}
+
+/// [`sample_dynamics`] in place, the sample's field built by `field` only for an error.
+pub fn update_dynamics(
+    p: &Prepared,
+    kin: &Kinematics,
+    options: &DynamicsOptions,
+    d: &mut Dynamics,
+    field: impl FnOnce() -> String,
+) -> Result<(), ApiError> {
+    if let Err(e) = d.update(&p.robot, kin, options) {
+        return Err(dynamics_error(e, &field()));
+    }
     let finite = d.force.iter().all(|x| x.is_finite())
         && d.f_a.iter().chain(&d.f_b).chain(&d.normal).all(|v| v.iter().all(|x| x.is_finite()));
     if !finite {
         return Err(ApiError::infeasible(
-            format!("{field}.pose"),
+            format!("{}.pose", field()),
             "the forces are not finite: the pose is at (or numerically at) a singularity",
         ));
     }
-    Ok(d)
+    Ok(())
 }
 
 fn v3s(v: &[Vector3<f64>; LEGS]) -> [[f64; 3]; LEGS] {
@@ -623,14 +654,29 @@ pub fn evaluate(
     req: &EvaluateRequest,
     max_samples: usize,
 ) -> Result<EvaluateResponse, ApiError> {
+    evaluate_with(robots, req, max_samples, || Ok(()))
+}
+
+/// Samples between two calls of [`evaluate_with`]'s `between`.
+pub const CHUNK_SAMPLES: usize = 256;
+
+/// [`evaluate`], calling `between` before every [`CHUNK_SAMPLES`] samples (a service checks
+/// its deadline there) and stopping at its first error.
+pub fn evaluate_with<E: From<ApiError>>(
+    robots: &Robots,
+    req: &EvaluateRequest,
+    max_samples: usize,
+    mut between: impl FnMut() -> Result<(), E>,
+) -> Result<EvaluateResponse, E> {
     if req.samples.is_empty() {
-        return Err(ApiError::invalid("samples", "must hold at least one sample"));
+        return Err(ApiError::invalid("samples", "must hold at least one sample").into());
     }
     if req.samples.len() > max_samples {
         return Err(ApiError::invalid(
             "samples",
             format!("{} samples exceed the limit of {max_samples} per request", req.samples.len()),
-        ));
+        )
+        .into());
     }
     let p = prepare(
         robots,
@@ -646,25 +692,32 @@ pub fn evaluate(
     )?;
     let include = Include::for_evaluate(req.include.as_deref(), req.contributions, req.friction)?;
     let mut samples = Vec::with_capacity(req.samples.len());
+    // One answer of each, updated in place sample after sample.
+    let mut kin = Kinematics::default();
+    let mut dynamics = Dynamics::default();
     for (i, s) in req.samples.iter().enumerate() {
-        let field = format!("samples[{i}]");
+        if i % CHUNK_SAMPLES == 0 {
+            between()?;
+        }
+        let field = || format!("samples[{i}]");
         if !s.t.is_finite() {
             return Err(ApiError::invalid(
-                format!("{field}.t"),
+                format!("{}.t", field()),
                 format!("must be a finite number, got {}", s.t),
-            ));
+            )
+            .into());
         }
         let mut options = p.options;
         if let Some(w) = &s.wrench {
-            options.wrench = w.to_core(&format!("{field}.wrench"))?;
+            options.wrench = w.to_core(&format!("{}.wrench", field()))?;
         }
         let state = PoseState { pose: s.pose, velocity: s.velocity, acceleration: s.acceleration };
-        let kin = sample_kinematics(&p, &state, &field)?;
-        let dynamics = sample_dynamics(&p, &kin, &options, &field)?;
+        update_kinematics(&p, &state, &mut kin, field)?;
+        update_dynamics(&p, &kin, &options, &mut dynamics, field)?;
         let contributions = if include.has(Group::Contributions) {
             Some(
                 force_contributions(&p.robot, &kin, &options, &dynamics)
-                    .map_err(|e| ApiError::infeasible(format!("{field}.pose"), e.to_string()))?,
+                    .map_err(|e| ApiError::infeasible(format!("{}.pose", field()), e.to_string()))?,
             )
         } else {
             None

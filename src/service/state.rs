@@ -19,10 +19,7 @@ use tokio::sync::Semaphore;
 use super::config::Limits;
 use super::error::ServiceError;
 use super::guard::Guard;
-use crate::api::{self, ApiError, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, Robots};
-
-/// Samples per chunk of a long evaluate: the deadline is checked between chunks.
-const CHUNK_SAMPLES: usize = 256;
+use crate::api::{self, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, Robots};
 
 /// An evaluate of at most this many samples is computed on the async thread (tens of
 /// microseconds at most, exact model, friction and contributions included).
@@ -194,36 +191,14 @@ impl AppState {
     /// checked between chunks.
     pub fn evaluate(
         &self,
-        mut req: EvaluateRequest,
+        req: EvaluateRequest,
         deadline: &Deadline,
     ) -> Result<EvaluateResponse, ServiceError> {
         self.check_samples(req.samples.len())?;
         let robots = &self.0.robots;
         let max = self.0.limits.max_samples;
-        let resp = if req.samples.len() <= CHUNK_SAMPLES {
-            api::evaluate(robots, &req, max)?
-        } else {
-            let samples = std::mem::take(&mut req.samples);
-            let mut all: Option<EvaluateResponse> = None;
-            for (k, chunk) in samples.chunks(CHUNK_SAMPLES).enumerate() {
-                deadline.check()?;
-                req.samples = chunk.to_vec();
-                let part = api::evaluate(robots, &req, max).map_err(|e| rebase(e, k * CHUNK_SAMPLES))?;
-                match &mut all {
-                    None => {
-                        let mut first = part;
-                        first.samples.reserve_exact(samples.len() - first.samples.len());
-                        all = Some(first);
-                    }
-                    Some(a) => {
-                        a.violation_count = a.violation_count.zip(part.violation_count).map(|(x, y)| x + y);
-                        a.ok = a.ok.zip(part.ok).map(|(x, y)| x && y);
-                        a.samples.extend(part.samples);
-                    }
-                }
-            }
-            all.expect("at least one chunk")
-        };
+        // A long request checks the deadline between chunks of samples.
+        let resp = api::evaluate::evaluate_with(robots, &req, max, || deadline.check())?;
         metrics::counter!("hexaslide_samples_total", "call" => "evaluate")
             .increment(resp.samples.len() as u64);
         for v in resp.samples.iter().flat_map(|s| s.violations.iter().flatten()) {
@@ -305,32 +280,5 @@ impl AppState {
         let resp = api::forward(&self.0.robots, req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "fk").increment(1);
         Ok(resp)
-    }
-}
-
-/// Shifts a `samples[i]...` field path by `offset` (errors of a chunk name chunk indices).
-fn rebase(mut e: ApiError, offset: usize) -> ApiError {
-    if offset == 0 {
-        return e;
-    }
-    if let Some(rest) = e.field.strip_prefix("samples[")
-        && let Some(end) = rest.find(']')
-        && let Ok(i) = rest[..end].parse::<usize>()
-    {
-        e.field = format!("samples[{}]{}", i + offset, &rest[end + 1..]);
-    }
-    e
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rebase_shifts_sample_indices_only() {
-        let e = rebase(ApiError::invalid("samples[3].pose[2]", "x"), 512);
-        assert_eq!(e.field, "samples[515].pose[2]");
-        assert_eq!(rebase(ApiError::invalid("robot", "x"), 512).field, "robot");
-        assert_eq!(rebase(ApiError::invalid("samples[1]", "x"), 256).field, "samples[257]");
     }
 }
