@@ -1,7 +1,7 @@
 //! The capacity figures (issue 14): the datasheet at home with a 5 kg payload, a 1 mm slice
 //! grid of 201 x 201 points, and a 5 mm box grid over the paper machine's reachable region at
-//! zero orientation on both cores (reachability only, as `"points": false` computes it, and
-//! with every measure).
+//! zero orientation on both cores (the summary alone, as `"points": false` computes it; the
+//! per-point reachability map; and every measure).
 //!
 //! Run: `cargo bench --bench capacity`. Figures and machine in README.md ("Capacity").
 
@@ -9,7 +9,9 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hexaslide::capacity::workspace::Grid;
-use hexaslide::capacity::{Axis, CapacityOptions, Detail, datasheet, workspace, workspace_with};
+use hexaslide::capacity::{
+    Axis, CapacityOptions, Detail, datasheet, workspace, workspace_summary, workspace_with,
+};
 use hexaslide::model::{MassProperties, PAPER_HOME_Z, Robot};
 use nalgebra::{Matrix3, Vector3};
 
@@ -66,6 +68,9 @@ fn benches(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function(format!("box at 5 mm ({} points), reachability, 2 threads", boxed.len()), |b| {
         b.iter(|| workspace_with(&loaded, black_box(&boxed), &home, &opts, 2, Detail::Reachability))
+    });
+    group.bench_function(format!("box at 5 mm ({} points), summary only, 2 threads", boxed.len()), |b| {
+        b.iter(|| workspace_summary(&loaded, black_box(&boxed), &home, 2))
     });
     group.bench_function(format!("box at 5 mm ({} points), every measure, 2 threads", boxed.len()), |b| {
         b.iter(|| workspace(&loaded, black_box(&boxed), &home, &opts, 2))

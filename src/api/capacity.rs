@@ -11,8 +11,8 @@ use super::robots::{RobotRef, Robots};
 use crate::capacity::heatmap::{HeatValue, heatmap_svg};
 use crate::capacity::workspace::{Extent, Grid, GridPoint};
 use crate::capacity::{
-    Axis, Binding, Bound, CapacityError, CapacityOptions, Datasheet, Detail, Range, WorkspaceMap, datasheet,
-    workspace_with,
+    Axis, Binding, Bound, CapacityError, CapacityOptions, Datasheet, Range, Summary, datasheet, workspace,
+    workspace_summary,
 };
 use crate::model::Pose;
 
@@ -606,8 +606,12 @@ pub fn run_workspace(
             friction_tolerance: req.friction_tolerance,
         },
     )?;
-    let detail = if req.points { Detail::Full } else { Detail::Reachability };
-    let map = workspace_with(&p.robot, &grid, &reference, &options(&p), threads, detail);
+    if !req.points {
+        // The summary alone: one reachable flag per point, nothing else stored.
+        let summary = workspace_summary(&p.robot, &grid, &reference, threads);
+        return Ok(workspace_response(p.robot.name(), req.grid.kind, &reference, &grid, &summary, &[], None));
+    }
+    let map = workspace(&p.robot, &grid, &reference, &options(&p), threads);
     let svg = match heat {
         Some(h) => {
             let mark = match grid {
@@ -623,11 +627,15 @@ pub fn run_workspace(
         }
         None => None,
     };
-    let mut resp = workspace_response(p.robot.name(), req.grid.kind, &reference, &map, svg);
-    if !req.points {
-        resp.points.clear();
-    }
-    Ok(resp)
+    Ok(workspace_response(
+        p.robot.name(),
+        req.grid.kind,
+        &reference,
+        &map.grid,
+        &map.summary,
+        &map.points,
+        svg,
+    ))
 }
 
 /// The error of a grid over `max_points` points (the service answers it with 413).
@@ -643,16 +651,17 @@ fn workspace_response(
     robot: &str,
     kind: GridKind,
     reference: &Pose,
-    map: &WorkspaceMap,
+    grid: &Grid,
+    s: &Summary,
+    points: &[GridPoint],
     svg: Option<String>,
 ) -> WorkspaceResponse {
-    let s = &map.summary;
-    let positions = matches!(map.grid, Grid::Positions { .. });
+    let positions = matches!(grid, Grid::Positions { .. });
     WorkspaceResponse {
         robot: robot.to_string(),
         reference: *reference,
         kind,
-        dims: map.grid.dims(),
+        dims: grid.dims(),
         summary: SummaryOut {
             points: s.points,
             reachable: s.reachable,
@@ -662,7 +671,7 @@ fn workspace_response(
             cylinder: s.cylinder.as_ref().map(Into::into),
             cone: s.cone.as_ref().map(Into::into),
         },
-        points: map.points.iter().map(Into::into).collect(),
+        points: points.iter().map(Into::into).collect(),
         svg,
     }
 }

@@ -29,7 +29,10 @@ use crate::model::{LEGS, MassProperties, Pose, Robot};
 
 pub use load::{Load, acceleration_limits, load_limits, speed_limits};
 pub use travel::{TRAVEL_TOLERANCE, travel, travel_limits};
-pub use workspace::{Axis, Detail, Grid, GridPoint, Summary, WorkspaceMap, workspace, workspace_with};
+pub use workspace::{
+    Axis, Detail, Grid, GridPoint, Summary, WorkspaceMap, reachable_flags, workspace, workspace_summary,
+    workspace_with,
+};
 
 /// The limit that ends a capacity figure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

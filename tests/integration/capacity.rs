@@ -9,7 +9,10 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use hexaslide::capacity::workspace::{Grid, tilted};
-use hexaslide::capacity::{Axis, CapacityOptions, Limit, datasheet, workspace};
+use hexaslide::capacity::{
+    Axis, CapacityOptions, Detail, Limit, datasheet, reachable_flags, workspace, workspace_summary,
+    workspace_with,
+};
 use hexaslide::dynamics::{DynamicsOptions, inverse_dynamics};
 use hexaslide::frames::rotation;
 use hexaslide::kinematics::{LinkModel, PoseState, inverse_kinematics, inverse_kinematics_position};
@@ -451,6 +454,114 @@ fn capacity_box_summaries_bound_a_cube_and_cylinder_of_reachable_points() {
     let axis = Vector3::new(1.0f64.cos(), 1.0f64.sin(), 0.0);
     assert!((r * axis - axis).norm() < 1e-12);
     assert!((((r.trace() - 1.0) / 2.0).acos() - 0.2).abs() < 1e-12);
+}
+
+#[test]
+fn capacity_fast_reachable_flags_and_summaries_equal_the_per_point_checks() {
+    // `reachable_flags` (legs one at a time, a Gram-matrix certificate for the T1 condition)
+    // and `workspace_summary` against the per-point maps, on grids reaching past every limit:
+    // a box beyond the travel ranges at zero and at a tilted orientation, the same box and a
+    // slice on a machine whose condition limit binds inside them (the certificate fails near
+    // the limit and the direct check decides), a slice and a tilt grid.
+    let paper = Robot::paper().with_payload(&payload_5kg()).unwrap();
+    let mut lim = paper.limits().clone();
+    lim.max_condition = 15.0;
+    let tight = paper.with_limits(lim).unwrap();
+    let h = PAPER_HOME_Z;
+    let boxed = |step: f64, o: [f64; 3]| Grid::Positions {
+        x: Axis { min: -0.56, max: 0.56, step },
+        y: Axis { min: -0.56, max: 0.62, step },
+        z: Axis { min: h - 0.56, max: h + 0.34, step },
+        orientation: o,
+    };
+    let plane = |z: f64, orientation: [f64; 3]| Grid::Positions {
+        x: Axis { min: -0.55, max: 0.55, step: 0.01 },
+        y: Axis { min: -0.55, max: 0.55, step: 0.01 },
+        z: Axis::single(z),
+        orientation,
+    };
+    let slice = plane(h + 0.1, [0.0, 0.0, 0.2]);
+    let tilts = Grid::Tilts {
+        position: [0.05, -0.02, h + 0.03],
+        orientation: [0.0; 3],
+        tilt: Axis { min: 0.0, max: 0.9, step: 0.03 },
+        azimuth: Axis { min: 0.0, max: 6.2, step: 0.2 },
+    };
+    let cases = [
+        ("box", &paper, boxed(0.04, [0.0; 3])),
+        ("tilted box", &paper, boxed(0.04, [0.15, -0.1, 0.3])),
+        ("box, condition limit 15", &tight, boxed(0.04, [0.0; 3])),
+        ("slice", &paper, slice),
+        ("slice at home height, condition limit 15", &tight, plane(h, [0.0; 3])),
+        ("tilts", &paper, tilts),
+    ];
+    let mut seen = std::collections::BTreeSet::new();
+    for (name, robot, grid) in &cases {
+        let direct = workspace_with(robot, grid, &home(), &opts(), 1, Detail::Reachability);
+        for threads in [1, 2] {
+            let flags = reachable_flags(robot, grid, threads);
+            assert_eq!(flags.len(), direct.points.len());
+            for (f, p) in flags.iter().zip(&direct.points) {
+                assert_eq!(*f, p.reachable, "{name}, {threads} thread(s): {p:?}");
+            }
+            assert_eq!(workspace_summary(robot, grid, &home(), threads), direct.summary, "{name}");
+        }
+        let reachable = direct.points.iter().filter(|p| p.reachable).count();
+        assert!(reachable > 0 && reachable < direct.points.len(), "{name}: {reachable} reachable");
+        seen.extend(direct.points.iter().filter_map(|p| p.binding.map(|b| b.limit)));
+    }
+    // Every limit of the flag checks is met somewhere, the condition limit included.
+    for l in [Limit::Stroke, Limit::UJoint, Limit::SJoint, Limit::Singularity, Limit::Unreachable] {
+        assert!(seen.contains(&l), "no point binds on {l:?}: {seen:?}");
+    }
+    // The per-point map with every measure has the same flags and summary (the slice).
+    let full = workspace(&paper, &slice, &home(), &opts(), 2);
+    let direct = workspace_with(&paper, &slice, &home(), &opts(), 1, Detail::Reachability);
+    assert_eq!(full.summary, direct.summary);
+    assert!(full.points.iter().zip(&direct.points).all(|(a, b)| a.reachable == b.reachable));
+}
+
+#[test]
+fn capacity_condition_certificate_never_passes_a_pose_over_the_limit() {
+    // `certainly_within` (the Gram-matrix certificate of the fast reachability check) against
+    // the condition number by nalgebra's SVD of T1 built here, at random poses over and beyond
+    // the workspace, towards singular ones, and at several limits: whenever it passes a pose,
+    // the SVD's condition number is within the limit; and it passes every pose whose
+    // condition number is a tenth of the limit or less.
+    use hexaslide::capacity::workspace::certainly_within;
+    let robot = Robot::paper().with_payload(&payload_5kg()).unwrap();
+    let mut rng = StdRng::seed_from_u64(1414);
+    let (mut passed, mut well) = (0, 0);
+    for t in 0..4000 {
+        let s = if t % 2 == 0 { 0.3 } else { 0.6 };
+        let pose: Pose = [
+            rng.random_range(-s..s),
+            rng.random_range(-s..s),
+            PAPER_HOME_Z + rng.random_range(-s..s),
+            rng.random_range(-s..s),
+            rng.random_range(-s..s),
+            rng.random_range(-2.0 * s..2.0 * s),
+        ];
+        let Ok((_, n)) = inverse_kinematics_position(&robot, &pose) else { continue };
+        let r = rotation(pose[3], pose[4], pose[5]);
+        let gb: [Vector3<f64>; 6] =
+            std::array::from_fn(|i| r * (robot.legs()[i].platform_joint - robot.platform().cg));
+        let t1 =
+            Matrix6::from_fn(|row, col| if row < 3 { n[col][row] } else { gb[col].cross(&n[col])[row - 3] });
+        let sv = t1.singular_values();
+        let cond = sv.max() / sv.min();
+        for limit in [2.0, 15.0, 20.0, 30.0, 100.0, 1000.0, 1e6] {
+            if certainly_within(&n, &gb, limit) {
+                assert!(cond <= limit, "{pose:?}: condition {cond} passed at limit {limit}");
+                passed += 1;
+            }
+            if cond <= limit / 10.0 {
+                well += 1;
+                assert!(certainly_within(&n, &gb, limit), "{pose:?}: condition {cond} not passed at {limit}");
+            }
+        }
+    }
+    assert!(passed > 1000 && well > 1000, "{passed} passed, {well} well conditioned");
 }
 
 // ---------------------------------------------------------------------------------------------
