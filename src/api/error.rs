@@ -124,9 +124,16 @@ impl From<crate::model::ModelError> for ApiError {
 /// Parses JSON into `T`, reporting the path of the field that failed (e.g.
 /// `samples[2].pose: invalid length 5, expected an array of length 6`).
 pub fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ApiError> {
-    // The plain parser first (path tracking costs about a third of the parse of a large
-    // request); only a request that fails is parsed again, for the path of its error.
-    if let Ok(v) = serde_json::from_str(text) {
+    // A fast parser first: sonic-rs (SIMD scanning, correctly rounded numbers; a third
+    // faster than serde_json on a bulk request). It reads every negative zero as +0, so a
+    // text that holds one goes to serde_json's plain parser instead. Only a request that
+    // both refuse is parsed again, by serde_json with path tracking (which costs about a
+    // third more), for the path of its error: every error comes from serde_json.
+    if !has_negative_zero(text.as_bytes()) {
+        if let Ok(v) = sonic_rs::from_str(text) {
+            return Ok(v);
+        }
+    } else if let Ok(v) = serde_json::from_str(text) {
         return Ok(v);
     }
     let de = &mut serde_json::Deserializer::from_str(text);
@@ -138,6 +145,22 @@ pub fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ApiErr
     // What the plain parser refused after a whole value: trailing characters.
     de.end().map_err(|e| ApiError::invalid("", e.to_string()))?;
     Ok(value)
+}
+
+/// Whether `text` may hold a JSON number whose value is a negative zero (`-0`, `-0.0`,
+/// `-0e5`, `-0.000E-3`, ...): a `-0` followed by zeros after the point, an exponent or the
+/// end of the number. Inside a string it may be a false alarm, which costs only speed.
+pub fn has_negative_zero(text: &[u8]) -> bool {
+    memchr::memmem::find_iter(text, b"-0").any(|k| {
+        let mut j = k + 2;
+        if text.get(j) == Some(&b'.') {
+            j += 1;
+            while text.get(j) == Some(&b'0') {
+                j += 1;
+            }
+        }
+        !matches!(text.get(j), Some(b'1'..=b'9'))
+    })
 }
 
 /// Parses TOML into `T`, with the same field paths as [`from_json`].

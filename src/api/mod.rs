@@ -13,7 +13,7 @@ pub mod plan;
 pub mod robots;
 pub mod waypoint;
 
-pub use error::{ApiError, ErrorKind, from_json, from_toml};
+pub use error::{ApiError, ErrorKind, from_json, from_toml, has_negative_zero};
 pub use evaluate::{EvaluateRequest, EvaluateResponse, evaluate};
 pub use fk::{FkRequest, FkResponse, forward};
 pub use model_file::RobotFile;

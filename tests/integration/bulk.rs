@@ -399,3 +399,90 @@ fn the_fast_parse_refuses_what_the_tracked_one_does() {
     let e = api::from_json::<api::EvaluateRequest>(&bad).expect_err("seven numbers");
     assert_eq!(e.field, "samples[0].pose");
 }
+
+/// One f64 written as JSON in a random one of the forms a client may send: shortest round
+/// trip, seventeen significant digits, an exponent form, an integer when whole, and the
+/// negative zeros (which the fast parser misreads and `from_json` must route around).
+fn number_text(rng: &mut StdRng, negative_zero: bool) -> String {
+    loop {
+        let text = any_number_text(rng);
+        if negative_zero || !api::has_negative_zero(text.as_bytes()) {
+            return text;
+        }
+    }
+}
+
+fn any_number_text(rng: &mut StdRng) -> String {
+    let x: f64 = match rng.random_range(0..8) {
+        0 => rng.random_range(-1.0..1.0),
+        1 => rng.random_range(-1e3..1e3),
+        2 => f64::from_bits(rng.random::<u64>() & !(0x7ffu64 << 52) | (rng.random_range(0..0x7ffu64) << 52)),
+        3 => f64::from_bits(rng.random_range(0..(1u64 << 52))) * if rng.random() { 1.0 } else { -1.0 },
+        4 => -0.0,
+        5 => (rng.random_range(-1e6..1e6) as i64) as f64,
+        6 => rng.random_range(-1e-3..1e-3),
+        _ => 0.0,
+    };
+    match rng.random_range(0..6) {
+        0 => format!("{x:e}"),
+        1 => format!("{x:.16e}"),
+        2 if x == x.trunc() && x.abs() < 1e15 => {
+            if x == 0.0 && x.is_sign_negative() {
+                ["-0", "-0.0", "-0e3", "-0.000E-2"][rng.random_range(0..4)].to_string()
+            } else {
+                format!("{}", x as i64)
+            }
+        }
+        3 => format!("{:.20}", x).trim_end_matches('0').trim_end_matches('.').to_string(),
+        _ => serde_json::to_string(&x).unwrap(),
+    }
+}
+
+#[test]
+fn requests_parse_to_the_same_bits_as_serde_json() {
+    // api::from_json parses with sonic-rs first; serde_json (float_roundtrip: the nearest
+    // double) is the reference. The comparison is of the re-encoded requests, whose shortest
+    // round-trip numbers (and the sign of a zero) tell every bit.
+    let mut rng = StdRng::seed_from_u64(41);
+    let mut negative_zeros = 0;
+    for case in 0..400 {
+        // Half the texts without a negative zero (the fast parser's), half with them allowed.
+        let zeros = case % 2 == 1;
+        let n = rng.random_range(1..20);
+        let samples: Vec<String> = (0..n)
+            .map(|_| {
+                let mut six = || (0..6).map(|_| number_text(&mut rng, zeros)).collect::<Vec<_>>().join(", ");
+                let (p, v, a) = (six(), six(), six());
+                let t = number_text(&mut rng, zeros);
+                format!(r#"{{"t": {t}, "pose": [{p}], "velocity": [{v}],"acceleration":[{a}]}}"#)
+            })
+            .collect();
+        let text = format!(r#"{{"friction": false, "include": [], "samples": [{}]}}"#, samples.join(",\n"));
+        if api::has_negative_zero(text.as_bytes()) {
+            negative_zeros += 1;
+        }
+        let fast: api::EvaluateRequest = api::from_json(&text).unwrap();
+        let reference: api::EvaluateRequest = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            serde_json::to_string(&fast).unwrap(),
+            serde_json::to_string(&reference).unwrap(),
+            "case {case}: {text}"
+        );
+    }
+    assert!(
+        negative_zeros > 100 && negative_zeros <= 200,
+        "{negative_zeros} of 400 texts held a negative zero"
+    );
+}
+
+#[test]
+fn negative_zeros_are_found_and_other_numbers_are_not() {
+    for text in ["[-0]", "[-0.0]", "[1,-0e5]", "[-0.000E-3, 2]", "{\"t\":-0}", "[-0.0e0]", "-0"] {
+        assert!(api::has_negative_zero(text.as_bytes()), "{text}");
+        let v: Value = api::from_json(text).unwrap();
+        assert_eq!(v.to_string(), serde_json::from_str::<Value>(text).unwrap().to_string(), "{text}");
+    }
+    for text in ["[-0.5]", "[-0.001]", "[-0.0001e3]", "[0.0, 10, -10]", "[-1e-3]", "{\"t\":-0.25}", ""] {
+        assert!(!api::has_negative_zero(text.as_bytes()), "{text}");
+    }
+}
