@@ -43,14 +43,31 @@ fn run_plan_request(req: &PlanRequest) {
 
 /// `POST /v1/evaluate`'s body.
 pub fn evaluate_json(data: &[u8]) {
-    if let Some(req) = text(data).and_then(|t| from_json::<EvaluateRequest>(t).ok()) {
+    if let Some(req) = text(data).and_then(|t| parsed_as_serde_json::<EvaluateRequest>(t)) {
         run_evaluate(&req);
     }
 }
 
+/// [`from_json`] (sonic-rs first), checked against serde_json, the reference: both accept or
+/// both refuse, and an accepted request re-encodes to the same text (every bit of every number,
+/// the sign of zero included).
+fn parsed_as_serde_json<T: serde::de::DeserializeOwned + serde::Serialize>(t: &str) -> Option<T> {
+    let fast = from_json::<T>(t).ok();
+    let reference = serde_json::from_str::<T>(t).ok();
+    assert_eq!(fast.is_some(), reference.is_some(), "from_json and serde_json disagree on acceptance");
+    if let (Some(a), Some(b)) = (&fast, &reference) {
+        assert_eq!(
+            serde_json::to_string(a).expect("encodes"),
+            serde_json::to_string(b).expect("encodes"),
+            "from_json and serde_json parse different values"
+        );
+    }
+    fast
+}
+
 /// `POST /v1/plan`'s body (waypoints or a G-code program).
 pub fn plan_json(data: &[u8]) {
-    if let Some(req) = text(data).and_then(|t| from_json::<PlanRequest>(t).ok()) {
+    if let Some(req) = text(data).and_then(|t| parsed_as_serde_json::<PlanRequest>(t)) {
         run_plan_request(&req);
     }
 }
