@@ -43,7 +43,7 @@ fn run_plan_request(req: &PlanRequest) {
 
 /// `POST /v1/evaluate`'s body.
 pub fn evaluate_json(data: &[u8]) {
-    if let Some(req) = text(data).and_then(|t| parsed_as_serde_json::<EvaluateRequest>(t)) {
+    if let Some(req) = text(data).and_then(parsed_as_serde_json::<EvaluateRequest>) {
         run_evaluate(&req);
     }
 }
@@ -67,7 +67,7 @@ fn parsed_as_serde_json<T: serde::de::DeserializeOwned + serde::Serialize>(t: &s
 
 /// `POST /v1/plan`'s body (waypoints or a G-code program).
 pub fn plan_json(data: &[u8]) {
-    if let Some(req) = text(data).and_then(|t| parsed_as_serde_json::<PlanRequest>(t)) {
+    if let Some(req) = text(data).and_then(parsed_as_serde_json::<PlanRequest>) {
         run_plan_request(&req);
     }
 }

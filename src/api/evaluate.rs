@@ -666,17 +666,58 @@ pub fn evaluate_with<E: From<ApiError>>(
     robots: &Robots,
     req: &EvaluateRequest,
     max_samples: usize,
-    mut between: impl FnMut() -> Result<(), E>,
+    between: impl FnMut() -> Result<(), E>,
 ) -> Result<EvaluateResponse, E> {
+    let (p, include) = prepare_request(robots, req, max_samples)?;
+    let samples = evaluate_samples(&p, include, &req.samples, 0, between)?;
+    Ok(response(&p, req, include, samples))
+}
+
+/// [`evaluate`] on `threads` threads, each on a contiguous share of the samples: the same
+/// answer (each sample is computed alone), and for a request with bad samples the error of the
+/// first of them.
+pub fn evaluate_parallel(
+    robots: &Robots,
+    req: &EvaluateRequest,
+    max_samples: usize,
+    threads: usize,
+) -> Result<EvaluateResponse, ApiError> {
+    let (p, include) = prepare_request(robots, req, max_samples)?;
+    let share = req.samples.len().div_ceil(threads.clamp(1, 64));
+    let parts: Vec<Result<Vec<SampleOut>, ApiError>> = std::thread::scope(|scope| {
+        let p = &p;
+        let handles: Vec<_> = req
+            .samples
+            .chunks(share)
+            .enumerate()
+            .map(|(k, chunk)| scope.spawn(move || evaluate_samples(p, include, chunk, k * share, || Ok(()))))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+            .collect()
+    });
+    let mut samples = Vec::with_capacity(req.samples.len());
+    for part in parts {
+        samples.append(&mut part?);
+    }
+    Ok(response(&p, req, include, samples))
+}
+
+/// The checks and options of a request, before any sample.
+fn prepare_request(
+    robots: &Robots,
+    req: &EvaluateRequest,
+    max_samples: usize,
+) -> Result<(Prepared, Include), ApiError> {
     if req.samples.is_empty() {
-        return Err(ApiError::invalid("samples", "must hold at least one sample").into());
+        return Err(ApiError::invalid("samples", "must hold at least one sample"));
     }
     if req.samples.len() > max_samples {
         return Err(ApiError::invalid(
             "samples",
             format!("{} samples exceed the limit of {max_samples} per request", req.samples.len()),
-        )
-        .into());
+        ));
     }
     let p = prepare(
         robots,
@@ -691,14 +732,27 @@ pub fn evaluate_with<E: From<ApiError>>(
         },
     )?;
     let include = Include::for_evaluate(req.include.as_deref(), req.contributions, req.friction)?;
-    let mut samples = Vec::with_capacity(req.samples.len());
-    // One answer of each, updated in place sample after sample.
+    Ok((p, include))
+}
+
+/// The answers of `samples`, the request's samples `first..`: one `Kinematics` and one
+/// `Dynamics` updated in place sample after sample, `between` called before every
+/// [`CHUNK_SAMPLES`] of them, a sample's field name formatted only for its error.
+fn evaluate_samples<E: From<ApiError>>(
+    p: &Prepared,
+    include: Include,
+    samples: &[SampleIn],
+    first: usize,
+    mut between: impl FnMut() -> Result<(), E>,
+) -> Result<Vec<SampleOut>, E> {
+    let mut out = Vec::with_capacity(samples.len());
     let mut kin = Kinematics::default();
     let mut dynamics = Dynamics::default();
-    for (i, s) in req.samples.iter().enumerate() {
-        if i % CHUNK_SAMPLES == 0 {
+    for (k, s) in samples.iter().enumerate() {
+        if k % CHUNK_SAMPLES == 0 {
             between()?;
         }
+        let i = first + k;
         let field = || format!("samples[{i}]");
         if !s.t.is_finite() {
             return Err(ApiError::invalid(
@@ -712,8 +766,8 @@ pub fn evaluate_with<E: From<ApiError>>(
             options.wrench = w.to_core(&format!("{}.wrench", field()))?;
         }
         let state = PoseState { pose: s.pose, velocity: s.velocity, acceleration: s.acceleration };
-        update_kinematics(&p, &state, &mut kin, field)?;
-        update_dynamics(&p, &kin, &options, &mut dynamics, field)?;
+        update_kinematics(p, &state, &mut kin, field)?;
+        update_dynamics(p, &kin, &options, &mut dynamics, field)?;
         let contributions = if include.has(Group::Contributions) {
             Some(
                 force_contributions(&p.robot, &kin, &options, &dynamics)
@@ -722,12 +776,21 @@ pub fn evaluate_with<E: From<ApiError>>(
         } else {
             None
         };
-        samples.push(sample_out(&p, s.t, &kin, &dynamics, contributions.as_ref(), include));
+        out.push(sample_out(p, s.t, &kin, &dynamics, contributions.as_ref(), include));
     }
+    Ok(out)
+}
+
+fn response(
+    p: &Prepared,
+    req: &EvaluateRequest,
+    include: Include,
+    samples: Vec<SampleOut>,
+) -> EvaluateResponse {
     let violation_count = include
         .has(Group::Violations)
         .then(|| samples.iter().map(|s| s.violations.as_ref().map_or(0, Vec::len)).sum::<usize>());
-    Ok(EvaluateResponse {
+    EvaluateResponse {
         robot: p.robot.name().to_string(),
         link_model: req.link_model,
         friction: req.friction,
@@ -735,5 +798,5 @@ pub fn evaluate_with<E: From<ApiError>>(
         ok: violation_count.map(|n| n == 0),
         violation_count,
         samples,
-    })
+    }
 }

@@ -486,3 +486,37 @@ fn negative_zeros_are_found_and_other_numbers_are_not() {
         assert!(!api::has_negative_zero(text.as_bytes()), "{text}");
     }
 }
+
+#[test]
+fn the_command_line_answer_is_the_librarys_byte_for_byte() {
+    // `hexaslide evaluate` computes on every core and formats its samples on them block by
+    // block (blocks of 4096 samples a thread): 20,000 samples cross several blocks, the last
+    // one short. The reference is the library's one-thread answer, serialised whole.
+    for include in [json!([]), json!(["angles", "violations"])] {
+        let body = json!({ "friction": false, "include": include, "samples": samples(20_000, 9) });
+        let text = body.to_string();
+        let out = crate::cli::run(&["evaluate", "--input", "-"], &text);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let req: api::EvaluateRequest = serde_json::from_str(&text).unwrap();
+        let want = serde_json::to_string(&api::evaluate(&Robots::builtin(), &req, 1_000_000).unwrap())
+            .unwrap()
+            + "\n";
+        assert!(
+            out.stdout == want.as_bytes(),
+            "include {include}: the command's answer differs from the library's"
+        );
+    }
+}
+
+#[test]
+fn the_command_line_names_the_first_bad_sample() {
+    // Two unreachable samples, one in each thread's share: the error is the first one's.
+    let mut s = samples(12_000, 10);
+    for i in [3_000, 11_000] {
+        s[i]["pose"][2] = json!(5.0);
+    }
+    let out = crate::cli::run(&["evaluate", "--input", "-"], &json!({ "samples": s }).to_string());
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("samples[3000].pose") && !err.contains("samples[11000]"), "{err}");
+}
