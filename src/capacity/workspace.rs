@@ -161,6 +161,21 @@ pub struct GridPoint {
     pub force_ratio: Option<f64>,
 }
 
+impl GridPoint {
+    /// An unreachable point at `pose` with no measure and no binding limit yet.
+    fn unmeasured(pose: Pose) -> Self {
+        Self {
+            pose,
+            reachable: false,
+            binding: None,
+            stroke_margin: None,
+            joint_angle: None,
+            t1_condition: None,
+            force_ratio: None,
+        }
+    }
+}
+
 /// How far a region about the reference extends.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Extent {
@@ -277,15 +292,7 @@ fn leg_position(
 /// stopping at the first broken. Fills `stroke_margin` where the legs reach, and
 /// `t1_condition` where the 1-norm bound does not decide the condition limit.
 pub fn grid_point_reachability(robot: &Robot, pose: &Pose, o: &Oriented) -> GridPoint {
-    let mut p = GridPoint {
-        pose: *pose,
-        reachable: false,
-        binding: None,
-        stroke_margin: None,
-        joint_angle: None,
-        t1_condition: None,
-        force_ratio: None,
-    };
+    let mut p = GridPoint::unmeasured(*pose);
     let legs = robot.legs();
     let c = Vector3::new(pose[0], pose[1], pose[2]);
     let mut lambda = [0.0; LEGS];
@@ -345,15 +352,7 @@ pub fn grid_point(
     dynamics: &mut Dynamics,
 ) -> GridPoint {
     match pose_measures(robot, pose, opts.link_model, kin) {
-        Err(b) => GridPoint {
-            pose: *pose,
-            reachable: false,
-            binding: Some(b),
-            stroke_margin: None,
-            joint_angle: None,
-            t1_condition: None,
-            force_ratio: None,
-        },
+        Err(b) => GridPoint { binding: Some(b), ..GridPoint::unmeasured(*pose) },
         Ok(m) => {
             let binding = m.first_broken(robot);
             let mut d = opts.dynamics;
@@ -399,16 +398,7 @@ pub fn workspace_with(
     threads: usize,
     detail: Detail,
 ) -> WorkspaceMap {
-    let empty = GridPoint {
-        pose: [0.0; 6],
-        reachable: false,
-        binding: None,
-        stroke_margin: None,
-        joint_angle: None,
-        t1_condition: None,
-        force_ratio: None,
-    };
-    let mut points = vec![empty; grid.len()];
+    let mut points = vec![GridPoint::unmeasured([0.0; 6]); grid.len()];
     // A grid of positions has one orientation: its rotations are computed once.
     let fixed = match grid {
         Grid::Positions { orientation, .. } => Some(Oriented::new(robot, orientation)),
