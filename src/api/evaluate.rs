@@ -503,15 +503,9 @@ pub fn prepare(robots: &Robots, o: &CommonOptions<'_>) -> Result<Prepared, ApiEr
     })
 }
 
-/// The kinematics of one sample, with errors naming `field` (e.g. `samples[3]`).
-pub fn sample_kinematics(p: &Prepared, state: &PoseState, field: &str) -> Result<Kinematics, ApiError> {
-    let mut kin = Kinematics::default();
-    update_kinematics(p, state, &mut kin, || field.to_string())?;
-    Ok(kin)
-}
-
-/// [`sample_kinematics`] in place (for loops over many samples: the answer is written where
-/// it lives), the sample's field built by `field` only for an error.
+/// The kinematics of one sample, updated in place (for loops over many samples: the answer is
+/// written where it lives), with errors naming the sample's field, which `field` builds (e.g.
+/// `samples[3]`) only for an error.
 pub fn update_kinematics(
     p: &Prepared,
     state: &PoseState,
@@ -550,19 +544,8 @@ pub fn lock_details(scale: f64, joints: &[LockedJoint]) -> serde_json::Value {
     serde_json::json!({ "scale": scale, "joints": joints })
 }
 
-/// The dynamics of one sample, with errors naming `field`.
-pub fn sample_dynamics(
-    p: &Prepared,
-    kin: &Kinematics,
-    options: &DynamicsOptions,
-    field: &str,
-) -> Result<Dynamics, ApiError> {
-    let mut d = Dynamics::default();
-    update_dynamics(p, kin, options, &mut d, || field.to_string())?;
-    Ok(d)
-}
-
-/// [`sample_dynamics`] in place, the sample's field built by `field` only for an error.
+/// The dynamics of one sample, updated in place, with errors naming the sample's field, which
+/// `field` builds only for an error.
 pub fn update_dynamics(
     p: &Prepared,
     kin: &Kinematics,
@@ -697,7 +680,10 @@ pub fn evaluate_parallel(
             .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
             .collect()
     });
-    let mut samples = Vec::with_capacity(req.samples.len());
+    // The first share's answers grow into the whole (the others copied in once).
+    let mut parts = parts.into_iter();
+    let mut samples = parts.next().unwrap_or_else(|| Ok(Vec::new()))?;
+    samples.reserve_exact(req.samples.len() - samples.len());
     for part in parts {
         samples.append(&mut part?);
     }

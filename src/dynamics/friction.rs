@@ -100,8 +100,8 @@ type Mat12 = SMatrix<f64, 12, 12>;
 /// The affine system of one sample (see the module docs), laid out leg-fastest so that the
 /// fixed point's loops work on two legs at once. Every field is a multiple of 16 bytes long and
 /// the struct 16-byte aligned, so each row pair is aligned and SSE2 folds its loads into the
-/// arithmetic (8-byte aligned, every pair cost a separate unaligned load: 15% more instructions
-/// per step).
+/// arithmetic (8-byte aligned, every pair cost a separate unaligned load: README "Speed of
+/// the core").
 #[repr(C, align(16))]
 struct System {
     /// Viscous parts and Coulomb directions (per unit reaction magnitude) of f_u and f_p.
@@ -127,7 +127,8 @@ struct System {
 }
 
 impl System {
-    // Always inlined: built in the caller's frame (returned, the 2 KB struct was copied).
+    // Its fields are initialised in place (zeroed temporaries copied in cost five memcpy calls
+    // a sample).
     #[inline(always)]
     fn new(robot: &Robot, kin: &Kinematics, geo: &Geometry, out: &Dynamics) -> Self {
         let fr = robot.friction();
