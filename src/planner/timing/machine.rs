@@ -633,12 +633,21 @@ pub fn time_path(
         if accepted || ivs.len() + split.len() > MAX_INTERVALS {
             break;
         }
-        // Split (in reverse, so that the indices stay valid).
-        for (k, pm, fm) in split.into_iter().rev() {
-            let iv = ivs[k];
-            ivs[k] = Interval { b: pm, fb: fm, mid: None, ..iv };
-            ivs.insert(k + 1, Interval { a: pm, fa: fm, mid: None, ..iv });
+        // Split, in one pass (`split` holds each interval at most once, in order): inserting
+        // one by one moved the tail every time, quadratic in the intervals (a fuzzed plan
+        // with 200,000 of them took a minute).
+        let mut next = Vec::with_capacity(ivs.len() + split.len());
+        let mut split = split.into_iter().peekable();
+        for (k, iv) in ivs.into_iter().enumerate() {
+            match split.next_if(|s| s.0 == k) {
+                Some((_, pm, fm)) => {
+                    next.push(Interval { b: pm, fb: fm, mid: None, ..iv });
+                    next.push(Interval { a: pm, fa: fm, mid: None, ..iv });
+                }
+                None => next.push(iv),
+            }
         }
+        ivs = next;
     }
     let (sol, grid, seg) = last.expect("at least one round");
     Ok(finish(sol, grid, seg))
