@@ -444,13 +444,14 @@ fn evaluate_command(
         Ok(r) => r,
         Err(code) => return Ok(code),
     };
-    let req: EvaluateRequest = match api::from_json(&read_input(&io.input)?) {
+    let text = read_input(&io.input)?;
+    let req: EvaluateRequest = match api::bulk::parse_evaluate(&text, threads()) {
         Ok(r) => r,
         Err(e) => return Ok(fail("", &e)),
     };
-    let answer =
-        api::evaluate::evaluate_parallel(&robots, &req, api::evaluate::DEFAULT_MAX_SAMPLES, threads())
-            .and_then(|resp| Ok((robots.resolve(&req.robot)?, resp)));
+    let max = api::evaluate::DEFAULT_MAX_SAMPLES;
+    let answer = api::bulk::evaluate_parallel(&robots, &req, max, threads(), || Ok::<_, ApiError>(()))
+        .and_then(|resp| Ok((robots.resolve(&req.robot)?, resp)));
     let (robot, resp) = match answer {
         Ok(a) => a,
         Err(e) => return Ok(fail("", &e)),
@@ -473,53 +474,15 @@ fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get()).min(4)
 }
 
-/// Samples formatted by each thread per block of [`write_evaluate_json`].
-const FORMAT_BLOCK: usize = 4096;
-
-/// The evaluate answer as [`write_json`] writes it, byte for byte, its samples formatted on
-/// [`threads`] threads block after block (the answer's formatting is most of a long command's
-/// time; a block's text is written before the next is formatted, so memory stays bounded).
-fn write_evaluate_json(mut resp: api::EvaluateResponse, pretty: bool) -> anyhow::Result<()> {
-    let threads = threads();
-    if pretty || threads < 2 {
+/// The evaluate answer as [`write_json`] writes it, byte for byte, its samples encoded on
+/// [`threads`] threads block after block (`api::bulk::encode_evaluate`; the answer's encoding
+/// is most of a long command's time, and memory stays bounded).
+fn write_evaluate_json(resp: api::EvaluateResponse, pretty: bool) -> anyhow::Result<()> {
+    if pretty {
         return write_json(&resp, pretty);
     }
-    let samples = std::mem::take(&mut resp.samples);
-    // The envelope with no samples ends in `"samples":[]}` (samples is the last field).
-    let envelope = serde_json::to_vec(&resp)?;
-    let head =
-        envelope.strip_suffix(b"]}").ok_or_else(|| anyhow::anyhow!("samples must be the last field"))?;
     let mut out = stdout();
-    out.write_all(head)?;
-    let mut buffers = vec![Vec::new(); threads];
-    for (b, block) in samples.chunks(FORMAT_BLOCK * threads).enumerate() {
-        let share = block.len().div_ceil(threads);
-        let formatted: Vec<serde_json::Result<()>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = buffers
-                .iter_mut()
-                .zip(block.chunks(share))
-                .enumerate()
-                .map(|(k, (buf, part))| {
-                    scope.spawn(move || {
-                        buf.clear();
-                        for (j, sample) in part.iter().enumerate() {
-                            if b + k + j > 0 {
-                                buf.push(b',');
-                            }
-                            serde_json::to_writer(&mut *buf, sample)?;
-                        }
-                        Ok(())
-                    })
-                })
-                .collect();
-            handles.into_iter().map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))).collect()
-        });
-        for (done, buf) in formatted.into_iter().zip(&buffers) {
-            done?;
-            out.write_all(buf)?;
-        }
-    }
-    out.write_all(b"]}\n")?;
+    api::bulk::encode_evaluate(&resp, threads(), |bytes: &[u8]| out.write_all(bytes))?;
     out.flush()?;
     Ok(())
 }
@@ -823,6 +786,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
     }
 }
+
+/// jemalloc, on transparent huge pages: a long command's request, samples and answers are
+/// hundreds of megabytes of fresh memory, and its page faults cost more than the arithmetic
+/// (README "Speed of bulk answers").
+#[global_allocator]
+static ALLOCATOR: tikv_jemallocator::Jemalloc = tikv_jemallocator::Jemalloc;
+
+/// jemalloc's options, read before `main` (its `malloc_conf` symbol, prefixed).
+#[repr(transparent)]
+struct MallocConf(*const std::ffi::c_char);
+// SAFETY: a pointer to a static, never written.
+unsafe impl Sync for MallocConf {}
+#[unsafe(export_name = "_rjem_malloc_conf")]
+static MALLOC_CONF: MallocConf = MallocConf(c"thp:always".as_ptr());
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {

@@ -656,42 +656,8 @@ pub fn evaluate_with<E: From<ApiError>>(
     Ok(response(&p, req, include, samples))
 }
 
-/// [`evaluate`] on `threads` threads, each on a contiguous share of the samples: the same
-/// answer (each sample is computed alone), and for a request with bad samples the error of the
-/// first of them.
-pub fn evaluate_parallel(
-    robots: &Robots,
-    req: &EvaluateRequest,
-    max_samples: usize,
-    threads: usize,
-) -> Result<EvaluateResponse, ApiError> {
-    let (p, include) = prepare_request(robots, req, max_samples)?;
-    let share = req.samples.len().div_ceil(threads.clamp(1, 64));
-    let parts: Vec<Result<Vec<SampleOut>, ApiError>> = std::thread::scope(|scope| {
-        let p = &p;
-        let handles: Vec<_> = req
-            .samples
-            .chunks(share)
-            .enumerate()
-            .map(|(k, chunk)| scope.spawn(move || evaluate_samples(p, include, chunk, k * share, || Ok(()))))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
-            .collect()
-    });
-    // The first share's answers grow into the whole (the others copied in once).
-    let mut parts = parts.into_iter();
-    let mut samples = parts.next().unwrap_or_else(|| Ok(Vec::new()))?;
-    samples.reserve_exact(req.samples.len() - samples.len());
-    for part in parts {
-        samples.append(&mut part?);
-    }
-    Ok(response(&p, req, include, samples))
-}
-
 /// The checks and options of a request, before any sample.
-fn prepare_request(
+pub(super) fn prepare_request(
     robots: &Robots,
     req: &EvaluateRequest,
     max_samples: usize,
@@ -724,7 +690,7 @@ fn prepare_request(
 /// The answers of `samples`, the request's samples `first..`: one `Kinematics` and one
 /// `Dynamics` updated in place sample after sample, `between` called before every
 /// [`CHUNK_SAMPLES`] of them, a sample's field name formatted only for its error.
-fn evaluate_samples<E: From<ApiError>>(
+pub(super) fn evaluate_samples<E: From<ApiError>>(
     p: &Prepared,
     include: Include,
     samples: &[SampleIn],
@@ -767,7 +733,7 @@ fn evaluate_samples<E: From<ApiError>>(
     Ok(out)
 }
 
-fn response(
+pub(super) fn response(
     p: &Prepared,
     req: &EvaluateRequest,
     include: Include,

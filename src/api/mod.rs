@@ -2,6 +2,7 @@
 //! core. Field names here are the public contract of `hexaslide evaluate`, `POST /v1/evaluate`
 //! and the robot files.
 
+pub mod bulk;
 pub mod capacity;
 pub mod csv;
 pub mod error;

@@ -122,8 +122,9 @@ impl Hexaslide for GrpcService {
         let resp = self
             .state
             .run_small(small, deadline, move |state, deadline| {
+                let loan = state.lend_for(count, crate::api::bulk::PARALLEL_SAMPLES);
                 let req = convert::evaluate_request(&req)?;
-                let resp = state.evaluate(req, deadline)?;
+                let resp = state.evaluate(req, deadline, loan.threads())?;
                 Ok(if columns {
                     convert::evaluate_columns_response(&resp)
                 } else {

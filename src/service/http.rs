@@ -19,7 +19,7 @@ use super::error::ServiceError;
 use super::guard::TokenName;
 use super::state::{AppState, INLINE_BODY_BYTES};
 use super::telemetry;
-use crate::api::{self, ApiError, EvaluateRequest, FkRequest, RobotFile};
+use crate::api::{self, ApiError, FkRequest, RobotFile};
 use crate::plot::{self, PlotLimits};
 
 pub use super::routes::ROUTES;
@@ -160,17 +160,22 @@ async fn evaluate(
     let small = body.len() <= INLINE_BODY_BYTES;
     let answer = state
         .run_small(small, state.deadline(), move |state, deadline| {
-            let req: EvaluateRequest = parse(&body)?;
+            let loan = state.lend_for(body.len(), api::bulk::PARALLEL_BYTES);
+            let threads = loan.threads();
+            let text = std::str::from_utf8(&body)
+                .map_err(|e| ApiError::invalid("", format!("the body is not UTF-8: {e}")))?;
+            let req = api::bulk::parse_evaluate(text, threads)?;
             let robot = svg.then(|| req.robot.clone());
-            let resp = state.evaluate(req, deadline)?;
+            let resp = state.evaluate(req, deadline, threads)?;
             let out = match robot {
                 Some(r) => {
                     let robot = state.robots().resolve(&r)?;
                     Answer::Svg(plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))
                 }
-                // The answer is about 1.3 times the request with no optional group (and up
-                // to 10 times with every group): start there.
-                None => Answer::Json(to_json_sized(&resp, false, body.len() + body.len() / 3)?),
+                None => Answer::Json(
+                    api::bulk::evaluate_json(&resp, threads)
+                        .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?,
+                ),
             };
             Ok((out, resp.samples.len()))
         })

@@ -25,6 +25,28 @@ use crate::api::{self, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse,
 /// microseconds at most, exact model, friction and contributions included).
 pub const INLINE_SAMPLES: usize = 8;
 
+/// Idle workers lent to one request (`AppState::lend_workers`), returned when it drops.
+#[derive(Debug)]
+pub struct Loan {
+    lent: usize,
+    _permit: Option<tokio::sync::OwnedSemaphorePermit>,
+}
+
+impl Loan {
+    /// The threads the request may run on: its own and the lent ones.
+    pub fn threads(&self) -> usize {
+        1 + self.lent
+    }
+}
+
+impl Drop for Loan {
+    fn drop(&mut self) {
+        if self.lent > 0 {
+            metrics::gauge!("hexaslide_busy_workers").decrement(self.lent as f64);
+        }
+    }
+}
+
 /// An HTTP evaluate body of at most this many bytes is computed on the async thread (it
 /// cannot hold more than about ten samples).
 pub const INLINE_BODY_BYTES: usize = 2048;
@@ -186,19 +208,42 @@ impl AppState {
         deadline.check().and_then(|()| f(self, &deadline))
     }
 
-    /// `api::evaluate` within the limits and the deadline. The samples are computed in chunks
-    /// (each sample is independent, so the numbers are those of one call), with the deadline
-    /// checked between chunks.
+    /// Idle workers lent to the long request running on this worker: up to `want` of them
+    /// (none when every worker is busy or waited for), held until the returned loan drops.
+    /// The request then runs on `threads()` threads, so that one request on an idle server
+    /// uses its cores while the number of busy threads stays within `limits.workers`.
+    pub fn lend_workers(&self, want: usize) -> Loan {
+        for n in (1..=want.min(u32::MAX as usize)).rev() {
+            if let Ok(permit) = self.0.workers.clone().try_acquire_many_owned(n as u32) {
+                metrics::gauge!("hexaslide_busy_workers").increment(n as f64);
+                return Loan { lent: n, _permit: Some(permit) };
+            }
+        }
+        Loan { lent: 0, _permit: None }
+    }
+
+    /// [`AppState::lend_workers`] for a request of `size` (its samples or its body's bytes),
+    /// when that is at least `parallel_from`: every idle worker.
+    pub fn lend_for(&self, size: usize, parallel_from: usize) -> Loan {
+        if size < parallel_from {
+            return Loan { lent: 0, _permit: None };
+        }
+        self.lend_workers(self.0.limits.worker_count().saturating_sub(1))
+    }
+
+    /// `api::bulk::evaluate_parallel` on `threads` threads within the limits and the deadline
+    /// (each sample is independent, so the numbers are those of one thread), the deadline
+    /// checked by each thread before every `api::evaluate::CHUNK_SAMPLES` samples.
     pub fn evaluate(
         &self,
         req: EvaluateRequest,
         deadline: &Deadline,
+        threads: usize,
     ) -> Result<EvaluateResponse, ServiceError> {
         self.check_samples(req.samples.len())?;
         let robots = &self.0.robots;
         let max = self.0.limits.max_samples;
-        // A long request checks the deadline between chunks of samples.
-        let resp = api::evaluate::evaluate_with(robots, &req, max, || deadline.check())?;
+        let resp = api::bulk::evaluate_parallel(robots, &req, max, threads, || deadline.check())?;
         metrics::counter!("hexaslide_samples_total", "call" => "evaluate")
             .increment(resp.samples.len() as u64);
         for v in resp.samples.iter().flat_map(|s| s.violations.iter().flatten()) {
@@ -280,5 +325,28 @@ impl AppState {
         let resp = api::forward(&self.0.robots, req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "fk").increment(1);
         Ok(resp)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_loan_takes_the_idle_workers_and_gives_them_back() {
+        let limits = Limits { workers: 3, ..Limits::default() };
+        let state = AppState::new(Robots::builtin(), limits);
+        // The request's own worker.
+        let own = state.0.workers.clone().try_acquire_owned().expect("a worker");
+        let small = state.lend_for(10, 512);
+        assert_eq!(small.threads(), 1, "a short request borrows nothing");
+        let first = state.lend_for(600, 512);
+        assert_eq!(first.threads(), 3, "both idle workers");
+        assert_eq!(state.lend_for(600, 512).threads(), 1, "none left");
+        drop(first);
+        let busy = state.0.workers.clone().try_acquire_owned().expect("a worker");
+        assert_eq!(state.lend_for(600, 512).threads(), 2, "the one still idle");
+        drop((busy, own));
+        assert_eq!(state.0.workers.available_permits(), 3);
     }
 }

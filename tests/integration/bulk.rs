@@ -520,3 +520,185 @@ fn the_command_line_names_the_first_bad_sample() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("samples[3000].pose") && !err.contains("samples[11000]"), "{err}");
 }
+
+/// A request text as a client may lay it out: `samples` first, in the middle or last, compact
+/// or pretty, with numbers in any form (negative zeros in some texts).
+fn request_text(rng: &mut StdRng, n: usize, zeros: bool) -> String {
+    let samples: Vec<String> = (0..n)
+        .map(|_| {
+            let mut six = || (0..6).map(|_| number_text(rng, zeros)).collect::<Vec<_>>().join(",");
+            let (p, v, a) = (six(), six(), six());
+            let t = number_text(rng, zeros);
+            format!(r#"{{"t":{t},"pose":[{p}],"velocity":[{v}],"acceleration":[{a}]}}"#)
+        })
+        .collect();
+    let samples = samples.join(if rng.random() { "," } else { ",\n  " });
+    match rng.random_range(0..3) {
+        0 => format!(r#"{{"samples":[{samples}],"friction":false}}"#),
+        1 => format!(r#"{{"friction": false, "samples": [ {samples} ], "include": ["angles"]}}"#),
+        _ => format!(r#"{{"robot":"paper","wrench":{{"force":[0,0,-5]}},"samples":[{samples}]}}"#),
+    }
+}
+
+/// The request `from_json` reads, or its error.
+fn whole(text: &str) -> Result<String, (String, String)> {
+    api::from_json::<api::EvaluateRequest>(text)
+        .map(|r| serde_json::to_string(&r).unwrap())
+        .map_err(|e| (e.field, e.message))
+}
+
+fn in_pieces(text: &str, threads: usize) -> Result<String, (String, String)> {
+    api::bulk::parse_evaluate(text, threads)
+        .map(|r| serde_json::to_string(&r).unwrap())
+        .map_err(|e| (e.field, e.message))
+}
+
+#[test]
+fn a_request_parsed_in_pieces_is_the_request_parsed_whole() {
+    // Long enough to be cut (64 KiB a thread), in every layout; serde_json is the reference
+    // of the value (its re-encoded text tells every bit and the sign of every zero).
+    let mut rng = StdRng::seed_from_u64(43);
+    for case in 0..24 {
+        let n = rng.random_range(300..1200);
+        let text = request_text(&mut rng, n, case % 3 == 2);
+        let reference: api::EvaluateRequest = serde_json::from_str(&text).unwrap();
+        let reference = serde_json::to_string(&reference).unwrap();
+        for threads in 1..=4 {
+            assert_eq!(in_pieces(&text, threads), Ok(reference.clone()), "case {case}, {threads} threads");
+            // Cut in pieces indeed (not handed whole to from_json), when long enough.
+            let cut = api::bulk::parse_in_pieces(&text, threads).is_some();
+            assert_eq!(cut, threads > 1 && text.len() >= 65_536 * threads, "case {case}, {threads} threads");
+        }
+    }
+}
+
+#[test]
+fn a_request_cut_in_pieces_is_refused_as_the_whole_one_is() {
+    // Broken samples in every piece's place, broken texts around the array, and texts whose
+    // cuts fall where no sample starts: the error (or the value) of from_json of the whole.
+    let mut rng = StdRng::seed_from_u64(44);
+    let base = request_text(&mut rng, 2000, false);
+    let at = |frac: f64| {
+        let k = (base.len() as f64 * frac) as usize;
+        k + base[k..].find("\"pose\":[").unwrap() + 8
+    };
+    let mut texts = vec![
+        format!("{base} x"),
+        base.replacen("\"samples\"", "\"samples\":[],\"samples\"", 1),
+        base.replacen("\"samples\":", "\"samples\":{\"a\":1},\"x\":", 1),
+        base.replacen("\"samples\":[", "\"samples\":[,", 1),
+        base.replacen("\"samples\":[", "\"sam\\u0070les\":[", 1),
+        format!("{}]{}", &base[..base.len() - 1], "}"),
+        // Long strings holding `,{` before the array (skipped by the search for it), and after
+        // it, where the last cut falls (an unknown robot name is refused later, by evaluate).
+        base.replacen("{", &format!("{{\"unknown\":\"{}\",", ",{\\\"".repeat(50_000)), 1),
+        format!("{},\"robot\":\"{}\"}}", &base[..base.len() - 1], ",{".repeat(400_000)),
+    ];
+    for frac in [0.01, 0.3, 0.5, 0.51, 0.75, 0.97, 0.999] {
+        let k = at(frac);
+        texts.push(format!("{}1,{}", &base[..k], &base[k..]));
+        texts.push(format!("{}\"1\",{}", &base[..k], &base[k..]));
+        texts.push(format!("{}{}", &base[..k], &base[k + 1..]));
+        let j = k - 8;
+        texts.push(format!("{}\"extra\":1,{}", &base[..j], &base[j..]));
+    }
+    for (i, text) in texts.iter().enumerate() {
+        let want = whole(text);
+        for threads in 2..=4 {
+            assert_eq!(in_pieces(text, threads), want, "text {i}, {threads} threads");
+        }
+    }
+    assert!(texts.iter().filter(|t| whole(t).is_err()).count() >= 30);
+    // The robot name after the array: a valid request, whose last cut fell inside the name.
+    let after = &texts[7];
+    assert!(whole(after).is_ok() || base.contains("\"robot\""));
+    assert!(api::bulk::parse_in_pieces(after, 2).is_none());
+}
+
+/// Samples with every optional group, then some dropped and special numbers poked in.
+fn answers(n: usize, seed: u64) -> api::EvaluateResponse {
+    let body = json!({ "samples": samples(n, seed), "contributions": true });
+    let req: api::EvaluateRequest = api::from_json(&body.to_string()).unwrap();
+    let mut resp = api::evaluate(&Robots::builtin(), &req, 1_000_000).unwrap();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let special =
+        [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 0.0, 5e-324, f64::MAX, -1e-310, 1e21, 1e-7];
+    for s in &mut resp.samples {
+        for k in 0..rng.random_range(0..4) {
+            let v = special[rng.random_range(0..special.len())];
+            let j = rng.random_range(0..6);
+            match k {
+                0 => s.slider_position[j] = v,
+                1 => s.force[j] = v,
+                _ => s.t = v,
+            }
+        }
+        if rng.random() {
+            s.reactions = None;
+        }
+        if rng.random() {
+            s.links = None;
+            s.singularity = None;
+        }
+        if rng.random() {
+            s.u_angle = None;
+            s.violations = None;
+        }
+        if rng.random_range(0..4) == 0 {
+            s.friction = None;
+            s.contributions = None;
+            s.s_angle = None;
+            s.stroke_margin = None;
+        }
+    }
+    resp
+}
+
+#[test]
+fn samples_are_encoded_as_serde_json_encodes_them() {
+    let resp = answers(300, 12);
+    for s in &resp.samples {
+        let mut got = Vec::new();
+        api::bulk::encode_sample(&mut got, s).unwrap();
+        assert_eq!(String::from_utf8(got).unwrap(), serde_json::to_string(s).unwrap());
+    }
+}
+
+#[test]
+fn answers_encoded_on_threads_are_serde_jsons_bytes() {
+    // Around the thresholds: one sample, one thread's share, and blocks of 4096 samples a
+    // thread (the last one short).
+    for n in [1, 511, 512, 4097, 8192, 12_289] {
+        let mut resp = answers(n.min(600), n as u64);
+        let copy = resp.samples.clone();
+        resp.samples = copy.iter().cycle().take(n).cloned().collect();
+        let want = serde_json::to_string(&resp).unwrap() + "\n";
+        for threads in 1..=4 {
+            let got = api::bulk::evaluate_json(&resp, threads).unwrap();
+            assert!(got == want.as_bytes(), "{n} samples on {threads} threads");
+        }
+    }
+}
+
+/// A long evaluate on a server with idle workers is computed on them (the loan) and answers
+/// the library's one-thread bytes; the workers are back once it is done.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_long_request_on_lent_workers_answers_the_one_thread_bytes() {
+    let mut config = hexaslide::service::config::Config::default();
+    config.limits.workers = 3;
+    let s = crate::service::start(config).await;
+    for include in [json!([]), json!(["angles", "violations"])] {
+        let text = json!({ "friction": false, "include": include, "samples": samples(3000, 13) }).to_string();
+        let req: api::EvaluateRequest = serde_json::from_str(&text).unwrap();
+        let want = serde_json::to_string(&api::evaluate(&Robots::builtin(), &req, 1_000_000).unwrap())
+            .unwrap()
+            + "\n";
+        let got = crate::service::post(&s.url("/v1/evaluate"), &text).await;
+        assert_eq!(got.status, 200);
+        assert!(got.body == want.as_bytes(), "include {include}");
+    }
+    let metrics = String::from_utf8(crate::service::get(&s.url("/metrics")).await.body).unwrap();
+    let busy = metrics.lines().find(|l| l.starts_with("hexaslide_busy_workers ")).expect("the gauge");
+    assert_eq!(busy, "hexaslide_busy_workers 0", "{busy}");
+    s.stop().await;
+}

@@ -1,0 +1,357 @@
+//! Long evaluate requests on several threads: parsed, computed and encoded in contiguous
+//! shares of their samples, with the answer (and every error) of one thread, byte for byte.
+//! `hexaslide evaluate` uses every core (at most four); the service lends a request the
+//! workers that are idle (`service::state`).
+//!
+//! Each sample is independent of the others in all three steps: a sample's JSON text parses
+//! to the same value alone as inside the request, its answer is computed alone, and its
+//! answer's JSON is the same alone as inside the response. So the request's samples are cut
+//! into shares, one per thread, and the shares' results joined in order.
+
+use super::error::{ApiError, from_json, has_negative_zero};
+use super::evaluate::{
+    EvaluateRequest, EvaluateResponse, SampleIn, SampleOut, evaluate_samples, prepare_request, response,
+};
+use super::robots::Robots;
+
+/// Fewer samples than this are parsed, computed and encoded on one thread (a thread's start
+/// costs tens of microseconds, a sample one to ten).
+pub const PARALLEL_SAMPLES: usize = 512;
+
+/// Samples encoded by each thread per block of [`encode_evaluate`].
+pub const ENCODE_BLOCK: usize = 4096;
+
+/// Runs `work` on each item of `shares` on its own thread (the first on this one) and
+/// returns the results in order.
+fn on_threads<S: Send, R: Send>(shares: Vec<S>, work: impl Fn(usize, S) -> R + Sync) -> Vec<R> {
+    let mut shares = shares.into_iter().enumerate();
+    let Some((_, first)) = shares.next() else { return Vec::new() };
+    std::thread::scope(|scope| {
+        let work = &work;
+        let handles: Vec<_> = shares.map(|(k, s)| scope.spawn(move || work(k, s))).collect();
+        let mut out = vec![work(0, first)];
+        out.extend(handles.into_iter().map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))));
+        out
+    })
+}
+
+/// [`from_json`] of an evaluate request, its samples parsed on `threads` threads: the same
+/// value, and for a text [`from_json`] refuses, its error (from [`from_json`] of the whole
+/// text, which also takes every text this does not recognise).
+///
+/// The samples array is cut, without reading it, at a `,{` near each thread's share of its
+/// bytes. Each piece but the last, bracketed, must parse as a non-empty array of samples (a
+/// cut that fell inside a sample fails this); the last piece is parsed with the rest of the
+/// request, as the request whose samples array starts at the last cut. When
+/// every piece parses, the whole text is that last request with the other pieces' samples
+/// before its own: a valid request with the same fields, whose samples are the pieces'
+/// samples in order. Anything else goes to [`from_json`] of the whole text.
+pub fn parse_evaluate(text: &str, threads: usize) -> Result<EvaluateRequest, ApiError> {
+    if threads > 1
+        && let Some(req) = parse_in_pieces(text, threads)
+    {
+        return Ok(req);
+    }
+    from_json(text)
+}
+
+/// [`parse_evaluate`]'s parse in pieces alone: `None` where it hands the text to
+/// [`from_json`] (a short text, one thread, anything unusual or refused).
+pub fn parse_in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
+    if threads < 2 {
+        return None;
+    }
+    in_pieces(text, threads)
+}
+
+/// Bytes of request text per thread below which one thread parses it all.
+pub const PARALLEL_BYTES: usize = 64 * 1024;
+
+fn in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
+    if text.len() < PARALLEL_BYTES * threads {
+        return None;
+    }
+    let bytes = text.as_bytes();
+    // Just after the samples array's `[`.
+    let first = samples_array(bytes)?;
+    // The cuts: the first `,{` (spaces allowed between) after each share of the bytes; the
+    // last one ends the pieces parsed alone. The texts after the array are usually short:
+    // the last share is a twentieth of a thread's.
+    let share = (bytes.len() - first) as f64 / (threads as f64 + 0.05);
+    // (the comma, the `{` after it)
+    let mut cuts = vec![(first, first)];
+    for k in 1..=threads {
+        let from = (first + (share * k as f64) as usize).max(cuts[k - 1].1 + 1);
+        cuts.push(next_cut(bytes, from)?);
+    }
+    let pieces: Vec<&str> = cuts.windows(2).map(|w| &text[w[0].1..w[1].0]).collect();
+    let last = cuts.last().expect("threads + 1 cuts").1;
+    let rest = format!("{}[{}", &text[..first - 1], &text[last..]);
+    let mut parts = on_threads(pieces, |_, piece: &str| parse_piece(piece));
+    // The last piece with the rest of the request.
+    let mut req: EvaluateRequest = from_json(&rest).ok()?;
+    let tail = std::mem::take(&mut req.samples);
+    let mut samples = parts.remove(0)?;
+    samples.reserve_exact(parts.iter().map(|p| p.as_ref().map_or(0, Vec::len)).sum::<usize>() + tail.len());
+    for part in parts {
+        samples.append(&mut part?);
+    }
+    samples.extend(tail);
+    req.samples = samples;
+    Some(req)
+}
+
+/// Where the text's samples array starts (just after its `[`), found by reading the request
+/// object's keys in order and skipping the values before it; `None` for anything unusual (an
+/// escaped key, a `samples` that is not an array), which then goes to [`from_json`].
+fn samples_array(b: &[u8]) -> Option<usize> {
+    let mut i = skip_space(b, 0);
+    (b.get(i) == Some(&b'{')).then_some(())?;
+    i += 1;
+    loop {
+        i = skip_space(b, i);
+        (b.get(i) == Some(&b'"')).then_some(())?;
+        let end = i + 1 + b[i + 1..].iter().position(|&c| c == b'"' || c == b'\\')?;
+        (b[end] == b'"').then_some(())?;
+        let key = &b[i + 1..end];
+        i = skip_space(b, end + 1);
+        (b.get(i) == Some(&b':')).then_some(())?;
+        i = skip_space(b, i + 1);
+        if key == b"samples" {
+            return (b.get(i) == Some(&b'[')).then_some(i + 1);
+        }
+        i = skip_value(b, i)?;
+        i = skip_space(b, i);
+        (b.get(i) == Some(&b',')).then_some(())?;
+        i += 1;
+    }
+}
+
+fn skip_space(b: &[u8], mut i: usize) -> usize {
+    while matches!(b.get(i), Some(b' ' | b'\t' | b'\n' | b'\r')) {
+        i += 1;
+    }
+    i
+}
+
+/// The end of the JSON value starting at `i` (its brackets balanced, its strings skipped;
+/// not validated: the rest of the request is parsed by [`from_json`] later).
+fn skip_value(b: &[u8], mut i: usize) -> Option<usize> {
+    let mut depth = 0usize;
+    loop {
+        match *b.get(i)? {
+            b'"' => {
+                i += 1;
+                loop {
+                    match *b.get(i)? {
+                        b'\\' => i += 2,
+                        b'"' => break,
+                        _ => i += 1,
+                    }
+                }
+            }
+            b'[' | b'{' => depth += 1,
+            b']' | b'}' => depth = depth.checked_sub(1)?,
+            b',' if depth == 0 => return Some(i),
+            _ => {}
+        }
+        i += 1;
+        if depth == 0 && matches!(b.get(i), Some(b',' | b'}' | b' ' | b'\t' | b'\n' | b'\r')) {
+            return Some(i);
+        }
+    }
+}
+
+/// The first `,` at or after `from` followed (after spaces) by a `{`, and that `{`.
+fn next_cut(b: &[u8], mut from: usize) -> Option<(usize, usize)> {
+    loop {
+        let comma = from + memchr::memchr(b',', b.get(from..)?)?;
+        let j = skip_space(b, comma + 1);
+        if b.get(j) == Some(&b'{') {
+            return Some((comma, j));
+        }
+        from = comma + 1;
+    }
+}
+
+/// The samples of a piece of the samples array: one or more elements separated by commas,
+/// parsed as [`from_json`] parses them (sonic-rs, or serde_json where a negative zero may be)
+/// in a copy of the piece bracketed as an array (a parse that ends inside the piece text
+/// itself builds an error whose line and column cost a pass over the piece).
+fn parse_piece(piece: &str) -> Option<Vec<SampleIn>> {
+    let mut array = String::with_capacity(piece.len() + 2);
+    array.push('[');
+    array.push_str(piece);
+    array.push(']');
+    let samples: Vec<SampleIn> = if has_negative_zero(piece.as_bytes()) {
+        serde_json::from_str(&array).ok()?
+    } else {
+        sonic_rs::from_str(&array).ok()?
+    };
+    (!samples.is_empty()).then_some(samples)
+}
+
+/// [`super::evaluate::evaluate_with`] on `threads` threads, each on a contiguous share of the
+/// samples, `between` called by each before every [`super::evaluate::CHUNK_SAMPLES`] of its
+/// samples: the same answer (each sample is computed alone), and for a request with bad
+/// samples the error of the first of them.
+pub fn evaluate_parallel<E: From<ApiError> + Send>(
+    robots: &Robots,
+    req: &EvaluateRequest,
+    max_samples: usize,
+    threads: usize,
+    between: impl Fn() -> Result<(), E> + Sync,
+) -> Result<EvaluateResponse, E> {
+    let (p, include) = prepare_request(robots, req, max_samples)?;
+    let threads = if req.samples.len() < PARALLEL_SAMPLES { 1 } else { threads.clamp(1, 64) };
+    let share = req.samples.len().div_ceil(threads);
+    let parts = on_threads(req.samples.chunks(share).collect(), |k, chunk: &[SampleIn]| {
+        evaluate_samples(&p, include, chunk, k * share, &between)
+    });
+    // The first share's answers grow into the whole (the others moved in once).
+    let mut parts = parts.into_iter();
+    let mut samples = parts.next().unwrap_or_else(|| Ok(Vec::new()))?;
+    samples.reserve_exact(req.samples.len() - samples.len());
+    for part in parts {
+        samples.append(&mut part?);
+    }
+    Ok(response(&p, req, include, samples))
+}
+
+/// The compact JSON of `resp` and a newline, exactly `serde_json::to_writer`'s bytes and then
+/// `\n`, handed to `sink` piece by piece in order: the samples encoded on `threads` threads,
+/// [`ENCODE_BLOCK`] samples a thread at a time (so a long answer is never held whole here).
+pub fn encode_evaluate<E: From<serde_json::Error>>(
+    resp: &EvaluateResponse,
+    threads: usize,
+    mut sink: impl FnMut(&[u8]) -> Result<(), E>,
+) -> Result<(), E> {
+    let threads = if resp.samples.len() < PARALLEL_SAMPLES { 1 } else { threads.clamp(1, 64) };
+    // The envelope with no samples ends in `"samples":[]}` (samples is its last field).
+    let envelope = serde_json::to_vec(&EvaluateResponse {
+        robot: resp.robot.clone(),
+        link_model: resp.link_model,
+        friction: resp.friction,
+        link_inertia: resp.link_inertia,
+        ok: resp.ok,
+        violation_count: resp.violation_count,
+        samples: Vec::new(),
+    })?;
+    let head = envelope.strip_suffix(b"]}").expect("samples is the answer's last field");
+    sink(head)?;
+    // Each thread owns its buffer while it encodes (buffers side by side in one Vec, each
+    // thread writing its own's length at every push, made the two threads slower than one).
+    let mut buffers = vec![Vec::new(); threads];
+    for (b, block) in resp.samples.chunks(ENCODE_BLOCK * threads).enumerate() {
+        let share = block.len().div_ceil(threads);
+        let shares: Vec<_> = buffers.drain(..).zip(block.chunks(share)).collect();
+        let done = on_threads(shares, |k, (mut buf, part): (Vec<u8>, &[SampleOut])| {
+            buf.clear();
+            for (j, sample) in part.iter().enumerate() {
+                if b + k + j > 0 {
+                    buf.push(b',');
+                }
+                encode_sample(&mut buf, sample)?;
+            }
+            Ok::<_, serde_json::Error>(buf)
+        });
+        for d in done {
+            let buf = d?;
+            sink(&buf)?;
+            buffers.push(buf);
+        }
+        buffers.resize_with(threads, Vec::new);
+    }
+    sink(b"]}\n")
+}
+
+/// [`encode_evaluate`] into one buffer.
+pub fn evaluate_json(resp: &EvaluateResponse, threads: usize) -> Result<Vec<u8>, serde_json::Error> {
+    // The five groups of every sample take up to about 600 bytes: start there.
+    let mut out = Vec::with_capacity(resp.samples.len() * 600 + 256);
+    encode_evaluate(resp, threads, |bytes: &[u8]| {
+        out.extend_from_slice(bytes);
+        Ok::<_, serde_json::Error>(())
+    })?;
+    Ok(out)
+}
+
+/// Appends `sample`'s compact JSON to `buf`: exactly `serde_json::to_writer`'s bytes (the same
+/// fields in the same order, numbers by the same shortest round-trip formatter, `null` for a
+/// number that is not finite), the five always-present groups written here directly and the
+/// optional groups by serde_json (a long answer's encoding is mostly these 25 numbers a sample).
+pub fn encode_sample(buf: &mut Vec<u8>, sample: &SampleOut) -> Result<(), serde_json::Error> {
+    // Every field named: a field added to SampleOut fails to compile here until it is written.
+    let SampleOut {
+        t,
+        slider_position,
+        slider_velocity,
+        slider_acceleration,
+        force,
+        reactions,
+        friction,
+        contributions,
+        links,
+        u_angle,
+        s_angle,
+        stroke_margin,
+        singularity,
+        violations,
+    } = sample;
+    let numbers = &mut zmij::Buffer::new();
+    buf.reserve(5 + 25 * 24 + 80);
+    buf.extend_from_slice(b"{\"t\":");
+    number(buf, numbers, *t);
+    six(buf, numbers, b",\"slider_position\":", slider_position);
+    six(buf, numbers, b",\"slider_velocity\":", slider_velocity);
+    six(buf, numbers, b",\"slider_acceleration\":", slider_acceleration);
+    six(buf, numbers, b",\"force\":", force);
+    optional(buf, b",\"reactions\":", reactions)?;
+    optional(buf, b",\"friction\":", friction)?;
+    optional(buf, b",\"contributions\":", contributions)?;
+    optional(buf, b",\"links\":", links)?;
+    optional(buf, b",\"u_angle\":", u_angle)?;
+    optional(buf, b",\"s_angle\":", s_angle)?;
+    optional(buf, b",\"stroke_margin\":", stroke_margin)?;
+    optional(buf, b",\"singularity\":", singularity)?;
+    optional(buf, b",\"violations\":", violations)?;
+    buf.push(b'}');
+    Ok(())
+}
+
+/// A number as serde_json writes an `f64`.
+#[inline]
+fn number(buf: &mut Vec<u8>, numbers: &mut zmij::Buffer, v: f64) {
+    if v.is_finite() {
+        buf.extend_from_slice(numbers.format_finite(v).as_bytes());
+    } else {
+        buf.extend_from_slice(b"null");
+    }
+}
+
+/// `key` and an array of six numbers.
+#[inline]
+fn six(buf: &mut Vec<u8>, numbers: &mut zmij::Buffer, key: &[u8], values: &[f64; 6]) {
+    buf.extend_from_slice(key);
+    buf.push(b'[');
+    for (i, &v) in values.iter().enumerate() {
+        if i > 0 {
+            buf.push(b',');
+        }
+        number(buf, numbers, v);
+    }
+    buf.push(b']');
+}
+
+/// `key` and the value, when there is one (`skip_serializing_if = "Option::is_none"`).
+fn optional<T: serde::Serialize>(
+    buf: &mut Vec<u8>,
+    key: &[u8],
+    value: &Option<T>,
+) -> Result<(), serde_json::Error> {
+    if let Some(v) = value {
+        buf.extend_from_slice(key);
+        serde_json::to_writer(&mut *buf, v)?;
+    }
+    Ok(())
+}
