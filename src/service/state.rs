@@ -7,7 +7,9 @@
 //! computed on the async thread that received it ([`AppState::run_small`]). Admission is bounded too
 //! (`limits.max_pending`), and each request has a deadline that covers queueing and
 //! computing; a long evaluate checks it between chunks of samples, so a timed-out request also
-//! stops using its worker soon after.
+//! stops using its worker soon after. A long evaluate also borrows the workers that are idle
+//! when it starts ([`AppState::lend_workers`]: their permits, held until it ends), and runs on
+//! them too (`api::bulk`), so the threads at work never exceed `limits.workers`.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
