@@ -43,7 +43,21 @@ fn run_plan_request(req: &PlanRequest) {
 
 /// `POST /v1/evaluate`'s body.
 pub fn evaluate_json(data: &[u8]) {
-    if let Some(req) = text(data).and_then(parsed_as_serde_json::<EvaluateRequest>) {
+    let Some(t) = text(data) else { return };
+    let req = parsed_as_serde_json::<EvaluateRequest>(t);
+    // The parse in pieces of a long request (`api::bulk`), cut here however short the text:
+    // where it answers, the request serde_json reads, on 2 and 3 threads.
+    for threads in [2, 3] {
+        if let Some(cut) = crate::api::bulk::parse_in_pieces_any_length(t, threads) {
+            let reference = serde_json::from_str::<EvaluateRequest>(t).ok();
+            assert_eq!(
+                reference.map(|r| serde_json::to_string(&r).expect("encodes")),
+                Some(serde_json::to_string(&cut).expect("encodes")),
+                "the parse in pieces on {threads} threads reads another request than serde_json"
+            );
+        }
+    }
+    if let Some(req) = req {
         run_evaluate(&req);
     }
 }

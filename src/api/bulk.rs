@@ -47,9 +47,7 @@ fn on_threads<S: Send, R: Send>(shares: Vec<S>, work: impl Fn(usize, S) -> R + S
 /// before its own: a valid request with the same fields, whose samples are the pieces'
 /// samples in order. Anything else goes to [`from_json`] of the whole text.
 pub fn parse_evaluate(text: &str, threads: usize) -> Result<EvaluateRequest, ApiError> {
-    if threads > 1
-        && let Some(req) = parse_in_pieces(text, threads)
-    {
+    if let Some(req) = parse_in_pieces(text, threads) {
         return Ok(req);
     }
     from_json(text)
@@ -58,6 +56,15 @@ pub fn parse_evaluate(text: &str, threads: usize) -> Result<EvaluateRequest, Api
 /// [`parse_evaluate`]'s parse in pieces alone: `None` where it hands the text to
 /// [`from_json`] (a short text, one thread, anything unusual or refused).
 pub fn parse_in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
+    if threads < 2 || text.len() < PARALLEL_BYTES * threads {
+        return None;
+    }
+    in_pieces(text, threads)
+}
+
+/// [`parse_in_pieces`] of a text of any length (the fuzz target's: its texts are short, and
+/// the cuts must be checked on them too).
+pub fn parse_in_pieces_any_length(text: &str, threads: usize) -> Option<EvaluateRequest> {
     if threads < 2 {
         return None;
     }
@@ -68,9 +75,6 @@ pub fn parse_in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
 pub const PARALLEL_BYTES: usize = 64 * 1024;
 
 fn in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
-    if text.len() < PARALLEL_BYTES * threads {
-        return None;
-    }
     let bytes = text.as_bytes();
     // Just after the samples array's `[`.
     let first = samples_array(bytes)?;
@@ -79,13 +83,21 @@ fn in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
     // the last share is a twentieth of a thread's.
     let share = (bytes.len() - first) as f64 / (threads as f64 + 0.05);
     // (the comma, the `{` after it)
+    // Where no `,{` follows a share's end (a short array, or long texts after it), the pieces
+    // before are all there are, the last one parsed with the rest.
     let mut cuts = vec![(first, first)];
     for k in 1..=threads {
         let from = (first + (share * k as f64) as usize).max(cuts[k - 1].1 + 1);
-        cuts.push(next_cut(bytes, from)?);
+        match next_cut(bytes, from) {
+            Some(cut) => cuts.push(cut),
+            None => break,
+        }
+    }
+    if cuts.len() < 2 {
+        return None;
     }
     let pieces: Vec<&str> = cuts.windows(2).map(|w| &text[w[0].1..w[1].0]).collect();
-    let last = cuts.last().expect("threads + 1 cuts").1;
+    let last = cuts.last().expect("two cuts at least").1;
     let rest = format!("{}[{}", &text[..first - 1], &text[last..]);
     let mut parts = on_threads(pieces, |_, piece: &str| parse_piece(piece));
     // The last piece with the rest of the request.

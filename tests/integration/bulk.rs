@@ -573,6 +573,26 @@ fn a_request_parsed_in_pieces_is_the_request_parsed_whole() {
 }
 
 #[test]
+fn short_requests_cut_in_pieces_are_the_requests_parsed_whole() {
+    // The cuts on texts of a few samples (the fuzz target's lengths), where a piece may hold
+    // one sample or none: where the parse in pieces answers, it is serde_json's request.
+    let mut rng = StdRng::seed_from_u64(45);
+    let mut answered = 0;
+    for case in 0..300 {
+        let n = rng.random_range(1..12);
+        let text = request_text(&mut rng, n, case % 2 == 1);
+        let reference: api::EvaluateRequest = serde_json::from_str(&text).unwrap();
+        for threads in 2..=4 {
+            if let Some(cut) = api::bulk::parse_in_pieces_any_length(&text, threads) {
+                answered += 1;
+                assert_eq!(serde_json::to_string(&cut).unwrap(), serde_json::to_string(&reference).unwrap());
+            }
+        }
+    }
+    assert!(answered > 300, "{answered} of 900 cut");
+}
+
+#[test]
 fn a_request_cut_in_pieces_is_refused_as_the_whole_one_is() {
     // Broken samples in every piece's place, broken texts around the array, and texts whose
     // cuts fall where no sample starts: the error (or the value) of from_json of the whole.
