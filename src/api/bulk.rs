@@ -21,6 +21,24 @@ pub const PARALLEL_SAMPLES: usize = 512;
 /// Samples encoded by each thread per block of [`encode_evaluate`].
 pub const ENCODE_BLOCK: usize = 4096;
 
+/// The threads for `n` samples: one below [`PARALLEL_SAMPLES`], else `threads` (1 to 64).
+fn threads_for(n: usize, threads: usize) -> usize {
+    if n < PARALLEL_SAMPLES { 1 } else { threads.clamp(1, 64) }
+}
+
+/// The shares' results joined in order, or the first share's error: the first share's Vec
+/// grows into the whole (with room for `more` after it), the others moved in once.
+fn join<T, E>(parts: Vec<Result<Vec<T>, E>>, more: usize) -> Result<Vec<T>, E> {
+    let mut parts = parts.into_iter();
+    let mut all = parts.next().unwrap_or_else(|| Ok(Vec::new()))?;
+    let rest: Vec<Vec<T>> = parts.collect::<Result<_, E>>()?;
+    all.reserve_exact(rest.iter().map(Vec::len).sum::<usize>() + more);
+    for mut part in rest {
+        all.append(&mut part);
+    }
+    Ok(all)
+}
+
 /// Runs `work` on each item of `shares` on its own thread (the first on this one) and
 /// returns the results in order.
 fn on_threads<S: Send, R: Send>(shares: Vec<S>, work: impl Fn(usize, S) -> R + Sync) -> Vec<R> {
@@ -56,11 +74,14 @@ pub fn parse_evaluate(text: &str, threads: usize) -> Result<EvaluateRequest, Api
 /// [`parse_evaluate`]'s parse in pieces alone: `None` where it hands the text to
 /// [`from_json`] (a short text, one thread, anything unusual or refused).
 pub fn parse_in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
-    if threads < 2 || text.len() < PARALLEL_BYTES * threads {
+    if text.len() < PARALLEL_BYTES * threads {
         return None;
     }
-    in_pieces(text, threads)
+    parse_in_pieces_any_length(text, threads)
 }
+
+/// Bytes of request text per thread below which one thread parses it all.
+pub const PARALLEL_BYTES: usize = 64 * 1024;
 
 /// [`parse_in_pieces`] of a text of any length (the fuzz target's: its texts are short, and
 /// the cuts must be checked on them too).
@@ -68,23 +89,15 @@ pub fn parse_in_pieces_any_length(text: &str, threads: usize) -> Option<Evaluate
     if threads < 2 {
         return None;
     }
-    in_pieces(text, threads)
-}
-
-/// Bytes of request text per thread below which one thread parses it all.
-pub const PARALLEL_BYTES: usize = 64 * 1024;
-
-fn in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
     let bytes = text.as_bytes();
     // Just after the samples array's `[`.
     let first = samples_array(bytes)?;
     // The cuts: the first `,{` (spaces allowed between) after each share of the bytes; the
     // last one ends the pieces parsed alone. The texts after the array are usually short:
-    // the last share is a twentieth of a thread's.
+    // the last share is a twentieth of a thread's. Where no `,{` follows a share's end (a
+    // short array, or long texts after it), the pieces before are all there are. A cut is
+    // (the comma, the `{` after it).
     let share = (bytes.len() - first) as f64 / (threads as f64 + 0.05);
-    // (the comma, the `{` after it)
-    // Where no `,{` follows a share's end (a short array, or long texts after it), the pieces
-    // before are all there are, the last one parsed with the rest.
     let mut cuts = vec![(first, first)];
     for k in 1..=threads {
         let from = (first + (share * k as f64) as usize).max(cuts[k - 1].1 + 1);
@@ -99,15 +112,11 @@ fn in_pieces(text: &str, threads: usize) -> Option<EvaluateRequest> {
     let pieces: Vec<&str> = cuts.windows(2).map(|w| &text[w[0].1..w[1].0]).collect();
     let last = cuts.last().expect("two cuts at least").1;
     let rest = format!("{}[{}", &text[..first - 1], &text[last..]);
-    let mut parts = on_threads(pieces, |_, piece: &str| parse_piece(piece));
+    let parts = on_threads(pieces, |_, piece: &str| parse_piece(piece).ok_or(()));
     // The last piece with the rest of the request.
     let mut req: EvaluateRequest = from_json(&rest).ok()?;
     let tail = std::mem::take(&mut req.samples);
-    let mut samples = parts.remove(0)?;
-    samples.reserve_exact(parts.iter().map(|p| p.as_ref().map_or(0, Vec::len)).sum::<usize>() + tail.len());
-    for part in parts {
-        samples.append(&mut part?);
-    }
+    let mut samples = join(parts, tail.len()).ok()?;
     samples.extend(tail);
     req.samples = samples;
     Some(req)
@@ -215,19 +224,11 @@ pub fn evaluate_parallel<E: From<ApiError> + Send>(
     between: impl Fn() -> Result<(), E> + Sync,
 ) -> Result<EvaluateResponse, E> {
     let (p, include) = prepare_request(robots, req, max_samples)?;
-    let threads = if req.samples.len() < PARALLEL_SAMPLES { 1 } else { threads.clamp(1, 64) };
-    let share = req.samples.len().div_ceil(threads);
+    let share = req.samples.len().div_ceil(threads_for(req.samples.len(), threads));
     let parts = on_threads(req.samples.chunks(share).collect(), |k, chunk: &[SampleIn]| {
         evaluate_samples(&p, include, chunk, k * share, &between)
     });
-    // The first share's answers grow into the whole (the others moved in once).
-    let mut parts = parts.into_iter();
-    let mut samples = parts.next().unwrap_or_else(|| Ok(Vec::new()))?;
-    samples.reserve_exact(req.samples.len() - samples.len());
-    for part in parts {
-        samples.append(&mut part?);
-    }
-    Ok(response(&p, req, include, samples))
+    Ok(response(&p, req, include, join(parts, 0)?))
 }
 
 /// The compact JSON of `resp` and a newline, exactly `serde_json::to_writer`'s bytes and then
@@ -238,7 +239,7 @@ pub fn encode_evaluate<E: From<serde_json::Error>>(
     threads: usize,
     mut sink: impl FnMut(&[u8]) -> Result<(), E>,
 ) -> Result<(), E> {
-    let threads = if resp.samples.len() < PARALLEL_SAMPLES { 1 } else { threads.clamp(1, 64) };
+    let threads = threads_for(resp.samples.len(), threads);
     // The envelope with no samples ends in `"samples":[]}` (samples is its last field).
     let envelope = serde_json::to_vec(&EvaluateResponse {
         robot: resp.robot.clone(),

@@ -113,9 +113,12 @@ fn body_error(e: BytesRejection, limit: usize) -> ServiceError {
 
 /// Parses a JSON body exactly as the CLI does (same messages, same field paths).
 fn parse<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ServiceError> {
-    let text = std::str::from_utf8(body)
-        .map_err(|e| ApiError::invalid("", format!("the body is not UTF-8: {e}")))?;
-    Ok(api::from_json(text)?)
+    Ok(api::from_json(body_text(body)?)?)
+}
+
+/// The body as text, or the error naming it not UTF-8.
+fn body_text(body: &[u8]) -> Result<&str, ApiError> {
+    std::str::from_utf8(body).map_err(|e| ApiError::invalid("", format!("the body is not UTF-8: {e}")))
 }
 
 /// The CLI's output: compact JSON and a newline (`pretty` as `--pretty` / `robot --format json`).
@@ -162,9 +165,7 @@ async fn evaluate(
         .run_small(small, state.deadline(), move |state, deadline| {
             let loan = state.lend_for(body.len(), api::bulk::PARALLEL_BYTES);
             let threads = loan.threads();
-            let text = std::str::from_utf8(&body)
-                .map_err(|e| ApiError::invalid("", format!("the body is not UTF-8: {e}")))?;
-            let req = api::bulk::parse_evaluate(text, threads)?;
+            let req = api::bulk::parse_evaluate(body_text(&body)?, threads)?;
             let robot = svg.then(|| req.robot.clone());
             let resp = state.evaluate(req, deadline, threads)?;
             let out = match robot {

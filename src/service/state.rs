@@ -35,6 +35,11 @@ pub struct Loan {
 }
 
 impl Loan {
+    /// No worker lent.
+    fn none() -> Self {
+        Loan { lent: 0, _permit: None }
+    }
+
     /// The threads the request may run on: its own and the lent ones.
     pub fn threads(&self) -> usize {
         1 + self.lent
@@ -221,14 +226,14 @@ impl AppState {
                 return Loan { lent: n, _permit: Some(permit) };
             }
         }
-        Loan { lent: 0, _permit: None }
+        Loan::none()
     }
 
     /// [`AppState::lend_workers`] for a request of `size` (its samples or its body's bytes),
     /// when that is at least `parallel_from`: every idle worker.
     pub fn lend_for(&self, size: usize, parallel_from: usize) -> Loan {
         if size < parallel_from {
-            return Loan { lent: 0, _permit: None };
+            return Loan::none();
         }
         self.lend_workers(self.0.limits.worker_count().saturating_sub(1))
     }
