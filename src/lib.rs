@@ -29,6 +29,7 @@
 // `!(x > limit)` is deliberate throughout: it is true for NaN, so a NaN fails every check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod allocator;
 pub mod api;
 pub mod capacity;
 pub mod checks;

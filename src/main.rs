@@ -787,19 +787,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// jemalloc, on transparent huge pages: a long command's request, samples and answers are
-/// hundreds of megabytes of fresh memory, and its page faults cost more than the arithmetic
-/// (README "Speed of bulk answers").
-#[global_allocator]
-static ALLOCATOR: tikv_jemallocator::Jemalloc = tikv_jemallocator::Jemalloc;
-
-/// jemalloc's options, read before `main` (its `malloc_conf` symbol, prefixed).
-#[repr(transparent)]
-struct MallocConf(*const std::ffi::c_char);
-// SAFETY: a pointer to a static, never written.
-unsafe impl Sync for MallocConf {}
-#[unsafe(export_name = "_rjem_malloc_conf")]
-static MALLOC_CONF: MallocConf = MallocConf(c"thp:always".as_ptr());
+// jemalloc (`hexaslide::allocator`: why, and its options).
+hexaslide::jemalloc!();
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {

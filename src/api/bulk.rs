@@ -198,18 +198,54 @@ fn next_cut(b: &[u8], mut from: usize) -> Option<(usize, usize)> {
 /// The samples of a piece of the samples array: one or more elements separated by commas,
 /// parsed as [`from_json`] parses them (sonic-rs, or serde_json where a negative zero may be)
 /// in a copy of the piece bracketed as an array (a parse that ends inside the piece text
-/// itself builds an error whose line and column cost a pass over the piece).
+/// itself builds an error whose line and column cost a pass over the piece), into room for
+/// as many samples as the piece has `{` (every sample has one; a long array grown by
+/// doubling was copied about twice over).
 fn parse_piece(piece: &str) -> Option<Vec<SampleIn>> {
     let mut array = String::with_capacity(piece.len() + 2);
     array.push('[');
     array.push_str(piece);
     array.push(']');
-    let samples: Vec<SampleIn> = if has_negative_zero(piece.as_bytes()) {
-        serde_json::from_str(&array).ok()?
+    let room = Room(memchr::memchr_iter(b'{', piece.as_bytes()).count());
+    let samples = if has_negative_zero(piece.as_bytes()) {
+        let de = &mut serde_json::Deserializer::from_str(&array);
+        let samples = serde::de::DeserializeSeed::deserialize(room, &mut *de).ok()?;
+        de.end().ok()?;
+        samples
     } else {
-        sonic_rs::from_str(&array).ok()?
+        let de = &mut sonic_rs::Deserializer::from_str(&array);
+        let samples = serde::de::DeserializeSeed::deserialize(room, &mut *de).ok()?;
+        de.end().ok()?;
+        samples
     };
     (!samples.is_empty()).then_some(samples)
+}
+
+/// An array of samples read into a `Vec` with room for this many.
+struct Room(usize);
+
+impl<'de> serde::de::DeserializeSeed<'de> for Room {
+    type Value = Vec<SampleIn>;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Room {
+    type Value = Vec<SampleIn>;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a sequence")
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut samples = Vec::with_capacity(self.0);
+        while let Some(s) = seq.next_element()? {
+            samples.push(s);
+        }
+        Ok(samples)
+    }
 }
 
 /// [`super::evaluate::evaluate_with`] on `threads` threads, each on a contiguous share of the
@@ -239,9 +275,22 @@ pub fn encode_evaluate<E: From<serde_json::Error>>(
     threads: usize,
     mut sink: impl FnMut(&[u8]) -> Result<(), E>,
 ) -> Result<(), E> {
+    encode_evaluate_pieces(resp, threads, |piece| {
+        sink(&piece)?;
+        Ok(piece)
+    })
+}
+
+/// [`encode_evaluate`] handing `sink` each piece as its own buffer; `sink` gives back the
+/// buffer for a later piece (the same one, to reuse it, or a new one, to keep the piece).
+pub fn encode_evaluate_pieces<E: From<serde_json::Error>>(
+    resp: &EvaluateResponse,
+    threads: usize,
+    mut sink: impl FnMut(Vec<u8>) -> Result<Vec<u8>, E>,
+) -> Result<(), E> {
     let threads = threads_for(resp.samples.len(), threads);
     // The envelope with no samples ends in `"samples":[]}` (samples is its last field).
-    let envelope = serde_json::to_vec(&EvaluateResponse {
+    let mut envelope = serde_json::to_vec(&EvaluateResponse {
         robot: resp.robot.clone(),
         link_model: resp.link_model,
         friction: resp.friction,
@@ -250,8 +299,8 @@ pub fn encode_evaluate<E: From<serde_json::Error>>(
         violation_count: resp.violation_count,
         samples: Vec::new(),
     })?;
-    let head = envelope.strip_suffix(b"]}").expect("samples is the answer's last field");
-    sink(head)?;
+    envelope.truncate(envelope.strip_suffix(b"]}").expect("samples is the answer's last field").len());
+    sink(envelope)?;
     // Each thread owns its buffer while it encodes (buffers side by side in one Vec, each
     // thread writing its own's length at every push, made the two threads slower than one).
     let mut buffers = vec![Vec::new(); threads];
@@ -265,17 +314,34 @@ pub fn encode_evaluate<E: From<serde_json::Error>>(
                     buf.push(b',');
                 }
                 encode_sample(&mut buf, sample)?;
+                if j == 0 {
+                    // Room for the rest at about the first one's size (a buffer grown by
+                    // doubling was copied about twice over).
+                    buf.reserve((part.len() - 1) * (buf.len() + buf.len() / 8));
+                }
             }
             Ok::<_, serde_json::Error>(buf)
         });
         for d in done {
-            let buf = d?;
-            sink(&buf)?;
-            buffers.push(buf);
+            buffers.push(sink(d?)?);
         }
         buffers.resize_with(threads, Vec::new);
     }
-    sink(b"]}\n")
+    sink(b"]}\n".to_vec()).map(drop)
+}
+
+/// [`encode_evaluate`]'s pieces, each in its own buffer (a long answer sent as they are, not
+/// copied into one).
+pub fn evaluate_json_pieces(
+    resp: &EvaluateResponse,
+    threads: usize,
+) -> Result<Vec<Vec<u8>>, serde_json::Error> {
+    let mut pieces = Vec::new();
+    encode_evaluate_pieces(resp, threads, |piece| {
+        pieces.push(piece);
+        Ok::<_, serde_json::Error>(Vec::new())
+    })?;
+    Ok(pieces)
 }
 
 /// [`encode_evaluate`] into one buffer.

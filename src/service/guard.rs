@@ -259,9 +259,12 @@ pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) ->
             return with_name(answer_early(too_large(limit).into_response(), body, version, limit), name);
         }
         let mut body = body;
-        // The first frame is kept as it is (most bodies come in one); later ones are joined.
+        // The first frame is kept as it is (short bodies come in one); later ones are joined,
+        // into room for the declared length (a long body grown by doubling was copied about
+        // twice over, into fresh pages each time).
         let mut first: Option<Bytes> = None;
         let mut rest = BytesMut::new();
+        let room = declared.map_or(0, |n| n as usize);
         let mut len = 0usize;
         loop {
             match body.frame().await {
@@ -277,6 +280,7 @@ pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) ->
                         None => first = Some(d),
                         Some(f) => {
                             if rest.is_empty() {
+                                rest.reserve(room.max(f.len() + d.len()));
                                 rest.extend_from_slice(f);
                             }
                             rest.extend_from_slice(&d);

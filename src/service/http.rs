@@ -7,7 +7,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 
 use axum::Router;
-use axum::body::Bytes;
+use axum::body::{Body, Bytes};
 use axum::extract::rejection::{BytesRejection, PathRejection};
 use axum::extract::{DefaultBodyLimit, Path, Request, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
@@ -140,7 +140,7 @@ fn to_json_sized<T: serde::Serialize>(value: &T, pretty: bool, hint: usize) -> R
     Ok(out)
 }
 
-fn json_response(body: Vec<u8>, samples: Option<usize>) -> Response {
+fn json_response(body: impl IntoResponse, samples: Option<usize>) -> Response {
     let mut res = ([(header::CONTENT_TYPE, "application/json")], body).into_response();
     if let Some(n) = samples {
         res.extensions_mut().insert(SampleCount(n));
@@ -173,8 +173,8 @@ async fn evaluate(
                     let robot = state.robots().resolve(&r)?;
                     Answer::Svg(plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))
                 }
-                None => Answer::Json(
-                    api::bulk::evaluate_json(&resp, threads)
+                None => Answer::Pieces(
+                    api::bulk::evaluate_json_pieces(&resp, threads)
                         .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?,
                 ),
             };
@@ -242,6 +242,8 @@ pub const SVG: &str = "image/svg+xml";
 /// The answer of a call that can also draw it.
 enum Answer {
     Json(Vec<u8>),
+    /// JSON in the pieces it was encoded in (`api::bulk::evaluate_json_pieces`).
+    Pieces(Vec<Vec<u8>>),
     Svg(String),
 }
 
@@ -249,6 +251,7 @@ impl Answer {
     fn into_response(self, samples: Option<usize>) -> Response {
         let res = match self {
             Self::Json(body) => json_response(body, samples),
+            Self::Pieces(pieces) => json_response(Body::new(Pieces::new(pieces)), samples),
             Self::Svg(body) => {
                 let mut res = ([(header::CONTENT_TYPE, SVG)], body).into_response();
                 if let Some(n) = samples {
@@ -258,6 +261,44 @@ impl Answer {
             }
         };
         negotiated(res)
+    }
+}
+
+/// A body sent as the pieces it was encoded in, its length declared (`Content-Length`): a long
+/// answer copied into one buffer cost a pass over it, into fresh pages.
+struct Pieces {
+    pieces: std::collections::VecDeque<Bytes>,
+    left: u64,
+}
+
+impl Pieces {
+    fn new(pieces: Vec<Vec<u8>>) -> Self {
+        let left = pieces.iter().map(|p| p.len() as u64).sum();
+        Pieces { pieces: pieces.into_iter().filter(|p| !p.is_empty()).map(Bytes::from).collect(), left }
+    }
+}
+
+impl http_body::Body for Pieces {
+    type Data = Bytes;
+    type Error = std::convert::Infallible;
+
+    fn poll_frame(
+        mut self: std::pin::Pin<&mut Self>,
+        _: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<Option<Result<http_body::Frame<Bytes>, Self::Error>>> {
+        let piece = self.pieces.pop_front();
+        if let Some(p) = &piece {
+            self.left -= p.len() as u64;
+        }
+        std::task::Poll::Ready(piece.map(|p| Ok(http_body::Frame::data(p))))
+    }
+
+    fn is_end_stream(&self) -> bool {
+        self.pieces.is_empty()
+    }
+
+    fn size_hint(&self) -> http_body::SizeHint {
+        http_body::SizeHint::with_exact(self.left)
     }
 }
 

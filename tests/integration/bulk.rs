@@ -696,6 +696,13 @@ fn answers_encoded_on_threads_are_serde_jsons_bytes() {
         for threads in 1..=4 {
             let got = api::bulk::evaluate_json(&resp, threads).unwrap();
             assert!(got == want.as_bytes(), "{n} samples on {threads} threads");
+            // The service's pieces: the same bytes, none empty but the envelope's own.
+            let pieces = api::bulk::evaluate_json_pieces(&resp, threads).unwrap();
+            assert!(pieces.concat() == want.as_bytes(), "{n} samples on {threads} threads, in pieces");
+            assert!(
+                pieces.len() >= 3 && pieces.iter().all(|p| !p.is_empty()),
+                "{n} samples, {threads} threads"
+            );
         }
     }
 }
@@ -716,6 +723,9 @@ async fn a_long_request_on_lent_workers_answers_the_one_thread_bytes() {
         let got = crate::service::post(&s.url("/v1/evaluate"), &text).await;
         assert_eq!(got.status, 200);
         assert!(got.body == want.as_bytes(), "include {include}");
+        // Sent in the pieces it was encoded in, with its length declared.
+        let length = got.headers.get("content-length").and_then(|v| v.to_str().ok());
+        assert_eq!(length, Some(want.len().to_string().as_str()), "include {include}");
     }
     let metrics = String::from_utf8(crate::service::get(&s.url("/metrics")).await.body).unwrap();
     let busy = metrics.lines().find(|l| l.starts_with("hexaslide_busy_workers ")).expect("the gauge");

@@ -72,7 +72,7 @@ pub(crate) async fn start_default() -> Running {
 /// An HTTP answer.
 pub(crate) struct Reply {
     pub(crate) status: u16,
-    headers: hyper::HeaderMap,
+    pub(crate) headers: hyper::HeaderMap,
     pub(crate) body: Vec<u8>,
 }
 
