@@ -196,29 +196,69 @@ fn next_cut(b: &[u8], mut from: usize) -> Option<(usize, usize)> {
 }
 
 /// The samples of a piece of the samples array: one or more elements separated by commas,
-/// parsed as [`from_json`] parses them (sonic-rs, or serde_json where a negative zero may be)
-/// in a copy of the piece bracketed as an array (a parse that ends inside the piece text
-/// itself builds an error whose line and column cost a pass over the piece), into room for
-/// as many samples as the piece has `{` (every sample has one; a long array grown by
-/// doubling was copied about twice over).
+/// parsed as [`from_json`] parses them, in a copy of the piece bracketed as an array (a parse
+/// that ends inside the piece text itself builds an error whose line and column cost a pass
+/// over the piece), into room for as many samples as the piece has `{` (every sample has one;
+/// a long array grown by doubling was copied about twice over).
+///
+/// sonic-rs reads a negative zero as +0, and [`from_json`] scans the whole text for one
+/// first. Here sonic-rs parses first, and only the samples that hold a zero are scanned, in
+/// their own text: the piece is parsed again by serde_json when one of them may hold a
+/// negative zero. (On random numbers, where every `-0.` is a hit, the scan of the whole piece
+/// took a tenth of the parse.)
 fn parse_piece(piece: &str) -> Option<Vec<SampleIn>> {
     let mut array = String::with_capacity(piece.len() + 2);
     array.push('[');
     array.push_str(piece);
     array.push(']');
-    let room = Room(memchr::memchr_iter(b'{', piece.as_bytes()).count());
-    let samples = if has_negative_zero(piece.as_bytes()) {
-        let de = &mut serde_json::Deserializer::from_str(&array);
-        let samples = serde::de::DeserializeSeed::deserialize(room, &mut *de).ok()?;
-        de.end().ok()?;
-        samples
-    } else {
-        let de = &mut sonic_rs::Deserializer::from_str(&array);
-        let samples = serde::de::DeserializeSeed::deserialize(room, &mut *de).ok()?;
-        de.end().ok()?;
-        samples
-    };
-    (!samples.is_empty()).then_some(samples)
+    let opens: Vec<usize> = memchr::memchr_iter(b'{', piece.as_bytes()).collect();
+    let de = &mut sonic_rs::Deserializer::from_str(&array);
+    let samples = serde::de::DeserializeSeed::deserialize(Room(opens.len()), &mut *de).ok()?;
+    de.end().ok()?;
+    if samples.is_empty() {
+        return None;
+    }
+    if !may_hold_negative_zero(piece.as_bytes(), &opens, &samples) {
+        return Some(samples);
+    }
+    let de = &mut serde_json::Deserializer::from_str(&array);
+    let samples = serde::de::DeserializeSeed::deserialize(Room(opens.len()), &mut *de).ok()?;
+    de.end().ok()?;
+    Some(samples)
+}
+
+/// Whether the text of `samples`, parsed from `piece` whose `{` are at `opens`, may hold a
+/// negative zero: [`has_negative_zero`] of the text of each sample that holds a zero (a
+/// negative zero is read as one), or of the whole piece where the samples' texts cannot be
+/// told apart.
+///
+/// The piece parsed as samples, so its only strings are the samples' keys (no key of a sample
+/// or of its wrench holds a `{`), and each of its `{` opens a sample (after the piece's start
+/// or a `,`) or a wrench (after a `:`).
+fn may_hold_negative_zero(piece: &[u8], opens: &[usize], samples: &[SampleIn]) -> bool {
+    let zeros: Vec<usize> = (0..samples.len()).filter(|&i| holds_zero(&samples[i])).collect();
+    if zeros.is_empty() {
+        return false;
+    }
+    let starts: Vec<usize> = opens
+        .iter()
+        .copied()
+        .filter(|&k| !matches!(piece[..k].iter().rev().find(|c| !c.is_ascii_whitespace()), Some(b':')))
+        .collect();
+    if starts.len() != samples.len() {
+        return has_negative_zero(piece);
+    }
+    zeros
+        .iter()
+        .any(|&i| has_negative_zero(&piece[starts[i]..starts.get(i + 1).copied().unwrap_or(piece.len())]))
+}
+
+/// Whether a number of `s` is zero (either sign).
+fn holds_zero(s: &SampleIn) -> bool {
+    // Every field named: a field added to SampleIn fails to compile here until it is looked at.
+    let SampleIn { t, pose, velocity, acceleration, wrench } = s;
+    let wrench = wrench.iter().flat_map(|w| w.force.iter().chain(&w.moment));
+    std::iter::once(t).chain(pose).chain(velocity).chain(acceleration).chain(wrench).any(|&v| v == 0.0)
 }
 
 /// An array of samples read into a `Vec` with room for this many.

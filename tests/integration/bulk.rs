@@ -573,6 +573,60 @@ fn a_request_parsed_in_pieces_is_the_request_parsed_whole() {
 }
 
 #[test]
+fn one_negative_zero_anywhere_in_a_long_request_is_kept() {
+    // The parse in pieces scans for negative zeros only the samples that hold a zero, each in
+    // its own text (told apart by their `{`, a wrench's `{` after a `:`): one -0 in a random
+    // sample and field, among samples with wrenches, spaces around their braces and colons,
+    // and +0 elsewhere or not; the sign of every zero is serde_json's.
+    let mut rng = StdRng::seed_from_u64(46);
+    let nonzero = |rng: &mut StdRng| {
+        format!("{:?}", rng.random_range(0.001..1.0) * if rng.random() { 1.0 } else { -1.0 })
+    };
+    for case in 0..40 {
+        let n = 1500;
+        let (at, field) = (rng.random_range(0..n), rng.random_range(0..26));
+        let plus_zeros = case % 2 == 1;
+        let samples: Vec<String> = (0..n)
+            .map(|i| {
+                let mut v: Vec<String> = (0..26).map(|_| nonzero(&mut rng)).collect();
+                if plus_zeros {
+                    v[rng.random_range(0..26)] = "0".into();
+                }
+                if i == at {
+                    v[field] = ["-0", "-0.0", "-0e3", "-0.000E-2"][rng.random_range(0..4)].into();
+                }
+                let (sp, colon) = if rng.random() { ("", ":") } else { (" ", " : ") };
+                let wrench = if i == at || rng.random() {
+                    format!(
+                        r#",{sp}"wrench"{colon}{sp}{{{sp}"force"{colon}[{}],"moment"{colon}[{}]{sp}}}"#,
+                        v[20..23].join(","),
+                        v[23..26].join(",")
+                    )
+                } else {
+                    String::new()
+                };
+                format!(
+                    r#"{sp}{{{sp}"t"{colon}{},"pose"{colon}[{}],"velocity"{colon}[{}],"acceleration"{colon}[{}]{wrench}{sp}}}"#,
+                    v[0],
+                    v[1..7].join(","),
+                    v[7..13].join(","),
+                    v[13..19].join(",")
+                )
+            })
+            .collect();
+        let text = format!(r#"{{"friction":false,"samples":[{}]}}"#, samples.join(","));
+        let reference: api::EvaluateRequest = serde_json::from_str(&text).unwrap();
+        let reference = serde_json::to_string(&reference).unwrap();
+        // The -0 was in a field that is read (not the sample's 20th number without a wrench).
+        assert!(field == 19 || reference.contains("-0.0"), "case {case}");
+        for threads in 2..=4 {
+            let cut = api::bulk::parse_in_pieces(&text, threads).expect("cut in pieces");
+            assert_eq!(serde_json::to_string(&cut).unwrap(), reference, "case {case}, {threads} threads");
+        }
+    }
+}
+
+#[test]
 fn short_requests_cut_in_pieces_are_the_requests_parsed_whole() {
     // The cuts on texts of a few samples (the fuzz target's lengths), where a piece may hold
     // one sample or none: where the parse in pieces answers, it is serde_json's request.
