@@ -666,7 +666,7 @@ pub fn plan_error(e: PlanError) -> ApiError {
         PlanError::InvalidOption { field, reason } => ApiError::invalid(field, reason),
         PlanError::TooManySamples { samples, duration, limit } => ApiError::invalid(
             "sample_period",
-            format!("{samples} samples over {duration:.6} s exceed the limit of {limit}"),
+            format!("{} exceed the limit of {limit}", crate::planner::plan::samples_over(samples, duration)),
         ),
         PlanError::UnreachableWaypoint { index, ref source } => {
             ApiError::infeasible(format!("waypoints[{index}].pose"), source.to_string())

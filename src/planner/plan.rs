@@ -162,7 +162,7 @@ pub enum PlanError {
         reason: String,
     },
     /// More samples than allowed.
-    #[error("sample_period: {samples} samples over {duration:.6} s exceed the limit of {limit}")]
+    #[error("sample_period: {} exceed the limit of {limit}", samples_over(*samples, *duration))]
     TooManySamples {
         /// Samples the request would produce.
         samples: usize,
@@ -392,6 +392,16 @@ pub fn sample_count(duration: f64, period: f64) -> usize {
     // Saturating: a tiny period gives usize::MAX samples (refused by the sample cap), never a
     // wrap to 0 (fuzzing found it: tests/data/fuzz/grpc_request/).
     ((duration / period - 1e-9).ceil().max(0.0) as usize).saturating_add(1)
+}
+
+/// "N samples over D s", readable however long the trajectory: counts from a billion and
+/// durations from a million seconds in scientific notation (a near-infinite duration's count
+/// saturates at `usize::MAX`, twenty digits that told nothing).
+pub fn samples_over(samples: usize, duration: f64) -> String {
+    let samples =
+        if samples < 1_000_000_000 { samples.to_string() } else { format!("{:.3e}", samples as f64) };
+    let duration = if duration.abs() < 1e6 { format!("{duration:.6}") } else { format!("{duration:.3e}") };
+    format!("{samples} samples over {duration} s")
 }
 
 /// Samples a trajectory and checks it. `window` restricts the samples and the checks to times

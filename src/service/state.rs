@@ -275,7 +275,8 @@ impl AppState {
             PlanError::TooManySamples { samples, duration, limit } => ServiceError::TooLarge {
                 field: "sample_period".into(),
                 message: format!(
-                    "{samples} samples over {duration:.6} s exceed the server's limit of {limit} per request"
+                    "{} exceed the server's limit of {limit} per request",
+                    crate::planner::plan::samples_over(samples, duration)
                 ),
             },
             other => p.error(api::plan::plan_error(other)).into(),

@@ -685,3 +685,13 @@ fn cli_machine_timing_infeasible_is_exit_3_with_the_place() {
     );
     assert!(err.contains("over the force limit 20 N at 0.0% of the piece"), "{err}");
 }
+
+#[test]
+fn the_sample_limit_error_reads_however_long_the_trajectory() {
+    use hexaslide::planner::plan::samples_over;
+    assert_eq!(samples_over(5_000_101, 50.001), "5000101 samples over 50.001000 s");
+    // A near-infinite duration (a fuzzed limit of 1e-300 m/s): its count saturates.
+    assert_eq!(samples_over(usize::MAX, 5e298), "1.845e19 samples over 5.000e298 s");
+    assert_eq!(samples_over(999_999_999, 999_999.5), "999999999 samples over 999999.500000 s");
+    assert_eq!(samples_over(1_000_000_000, 1e6), "1.000e9 samples over 1.000e6 s");
+}
