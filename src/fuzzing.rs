@@ -44,15 +44,16 @@ fn run_plan_request(req: &PlanRequest) {
 /// `POST /v1/evaluate`'s body.
 pub fn evaluate_json(data: &[u8]) {
     let Some(t) = text(data) else { return };
+    // serde_json's request (parsed_as_serde_json checks from_json reads the same).
     let req = parsed_as_serde_json::<EvaluateRequest>(t);
+    let reference = req.as_ref().map(|r| serde_json::to_string(r).expect("encodes"));
     // The parse in pieces of a long request (`api::bulk`), cut here however short the text:
     // where it answers, the request serde_json reads, on 2 and 3 threads.
     for threads in [2, 3] {
         if let Some(cut) = crate::api::bulk::parse_in_pieces_any_length(t, threads) {
-            let reference = serde_json::from_str::<EvaluateRequest>(t).ok();
             assert_eq!(
-                reference.map(|r| serde_json::to_string(&r).expect("encodes")),
-                Some(serde_json::to_string(&cut).expect("encodes")),
+                reference.as_deref(),
+                Some(serde_json::to_string(&cut).expect("encodes").as_str()),
                 "the parse in pieces on {threads} threads reads another request than serde_json"
             );
         }

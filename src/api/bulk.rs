@@ -211,38 +211,35 @@ fn parse_piece(piece: &str) -> Option<Vec<SampleIn>> {
     array.push('[');
     array.push_str(piece);
     array.push(']');
-    let opens: Vec<usize> = memchr::memchr_iter(b'{', piece.as_bytes()).collect();
+    let room = Room(memchr::memchr_iter(b'{', piece.as_bytes()).count());
     let de = &mut sonic_rs::Deserializer::from_str(&array);
-    let samples = serde::de::DeserializeSeed::deserialize(Room(opens.len()), &mut *de).ok()?;
+    let samples = serde::de::DeserializeSeed::deserialize(room, &mut *de).ok()?;
     de.end().ok()?;
     if samples.is_empty() {
         return None;
     }
-    if !may_hold_negative_zero(piece.as_bytes(), &opens, &samples) {
+    if !may_hold_negative_zero(piece.as_bytes(), &samples) {
         return Some(samples);
     }
     let de = &mut serde_json::Deserializer::from_str(&array);
-    let samples = serde::de::DeserializeSeed::deserialize(Room(opens.len()), &mut *de).ok()?;
+    let samples = serde::de::DeserializeSeed::deserialize(room, &mut *de).ok()?;
     de.end().ok()?;
     Some(samples)
 }
 
-/// Whether the text of `samples`, parsed from `piece` whose `{` are at `opens`, may hold a
-/// negative zero: [`has_negative_zero`] of the text of each sample that holds a zero (a
+/// Whether the text of `samples`, parsed from `piece`, may hold a negative zero: [`has_negative_zero`] of the text of each sample that holds a zero (a
 /// negative zero is read as one), or of the whole piece where the samples' texts cannot be
 /// told apart.
 ///
 /// The piece parsed as samples, so its only strings are the samples' keys (no key of a sample
 /// or of its wrench holds a `{`), and each of its `{` opens a sample (after the piece's start
 /// or a `,`) or a wrench (after a `:`).
-fn may_hold_negative_zero(piece: &[u8], opens: &[usize], samples: &[SampleIn]) -> bool {
+fn may_hold_negative_zero(piece: &[u8], samples: &[SampleIn]) -> bool {
     let zeros: Vec<usize> = (0..samples.len()).filter(|&i| holds_zero(&samples[i])).collect();
     if zeros.is_empty() {
         return false;
     }
-    let starts: Vec<usize> = opens
-        .iter()
-        .copied()
+    let starts: Vec<usize> = memchr::memchr_iter(b'{', piece)
         .filter(|&k| !matches!(piece[..k].iter().rev().find(|c| !c.is_ascii_whitespace()), Some(b':')))
         .collect();
     if starts.len() != samples.len() {
@@ -262,6 +259,7 @@ fn holds_zero(s: &SampleIn) -> bool {
 }
 
 /// An array of samples read into a `Vec` with room for this many.
+#[derive(Clone, Copy)]
 struct Room(usize);
 
 impl<'de> serde::de::DeserializeSeed<'de> for Room {
@@ -382,17 +380,6 @@ pub fn evaluate_json_pieces(
         Ok::<_, serde_json::Error>(Vec::new())
     })?;
     Ok(pieces)
-}
-
-/// [`encode_evaluate`] into one buffer.
-pub fn evaluate_json(resp: &EvaluateResponse, threads: usize) -> Result<Vec<u8>, serde_json::Error> {
-    // The five groups of every sample take up to about 600 bytes: start there.
-    let mut out = Vec::with_capacity(resp.samples.len() * 600 + 256);
-    encode_evaluate(resp, threads, |bytes: &[u8]| {
-        out.extend_from_slice(bytes);
-        Ok::<_, serde_json::Error>(())
-    })?;
-    Ok(out)
 }
 
 /// Appends `sample`'s compact JSON to `buf`: exactly `serde_json::to_writer`'s bytes (the same

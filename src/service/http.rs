@@ -123,21 +123,20 @@ fn body_text(body: &[u8]) -> Result<&str, ApiError> {
 
 /// The CLI's output: compact JSON and a newline (`pretty` as `--pretty` / `robot --format json`).
 fn to_json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<Vec<u8>, ServiceError> {
-    to_json_sized(value, pretty, 128)
-}
-
-/// [`to_json`] into a buffer of `hint` bytes to start with (a long answer grown from 128 bytes
-/// by doubling would be copied about twice over).
-fn to_json_sized<T: serde::Serialize>(value: &T, pretty: bool, hint: usize) -> Result<Vec<u8>, ServiceError> {
-    let mut out = Vec::with_capacity(hint);
+    let mut out = Vec::with_capacity(128);
     if pretty {
         serde_json::to_writer_pretty(&mut out, value)
     } else {
         serde_json::to_writer(&mut out, value)
     }
-    .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?;
+    .map_err(encoding_error)?;
     out.push(b'\n');
     Ok(out)
+}
+
+/// An answer that could not be encoded.
+fn encoding_error(e: serde_json::Error) -> ServiceError {
+    ServiceError::Internal(format!("encoding the answer: {e}"))
 }
 
 fn json_response(body: impl IntoResponse, samples: Option<usize>) -> Response {
@@ -173,10 +172,9 @@ async fn evaluate(
                     let robot = state.robots().resolve(&r)?;
                     Answer::Svg(plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))
                 }
-                None => Answer::Pieces(
-                    api::bulk::evaluate_json_pieces(&resp, threads)
-                        .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?,
-                ),
+                None => {
+                    Answer::Pieces(api::bulk::evaluate_json_pieces(&resp, threads).map_err(encoding_error)?)
+                }
             };
             Ok((out, resp.samples.len()))
         })
@@ -266,15 +264,11 @@ impl Answer {
 
 /// A body sent as the pieces it was encoded in, its length declared (`Content-Length`): a long
 /// answer copied into one buffer cost a pass over it, into fresh pages.
-struct Pieces {
-    pieces: std::collections::VecDeque<Bytes>,
-    left: u64,
-}
+struct Pieces(std::collections::VecDeque<Bytes>);
 
 impl Pieces {
     fn new(pieces: Vec<Vec<u8>>) -> Self {
-        let left = pieces.iter().map(|p| p.len() as u64).sum();
-        Pieces { pieces: pieces.into_iter().filter(|p| !p.is_empty()).map(Bytes::from).collect(), left }
+        Pieces(pieces.into_iter().filter(|p| !p.is_empty()).map(Bytes::from).collect())
     }
 }
 
@@ -286,19 +280,15 @@ impl http_body::Body for Pieces {
         mut self: std::pin::Pin<&mut Self>,
         _: &mut std::task::Context<'_>,
     ) -> std::task::Poll<Option<Result<http_body::Frame<Bytes>, Self::Error>>> {
-        let piece = self.pieces.pop_front();
-        if let Some(p) = &piece {
-            self.left -= p.len() as u64;
-        }
-        std::task::Poll::Ready(piece.map(|p| Ok(http_body::Frame::data(p))))
+        std::task::Poll::Ready(self.0.pop_front().map(|p| Ok(http_body::Frame::data(p))))
     }
 
     fn is_end_stream(&self) -> bool {
-        self.pieces.is_empty()
+        self.0.is_empty()
     }
 
     fn size_hint(&self) -> http_body::SizeHint {
-        http_body::SizeHint::with_exact(self.left)
+        http_body::SizeHint::with_exact(self.0.iter().map(|p| p.len() as u64).sum())
     }
 }
 

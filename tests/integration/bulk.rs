@@ -584,7 +584,12 @@ fn one_negative_zero_anywhere_in_a_long_request_is_kept() {
     };
     for case in 0..40 {
         let n = 1500;
-        let (at, field) = (rng.random_range(0..n), rng.random_range(0..26));
+        // Any number that is written in the text (v[19] is not).
+        let at = rng.random_range(0..n);
+        let field = match rng.random_range(0..25) {
+            f if f >= 19 => f + 1,
+            f => f,
+        };
         let plus_zeros = case % 2 == 1;
         let samples: Vec<String> = (0..n)
             .map(|i| {
@@ -617,8 +622,7 @@ fn one_negative_zero_anywhere_in_a_long_request_is_kept() {
         let text = format!(r#"{{"friction":false,"samples":[{}]}}"#, samples.join(","));
         let reference: api::EvaluateRequest = serde_json::from_str(&text).unwrap();
         let reference = serde_json::to_string(&reference).unwrap();
-        // The -0 was in a field that is read (not the sample's 20th number without a wrench).
-        assert!(field == 19 || reference.contains("-0.0"), "case {case}");
+        assert!(reference.contains("-0.0"), "case {case}: the -0 is in the request");
         for threads in 2..=4 {
             let cut = api::bulk::parse_in_pieces(&text, threads).expect("cut in pieces");
             assert_eq!(serde_json::to_string(&cut).unwrap(), reference, "case {case}, {threads} threads");
@@ -748,7 +752,13 @@ fn answers_encoded_on_threads_are_serde_jsons_bytes() {
         resp.samples = copy.iter().cycle().take(n).cloned().collect();
         let want = serde_json::to_string(&resp).unwrap() + "\n";
         for threads in 1..=4 {
-            let got = api::bulk::evaluate_json(&resp, threads).unwrap();
+            // The command's way: the pieces handed to a sink, one buffer reused.
+            let mut got = Vec::new();
+            api::bulk::encode_evaluate(&resp, threads, |b: &[u8]| {
+                got.extend_from_slice(b);
+                Ok::<_, serde_json::Error>(())
+            })
+            .unwrap();
             assert!(got == want.as_bytes(), "{n} samples on {threads} threads");
             // The service's pieces: the same bytes, none empty but the envelope's own.
             let pieces = api::bulk::evaluate_json_pieces(&resp, threads).unwrap();
