@@ -541,7 +541,7 @@ fn write_csv(resp: &api::plan::PlanResponse) -> anyhow::Result<ExitCode> {
         eprintln!(
             "violation: {} leg {} first at t = {} s, worst {} at t = {} s (limit {})",
             v.kind,
-            v.leg.map(|l| l.to_string()).unwrap_or_else(|| "-".into()),
+            v.leg.map(|l| (l + 1).to_string()).unwrap_or_else(|| "-".into()),
             v.first_time,
             v.worst_value.map(|w| w.to_string()).unwrap_or_else(|| "inf".into()),
             v.worst_time,

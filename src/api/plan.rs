@@ -211,6 +211,9 @@ pub struct TrajectoryViolationOut {
     pub worst_value: Option<f64>,
     /// The limit.
     pub limit: f64,
+    /// Whose limit: "robot" (the robot file's) or "slider_limits" (the request's, tighter).
+    #[serde(default)]
+    pub limit_source: String,
 }
 
 impl From<&TrajectoryViolation> for TrajectoryViolationOut {
@@ -222,6 +225,7 @@ impl From<&TrajectoryViolation> for TrajectoryViolationOut {
             worst_time: v.worst_time,
             worst_value: v.worst_value.is_finite().then_some(v.worst_value),
             limit: v.limit,
+            limit_source: v.limit_source.as_str().to_string(),
         }
     }
 }
@@ -318,27 +322,25 @@ fn positive_all(field: &str, v: &[f64]) -> Result<(), ApiError> {
     Ok(())
 }
 
-/// A given slider limit: finite, > 0 and, under machine timing, at most the robot's own limit
-/// (the checks of the plan use the robot's limits, so a larger one could only give a plan that
-/// breaks them).
+/// A given slider limit: finite, > 0 and at most the robot's own limit (a request may tighten
+/// the machine's limits, never raise them: the checks judge the tighter of the two).
 fn slider_limit(
     field: &str,
     value: Option<f64>,
     unit: &str,
     robot_limit: (&str, f64),
-    timing: TimingDto,
 ) -> Result<Option<f64>, ApiError> {
     let Some(x) = value else { return Ok(None) };
     if !(x.is_finite() && x > 0.0) {
         return Err(ApiError::invalid(field, format!("limit must be finite and > 0, got {x}")));
     }
     let (what, limit) = robot_limit;
-    if timing == TimingDto::Machine && x > limit {
+    if x > limit {
         // A check against the robot (another field): 422.
         return Err(ApiError::infeasible(
             field,
             format!(
-                "{x} {unit} exceeds the robot's {what} limit {limit} {unit} (the checks use the robot's limits)"
+                "{x} {unit} exceeds the robot's {what} limit {limit} {unit} (a request may only tighten the robot's limits)"
             ),
         ));
     }
@@ -373,21 +375,15 @@ fn path_limits(req: &PlanRequest, robot: &crate::model::LimitsSpec) -> Result<Pa
     let velocity = coordinate_limits("limits.velocity", l.velocity, timing)?;
     let acceleration = coordinate_limits("limits.acceleration", l.acceleration, timing)?;
     let sl = req.slider_limits.clone().unwrap_or_default();
-    let slider_velocity = slider_limit(
-        "slider_limits.velocity",
-        sl.velocity,
-        "m/s",
-        ("slider speed", robot.slider_speed),
-        timing,
-    )?;
+    let slider_velocity =
+        slider_limit("slider_limits.velocity", sl.velocity, "m/s", ("slider speed", robot.slider_speed))?;
     let slider_acceleration = slider_limit(
         "slider_limits.acceleration",
         sl.acceleration,
         "m/s²",
         ("slider acceleration", robot.slider_acceleration),
-        timing,
     )?;
-    let slider_force = slider_limit("slider_limits.force", sl.force, "N", ("force", robot.force), timing)?;
+    let slider_force = slider_limit("slider_limits.force", sl.force, "N", ("force", robot.force))?;
     if let Some(j) = sl.jerk
         && !(j.is_finite() && j > 0.0)
     {

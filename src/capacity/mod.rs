@@ -130,7 +130,7 @@ pub enum CapacityError {
     },
     /// Holding the reference pose at rest already takes more than the force limit.
     #[error(
-        "holding the reference pose at rest takes {force:.3} N on leg {leg}, over the force limit {limit} N"
+        "holding the reference pose at rest takes {force:.3} N on leg {}, over the force limit {limit} N", .leg + 1
     )]
     CannotHold {
         /// The leg, 0-based.
@@ -153,7 +153,7 @@ pub enum CapacityError {
 
 fn describe(b: &Binding) -> String {
     match b.leg {
-        Some(l) => format!("{} of leg {l}", b.limit.as_str()),
+        Some(l) => format!("{} of leg {}", b.limit.as_str(), l + 1),
         None => b.limit.as_str().to_string(),
     }
 }

@@ -56,7 +56,7 @@ pub enum IkError {
         legs: Vec<UnreachableLeg>,
     },
     /// The link of this leg lies along the universal joint's fixed axis: the joint is locked.
-    #[error("leg {leg}: the link is parallel to its universal joint's fixed axis (joint locked)")]
+    #[error("leg {}: the link is parallel to its universal joint's fixed axis (joint locked)", .leg + 1)]
     UJointLocked {
         /// Leg index, 0-based.
         leg: usize,
@@ -65,7 +65,7 @@ pub enum IkError {
 
 fn describe(legs: &[UnreachableLeg]) -> String {
     legs.iter()
-        .map(|u| format!("leg {} (discriminant {:.6e} m², must be > 0)", u.leg, u.discriminant))
+        .map(|u| format!("leg {} (discriminant {:.6e} m², must be > 0)", u.leg + 1, u.discriminant))
         .collect::<Vec<_>>()
         .join(", ")
 }

@@ -400,8 +400,9 @@ impl Robot {
                 return Err(ModelError::Invalid {
                     field: "limits.stroke_margin".into(),
                     reason: format!(
-                        "twice the margin ({} m) leaves nothing of leg {i}'s stroke ({stroke} m)",
-                        2.0 * lim.stroke_margin
+                        "twice the margin ({} m) leaves nothing of leg {}'s stroke ({stroke} m)",
+                        2.0 * lim.stroke_margin,
+                        i + 1
                     ),
                 });
             }
@@ -414,7 +415,7 @@ impl Robot {
             if !(k > 0.0) {
                 return Err(ModelError::Invalid {
                     field: "home".into(),
-                    reason: format!("leg {i} cannot reach the home pose (discriminant {k} m²)"),
+                    reason: format!("leg {} cannot reach the home pose (discriminant {k} m²)", i + 1),
                 });
             }
             let lambda = ad - k.sqrt();

@@ -9,6 +9,7 @@
 //! and `hexaslide::planner::profile::Trapezoid` name the same type.
 
 pub mod blend;
+pub mod check;
 pub mod geometry;
 pub mod path;
 pub mod plan;

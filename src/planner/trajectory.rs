@@ -837,3 +837,67 @@ fn plan_blended(path: BlendedPath, lim: &PathLimits) -> Option<Planned> {
     let phases = timing.phases();
     Some((PieceKind::Blended, Motion::Blended(Box::new((path, timing))), phases, false))
 }
+
+/// Phase boundaries (s, from the profile's start) of a profile of either kind.
+fn profile_knots(p: &AxisProfile, out: &mut Vec<f64>) {
+    match p {
+        AxisProfile::Trapezoid(t) => out.extend(t.phase_boundaries()),
+        AxisProfile::JerkLimited(j) => out.extend(j.phase_boundaries()),
+    }
+}
+
+impl Trajectory {
+    /// The knots of the trajectory: every time (s, trajectory clock, sorted, from 0 to the
+    /// duration) at which the pose acceleration (or, for a jerk-limited profile, the jerk) may
+    /// jump: piece ends, the phase boundaries of every profile (a rapid move's six sliders'),
+    /// the cells of a blended chain's timing and the grid intervals of machine timing (both
+    /// constant in path acceleration, and ending at the chain's segment junctions), and where a
+    /// jerk-limited profile of a blended chain crosses a junction (the curvature jumps there).
+    /// Between two consecutive knots the motion is smooth: the checks sample each such span on
+    /// a grid of their own (see [`crate::planner::check`]).
+    pub fn knots(&self) -> Vec<f64> {
+        let mut out = vec![0.0];
+        let mut local = Vec::new();
+        for (unit, piece) in self.units.iter().zip(&self.pieces) {
+            local.clear();
+            match &unit.motion {
+                Motion::Line(m) => profile_knots(&m.profile, &mut local),
+                Motion::Arc(m) => profile_knots(&m.profile, &mut local),
+                Motion::Blended(b) => local.extend_from_slice(b.1.knots()),
+                Motion::Machine(m) => local.extend_from_slice(m.1.knots()),
+                Motion::Rapid(r) => {
+                    for p in r.profiles().profiles() {
+                        profile_knots(p, &mut local);
+                    }
+                }
+                Motion::Profiled(m) => {
+                    profile_knots(&m.1, &mut local);
+                    let (geom, profile) = (&m.0, &m.1);
+                    let mut lo = 0.0;
+                    for seg in 1..geom.segment_count() {
+                        let target = geom.segment_range(seg).0;
+                        let (mut a, mut b) = (lo, profile.duration());
+                        for _ in 0..80 {
+                            let mid = 0.5 * (a + b);
+                            if profile.at(mid).p >= target { b = mid } else { a = mid }
+                        }
+                        lo = b;
+                        local.push(b);
+                    }
+                }
+                Motion::Dwell(..) => {}
+            }
+            let k = piece.time_scale;
+            out.extend(
+                local
+                    .iter()
+                    .map(|&tau| piece.t_start + k * tau)
+                    .filter(|&t| t > piece.t_start && t < piece.t_end),
+            );
+            out.push(piece.t_end);
+        }
+        out.sort_by(f64::total_cmp);
+        out.dedup_by(|a, b| *a - *b <= 1e-12 * b.abs().max(1.0));
+        out
+    }
+}

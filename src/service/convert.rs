@@ -618,6 +618,7 @@ fn plan_checks(r: &PlanResponse) -> pb::PlanChecks {
                 worst_time: v.worst_time,
                 worst_value: v.worst_value,
                 limit: v.limit,
+                limit_source: v.limit_source.clone(),
             })
             .collect(),
         peak_slider_speed: c.peak_slider_speed.to_vec(),

@@ -449,7 +449,7 @@ fn base_schemas() -> Value {
                 "jerk": positive_numbers(6, "m/s³, rad/s³; selects jerk-limited profiles; with \"timing\": \"coordinate\" only (422 with machine timing)"),
                 "feed": limit("path speed of C for linear and arc moves (m/s)")
             }), true),
-            "slider_limits": object("Slider limits; default the robot's (slider_speed, slider_acceleration, force, no jerk limit). With \"timing\": \"machine\" they bound every move and may not exceed the robot's own limits (the checks use the robot's limits); with \"timing\": \"coordinate\" they bound rapid moves only and force is unused.", &[], json!({
+            "slider_limits": object("Slider limits; default the robot's (slider_speed, slider_acceleration, force, no jerk limit). Each may only tighten the robot's own limit (a larger value is refused, 422). With \"timing\": \"machine\" they bound every move by construction; with \"timing\": \"coordinate\" they time rapid moves (stretched until their forces keep slider_limits.force) and the checks of every move judge against them (on_violation applies).", &[], json!({
                 "velocity": limit("m/s; at most the robot's slider_speed under machine timing (422 otherwise)"),
                 "acceleration": limit("m/s²; at most the robot's slider_acceleration under machine timing (422 otherwise)"),
                 "jerk": limit("m/s³; selects jerk-limited profiles: for rapid moves, and under machine timing for every move"),
@@ -530,13 +530,14 @@ fn base_schemas() -> Value {
             "index": { "type": ["integer", "null"], "minimum": 0, "maximum": 5, "description": "the coordinate (0..5: x, y, z, psi, theta, phi) or the slider (leg, 0-based); null for the feed" },
             "limit": { "type": "string", "enum": ["velocity", "acceleration", "jerk", "force"], "description": "\"force\" only with \"source\": \"slider\" (the actuator force limit of machine timing)" }
         }), false),
-        "TrajectoryViolation": object("A broken limit over the trajectory.", &["kind", "first_time", "worst_time", "worst_value", "limit"], json!({
+        "TrajectoryViolation": object("A broken limit over the trajectory.", &["kind", "first_time", "worst_time", "worst_value", "limit", "limit_source"], json!({
             "kind": { "type": "string", "enum": ["stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint", "singularity"] },
             "leg": { "type": "integer", "minimum": 0, "maximum": 5 },
             "first_time": number("s"),
             "worst_time": number("s"),
             "worst_value": { "type": ["number", "null"] },
-            "limit": { "type": "number" }
+            "limit": { "type": "number" },
+            "limit_source": { "type": "string", "enum": ["robot", "slider_limits"], "description": "whose limit: the robot file's, or the request's slider_limits where tighter" }
         }), false),
         "RobotList": object("The robots the server knows.", &["robots"], json!({
             "robots": { "type": "array", "items": { "type": "string" } }

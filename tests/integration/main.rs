@@ -5,6 +5,7 @@
 mod architecture;
 mod bulk;
 mod capacity;
+mod checks;
 mod cli;
 mod dynamics;
 mod friction;

@@ -118,10 +118,13 @@ fn samples_are_periodic_and_the_last_lands_on_the_end() {
     assert_eq!(n, (duration / period).ceil() as usize + 1);
 }
 
-/// Far from every limit nothing is refined, so the summary is the samples' own extrema,
-/// worked out here from the returned samples and the robot's stroke and margin.
+/// Far from every limit the summary is the trajectory's: never below the samples' own
+/// extrema (worked out here from the returned samples and the robot's stroke and margin), and
+/// within 1% of them at 10 ms (slow moves; a force peaks where an acceleration starts, between
+/// samples. The peaks against a dense evaluation:
+/// `checks::peaks_are_the_trajectorys_against_a_dense_10_khz_evaluation`).
 #[test]
-fn summary_of_a_plan_far_from_its_limits_is_the_samples_extrema() {
+fn summary_of_a_plan_far_from_its_limits_bounds_the_samples_extrema() {
     let robot = Robot::paper();
     let input = PathInput {
         waypoints: vec![
@@ -148,9 +151,17 @@ fn summary_of_a_plan_far_from_its_limits_is_the_samples_extrema() {
             })
             .fold(f64::INFINITY, f64::min);
         assert!(speed < 0.9 * lim.slider_speed && force < 0.9 * lim.force, "leg {leg}: too close to a limit");
-        assert_eq!(report.peak_slider_speed[leg], speed, "leg {leg}: peak slider speed");
-        assert_eq!(report.peak_force[leg], force, "leg {leg}: peak force");
-        assert_eq!(report.min_stroke_margin[leg], margin, "leg {leg}: least stroke margin");
+        let (rs, rf, rm) =
+            (report.peak_slider_speed[leg], report.peak_force[leg], report.min_stroke_margin[leg]);
+        assert!(
+            rs >= speed * (1.0 - 1e-6) && rs <= speed * 1.01,
+            "leg {leg}: peak slider speed {rs} vs {speed}"
+        );
+        assert!(rf >= force * (1.0 - 1e-6) && rf <= force * 1.01, "leg {leg}: peak force {rf} vs {force}");
+        assert!(
+            rm <= margin + 1e-9 && rm >= margin - 1e-2 * margin.abs(),
+            "leg {leg}: least stroke margin {rm} vs {margin}"
+        );
     }
 }
 
@@ -532,21 +543,31 @@ fn cli_plan_timing_limits_and_slider_force_are_validated_naming_the_field() {
         &line_request(r#""limits":{"acceleration":[1,1,1,1,1,-2]}"#),
         "error: limits.acceleration[5]: limit must be finite and > 0, got -2",
     );
-    // slider_limits.force: finite and > 0, and (machine timing) at most the robot's 400 N.
+    // slider_limits.force: finite and > 0, and (either timing) at most the robot's 400 N.
     for (force, expected) in [
         ("0", "limit must be finite and > 0, got 0"),
         ("-1", "limit must be finite and > 0, got -1"),
         ("-0.0", "limit must be finite and > 0, got -0"),
-        ("400.5", "400.5 N exceeds the robot's force limit 400 N (the checks use the robot's limits)"),
-        ("500", "500 N exceeds the robot's force limit 400 N (the checks use the robot's limits)"),
+        (
+            "400.5",
+            "400.5 N exceeds the robot's force limit 400 N (a request may only tighten the robot's limits)",
+        ),
+        (
+            "500",
+            "500 N exceeds the robot's force limit 400 N (a request may only tighten the robot's limits)",
+        ),
     ] {
         cli_refuses(
             &line_request(&format!(r#"{LIMITS},"slider_limits":{{"force":{force}}}"#)),
             &format!("error: slider_limits.force: {expected}"),
         );
-        // Without any coordinate limit the same.
+        // Without any coordinate limit the same, and under coordinate timing.
         cli_refuses(
             &line_request(&format!(r#""timing":"machine","slider_limits":{{"force":{force}}}"#)),
+            &format!("error: slider_limits.force: {expected}"),
+        );
+        cli_refuses(
+            &line_request(&format!(r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":{force}}}"#)),
             &format!("error: slider_limits.force: {expected}"),
         );
     }
@@ -555,11 +576,11 @@ fn cli_plan_timing_limits_and_slider_force_are_validated_naming_the_field() {
     // The slider speed and acceleration alike, against the robot's 1.5 m/s and 20 m/s².
     cli_refuses(
         &line_request(r#""slider_limits":{"velocity":1.6}"#),
-        "error: slider_limits.velocity: 1.6 m/s exceeds the robot's slider speed limit 1.5 m/s (the checks use the robot's limits)",
+        "error: slider_limits.velocity: 1.6 m/s exceeds the robot's slider speed limit 1.5 m/s (a request may only tighten the robot's limits)",
     );
     cli_refuses(
         &line_request(r#""slider_limits":{"acceleration":20.001}"#),
-        "error: slider_limits.acceleration: 20.001 m/s² exceeds the robot's slider acceleration limit 20 m/s² (the checks use the robot's limits)",
+        "error: slider_limits.acceleration: 20.001 m/s² exceeds the robot's slider acceleration limit 20 m/s² (a request may only tighten the robot's limits)",
     );
     cli_refuses(
         &line_request(&format!(r#""timing":"coordinate",{LIMITS},"slider_limits":{{"velocity":0}}"#)),
@@ -573,7 +594,7 @@ fn cli_plan_timing_limits_and_slider_force_are_validated_naming_the_field() {
     robot["limits"]["force"] = 250.0.into();
     cli_refuses(
         &line_request(&format!(r#""robot":{robot},"slider_limits":{{"force":300}}"#)),
-        "error: slider_limits.force: 300 N exceeds the robot's force limit 250 N (the checks use the robot's limits)",
+        "error: slider_limits.force: 300 N exceeds the robot's force limit 250 N (a request may only tighten the robot's limits)",
     );
     let v = cli_plans(&line_request(&format!(r#""robot":{robot},{LIMITS},"slider_limits":{{"force":250}}"#)));
     assert_eq!(v["robot"], "weak");
@@ -589,10 +610,10 @@ fn cli_plan_answer_names_the_timing_used() {
     assert_eq!(v["timing"], "machine");
     let v = cli_plans(&line_request(&format!(r#""timing":"coordinate",{LIMITS}"#)));
     assert_eq!(v["timing"], "coordinate");
-    // Coordinate timing does not use slider_limits.force, nor bound slider limits by the robot's:
-    // a larger value is accepted, and the trajectory is the one without it.
+    // Coordinate timing does not time linear moves by slider_limits.force, but judges them by
+    // it: the trajectory is the one without it, the checks use the tighter limit.
     let with = cli_plans(&line_request(&format!(
-        r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":500}}"#
+        r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":300}}"#
     )));
     assert_eq!(with["timing"], "coordinate");
     assert_eq!(with["duration"], v["duration"]);
@@ -668,8 +689,8 @@ fn plan_options_map_onto_the_core_inputs() {
     );
     assert_eq!(l.slider_force, lim.force);
     let (l, _) =
-        core(&line_request(&format!(r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":900}}"#)));
-    assert_eq!(l.slider_force, 900.0);
+        core(&line_request(&format!(r#""timing":"coordinate",{LIMITS},"slider_limits":{{"force":300}}"#)));
+    assert_eq!(l.slider_force, 300.0);
 }
 
 /// Machine timing's refusals are infeasible requests (exit 3, HTTP 422), named once: a force

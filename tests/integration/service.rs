@@ -874,7 +874,8 @@ async fn plan_timing_limits_and_slider_force_on_both_wires() {
         ("-0.5", "limit must be finite and > 0, got -0.5".to_string()),
         (
             "401",
-            "401 N exceeds the robot's force limit 400 N (the checks use the robot's limits)".to_string(),
+            "401 N exceeds the robot's force limit 400 N (a request may only tighten the robot's limits)"
+                .to_string(),
         ),
     ] {
         for timing in ["", r#","timing":"machine""#] {
@@ -952,7 +953,7 @@ async fn plan_timing_limits_and_slider_force_on_both_wires() {
     let (_, message) = bad(status_of(client.plan(req).await));
     assert_eq!(
         message,
-        "slider_limits.force: 500 N exceeds the robot's force limit 400 N (the checks use the robot's limits)"
+        "slider_limits.force: 500 N exceeds the robot's force limit 400 N (a request may only tighten the robot's limits)"
     );
     let mut req = pb_plan();
     req.limits.as_mut().unwrap().velocity[2] = f64::INFINITY;

@@ -339,6 +339,12 @@ impl Timing {
         self.phases.clone()
     }
 
+    /// Start time of every constant-s̈ cell and the duration at the end (piece-local,
+    /// unscaled): where the path acceleration may jump.
+    pub fn knots(&self) -> &[f64] {
+        &self.times
+    }
+
     /// Number of constant-s̈ cells.
     pub fn cell_count(&self) -> usize {
         self.cells.len()

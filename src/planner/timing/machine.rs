@@ -409,6 +409,12 @@ impl MachineTiming {
         self.phases.clone()
     }
 
+    /// Start time of every constant-s̈ grid interval and the duration at the end (piece-local,
+    /// unscaled): where the path acceleration may jump.
+    pub fn knots(&self) -> &[f64] {
+        &self.times
+    }
+
     /// Number of grid intervals.
     pub fn intervals(&self) -> usize {
         self.u.len()

@@ -1,0 +1,562 @@
+//! The limit checks of a plan, on the analytic trajectory rather than on its output samples.
+//!
+//! Between two [knots](Trajectory::knots) (piece ends, profile phase boundaries, the cells and
+//! grid intervals of the path timings) the motion is smooth. Every such span is checked on a
+//! grid of its own: both of its ends (the one-sided values at its knots, [`KNOT_OFFSET`]
+//! inside), and interior points at most [`CHECK_STEP`] apart, at least
+//! [`CHECK_MIN_INTERVALS`] intervals per span. Every interior local maximum of a channel's load
+//! (|value| over its limit) that may break the limit (at least [`REFINE_FRACTION`] of it), or
+//! that may be the channel's reported peak (within [`PEAK_BAND`] of the channel's largest grid
+//! value), is refined: by the vertex of the parabola through it and its neighbours (third order
+//! in the grid step in a smooth span), and by golden-section search between its neighbours where
+//! that vertex comes within [`CLOSE_TO_LIMIT`] of the limit or a slider reverses in the bracket
+//! (its Coulomb friction jumps there); the first time beyond a limit by bisection. The grid does not
+//! depend on the plan's `sample_period`: the checks and the peaks are properties of the
+//! trajectory, and the output samples are only what the client asked to see.
+
+use crate::checks::ViolationKind;
+use crate::dynamics::Dynamics;
+use crate::kinematics::forward::singularity_from;
+use crate::kinematics::{Kinematics, inverse_kinematics};
+use crate::model::{LEGS, Robot};
+
+use super::plan::{PlanError, PlanOptions, PlanSample};
+use super::trajectory::Trajectory;
+use super::types::PathLimits;
+
+/// A local peak at or above this fraction of its limit is refined between its grid neighbours.
+pub const REFINE_FRACTION: f64 = 0.9;
+/// A local peak within this fraction of its channel's largest grid value is refined too, so that
+/// the reported peaks (`peak_slider_speed`, `peak_force`, `min_stroke_margin`) are the
+/// trajectory's, not the grid's.
+pub const PEAK_BAND: f64 = 0.02;
+/// Relative slack on every limit, so that a profile that runs exactly at a limit (as
+/// time-optimal ones do) is not reported for a rounding error: a value counts as breaking its
+/// limit when it exceeds it by more than this fraction.
+pub const LIMIT_TOLERANCE: f64 = 1e-9;
+/// Largest spacing (s) of the check grid inside a smooth span.
+pub const CHECK_STEP: f64 = 2e-3;
+/// Least number of grid intervals per smooth span.
+pub const CHECK_MIN_INTERVALS: usize = 4;
+/// How far (s) inside its span a knot's one-sided value is taken.
+pub const KNOT_OFFSET: f64 = 1e-9;
+/// A local peak whose parabolic estimate comes within this fraction of its limit is refined by
+/// golden-section search (it may break the limit); below it the parabola's vertex is the peak.
+pub const CLOSE_TO_LIMIT: f64 = 2e-4;
+/// Golden-section steps of a refinement (the bracket shrinks by 0.618 per step: 30 steps take a
+/// 4 ms bracket below 1 ns).
+pub const REFINE_STEPS: usize = 30;
+
+/// Which limit a check judged against: the robot's own, or a tighter one of the request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LimitSource {
+    /// The robot file's limit.
+    #[default]
+    Robot,
+    /// The request's `slider_limits`, tighter than the robot's.
+    Request,
+}
+
+impl LimitSource {
+    /// The wire name: `"robot"` or `"slider_limits"` (the request field that set it).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Robot => "robot",
+            Self::Request => "slider_limits",
+        }
+    }
+}
+
+/// One checked limit and where it comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckedLimit {
+    /// The value (m/s, m/s², N).
+    pub value: f64,
+    /// Robot or request.
+    pub source: LimitSource,
+}
+
+/// The slider limits a plan is judged against: for each, the tighter of the robot's and the
+/// request's. The stroke, joint-angle and singularity limits are the robot's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckLimits {
+    /// |λ̇| (m/s).
+    pub slider_speed: CheckedLimit,
+    /// |λ̈| (m/s²).
+    pub slider_acceleration: CheckedLimit,
+    /// |τ| (N).
+    pub force: CheckedLimit,
+}
+
+impl CheckLimits {
+    /// The robot's own limits.
+    pub fn robot(robot: &Robot) -> Self {
+        let l = robot.limits();
+        let own = |value| CheckedLimit { value, source: LimitSource::Robot };
+        Self {
+            slider_speed: own(l.slider_speed),
+            slider_acceleration: own(l.slider_acceleration),
+            force: own(l.force),
+        }
+    }
+
+    /// The tighter of the robot's limits and a path's slider limits.
+    pub fn new(robot: &Robot, path: &PathLimits) -> Self {
+        let l = robot.limits();
+        let pick = |own: f64, req: f64| {
+            if req < own {
+                CheckedLimit { value: req, source: LimitSource::Request }
+            } else {
+                CheckedLimit { value: own, source: LimitSource::Robot }
+            }
+        };
+        Self {
+            slider_speed: pick(l.slider_speed, path.slider_velocity),
+            slider_acceleration: pick(l.slider_acceleration, path.slider_acceleration),
+            force: pick(l.force, path.slider_force),
+        }
+    }
+
+    /// Where the limit of `kind` comes from.
+    pub fn source(&self, kind: ViolationKind) -> LimitSource {
+        match kind {
+            ViolationKind::SliderSpeed => self.slider_speed.source,
+            ViolationKind::SliderAcceleration => self.slider_acceleration.source,
+            ViolationKind::Force => self.force.source,
+            _ => LimitSource::Robot,
+        }
+    }
+}
+
+/// A limit broken somewhere on the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryViolation {
+    /// Which limit.
+    pub kind: ViolationKind,
+    /// The leg (None for the singularity measure).
+    pub leg: Option<usize>,
+    /// First time at which it is broken (s): a check-grid point or a refined peak.
+    pub first_time: f64,
+    /// Time of the worst value, refined (s).
+    pub worst_time: f64,
+    /// The worst value (signed, in the quantity's unit).
+    pub worst_value: f64,
+    /// The limit (for the stroke: the end of the allowed range crossed).
+    pub limit: f64,
+    /// Whose limit it is.
+    pub limit_source: LimitSource,
+}
+
+/// The checks of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckReport {
+    /// No violation.
+    pub ok: bool,
+    /// Every broken limit, ordered by first time.
+    pub violations: Vec<TrajectoryViolation>,
+    /// Peak |lambdadot| per leg (m/s), on the trajectory.
+    pub peak_slider_speed: [f64; LEGS],
+    /// Peak |tau| per leg (N), on the trajectory.
+    pub peak_force: [f64; LEGS],
+    /// Least distance to the allowed stroke's ends per leg (m), negative outside.
+    pub min_stroke_margin: [f64; LEGS],
+    /// Largest condition number of T1 met on the check grid.
+    pub max_condition: f64,
+}
+
+/// The monitored quantities of one instant, per leg. The stroke is checked as two-sided; the
+/// others on their absolute value.
+#[derive(Clone, Copy)]
+struct Channels {
+    lambda: [f64; LEGS],
+    speed: [f64; LEGS],
+    accel: [f64; LEGS],
+    force: [f64; LEGS],
+    u: [f64; LEGS],
+    s: [f64; LEGS],
+    condition: f64,
+}
+
+const PER_LEG: [ViolationKind; 6] = [
+    ViolationKind::Stroke,
+    ViolationKind::SliderSpeed,
+    ViolationKind::SliderAcceleration,
+    ViolationKind::Force,
+    ViolationKind::UJoint,
+    ViolationKind::SJoint,
+];
+
+impl Channels {
+    fn leg_value(&self, kind: ViolationKind, leg: usize) -> f64 {
+        match kind {
+            ViolationKind::Stroke => self.lambda[leg],
+            ViolationKind::SliderSpeed => self.speed[leg],
+            ViolationKind::SliderAcceleration => self.accel[leg],
+            ViolationKind::Force => self.force[leg],
+            ViolationKind::UJoint => self.u[leg],
+            ViolationKind::SJoint => self.s[leg],
+            ViolationKind::Singularity => self.condition,
+        }
+    }
+}
+
+/// How one channel is normalised against its limit: load = |value - offset| / scale, so that
+/// a load above 1 breaks the limit.
+#[derive(Clone, Copy)]
+struct Norm {
+    offset: f64,
+    scale: f64,
+    /// The limit in the quantity's own unit (the stroke's is chosen by the side, see
+    /// [`Norm::limit`]).
+    limit: f64,
+    /// For the stroke: the lower end (the upper end is `limit`).
+    lower: f64,
+}
+
+impl Norm {
+    fn new(robot: &Robot, limits: &CheckLimits, kind: ViolationKind, leg: usize) -> Self {
+        let lim = robot.limits();
+        let plain = |scale: f64, limit: f64| Norm { offset: 0.0, scale, limit, lower: 0.0 };
+        match kind {
+            ViolationKind::Stroke => {
+                // 1 at either end of the allowed range, 0 in its middle.
+                let (lo, hi) = (lim.stroke_margin, robot.legs()[leg].stroke - lim.stroke_margin);
+                Norm { offset: 0.5 * (lo + hi), scale: 0.5 * (hi - lo), limit: hi, lower: lo }
+            }
+            ViolationKind::SliderSpeed => plain(limits.slider_speed.value, limits.slider_speed.value),
+            ViolationKind::SliderAcceleration => {
+                plain(limits.slider_acceleration.value, limits.slider_acceleration.value)
+            }
+            ViolationKind::Force => plain(limits.force.value, limits.force.value),
+            // The joint channels hold 1 - cos(angle).
+            ViolationKind::UJoint => plain(1.0 - lim.u_angle.cos(), lim.u_angle),
+            ViolationKind::SJoint => plain(1.0 - lim.s_angle.cos(), lim.s_angle),
+            ViolationKind::Singularity => plain(lim.max_condition, lim.max_condition),
+        }
+    }
+
+    #[inline]
+    fn load(&self, value: f64) -> f64 {
+        (value - self.offset).abs() / self.scale
+    }
+
+    /// The limit crossed by `value` (for the stroke, the nearer end).
+    fn limit(&self, value: f64) -> f64 {
+        if self.offset != 0.0 && value < self.offset { self.lower } else { self.limit }
+    }
+}
+
+/// Evaluates instants of a trajectory: IK and inverse dynamics, reusing their buffers.
+pub(crate) struct Evaluator<'a> {
+    robot: &'a Robot,
+    trajectory: &'a Trajectory,
+    opts: &'a PlanOptions,
+    /// Reused between instants ([`Kinematics::update`]); `None` before the first.
+    kin: Option<Kinematics>,
+    /// Reused between instants ([`Dynamics::update_with_condition`]).
+    dynamics: Dynamics,
+}
+
+impl<'a> Evaluator<'a> {
+    pub(crate) fn new(robot: &'a Robot, trajectory: &'a Trajectory, opts: &'a PlanOptions) -> Self {
+        Self { robot, trajectory, opts, kin: None, dynamics: Dynamics::default() }
+    }
+
+    /// The sample at time t, and the condition estimate of T1 (1-norm) when asked for.
+    fn eval(&mut self, t: f64, condition: bool) -> Result<(PlanSample, f64), PlanError> {
+        let state = self.trajectory.state_at(self.robot, t)?;
+        let unreachable = |source| PlanError::Unreachable { t, source };
+        let kin = match &mut self.kin {
+            Some(k) => {
+                k.update(self.robot, &state, self.opts.link_model).map_err(unreachable)?;
+                k
+            }
+            None => self
+                .kin
+                .insert(inverse_kinematics(self.robot, &state, self.opts.link_model).map_err(unreachable)?),
+        };
+        let d = &mut self.dynamics;
+        let dynamics_error = |source| PlanError::Dynamics { t, source };
+        let cond1 = if condition {
+            d.update_with_condition(self.robot, kin, &self.opts.dynamics).map_err(dynamics_error)?
+        } else {
+            d.update(self.robot, kin, &self.opts.dynamics).map_err(dynamics_error)?;
+            0.0
+        };
+        let s = PlanSample {
+            t,
+            state,
+            slider_position: kin.lambda(),
+            slider_velocity: kin.lambda_dot(),
+            slider_acceleration: kin.lambda_ddot(),
+            force: d.force,
+        };
+        Ok((s, cond1))
+    }
+
+    /// The output sample at time t.
+    pub(crate) fn sample(&mut self, t: f64) -> Result<PlanSample, PlanError> {
+        Ok(self.eval(t, false)?.0)
+    }
+
+    /// The monitored channels at time t.
+    fn channels(&mut self, t: f64) -> Result<Channels, PlanError> {
+        let (s, cond1) = self.eval(t, true)?;
+        let kin = self.kin.as_ref().expect("evaluated");
+        Ok(channels(self.robot, kin, &s, cond1))
+    }
+
+    /// The value of one channel at time t.
+    fn value(&mut self, t: f64, kind: ViolationKind, leg: usize) -> Result<f64, PlanError> {
+        Ok(self.channels(t)?.leg_value(kind, leg))
+    }
+}
+
+/// The monitored quantities. The singularity channel is the 1-norm condition number of T1
+/// divided by 6, a lower bound of the 2-norm one, which is computed (by SVD) only when the
+/// bound says the limit might be broken. The joint channels hold 1 - cos(deflection), which
+/// orders like the angle and costs no trigonometry; [`joint_angle`] turns it back.
+fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64) -> Channels {
+    let bound = cond1 / 6.0;
+    let condition = if bound * 36.0 > robot.limits().max_condition {
+        let n = kin.legs.map(|l| l.n);
+        let gb = std::array::from_fn(|i| kin.legs[i].b.pos - kin.g.pos);
+        singularity_from(robot, &n, &gb).t1_condition
+    } else {
+        bound
+    };
+    let rt = kin.platform.r.transpose();
+    let legs = robot.legs();
+    Channels {
+        lambda: s.slider_position,
+        speed: s.slider_velocity,
+        accel: s.slider_acceleration,
+        force: s.force,
+        u: std::array::from_fn(|i| 1.0 - kin.legs[i].n.dot(&legs[i].home_dir)),
+        s: std::array::from_fn(|i| 1.0 - (rt * kin.legs[i].n).dot(&legs[i].home_dir_platform)),
+        condition,
+    }
+}
+
+/// The deflection angle (rad) of a joint channel value 1 - cos(angle).
+fn joint_angle(one_minus_cos: f64) -> f64 {
+    (1.0 - one_minus_cos).clamp(-1.0, 1.0).acos()
+}
+
+/// The check grid of `trajectory` within `[w0, w1]`: per smooth span between two knots, its
+/// two ends ([`KNOT_OFFSET`] inside) and interior points at most [`CHECK_STEP`] apart (at
+/// least [`CHECK_MIN_INTERVALS`] intervals). Returns the times and, per time, its span's index.
+pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64)) -> (Vec<f64>, Vec<u32>) {
+    let mut knots: Vec<f64> = trajectory.knots().into_iter().filter(|&t| t > w0 && t < w1).collect();
+    knots.insert(0, w0.max(0.0));
+    knots.push(w1.min(trajectory.duration()));
+    let mut times = Vec::new();
+    let mut spans = Vec::new();
+    for (i, w) in knots.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let len = b - a;
+        if !(len > 0.0) {
+            continue;
+        }
+        let n = ((len / CHECK_STEP).ceil() as usize).max(CHECK_MIN_INTERVALS);
+        let edge = KNOT_OFFSET.min(len / (4 * n) as f64);
+        times.push(a + edge);
+        for j in 1..n {
+            times.push(a + len * j as f64 / n as f64);
+        }
+        times.push(b - edge);
+        spans.resize(times.len(), i as u32);
+    }
+    (times, spans)
+}
+
+/// Checks `trajectory` within `window` (the whole trajectory when `None`) against `limits`:
+/// first and worst violation per (kind, leg), and the peaks, on the check grid with its
+/// refinements (module documentation).
+pub(crate) fn check(
+    ev: &mut Evaluator<'_>,
+    limits: &CheckLimits,
+    window: Option<(f64, f64)>,
+) -> Result<CheckReport, PlanError> {
+    let robot = ev.robot;
+    let window = window.unwrap_or((0.0, ev.trajectory.duration()));
+    let (times, spans) = check_grid(ev.trajectory, window);
+    let mut ch = Vec::with_capacity(times.len());
+    for &t in &times {
+        ch.push(ev.channels(t)?);
+    }
+    let mut violations = Vec::new();
+    let mut peak_slider_speed = [0.0_f64; LEGS];
+    let mut peak_force = [0.0_f64; LEGS];
+    let mut min_stroke_margin = [f64::INFINITY; LEGS];
+    let mut max_condition = 0.0_f64;
+    let mut series = vec![0.0; times.len()];
+    let mut loads = vec![0.0; times.len()];
+    let n = times.len();
+    let kinds = PER_LEG.iter().flat_map(|&k| (0..LEGS).map(move |l| (k, Some(l))));
+    for (kind, leg) in kinds.chain(std::iter::once((ViolationKind::Singularity, None))) {
+        let l = leg.unwrap_or(0);
+        let norm = Norm::new(robot, limits, kind, l);
+        let mut top = 0.0_f64;
+        for ((v, ld), c) in series.iter_mut().zip(loads.iter_mut()).zip(&ch) {
+            *v = c.leg_value(kind, l);
+            *ld = norm.load(*v);
+            top = top.max(*ld);
+        }
+        // Peaks that may break the limit, and (for the reported statistics) peaks that may be
+        // the channel's largest.
+        let stat = matches!(kind, ViolationKind::SliderSpeed | ViolationKind::Force | ViolationKind::Stroke);
+        let threshold = if stat { REFINE_FRACTION.min(top * (1.0 - PEAK_BAND)) } else { REFINE_FRACTION };
+        let refine = kind != ViolationKind::Singularity;
+        // The first instant found beyond the limit, and the last one before it found within.
+        let mut first: Option<(f64, f64)> = None;
+        let (mut worst_t, mut worst_v, mut worst_load) = (0.0, 0.0, f64::NEG_INFINITY);
+        for k in 0..n {
+            let ld = loads[k];
+            if ld > 1.0 + LIMIT_TOLERANCE && first.is_none() {
+                first = Some((if k > 0 { times[k - 1] } else { times[0] }, times[k]));
+            }
+            let (mut t_best, mut v_best, mut ld_best) = (times[k], series[k], ld);
+            // An interior local maximum of its span (on a plateau only its two ends count: each
+            // has a lower neighbour). A span's ends are its knots' one-sided values: exact.
+            let inner = k > 0 && k + 1 < n && spans[k - 1] == spans[k] && spans[k + 1] == spans[k];
+            if refine && inner && ld >= threshold {
+                let (left, right) = (loads[k - 1], loads[k + 1]);
+                if left <= ld && right <= ld && (left < ld || right < ld) {
+                    let (a, b) = (times[k - 1], times[k + 1]);
+                    // The parabola through the three loads: within a smooth span its vertex is the
+                    // peak to third order in the grid step. Golden-section search where the
+                    // peak may break the limit, or where a slider reverses in the bracket (a
+                    // Coulomb force jumps there).
+                    let (tp, lp) = parabola_peak((a, left), (times[k], ld), (b, right));
+                    let reverses = ch[k - 1].speed[l].signum() != ch[k + 1].speed[l].signum();
+                    let (t, v) = if lp >= 1.0 - CLOSE_TO_LIMIT || (reverses && ld >= REFINE_FRACTION) {
+                        refine_peak(ev, &norm, kind, l, a, b)?
+                    } else {
+                        let side = if series[k] >= norm.offset { 1.0 } else { -1.0 };
+                        (tp, norm.offset + side * lp * norm.scale)
+                    };
+                    let ld_r = norm.load(v);
+                    if ld_r > ld_best {
+                        (t_best, v_best, ld_best) = (t, v, ld_r);
+                    }
+                    if ld_r > 1.0 + LIMIT_TOLERANCE && first.is_none_or(|(_, f)| t < f) {
+                        first = Some((a, t));
+                    }
+                }
+            }
+            if ld_best > worst_load {
+                (worst_t, worst_v, worst_load) = (t_best, v_best, ld_best);
+            }
+            match kind {
+                ViolationKind::SliderSpeed => peak_slider_speed[l] = peak_slider_speed[l].max(v_best.abs()),
+                ViolationKind::Force => peak_force[l] = peak_force[l].max(v_best.abs()),
+                ViolationKind::Stroke => {
+                    let lim = robot.limits();
+                    let margin =
+                        (v_best - lim.stroke_margin).min(robot.legs()[l].stroke - lim.stroke_margin - v_best);
+                    min_stroke_margin[l] = min_stroke_margin[l].min(margin);
+                }
+                ViolationKind::Singularity => max_condition = max_condition.max(v_best),
+                _ => {}
+            }
+        }
+        if let Some(bracket) = first {
+            let first_time = first_crossing(ev, &norm, kind, l, bracket)?;
+            let limit = norm.limit(worst_v);
+            if matches!(kind, ViolationKind::UJoint | ViolationKind::SJoint) {
+                worst_v = joint_angle(worst_v);
+            }
+            violations.push(TrajectoryViolation {
+                kind,
+                leg,
+                first_time,
+                worst_time: worst_t,
+                worst_value: worst_v,
+                limit,
+                limit_source: limits.source(kind),
+            });
+        }
+    }
+    violations.sort_by(|a, b| a.first_time.total_cmp(&b.first_time).then(a.kind.cmp(&b.kind)));
+    Ok(CheckReport {
+        ok: violations.is_empty(),
+        violations,
+        peak_slider_speed,
+        peak_force,
+        min_stroke_margin,
+        max_condition,
+    })
+}
+
+/// The vertex `(t, load)` of the parabola through three grid points around a local maximum
+/// (the middle one, clamped to the bracket; the middle point itself where the three are not
+/// concave).
+fn parabola_peak((t0, f0): (f64, f64), (t1, f1): (f64, f64), (t2, f2): (f64, f64)) -> (f64, f64) {
+    let (x0, x2, g0, g2) = (t0 - t1, t2 - t1, f0 - f1, f2 - f1);
+    let det = x0 * x2 * (x0 - x2);
+    let a = (g0 * x2 - g2 * x0) / det;
+    let b = (x0 * x0 * g2 - x2 * x2 * g0) / det;
+    if !(a < 0.0) {
+        return (t1, f1);
+    }
+    let x = (-b / (2.0 * a)).clamp(x0, x2);
+    let peak = f1 + x * (b + a * x);
+    if peak.is_finite() { (t1 + x, peak.max(f1)) } else { (t1, f1) }
+}
+
+/// Bisection steps of [`first_crossing`] (a 4 ms bracket below 1 ps).
+const CROSSING_STEPS: usize = 32;
+
+/// The first time a channel breaks its limit, by bisection of `(ok, bad)`: `ok` the last
+/// instant found within the limit before `bad`, the first found beyond it (equal when the
+/// trajectory starts beyond it).
+fn first_crossing(
+    ev: &mut Evaluator<'_>,
+    norm: &Norm,
+    kind: ViolationKind,
+    leg: usize,
+    (mut ok, mut bad): (f64, f64),
+) -> Result<f64, PlanError> {
+    for _ in 0..CROSSING_STEPS {
+        if bad - ok <= 0.0 {
+            break;
+        }
+        let mid = 0.5 * (ok + bad);
+        if norm.load(ev.value(mid, kind, leg)?) > 1.0 + LIMIT_TOLERANCE {
+            bad = mid;
+        } else {
+            ok = mid;
+        }
+    }
+    Ok(bad)
+}
+
+/// Golden-section search for the largest load of one channel in [a, b].
+fn refine_peak(
+    ev: &mut Evaluator<'_>,
+    norm: &Norm,
+    kind: ViolationKind,
+    leg: usize,
+    a: f64,
+    b: f64,
+) -> Result<(f64, f64), PlanError> {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (a, b);
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let mut vc = ev.value(c, kind, leg)?;
+    let mut vd = ev.value(d, kind, leg)?;
+    for _ in 0..REFINE_STEPS {
+        if norm.load(vc) >= norm.load(vd) {
+            (b, d, vd) = (d, c, vc);
+            c = b - g * (b - a);
+            vc = ev.value(c, kind, leg)?;
+        } else {
+            (a, c, vc) = (c, d, vd);
+            d = a + g * (b - a);
+            vd = ev.value(d, kind, leg)?;
+        }
+    }
+    Ok(if norm.load(vc) >= norm.load(vd) { (c, vc) } else { (d, vd) })
+}
