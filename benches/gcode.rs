@@ -46,7 +46,8 @@ fn program(lines: usize) -> String {
 fn gcode(c: &mut Criterion) {
     let text = program(100_000);
     let home: Pose = [0.0, 0.0, PAPER_HOME_Z, 0.0, 0.0, 0.0];
-    let opts = Options::new(home);
+    // The paper machine's gravity (base z down): the default work frame turned about x.
+    let opts = Options::new(home, [0.0, 0.0, 9.81]);
     let lines = text.lines().count();
     let t = translate(&text, &opts).expect("the bench program translates");
     eprintln!("{lines} lines, {} bytes -> {} waypoints", text.len(), t.waypoints.len());

@@ -89,11 +89,12 @@ enum Command {
     Gcode {
         /// The program, or `-` for standard input.
         file: PathBuf,
-        /// `gcode_options` as a JSON file (units, start, work_origin, angles, rapid,
-        /// plain_g64_tolerance).
+        /// `gcode_options` as a JSON file (units, start, work_origin, work_rotation, angles,
+        /// rapid, plain_g64_tolerance).
         #[arg(long, value_name = "FILE")]
         options: Option<PathBuf>,
-        /// The robot whose home is the default start and work origin.
+        /// The robot whose home is the default start and work origin (and whose gravity sets
+        /// the default work rotation).
         #[arg(long, default_value = api::DEFAULT_ROBOT)]
         robot: String,
         /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".

@@ -9,7 +9,8 @@ use super::error::{ApiError, finite_all};
 use super::robots::{RobotRef, Robots};
 use super::waypoint::{MoveDto, WaypointDto};
 use crate::gcode::{
-    AngleConvention, BlockTime, GcodeError, GcodeWarning, Options, RapidMode, SourceKind, Translation, Units,
+    AngleConvention, BlockTime, FrameError, GcodeError, GcodeWarning, Options, RapidMode, SourceKind,
+    Translation, Units, WorkRotation,
 };
 use crate::model::Robot;
 use crate::planner::{Move, Waypoint};
@@ -61,6 +62,10 @@ pub struct GcodeOptionsDto {
     /// Base-frame position (m) of program X0 Y0 Z0; default the home pose's tool point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub work_origin: Option<[f64; 3]>,
+    /// The program axes in the base frame, 3 rows of 3 (column k = program axis k); default
+    /// program +Z against the robot's gravity, right-handed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub work_rotation: Option<[[f64; 3]; 3]>,
     /// "direct" (default), "linuxcnc_rpy" or "pi_uvw".
     #[serde(default)]
     pub angles: AnglesDto,
@@ -126,6 +131,8 @@ pub struct TranslateResponse {
     pub warnings: Vec<GcodeWarningOut>,
     /// Waypoint -> program line, in program order.
     pub source_map: Vec<SourceOut>,
+    /// The work rotation the program was read in (given or the default), rows.
+    pub work_rotation: [[f64; 3]; 3],
 }
 
 /// One line's time span in a G-code plan's answer.
@@ -151,9 +158,23 @@ pub fn n_json(n: Option<f64>) -> Option<serde_json::Number> {
     }
 }
 
-/// The core options of `dto` for `robot` (defaults from its home pose), validated.
+/// `gcode_options.work_rotation`, validated: a NaN or infinite entry is invalid input (400),
+/// a matrix that is not a rotation (not orthonormal within 1e-9, or left-handed) is refused
+/// as a check the schema cannot state (422, like an inertia matrix that is not one).
+pub fn work_rotation(rows: [[f64; 3]; 3]) -> Result<WorkRotation, ApiError> {
+    const FIELD: &str = "gcode_options.work_rotation";
+    WorkRotation::new(rows).map_err(|e| match e {
+        FrameError::NotFinite { .. } => ApiError::invalid(FIELD, e.to_string()),
+        FrameError::NotOrthonormal { .. } | FrameError::LeftHanded => {
+            ApiError::infeasible(FIELD, e.to_string())
+        }
+    })
+}
+
+/// The core options of `dto` for `robot` (defaults from its home pose and gravity), validated.
 pub fn options(robot: &Robot, dto: Option<&GcodeOptionsDto>) -> Result<Options, ApiError> {
-    let mut o = Options::new(robot.home());
+    let g = robot.gravity();
+    let mut o = Options::new(robot.home(), [g[0], g[1], g[2]]);
     let Some(d) = dto else { return Ok(o) };
     o.units = d.units.map(|u| match u {
         UnitsDto::Mm => Units::Mm,
@@ -166,6 +187,9 @@ pub fn options(robot: &Robot, dto: Option<&GcodeOptionsDto>) -> Result<Options, 
     if let Some(w) = d.work_origin {
         finite_all("gcode_options.work_origin", &w)?;
         o.work_origin = w;
+    }
+    if let Some(w) = d.work_rotation {
+        o.work_rotation = work_rotation(w)?;
     }
     o.angles = match d.angles {
         AnglesDto::Direct => AngleConvention::Direct,
@@ -241,6 +265,7 @@ pub fn translation_out(t: &Translation) -> TranslateResponse {
     TranslateResponse {
         waypoints: t.waypoints.iter().map(waypoint_dto).collect(),
         warnings: warnings_out(&t.warnings),
+        work_rotation: t.work_rotation.rows(),
         source_map: t
             .source_map
             .iter()

@@ -9,8 +9,16 @@
 //!
 //! For the last two, `psi = asin(−R₁₂)`, `theta = atan2(R₀₂, R₂₂)`, `phi = atan2(R₁₀, R₁₁)`
 //! (0-based row, column), with the 2π branch of theta and phi nearest the previous pose's.
+//!
+//! In a work frame W ([`super::frame`]) the words' rotation is in work axes: the pose angles
+//! are those of `W R Wᵀ` ([`pose_angles_in`]), and the words of a base pose those of `Wᵀ R W`
+//! ([`word_angles_in`]). The identity and a diagonal W (a half turn about a base axis) keep
+//! exact arithmetic (a half turn about x with `direct`: psi = A, theta = -B, phi = -C); any
+//! other W reads the angles back from the matrix as above, for `direct` too.
 
 use core::f64::consts::{FRAC_PI_2, TAU};
+
+use super::frame::WorkRotation;
 
 /// How A/B/C map onto the pose angles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -27,9 +35,9 @@ pub enum AngleConvention {
 /// Smallest accepted distance (rad) of psi from ±90°, where theta and phi are not defined.
 pub const GIMBAL_MARGIN: f64 = 1e-9;
 
-type M3 = [[f64; 3]; 3];
+pub(crate) type M3 = [[f64; 3]; 3];
 
-fn mul(a: &M3, b: &M3) -> M3 {
+pub(crate) fn mul(a: &M3, b: &M3) -> M3 {
     core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
 }
 
@@ -68,6 +76,28 @@ fn nearest_branch(x: f64, near: f64) -> f64 {
     if k.is_finite() { x + k * TAU } else { x }
 }
 
+/// The pose angles of a rotation matrix: theta and phi on the 2π branch nearest `previous`
+/// (rad). `Err(psi)` when psi is within [`GIMBAL_MARGIN`] of ±90°.
+fn read_pose_angles(r: &M3, previous: [f64; 3]) -> Result<[f64; 3], f64> {
+    let psi = (-r[1][2]).clamp(-1.0, 1.0).asin();
+    if (psi.abs() - FRAC_PI_2).abs() <= GIMBAL_MARGIN {
+        return Err(psi);
+    }
+    let theta = nearest_branch(r[0][2].atan2(r[2][2]), previous[1]);
+    let phi = nearest_branch(r[1][0].atan2(r[1][1]), previous[2]);
+    Ok([psi, theta, phi])
+}
+
+fn gimbal(abc: [f64; 3], psi: f64) -> String {
+    format!(
+        "A{} B{} C{} gives psi = {}°: within 1e-9 rad of ±90°, where the pose angles theta and phi are not defined",
+        abc[0] + 0.0,
+        abc[1] + 0.0,
+        abc[2] + 0.0,
+        psi.to_degrees()
+    )
+}
+
 /// The pose angles (rad) of the words `abc` (degrees); `previous` (rad) picks the 2π branch
 /// of theta and phi. `Err` when psi is within [`GIMBAL_MARGIN`] of ±90°.
 pub fn pose_angles(conv: AngleConvention, abc: [f64; 3], previous: [f64; 3]) -> Result<[f64; 3], String> {
@@ -75,28 +105,38 @@ pub fn pose_angles(conv: AngleConvention, abc: [f64; 3], previous: [f64; 3]) -> 
     if conv == AngleConvention::Direct {
         return Ok([a, b, c]);
     }
-    let r = word_matrix(conv, a, b, c);
-    let psi = (-r[1][2]).clamp(-1.0, 1.0).asin();
-    if (psi.abs() - FRAC_PI_2).abs() <= GIMBAL_MARGIN {
-        return Err(format!(
-            "A{} B{} C{} gives psi = {}°: within 1e-9 rad of ±90°, where the pose angles theta and phi are not defined",
-            abc[0] + 0.0,
-            abc[1] + 0.0,
-            abc[2] + 0.0,
-            psi.to_degrees()
-        ));
-    }
-    let theta = nearest_branch(r[0][2].atan2(r[2][2]), previous[1]);
-    let phi = nearest_branch(r[1][0].atan2(r[1][1]), previous[2]);
-    Ok([psi, theta, phi])
+    read_pose_angles(&word_matrix(conv, a, b, c), previous).map_err(|psi| gimbal(abc, psi))
 }
 
-/// The words A, B, C (degrees) of pose angles (rad) under `conv` (one of the solutions).
-pub fn word_angles(conv: AngleConvention, angles: [f64; 3]) -> [f64; 3] {
-    let [psi, theta, phi] = angles;
-    let r = pose_matrix(psi, theta, phi);
-    let abc = match conv {
-        AngleConvention::Direct => [psi, theta, phi],
+/// The pose angles (rad, base frame) of the words `abc` (degrees, about the axes of the work
+/// frame `w`); as [`pose_angles`], which it is for the identity.
+pub fn pose_angles_in(
+    conv: AngleConvention,
+    w: &WorkRotation,
+    abc: [f64; 3],
+    previous: [f64; 3],
+) -> Result<[f64; 3], String> {
+    if w.is_identity() {
+        return pose_angles(conv, abc, previous);
+    }
+    let rad = abc.map(f64::to_radians);
+    let angles = match w.base_orientation(conv, rad) {
+        // The same convention's words about the base axes (exact sign flips).
+        Ok([a, b, c]) if conv == AngleConvention::Direct => Ok([a, b, c]),
+        Ok([a, b, c]) => read_pose_angles(&word_matrix(conv, a, b, c), previous),
+        Err(r) => read_pose_angles(&r, previous),
+    }
+    .map_err(|psi| gimbal(abc, psi))?;
+    Ok(angles.map(|x| x + 0.0))
+}
+
+/// The words A, B, C (rad) of a rotation under `conv` (one of the solutions).
+fn read_word_angles(conv: AngleConvention, r: &M3) -> [f64; 3] {
+    match conv {
+        // psi = asin(-R12), theta = atan2(R02, R22), phi = atan2(R10, R11).
+        AngleConvention::Direct => {
+            [(-r[1][2]).clamp(-1.0, 1.0).asin(), r[0][2].atan2(r[2][2]), r[1][0].atan2(r[1][1])]
+        }
         // R = Rz(C) Ry(B) Rx(A): B = asin(-R20), A = atan2(R21, R22), C = atan2(R10, R00).
         AngleConvention::LinuxcncRpy => {
             [r[2][1].atan2(r[2][2]), (-r[2][0]).clamp(-1.0, 1.0).asin(), r[1][0].atan2(r[0][0])]
@@ -105,6 +145,27 @@ pub fn word_angles(conv: AngleConvention, angles: [f64; 3]) -> [f64; 3] {
         AngleConvention::PiUvw => {
             [(-r[1][2]).atan2(r[2][2]), r[0][2].clamp(-1.0, 1.0).asin(), (-r[0][1]).atan2(r[0][0])]
         }
+    }
+}
+
+/// The words A, B, C (degrees) of pose angles (rad) under `conv` (one of the solutions).
+pub fn word_angles(conv: AngleConvention, angles: [f64; 3]) -> [f64; 3] {
+    let abc = match conv {
+        AngleConvention::Direct => angles,
+        _ => read_word_angles(conv, &pose_matrix(angles[0], angles[1], angles[2])),
     };
     abc.map(f64::to_degrees)
+}
+
+/// The words A, B, C (degrees, about the axes of the work frame `w`) of base pose angles
+/// (rad); as [`word_angles`], which it is for the identity.
+pub fn word_angles_in(conv: AngleConvention, w: &WorkRotation, angles: [f64; 3]) -> [f64; 3] {
+    if w.is_identity() {
+        return word_angles(conv, angles);
+    }
+    let abc = match w.work_orientation(angles) {
+        Ok(a) => word_angles(conv, a),
+        Err(r) => read_word_angles(conv, &r).map(f64::to_degrees),
+    };
+    abc.map(|x| x + 0.0)
 }

@@ -6,14 +6,17 @@
 //! number). Pure: no I/O, no wire types. Layers: [`lex`] (lines, comments, words), [`parse`]
 //! (one block: codes, values, modal groups, refusals), [`translate`](mod@translate) (the modal
 //! state and LinuxCNC's order of execution, moves and arcs), [`angles`] (A/B/C conventions),
-//! [`blocks`] (which block runs when, on a planned trajectory).
+//! [`frame`] (the work frame: program axes in the base frame), [`blocks`] (which block runs
+//! when, on a planned trajectory).
 //!
 //! Units: lengths in program units (G21 mm = 0.001 m, G20 inch = 0.0254 m) into m, F in units
 //! per minute into m/s, A/B/C in degrees into rad. Program X0 Y0 Z0 is
-//! [`Options::work_origin`] in the base frame, axes parallel to the base's.
+//! [`Options::work_origin`] in the base frame; the program axes are the columns of
+//! [`Options::work_rotation`] (by default +Z against gravity: [`WorkRotation::from_gravity`]).
 
 pub mod angles;
 pub mod blocks;
+pub mod frame;
 pub mod lex;
 pub mod parse;
 pub mod translate;
@@ -25,6 +28,7 @@ use crate::planner::Waypoint;
 
 pub use angles::AngleConvention;
 pub use blocks::{BlockTime, block_times};
+pub use frame::{FrameError, WorkRotation};
 pub use translate::translate;
 
 /// Length units of a program.
@@ -93,6 +97,8 @@ pub struct Options {
     pub start: Pose,
     /// Base-frame position (m) of program X0 Y0 Z0.
     pub work_origin: [f64; 3],
+    /// The program axes in the base frame: base position = `work_origin + W (X, Y, Z)`.
+    pub work_rotation: WorkRotation,
     /// How A/B/C map onto the pose angles.
     pub angles: AngleConvention,
     /// How G0 is planned.
@@ -102,13 +108,16 @@ pub struct Options {
 }
 
 impl Options {
-    /// The defaults for a robot whose home pose is `home`: start at home, program zero at the
-    /// home pose's tool point, direct angles, linear rapids, no units.
-    pub fn new(home: Pose) -> Self {
+    /// The defaults for a robot whose home pose is `home` and whose gravity is `gravity`
+    /// (base frame): start at home, program zero at the home pose's tool point, program +Z
+    /// against gravity ([`WorkRotation::from_gravity`]), direct angles, linear rapids, no
+    /// units.
+    pub fn new(home: Pose, gravity: [f64; 3]) -> Self {
         Self {
             units: None,
             start: home,
             work_origin: [home[0], home[1], home[2]],
+            work_rotation: WorkRotation::from_gravity(gravity),
             angles: AngleConvention::Direct,
             rapid: RapidMode::Linear,
             plain_g64_tolerance: None,
@@ -188,6 +197,8 @@ pub struct Translation {
     pub source_map: Vec<SourceEntry>,
     /// In order of first occurrence.
     pub warnings: Vec<GcodeWarning>,
+    /// The work frame the program was read in ([`Options::work_rotation`]).
+    pub work_rotation: WorkRotation,
 }
 
 impl Translation {

@@ -17,7 +17,7 @@
 //!   planner rounds corners between linear moves only; a G0 in `rapid: "linear"` mode is an
 //!   exact stop at both ends (the corners next to it get 0), and G4, M0 and M1 are exact stops.
 
-use super::angles::pose_angles;
+use super::angles::{pose_angles_in, word_angles_in};
 use super::lex::{Lexer, LineKind, lines};
 use super::parse::{Block, Group, ValueAt, code_name, parse};
 use super::{GcodeError, GcodeWarning, Options, RapidMode, SourceEntry, SourceKind, Translation, Units};
@@ -170,13 +170,21 @@ impl State<'_> {
         }
     }
 
+    /// The base-frame position of a program position (m): `work_origin + W pos`.
+    fn base(&self, pos: &[f64; 3]) -> [f64; 3] {
+        let o = self.opts.work_origin;
+        let p = self.opts.work_rotation.to_base(*pos);
+        [o[0] + p[0], o[1] + p[1], o[2] + p[2]]
+    }
+
     /// The base-frame pose of a program position.
     fn pose(&self, pos: &[f64; 3], abc: &[f64; 3], line: usize, column: usize) -> Result<Pose, GcodeError> {
-        let o = self.opts.work_origin;
         let prev = self.last().pose;
-        let [psi, theta, phi] = pose_angles(self.opts.angles, *abc, [prev[3], prev[4], prev[5]])
-            .map_err(|m| err(line, column, m))?;
-        Ok([o[0] + pos[0], o[1] + pos[1], o[2] + pos[2], psi, theta, phi])
+        let [psi, theta, phi] =
+            pose_angles_in(self.opts.angles, &self.opts.work_rotation, *abc, [prev[3], prev[4], prev[5]])
+                .map_err(|m| err(line, column, m))?;
+        let [x, y, z] = self.base(pos);
+        Ok([x, y, z, psi, theta, phi])
     }
 
     fn feed_mps(&mut self, line: usize, column: usize) -> Result<f64, GcodeError> {
@@ -196,7 +204,9 @@ impl State<'_> {
 /// Translates a program. The first error stops it.
 pub fn translate(text: &str, opts: &Options) -> Result<Translation, GcodeError> {
     let start = opts.start;
-    let abc = super::angles::word_angles(opts.angles, [start[3], start[4], start[5]]);
+    let w = &opts.work_rotation;
+    // The start in program coordinates: Wᵀ (start - work_origin), its angles by Wᵀ R W.
+    let abc = word_angles_in(opts.angles, w, [start[3], start[4], start[5]]);
     let o = opts.work_origin;
     let mut st = State {
         opts,
@@ -207,7 +217,7 @@ pub fn translate(text: &str, opts: &Options) -> Result<Translation, GcodeError> 
         motion: None,
         feed: None,
         path_mode: None,
-        pos: [start[0] - o[0], start[1] - o[1], start[2] - o[2]],
+        pos: w.to_work([start[0] - o[0], start[1] - o[1], start[2] - o[2]]),
         abc,
         seen_motion: false,
         warn_keys: Vec::new(),
@@ -215,6 +225,7 @@ pub fn translate(text: &str, opts: &Options) -> Result<Translation, GcodeError> 
             waypoints: vec![Waypoint::new(start, Move::Linear)],
             source_map: Vec::new(),
             warnings: Vec::new(),
+            work_rotation: *w,
         },
     };
     let mut lexer = Lexer::default();
@@ -740,18 +751,20 @@ fn arc(st: &mut State, line: usize, column: usize, b: &Block, ccw: bool) -> Resu
         }
     };
     let pose = st.pose(&end_pos, &abc, line, column)?;
-    // Base-frame centre (in the start's plane) and normal (right-hand rule: G3 +axis, G2 -axis).
-    let o = st.opts.work_origin;
-    let mut center3 = [o[0] + start_pos[0], o[1] + start_pos[1], o[2] + start_pos[2]];
-    center3[i1] = o[i1] + center[0] * u;
-    center3[i2] = o[i2] + center[1] * u;
-    let mut normal = [0.0; 3];
-    normal[ia] = if ccw { 1.0 } else { -1.0 };
+    // The centre (in the start's plane) and the normal (right-hand rule: G3 +axis, G2 -axis)
+    // in the work frame, then in the base frame.
+    let mut center_w = start_pos;
+    center_w[i1] = center[0] * u;
+    center_w[i2] = center[1] * u;
+    let center3 = st.base(&center_w);
+    let mut normal_w = [0.0; 3];
+    normal_w[ia] = if ccw { 1.0 } else { -1.0 };
+    let normal = st.opts.work_rotation.to_base(normal_w);
     // Start and end coincide in the plane (the planner's test): full turns only.
     let ps = [(start_pos[i1] - center[0] * u), (start_pos[i2] - center[1] * u)];
     let pe = [(end_pos[i1] - center[0] * u), (end_pos[i2] - center[1] * u)];
     let rho = ps[0].hypot(ps[1]);
-    let sgn = normal[ia];
+    let sgn = normal_w[ia];
     // e1 = ps/rho, e2 = n × e1 = sgn (-e1[1], e1[0]) in (a1, a2).
     let (e1, e2) = ([ps[0] / rho, ps[1] / rho], [-sgn * ps[1] / rho, sgn * ps[0] / rho]);
     let signed = (pe[0] * e2[0] + pe[1] * e2[1]).atan2(pe[0] * e1[0] + pe[1] * e1[1]);

@@ -679,6 +679,19 @@ pub fn gcode_options(o: &pb::GcodeOptions) -> Result<GcodeOptionsDto, ApiError> 
         },
         start: optional_fixed(&o.start, &join(f, "start"))?,
         work_origin: optional_fixed(&o.work_origin, &join(f, "work_origin"))?,
+        work_rotation: match o.work_rotation.len() {
+            0 => None,
+            9 => {
+                let v = &o.work_rotation;
+                Some([[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]])
+            }
+            n => {
+                return Err(ApiError::invalid(
+                    join(f, "work_rotation"),
+                    format!("invalid length {n}, expected 9 numbers (the rows of the 3x3 matrix)"),
+                ));
+            }
+        },
         angles: match pb::GcodeAngles::try_from(o.angles) {
             Ok(pb::GcodeAngles::Unspecified | pb::GcodeAngles::Direct) => AnglesDto::Direct,
             Ok(pb::GcodeAngles::LinuxcncRpy) => AnglesDto::LinuxcncRpy,
@@ -749,6 +762,7 @@ pub fn translate_response(r: &TranslateResponse) -> pb::TranslateGcodeResponse {
                 seconds: e.seconds,
             })
             .collect(),
+        work_rotation: r.work_rotation.iter().flatten().copied().collect(),
     }
 }
 

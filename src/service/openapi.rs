@@ -96,7 +96,8 @@ fn waypoint_and_gcode_schemas() -> Value {
         "GcodeOptions": object("How a G-code program is read (README \"G-code\").", &[], json!({
             "units": { "type": "string", "enum": ["mm", "inch"], "description": "units of a program that sets neither G20 nor G21 before its first length word; without it such a program is refused" },
             "start": numbers(6, "pose before the first line (base frame); default the robot's home"),
-            "work_origin": numbers(3, "base-frame position (m) of program X0 Y0 Z0, axes parallel to the base's; default the home pose's tool point"),
+            "work_origin": numbers(3, "base-frame position (m) of program X0 Y0 Z0; default the home pose's tool point"),
+            "work_rotation": { "type": "array", "minItems": 3, "maxItems": 3, "items": numbers(3, "row"), "description": "the program axes in the base frame, three rows of three (column k = program axis k): base position = work_origin + W (X, Y, Z); orthonormal within 1e-9 and right-handed (determinant +1; checked as a whole: 422). Default: program +Z against the robot's gravity, X along base x projected, right-handed (the paper machine: [[1,0,0],[0,-1,0],[0,0,-1]])" },
             "angles": { "type": "string", "enum": ["direct", "linuxcnc_rpy", "pi_uvw"], "default": "direct", "description": "A/B/C (degrees) to the pose angles: direct psi = A, theta = B, phi = C; linuxcnc_rpy R = Rz(C) Ry(B) Rx(A); pi_uvw R = Rx(A) Ry(B) Rz(C)" },
             "rapid": { "type": "string", "enum": ["linear", "slider"], "default": "linear", "description": "G0: the tool point on a straight line without feed cap, or a per-slider rapid move" },
             "plain_g64_tolerance": { "type": "number", "minimum": 0, "description": "corner tolerance (m) of a G64 without P; default 0 (exact stops) with a warning" }
@@ -113,7 +114,7 @@ fn waypoint_and_gcode_schemas() -> Value {
             "count": { "type": "integer", "minimum": 1 },
             "message": { "type": "string" }
         }), false),
-        "TranslateResponse": object("A translated program (the output of `hexaslide gcode`).", &["waypoints", "warnings", "source_map"], json!({
+        "TranslateResponse": object("A translated program (the output of `hexaslide gcode`).", &["waypoints", "warnings", "source_map", "work_rotation"], json!({
             "waypoints": { "type": "array", "items": reference("Waypoint"), "description": "waypoint 0 is the start pose; each later one ends one move" },
             "warnings": { "type": "array", "items": reference("GcodeWarning") },
             "source_map": { "type": "array", "description": "waypoint -> program line, in program order", "items": object("Where a waypoint's move, or a dwell at it, comes from.", &["waypoint", "line", "n", "kind"], json!({
@@ -122,7 +123,8 @@ fn waypoint_and_gcode_schemas() -> Value {
                 "n": { "type": ["number", "null"], "description": "the line's N number" },
                 "kind": { "type": "string", "enum": ["move", "dwell"] },
                 "seconds": number("the dwell (s), for kind dwell")
-            }), false) }
+            }), false) },
+            "work_rotation": { "type": "array", "minItems": 3, "maxItems": 3, "items": numbers(3, "row"), "description": "the work rotation the program was read in (gcode_options.work_rotation or the default), rows" }
         }), false),
         "Block": object("One program line's time span in a G-code plan.", &["line", "n", "t_start", "t_end"], json!({
             "line": { "type": "integer", "minimum": 1 },

@@ -9,7 +9,9 @@
 use std::path::Path;
 
 use hexaslide::api::{self, Robots};
-use hexaslide::gcode::{self, AngleConvention, Options, RapidMode, SourceKind, Translation, Units};
+use hexaslide::gcode::{
+    self, AngleConvention, Options, RapidMode, SourceKind, Translation, Units, WorkRotation,
+};
 use hexaslide::model::Pose;
 use hexaslide::planner::path::{ArcPath, ArcSpec};
 use hexaslide::planner::types::DEFAULT_RADIUS_TOLERANCE;
@@ -19,9 +21,14 @@ use serde_json::Value;
 
 const HOME: Pose = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0];
 const HZ: f64 = 0.930172230640337;
+/// The paper machine's gravity (base z down).
+const G: [f64; 3] = [0.0, 0.0, 9.81];
 
+/// The interpreter's rules in a program frame whose axes are the base's (the identity work
+/// rotation), so that a program coordinate reads as the base coordinate; the default work
+/// frame (program +Z against gravity) is tested in `gcode_frame`.
 fn opts() -> Options {
-    Options::new(HOME)
+    Options { work_rotation: WorkRotation::IDENTITY, ..Options::new(HOME, G) }
 }
 
 fn tr_with(text: &str, o: &Options) -> Translation {
@@ -426,7 +433,8 @@ fn arcs_in_all_planes_both_directions() {
         assert!(near(deg(sweep(&from, &w)), want, 1e-9), "{block}: sweep {}", deg(sweep(&from, &w)));
     }
     // The planner sweeps G18 G3 the long way too: half-way it is at 135 degrees about +Y from
-    // +X, that is at (-7.07, 0, -7.07) mm.
+    // +X, that is at (-7.07, 0, -7.07) mm in the program; planned through the API, in the
+    // paper machine's default work frame (program Y = base -y, Z = base -z): base z = HZ + r.
     let text = "G21 G0 X10\nG18 G3 X0 Z10 I-10 K0 F600\nM2";
     let plan = plan_program(text, "coordinate");
     let arc = plan.trajectory.pieces().iter().find(|p| p.kind == hexaslide::planner::PieceKind::Arc).unwrap();
@@ -434,7 +442,7 @@ fn arcs_in_all_planes_both_directions() {
     let robot = hexaslide::model::Robot::paper();
     let p = plan.trajectory.state_at(&robot, mid).unwrap().pose;
     let r = 10.0e-3 * std::f64::consts::FRAC_1_SQRT_2;
-    assert_pose(&p, &[-r, 0.0, HZ - r, 0.0, 0.0, 0.0], 1e-9);
+    assert_pose(&p, &[-r, 0.0, HZ + r, 0.0, 0.0, 0.0], 1e-9);
 }
 
 #[test]
@@ -1173,7 +1181,8 @@ async fn grpc_translates_plans_and_refuses_programs() {
         .translate_gcode(pb::TranslateGcodeRequest { gcode: program.clone(), ..Default::default() })
         .await
         .unwrap();
-    let lib = tr(&program);
+    // The service reads the program in the robot's default work frame.
+    let lib = tr_with(&program, &Options::new(HOME, G));
     assert_eq!(t.waypoints.len(), lib.waypoints.len());
     for (a, b) in t.waypoints.iter().zip(&lib.waypoints) {
         assert_eq!(a.pose, b.pose.to_vec());

@@ -452,8 +452,19 @@ def _waypoint(w: Union[ArrayLike, Mapping[str, Any]], name: str) -> pb.Waypoint:
     )
 
 
+def _matrix3(value: ArrayLike, name: str) -> list:
+    """A 3 x 3 matrix as its 9 numbers, rows first, or InvalidInput naming `name`."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"{name}: expected 3 x 3 numbers (three rows of three)", field=name) from None
+    if a.shape != (3, 3):
+        raise InvalidInput(f"{name}: expected 3 x 3 numbers (three rows of three), got shape {a.shape}", field=name)
+    return a.ravel().tolist()
+
+
 def _gcode_options(o: Mapping[str, Any]) -> pb.GcodeOptions:
-    known = {"units", "start", "work_origin", "angles", "rapid", "plain_g64_tolerance"}
+    known = {"units", "start", "work_origin", "work_rotation", "angles", "rapid", "plain_g64_tolerance"}
     unknown = set(o) - known
     if unknown:
         bad = sorted(unknown)[0]
@@ -462,6 +473,8 @@ def _gcode_options(o: Mapping[str, Any]) -> pb.GcodeOptions:
         units=_enum(_UNITS, o["units"], "gcode_options.units") if "units" in o else 0,
         start=list(o.get("start", ())),
         work_origin=list(o.get("work_origin", ())),
+        # Three rows of three (column k = program axis k in the base frame): 9 numbers, rows.
+        work_rotation=_matrix3(o["work_rotation"], "gcode_options.work_rotation") if "work_rotation" in o else [],
         angles=_enum(_ANGLES, o["angles"], "gcode_options.angles") if "angles" in o else 0,
         rapid=_enum(_RAPIDS, o["rapid"], "gcode_options.rapid") if "rapid" in o else 0,
         plain_g64_tolerance=o.get("plain_g64_tolerance"),
