@@ -10,6 +10,7 @@ mod dynamics;
 mod friction;
 mod fuzz;
 mod gcode;
+mod gcode_frame;
 mod kinematics;
 mod machine;
 mod model;
