@@ -125,6 +125,23 @@ def test_plan_from_gcode_and_waypoint_options(server):
     assert w.duration > 0.1
 
 
+def test_gcode_options_work_rotation(server):
+    # The default work frame: program +Z against gravity, so G0 Z5 goes up (base -z) 5 mm.
+    program = "G21 G0 Z5\nM2\n"
+    identity = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+    with hexaslide.Client(server.grpc) as c:
+        up = c.plan(gcode=program, sample_period=0.01)
+        same_axes = c.plan(gcode=program, gcode_options={"work_rotation": identity}, sample_period=0.01)
+        assert abs(up.pose[-1][2] - (HOME[2] - 0.005)) <= 1e-12
+        assert abs(same_axes.pose[-1][2] - (HOME[2] + 0.005)) <= 1e-12
+        with pytest.raises(hexaslide.InvalidInput) as e:
+            c.plan(gcode=program, gcode_options={"work_rotation": [[1, 0, 0], [0, 1, 0]]})
+        assert e.value.field == "gcode_options.work_rotation"
+        with pytest.raises(hexaslide.Infeasible) as e:
+            c.plan(gcode=program, gcode_options={"work_rotation": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]})
+        assert e.value.field == "gcode_options.work_rotation" and "left-handed" in str(e.value)
+
+
 def test_fk_robots_and_robot(server):
     with hexaslide.Client(server.grpc) as c:
         assert "paper" in c.robots()

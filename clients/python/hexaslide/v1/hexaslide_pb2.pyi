@@ -741,20 +741,22 @@ class PlanChunk(_message.Message):
     def __init__(self, header: _Optional[_Union[PlanHeader, _Mapping]] = ..., samples: _Optional[_Union[SampleColumns, _Mapping]] = ...) -> None: ...
 
 class GcodeOptions(_message.Message):
-    __slots__ = ("units", "start", "work_origin", "angles", "rapid", "plain_g64_tolerance")
+    __slots__ = ("units", "start", "work_origin", "angles", "rapid", "plain_g64_tolerance", "work_rotation")
     UNITS_FIELD_NUMBER: _ClassVar[int]
     START_FIELD_NUMBER: _ClassVar[int]
     WORK_ORIGIN_FIELD_NUMBER: _ClassVar[int]
     ANGLES_FIELD_NUMBER: _ClassVar[int]
     RAPID_FIELD_NUMBER: _ClassVar[int]
     PLAIN_G64_TOLERANCE_FIELD_NUMBER: _ClassVar[int]
+    WORK_ROTATION_FIELD_NUMBER: _ClassVar[int]
     units: GcodeUnits
     start: _containers.RepeatedScalarFieldContainer[float]
     work_origin: _containers.RepeatedScalarFieldContainer[float]
     angles: GcodeAngles
     rapid: GcodeRapid
     plain_g64_tolerance: float
-    def __init__(self, units: _Optional[_Union[GcodeUnits, str]] = ..., start: _Optional[_Iterable[float]] = ..., work_origin: _Optional[_Iterable[float]] = ..., angles: _Optional[_Union[GcodeAngles, str]] = ..., rapid: _Optional[_Union[GcodeRapid, str]] = ..., plain_g64_tolerance: _Optional[float] = ...) -> None: ...
+    work_rotation: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, units: _Optional[_Union[GcodeUnits, str]] = ..., start: _Optional[_Iterable[float]] = ..., work_origin: _Optional[_Iterable[float]] = ..., angles: _Optional[_Union[GcodeAngles, str]] = ..., rapid: _Optional[_Union[GcodeRapid, str]] = ..., plain_g64_tolerance: _Optional[float] = ..., work_rotation: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class TranslateGcodeRequest(_message.Message):
     __slots__ = ("robot", "gcode", "gcode_options")
@@ -795,14 +797,16 @@ class SourceEntry(_message.Message):
     def __init__(self, waypoint: _Optional[int] = ..., line: _Optional[int] = ..., n: _Optional[float] = ..., kind: _Optional[str] = ..., seconds: _Optional[float] = ...) -> None: ...
 
 class TranslateGcodeResponse(_message.Message):
-    __slots__ = ("waypoints", "warnings", "source_map")
+    __slots__ = ("waypoints", "warnings", "source_map", "work_rotation")
     WAYPOINTS_FIELD_NUMBER: _ClassVar[int]
     WARNINGS_FIELD_NUMBER: _ClassVar[int]
     SOURCE_MAP_FIELD_NUMBER: _ClassVar[int]
+    WORK_ROTATION_FIELD_NUMBER: _ClassVar[int]
     waypoints: _containers.RepeatedCompositeFieldContainer[Waypoint]
     warnings: _containers.RepeatedCompositeFieldContainer[GcodeWarning]
     source_map: _containers.RepeatedCompositeFieldContainer[SourceEntry]
-    def __init__(self, waypoints: _Optional[_Iterable[_Union[Waypoint, _Mapping]]] = ..., warnings: _Optional[_Iterable[_Union[GcodeWarning, _Mapping]]] = ..., source_map: _Optional[_Iterable[_Union[SourceEntry, _Mapping]]] = ...) -> None: ...
+    work_rotation: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, waypoints: _Optional[_Iterable[_Union[Waypoint, _Mapping]]] = ..., warnings: _Optional[_Iterable[_Union[GcodeWarning, _Mapping]]] = ..., source_map: _Optional[_Iterable[_Union[SourceEntry, _Mapping]]] = ..., work_rotation: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class Block(_message.Message):
     __slots__ = ("line", "n", "t_start", "t_end")
