@@ -11,14 +11,13 @@
 //! (0-based row, column), with the 2π branch of theta and phi nearest the previous pose's.
 //!
 //! In a work frame W ([`super::frame`]) the words' rotation is in work axes: the pose angles
-//! are those of `W R Wᵀ` ([`pose_angles_in`]), and the words of a base pose those of `Wᵀ R W`
-//! ([`word_angles_in`]). The identity and a diagonal W (a half turn about a base axis) keep
-//! exact arithmetic (a half turn about x with `direct`: psi = A, theta = -B, phi = -C); any
-//! other W reads the angles back from the matrix as above, for `direct` too.
+//! are those of `W R Wᵀ` ([`super::frame::pose_angles_in`]), and the words of a base pose
+//! those of `Wᵀ R W` ([`super::frame::word_angles_in`]). The identity and a diagonal W (a half
+//! turn about a base axis) keep exact arithmetic (a half turn about x with `direct`: psi = A,
+//! theta = -B, phi = -C); any other W reads the angles back from the matrix as above, for
+//! `direct` too.
 
 use core::f64::consts::{FRAC_PI_2, TAU};
-
-use super::frame::WorkRotation;
 
 /// How A/B/C map onto the pose angles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -78,7 +77,7 @@ fn nearest_branch(x: f64, near: f64) -> f64 {
 
 /// The pose angles of a rotation matrix: theta and phi on the 2π branch nearest `previous`
 /// (rad). `Err(psi)` when psi is within [`GIMBAL_MARGIN`] of ±90°.
-fn read_pose_angles(r: &M3, previous: [f64; 3]) -> Result<[f64; 3], f64> {
+pub(crate) fn read_pose_angles(r: &M3, previous: [f64; 3]) -> Result<[f64; 3], f64> {
     let psi = (-r[1][2]).clamp(-1.0, 1.0).asin();
     if (psi.abs() - FRAC_PI_2).abs() <= GIMBAL_MARGIN {
         return Err(psi);
@@ -88,7 +87,7 @@ fn read_pose_angles(r: &M3, previous: [f64; 3]) -> Result<[f64; 3], f64> {
     Ok([psi, theta, phi])
 }
 
-fn gimbal(abc: [f64; 3], psi: f64) -> String {
+pub(crate) fn gimbal(abc: [f64; 3], psi: f64) -> String {
     format!(
         "A{} B{} C{} gives psi = {}°: within 1e-9 rad of ±90°, where the pose angles theta and phi are not defined",
         abc[0] + 0.0,
@@ -108,30 +107,8 @@ pub fn pose_angles(conv: AngleConvention, abc: [f64; 3], previous: [f64; 3]) -> 
     read_pose_angles(&word_matrix(conv, a, b, c), previous).map_err(|psi| gimbal(abc, psi))
 }
 
-/// The pose angles (rad, base frame) of the words `abc` (degrees, about the axes of the work
-/// frame `w`); as [`pose_angles`], which it is for the identity.
-pub fn pose_angles_in(
-    conv: AngleConvention,
-    w: &WorkRotation,
-    abc: [f64; 3],
-    previous: [f64; 3],
-) -> Result<[f64; 3], String> {
-    if w.is_identity() {
-        return pose_angles(conv, abc, previous);
-    }
-    let rad = abc.map(f64::to_radians);
-    let angles = match w.base_orientation(conv, rad) {
-        // The same convention's words about the base axes (exact sign flips).
-        Ok([a, b, c]) if conv == AngleConvention::Direct => Ok([a, b, c]),
-        Ok([a, b, c]) => read_pose_angles(&word_matrix(conv, a, b, c), previous),
-        Err(r) => read_pose_angles(&r, previous),
-    }
-    .map_err(|psi| gimbal(abc, psi))?;
-    Ok(angles.map(|x| x + 0.0))
-}
-
 /// The words A, B, C (rad) of a rotation under `conv` (one of the solutions).
-fn read_word_angles(conv: AngleConvention, r: &M3) -> [f64; 3] {
+pub(crate) fn read_word_angles(conv: AngleConvention, r: &M3) -> [f64; 3] {
     match conv {
         // psi = asin(-R12), theta = atan2(R02, R22), phi = atan2(R10, R11).
         AngleConvention::Direct => {
@@ -155,17 +132,4 @@ pub fn word_angles(conv: AngleConvention, angles: [f64; 3]) -> [f64; 3] {
         _ => read_word_angles(conv, &pose_matrix(angles[0], angles[1], angles[2])),
     };
     abc.map(f64::to_degrees)
-}
-
-/// The words A, B, C (degrees, about the axes of the work frame `w`) of base pose angles
-/// (rad); as [`word_angles`], which it is for the identity.
-pub fn word_angles_in(conv: AngleConvention, w: &WorkRotation, angles: [f64; 3]) -> [f64; 3] {
-    if w.is_identity() {
-        return word_angles(conv, angles);
-    }
-    let abc = match w.work_orientation(angles) {
-        Ok(a) => word_angles(conv, a),
-        Err(r) => read_word_angles(conv, &r).map(f64::to_degrees),
-    };
-    abc.map(|x| x + 0.0)
 }

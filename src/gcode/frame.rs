@@ -18,7 +18,10 @@
 
 use core::fmt;
 
-use super::angles::{AngleConvention, M3, mul, pose_matrix, word_matrix};
+use super::angles::{
+    AngleConvention, M3, gimbal, mul, pose_angles, pose_matrix, read_pose_angles, read_word_angles,
+    word_angles, word_matrix,
+};
 
 /// Largest accepted deviation of `WᵀW` from the identity (any entry).
 pub const ORTHONORMAL_TOLERANCE: f64 = 1e-9;
@@ -223,4 +226,39 @@ impl WorkRotation {
             }
         }
     }
+}
+
+/// The pose angles (rad, base frame) of the words `abc` (degrees, about the axes of the work
+/// frame `w`); as [`pose_angles`], which it is for the identity.
+pub fn pose_angles_in(
+    conv: AngleConvention,
+    w: &WorkRotation,
+    abc: [f64; 3],
+    previous: [f64; 3],
+) -> Result<[f64; 3], String> {
+    if w.is_identity() {
+        return pose_angles(conv, abc, previous);
+    }
+    let rad = abc.map(f64::to_radians);
+    let angles = match w.base_orientation(conv, rad) {
+        // The same convention's words about the base axes (exact sign flips).
+        Ok([a, b, c]) if conv == AngleConvention::Direct => Ok([a, b, c]),
+        Ok([a, b, c]) => read_pose_angles(&word_matrix(conv, a, b, c), previous),
+        Err(r) => read_pose_angles(&r, previous),
+    }
+    .map_err(|psi| gimbal(abc, psi))?;
+    Ok(angles.map(|x| x + 0.0))
+}
+
+/// The words A, B, C (degrees, about the axes of the work frame `w`) of base pose angles
+/// (rad); as [`word_angles`], which it is for the identity.
+pub fn word_angles_in(conv: AngleConvention, w: &WorkRotation, angles: [f64; 3]) -> [f64; 3] {
+    if w.is_identity() {
+        return word_angles(conv, angles);
+    }
+    let abc = match w.work_orientation(angles) {
+        Ok(a) => word_angles(conv, a),
+        Err(r) => read_word_angles(conv, &r).map(f64::to_degrees),
+    };
+    abc.map(|x| x + 0.0)
 }

@@ -17,7 +17,7 @@
 //!   planner rounds corners between linear moves only; a G0 in `rapid: "linear"` mode is an
 //!   exact stop at both ends (the corners next to it get 0), and G4, M0 and M1 are exact stops.
 
-use super::angles::{pose_angles_in, word_angles_in};
+use super::frame::{pose_angles_in, word_angles_in};
 use super::lex::{Lexer, LineKind, lines};
 use super::parse::{Block, Group, ValueAt, code_name, parse};
 use super::{GcodeError, GcodeWarning, Options, RapidMode, SourceEntry, SourceKind, Translation, Units};
