@@ -247,7 +247,7 @@ pub struct ChecksOut {
 /// translation's warnings (field "gcode", with line, column and count).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WarningOut {
-    /// Machine-readable: "duplicate_waypoint", or a G-code warning's code.
+    /// Machine-readable: "duplicate_waypoint", "not_jerk_limited", or a G-code warning's code.
     pub code: String,
     /// The field it concerns, e.g. "waypoints[3]", or "gcode".
     pub field: String,

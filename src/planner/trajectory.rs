@@ -38,7 +38,9 @@
 //!   acceleration limits and the feed only; the jerk limits are *not* enforced on them (their
 //!   path acceleration is piecewise constant, with steps). [`Piece::jerk_limited`] says which
 //!   pieces respect the jerk limits: linear and arc pieces (and rapid pieces for the slider
-//!   jerk) when jerk limits are given, blended pieces never.
+//!   jerk) when jerk limits are given, blended pieces never; with `limits.jerk` each blended
+//!   piece (and each rapid piece without a slider jerk limit) gets a `not_jerk_limited`
+//!   warning naming its waypoints.
 //! * A blended chain is never slower than the same moves with exact stops: if its timing
 //!   comes out slower (a tiny blend at a sharp corner is crawled through at √(a r)), or fails,
 //!   the chain is planned with exact stops instead. A corner that reverses the path is always
@@ -518,7 +520,47 @@ pub fn plan_trajectory(
     };
     let blended = |first: usize, last: usize| plan_blended(chain(wps, first, last, input), lim);
     let units = build_units(input, &kept, single, blended)?;
+    let mut kept = kept;
+    kept.warnings.extend(jerk_warnings(&units, lim));
     assemble(units, kept, time_scale)
+}
+
+/// A `not_jerk_limited` warning for each piece of a coordinate-timed plan that a requested
+/// jerk limit does not bound: with `limits.jerk`, a blended chain (timed under the velocity
+/// and acceleration limits only) and a rapid move without `slider_limits.jerk` (it runs on its
+/// sliders' profiles, which the pose-coordinate limits do not bound). Nothing else can lose a
+/// jerk limit: lines and arcs keep `limits.jerk`, rapid moves `slider_limits.jerk`, and
+/// machine timing refuses `limits.jerk` and keeps `slider_limits.jerk` on every piece.
+fn jerk_warnings(units: &[Unit], lim: &PathLimits) -> Vec<PlanWarning> {
+    if lim.jerk.is_none() {
+        return Vec::new();
+    }
+    let warn = |u: &Unit, message: String| PlanWarning {
+        code: "not_jerk_limited",
+        field: format!("waypoints[{}]", u.last),
+        message,
+    };
+    units
+        .iter()
+        .filter(|u| !u.jerk_limited)
+        .filter_map(|u| match u.kind {
+            PieceKind::Blended => Some(warn(
+                u,
+                format!(
+                    "the blended chain waypoints[{}..{}] is timed under the velocity and acceleration limits and the feeds only: limits.jerk does not bound it (its path acceleration steps); for jerk-limited motion use blend_tolerance 0 there (exact stops), or timing \"machine\" with slider_limits.jerk",
+                    u.first, u.last
+                ),
+            )),
+            PieceKind::Rapid => Some(warn(
+                u,
+                format!(
+                    "the rapid move to waypoints[{}] runs on its sliders' profiles, which limits.jerk (pose coordinates) does not bound, and without slider_limits.jerk it is not jerk-limited: set slider_limits.jerk, or use a linear move",
+                    u.last
+                ),
+            )),
+            _ => None,
+        })
+        .collect()
 }
 
 /// The arc move that reaches waypoint `last` of `wps`.

@@ -84,7 +84,9 @@ impl Waypoint {
 /// Something the planner changed in the request, or chose for it, that the client should know.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanWarning {
-    /// Machine-readable: "duplicate_waypoint".
+    /// Machine-readable: "duplicate_waypoint", or "not_jerk_limited" (a piece that the
+    /// requested `limits.jerk` does not bound: a blended chain, or a rapid move without a
+    /// slider jerk limit, under coordinate timing).
     pub code: &'static str,
     /// The field it concerns, e.g. `waypoints[3]`.
     pub field: String,

@@ -499,7 +499,7 @@ fn base_schemas() -> Value {
                 "time_scale": { "type": "array", "items": { "type": "number" } }
             }), false),
             "warnings": { "type": "array", "description": "what the planner changed in the request; empty when nothing; in a G-code plan first the translation's warnings (field gcode)", "items": object("A change the planner made, or a G-code warning.", &["code", "field", "message"], json!({
-                "code": { "type": "string", "description": "duplicate_waypoint: a waypoint equal to the previous one was dropped (its dwell added to the previous one); or a G-code warning's code" },
+                "code": { "type": "string", "description": "duplicate_waypoint: a waypoint equal to the previous one was dropped (its dwell added to the previous one); not_jerk_limited: a piece that limits.jerk does not bound (coordinate timing: a blended chain, or a rapid move without slider_limits.jerk); or a G-code warning's code" },
                 "field": { "type": "string", "description": "e.g. waypoints[3]; gcode for a G-code warning" },
                 "message": { "type": "string" },
                 "line": { "type": "integer", "minimum": 1, "description": "G-code warnings: the first line" },

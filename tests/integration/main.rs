@@ -7,6 +7,7 @@ mod bulk;
 mod capacity;
 mod cli;
 mod dynamics;
+mod feeds;
 mod friction;
 mod fuzz;
 mod gcode;

@@ -57,6 +57,8 @@ struct Point {
     phi: [f64; LEGS],
     /// |C'| and |q'_k|, |q''_k| of the coordinates.
     dc: f64,
+    /// The feed of the point's segment (a blended chain's segments have their moves').
+    feed: Option<f64>,
     d1: [f64; 6],
     d2: [f64; 6],
 }
@@ -67,7 +69,6 @@ struct Bounds {
     a: f64,
     j: f64,
     f: f64,
-    feed: Option<f64>,
     cv: [f64; 6],
     ca: [f64; 6],
 }
@@ -87,11 +88,10 @@ pub fn time_path_jerk(
         a: lim.slider_acceleration * k,
         j: jerk * k,
         f: lim.slider_force * k,
-        feed: lim.feed,
         cv: core::array::from_fn(|c| lim.velocity[c] * k),
         ca: core::array::from_fn(|c| lim.acceleration[c] * k),
     };
-    let mut pts = grid(robot, geom, model)?;
+    let mut pts = grid(robot, geom, model, lim.feed)?;
     let length = geom.length();
     let fail = |p: &Point, reason: String| TimingError {
         fraction: (p.s / length).clamp(0.0, 1.0),
@@ -121,7 +121,12 @@ pub fn time_path_jerk(
 
 /// The grid of machine timing: knots at segment ends, intervals of at most [`GRID_STEP`] and
 /// [`GRID_TURN`], at least [`MIN_INTERVALS`] per segment.
-fn grid(robot: &Robot, geom: &PathGeom, model: &MachineModel) -> Result<Vec<Point>, TimingError> {
+fn grid(
+    robot: &Robot,
+    geom: &PathGeom,
+    model: &MachineModel,
+    feed: Option<f64>,
+) -> Result<Vec<Point>, TimingError> {
     let mut out = Vec::new();
     let length = geom.length();
     for seg in 0..geom.segment_count() {
@@ -158,6 +163,7 @@ fn grid(robot: &Robot, geom: &PathGeom, model: &MachineModel) -> Result<Vec<Poin
                 c: r.c,
                 phi: [0.0; LEGS],
                 dc: (d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]).sqrt(),
+                feed: geom.segment_feed(seg, feed),
                 d1,
                 d2,
             });
@@ -210,7 +216,7 @@ fn search(pts: &[Point], b: &Bounds, length: f64) -> Option<(f64, AxisLimits, Pr
                 cap.offer(b.v / p.lam1[i].abs(), LimitSource::Slider(i), Limit::Velocity);
             }
         }
-        if let Some(f) = b.feed
+        if let Some(f) = p.feed
             && p.dc > 0.0
         {
             cap.offer(f / p.dc, LimitSource::Feed, Limit::Velocity);

@@ -28,7 +28,10 @@
 //! in two, and an interval inside which the profile switches (from a limited acceleration to
 //! a cruise or a braking, or back) is split where the switch is ([`switch_point`]: where the
 //! neighbours' acceleration arcs meet; exact when the rows do not change along the interval),
-//! or halved while it lasts more than [`SWITCH_TIME`] when that point is not found. The profile is accepted when every end and middle keeps a quarter of the margin
+//! or halved while it lasts more than [`SWITCH_TIME`] when that point is not found. An interval
+//! beside a step of the speed cap (a feed change at a segment junction) that follows the cap
+//! with x linear in s, well below the cap inside it, is split where the limits' acceleration
+//! from its low end reaches the cap (else halved). The profile is accepted when every end and middle keeps a quarter of the margin
 //! with the full model: the limits then hold on the grid, at the middles and, by the
 //! smoothness of the rows on a fine grid, between them (the plan's own checks confirm it at
 //! every sample and refine around every peak). At most [`MAX_ROUNDS`] rounds; a profile not
@@ -604,10 +607,29 @@ pub fn time_path(
             // happens inside it and is smeared too.
             let edge =
                 (k == 0 && class(0) == 1) || (k + 1 == n && (class(k) == 1 || (k > 0 && class(k - 1) == 1)));
+            // A cap that steps at a grid point (a feed change at a segment junction) leaves the
+            // interval beside it following the cap with x linear in s, well below the cap
+            // inside it, where the optimum accelerates or brakes at a limit: a switch too.
+            let smeared = matches!(sol.active[k], Active::Follow(SetBound::Cap(_)))
+                && xm < (1.0 - MARGIN) * bounds.cap(&pm).0;
             let switch =
                 edge || (k > 0 && class(k - 1) != class(k)) || (k + 1 < n && class(k + 1) != class(k));
             if near {
                 split.push((k, pm, fm));
+            } else if smeared && dts[k] > SWITCH_TIME {
+                // Where the limits' acceleration from the low end reaches the interval's cap.
+                let (lo, hi) = u_range(&rows[row_start[k]..row_start[k + 1]], xa.min(xb));
+                let cap = bounds.cap(&pm).0;
+                let s =
+                    if xa < xb { iv.a.s + (cap - xa) / (2.0 * hi) } else { iv.b.s + (cap - xb) / (2.0 * lo) };
+                let eps = 1e-6 * (iv.b.s - iv.a.s);
+                if s.is_finite() && s > iv.a.s + eps && s < iv.b.s - eps {
+                    let p = m.point(iv.seg, s)?;
+                    let (f, _) = m.friction(iv.seg, &p, xa + 2.0 * u * (s - iv.a.s), u)?;
+                    split.push((k, p, f));
+                } else {
+                    split.push((k, pm, fm));
+                }
             } else if switch {
                 match switch_point(k, &grid, &sol) {
                     Switch::Resolved => {}
@@ -651,6 +673,17 @@ pub fn time_path(
     }
     let (sol, grid, seg) = last.expect("at least one round");
     Ok(finish(sol, grid, seg))
+}
+
+/// The smallest and the largest `u` that `rows` admit at squared speed `x`.
+fn u_range(rows: &[Row], x: f64) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for r in rows.iter().filter(|r| r.p != 0.0) {
+        let (a, b) = ((r.lo - r.q * x) / r.p, (r.hi - r.q * x) / r.p);
+        let (a, b) = if r.p > 0.0 { (a, b) } else { (b, a) };
+        (lo, hi) = (lo.max(a), hi.min(b));
+    }
+    (lo, hi)
 }
 
 /// Where the profile switches inside interval `k`.
