@@ -253,12 +253,24 @@ fn a_jerk_limit_a_piece_does_not_keep_is_a_warning_naming_it() {
 fn machine_jerk_timing_keeps_each_moves_feed() {
     let robot = Robot::paper();
     let jerk = 200.0;
-    for (case, poses, feeds) in cases() {
+    // A gentle corner too: there a blend would be fast enough to beat the exact stops if the
+    // moves' feeds were ignored.
+    let gentle = (
+        "gentle corner",
+        vec![at(0.0, 0.0, 0.0), at(0.04, 0.0, 0.0), at(0.08, 0.015, 0.0)],
+        vec![0.01, 0.05],
+    );
+    for (case, poses, feeds) in cases().into_iter().chain([gentle]) {
         let mut lim = PathLimits::machine(&robot);
         lim.slider_jerk = Some(jerk);
         let p = plan_full(&robot, &input(moves(&poses, &feeds), lim, 0.0005), &options(TimingMode::Machine))
             .unwrap_or_else(|e| panic!("{case}: {e}"));
         let tr = &p.trajectory;
+        eprintln!(
+            "DEBUG {case}: {:?} {}",
+            tr.pieces().iter().map(|p| p.kind).collect::<Vec<_>>(),
+            tr.duration()
+        );
         assert!(p.checks.ok, "{case}: {:?}", p.checks.violations);
         assert!(tr.warnings().is_empty(), "{case}: {:?}", tr.warnings());
         assert!(tr.pieces().iter().all(|p| p.jerk_limited), "{case}");
