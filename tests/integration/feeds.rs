@@ -266,11 +266,6 @@ fn machine_jerk_timing_keeps_each_moves_feed() {
         let p = plan_full(&robot, &input(moves(&poses, &feeds), lim, 0.0005), &options(TimingMode::Machine))
             .unwrap_or_else(|e| panic!("{case}: {e}"));
         let tr = &p.trajectory;
-        eprintln!(
-            "DEBUG {case}: {:?} {}",
-            tr.pieces().iter().map(|p| p.kind).collect::<Vec<_>>(),
-            tr.duration()
-        );
         assert!(p.checks.ok, "{case}: {:?}", p.checks.violations);
         assert!(tr.warnings().is_empty(), "{case}: {:?}", tr.warnings());
         assert!(tr.pieces().iter().all(|p| p.jerk_limited), "{case}");
