@@ -8,6 +8,7 @@ mod capacity;
 mod checks;
 mod cli;
 mod dynamics;
+mod feeds;
 mod friction;
 mod fuzz;
 mod gcode;
