@@ -631,20 +631,22 @@ class SampleColumns(_message.Message):
     def __init__(self, first_index: _Optional[int] = ..., t: _Optional[_Iterable[float]] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class PlanViolation(_message.Message):
-    __slots__ = ("kind", "leg", "first_time", "worst_time", "worst_value", "limit")
+    __slots__ = ("kind", "leg", "first_time", "worst_time", "worst_value", "limit", "limit_source")
     KIND_FIELD_NUMBER: _ClassVar[int]
     LEG_FIELD_NUMBER: _ClassVar[int]
     FIRST_TIME_FIELD_NUMBER: _ClassVar[int]
     WORST_TIME_FIELD_NUMBER: _ClassVar[int]
     WORST_VALUE_FIELD_NUMBER: _ClassVar[int]
     LIMIT_FIELD_NUMBER: _ClassVar[int]
+    LIMIT_SOURCE_FIELD_NUMBER: _ClassVar[int]
     kind: str
     leg: int
     first_time: float
     worst_time: float
     worst_value: float
     limit: float
-    def __init__(self, kind: _Optional[str] = ..., leg: _Optional[int] = ..., first_time: _Optional[float] = ..., worst_time: _Optional[float] = ..., worst_value: _Optional[float] = ..., limit: _Optional[float] = ...) -> None: ...
+    limit_source: str
+    def __init__(self, kind: _Optional[str] = ..., leg: _Optional[int] = ..., first_time: _Optional[float] = ..., worst_time: _Optional[float] = ..., worst_value: _Optional[float] = ..., limit: _Optional[float] = ..., limit_source: _Optional[str] = ...) -> None: ...
 
 class PlanChecks(_message.Message):
     __slots__ = ("ok", "violations", "peak_slider_speed", "peak_force", "min_stroke_margin", "max_condition")
