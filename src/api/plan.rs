@@ -691,9 +691,13 @@ pub fn plan_error(e: PlanError) -> ApiError {
             let d = violations_json(violations);
             ApiError::infeasible("on_violation", e.to_string()).with_details(d)
         }
-        PlanError::Unfixable { ref violations, .. } => {
+        PlanError::Unfixable { ref violations, waypoint, .. } => {
+            // The place, not the policy: the request may not have set on_violation at all.
             let d = violations_json(violations);
-            ApiError::infeasible("on_violation", e.to_string()).with_details(d)
+            ApiError::infeasible(format!("waypoints[{waypoint}]"), e.to_string()).with_details(d)
+        }
+        PlanError::WaypointBeyondLimits { index, ref reason } => {
+            ApiError::infeasible(format!("waypoints[{index}].pose"), reason.clone())
         }
     }
 }

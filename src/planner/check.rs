@@ -338,6 +338,44 @@ fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64) -> Chan
     }
 }
 
+/// Why a pose at rest breaks a limit that no timing changes (the stroke, a joint angle), or
+/// `None` when it keeps them (or cannot be evaluated: the planner's own errors say why).
+pub(crate) fn pose_beyond_limits(robot: &Robot, pose: &crate::model::Pose, link_model: crate::kinematics::LinkModel) -> Option<String> {
+    let state = crate::kinematics::PoseState::at_rest(*pose);
+    let kin = inverse_kinematics(robot, &state, link_model).ok()?;
+    let lim = robot.limits();
+    let rt = kin.platform.r.transpose();
+    let lambda = kin.lambda();
+    for (i, leg) in robot.legs().iter().enumerate() {
+        let (lo, hi) = (lim.stroke_margin, leg.stroke - lim.stroke_margin);
+        let x = lambda[i];
+        if x < lo * (1.0 - LIMIT_TOLERANCE) - LIMIT_TOLERANCE || x > hi * (1.0 + LIMIT_TOLERANCE) {
+            let (end, by) = if x < lo { ("start", lo - x) } else { ("end", x - hi) };
+            return Some(format!(
+                "beyond the stroke of leg {}: slider position {x:.6} m, {by:.6} m past the {end} of the allowed range [{lo}, {hi:.6}] m",
+                i + 1
+            ));
+        }
+        let u = joint_angle(1.0 - kin.legs[i].n.dot(&leg.home_dir));
+        if u > lim.u_angle * (1.0 + LIMIT_TOLERANCE) {
+            return Some(format!(
+                "the universal joint of leg {} deflects {u:.6} rad, over its limit {} rad",
+                i + 1,
+                lim.u_angle
+            ));
+        }
+        let sa = joint_angle(1.0 - (rt * kin.legs[i].n).dot(&leg.home_dir_platform));
+        if sa > lim.s_angle * (1.0 + LIMIT_TOLERANCE) {
+            return Some(format!(
+                "the spherical joint of leg {} deflects {sa:.6} rad, over its limit {} rad",
+                i + 1,
+                lim.s_angle
+            ));
+        }
+    }
+    None
+}
+
 /// The deflection angle (rad) of a joint channel value 1 - cos(angle).
 fn joint_angle(one_minus_cos: f64) -> f64 {
     (1.0 - one_minus_cos).clamp(-1.0, 1.0).acos()

@@ -158,9 +158,19 @@ pub enum PlanError {
         /// The violations.
         violations: Vec<TrajectoryViolation>,
     },
-    /// Policy "slow_down" and a limit that slowing down cannot fix.
+    /// A waypoint's pose is beyond a limit no timing changes (the stroke, a joint angle).
+    #[error("waypoints[{index}].pose: {reason}")]
+    WaypointBeyondLimits {
+        /// Waypoint index.
+        index: usize,
+        /// Which limit, on which leg, by how much.
+        reason: String,
+    },
+    /// Policy "slow_down" (or machine timing's fallback) and a limit that slowing down cannot fix.
     #[error("slowing down cannot fix {reason}")]
     Unfixable {
+        /// The end waypoint of the piece where it happens (the request's numbering).
+        waypoint: usize,
         /// Why.
         reason: String,
         /// The violations left.
@@ -235,6 +245,11 @@ pub fn sample_trajectory(
     let report = check_trajectory(robot, trajectory, opts, &CheckLimits::robot(robot), None)?;
     Ok((sample(robot, trajectory, opts)?, report))
 }
+/// The end waypoint of the piece that holds time `t`.
+fn waypoint_at(trajectory: &Trajectory, t: f64) -> usize {
+    trajectory.pieces()[trajectory.piece_at(t)].last_waypoint
+}
+
 /// Whether a violation can be cured by stretching time.
 fn time_fixable(kind: ViolationKind) -> bool {
     matches!(kind, ViolationKind::SliderSpeed | ViolationKind::SliderAcceleration | ViolationKind::Force)
@@ -260,6 +275,15 @@ pub fn plan(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan
         }
     }
     let limits = CheckLimits::new(robot, &input.limits);
+    if opts.timing == TimingMode::Machine {
+        // What no timing changes is refused first, with its reason, before any force verdict
+        // of the timing (a pose beyond the stroke may also need an absurd force to hold).
+        for (index, w) in input.waypoints.iter().enumerate() {
+            if let Some(reason) = super::check::pose_beyond_limits(robot, &w.pose, opts.link_model) {
+                return Err(PlanError::WaypointBeyondLimits { index, reason });
+            }
+        }
+    }
     let trajectory = if opts.timing == TimingMode::Machine {
         let model = MachineModel { link_model: opts.link_model, dynamics: opts.dynamics };
         plan_trajectory_machine(robot, input, &model)?
@@ -315,6 +339,7 @@ fn slow_down(
 ) -> Result<(Trajectory, Vec<f64>, CheckReport), PlanError> {
     if let Some(v) = checks.violations.iter().find(|v| !time_fixable(v.kind)) {
         return Err(PlanError::Unfixable {
+            waypoint: waypoint_at(base, v.first_time),
             reason: format!(
                 "a {} violation{} at t = {:.6} s (time does not change the path)",
                 v.kind.as_str(),
@@ -327,6 +352,7 @@ fn slow_down(
     let (current, scale, checks) = stretch(robot, opts, limits, base, scale, checks, &|_: &Piece| true)?;
     if !checks.ok {
         return Err(PlanError::Unfixable {
+            waypoint: waypoint_at(&current, checks.violations[0].first_time),
             reason: "the limits after stretching every piece (the stretched plan still breaks them)".into(),
             violations: checks.violations,
         });
@@ -361,6 +387,7 @@ fn stretch(
         }
         if p.kind == PieceKind::Dwell {
             return Err(PlanError::Unfixable {
+                waypoint: p.last_waypoint,
                 reason: format!(
                     "the limits during the dwell at waypoints[{}] (at rest: time does not change them)",
                     p.last_waypoint
@@ -404,6 +431,7 @@ fn stretch_piece(
         let k = hi * 2.0;
         if k > MAX_STRETCH {
             return Err(PlanError::Unfixable {
+                waypoint: base.pieces()[piece].last_waypoint,
                 reason: format!(
                     "the limits of piece {piece} even when it is stretched {MAX_STRETCH}x in time (a force gravity alone exceeds?)"
                 ),

@@ -263,9 +263,13 @@ pub enum LimitSource {
 impl fmt::Display for LimitSource {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Coordinate(k) => write!(f, "coordinate {k}"),
+            Self::Coordinate(k) => match ["x", "y", "z", "psi", "theta", "phi"].get(*k) {
+                Some(name) => write!(f, "coordinate {name}"),
+                None => write!(f, "coordinate {k}"),
+            },
             Self::Feed => f.write_str("feed"),
-            Self::Slider(i) => write!(f, "slider {i}"),
+            // Human-readable: legs and sliders 1..6, like the paper.
+            Self::Slider(i) => write!(f, "slider {}", i + 1),
         }
     }
 }

@@ -442,7 +442,7 @@ fn what_time_cannot_fix_is_refused_with_its_time() {
         .expect("a reachable pose outside the stroke");
     let input = lines(&[at(0.0, 0.0, ZH), outside], 0.0);
     match plan(&robot, &input, &machine(true)) {
-        Err(PlanError::Unfixable { reason, violations }) => {
+        Err(PlanError::Unfixable { reason, violations, .. }) => {
             assert!(
                 reason.contains("time does not change the path") && reason.contains(" at t = "),
                 "{reason}"

@@ -294,7 +294,7 @@ fn slow_down_refuses_what_time_cannot_fix() {
     };
     let coordinate = PlanOptions { timing: TimingMode::Coordinate, ..Default::default() };
     match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate }) {
-        Err(PlanError::Unfixable { reason, violations }) => {
+        Err(PlanError::Unfixable { reason, violations, .. }) => {
             assert!(reason.contains("stroke"), "{reason}");
             assert!(violations.iter().any(|v| v.kind.as_str() == "stroke"));
         }

@@ -519,8 +519,9 @@ pub fn time_path(
                     p.s,
                     seg,
                     format!(
-                        "holding this pose at rest takes {:.1} N on leg {i} (gravity, payload and wrench alone), over the force limit {} N",
+                        "holding this pose at rest takes {:.1} N on leg {} (gravity, payload and wrench alone), over the force limit {} N",
                         p.c[i].abs(),
+                        i + 1,
                         lim.slider_force
                     ),
                 ));
@@ -738,10 +739,10 @@ fn switch_point(k: usize, grid: &[f64], sol: &reachability::Solution) -> Switch 
 fn infeasible(m: &Model<'_>, ivs: &[Interval], e: Infeasible, lim: &PathLimits) -> TimingError {
     let describe = |t: u32| match binding(t) {
         Some(Binding { source: LimitSource::Slider(i), limit: Limit::Force }) => {
-            format!("the force limit of leg {i} ({} N)", lim.slider_force)
+            format!("the force limit of leg {} ({} N)", i + 1, lim.slider_force)
         }
         Some(Binding { source: LimitSource::Slider(i), limit: Limit::Acceleration }) => {
-            format!("the acceleration limit of slider {i} ({} m/s²)", lim.slider_acceleration)
+            format!("the acceleration limit of slider {} ({} m/s²)", i + 1, lim.slider_acceleration)
         }
         Some(b) => format!("the {} limit of {}", b.limit, b.source),
         None => "the path's end at rest".into(),
