@@ -12,6 +12,7 @@ mod fuzz;
 mod gcode;
 mod kinematics;
 mod machine;
+mod machine_friction;
 mod model;
 mod openapi;
 mod plan;

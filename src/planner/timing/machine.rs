@@ -13,8 +13,12 @@
 //! wrench), `A = τ(q, 0, q') − C` and `B = τ(q, q', q'') − C` (friction off); `λ'` and `λ''` are
 //! the slider accelerations of the same two states. `Φ` is the joint friction (Coulomb terms
 //! that depend on the reaction magnitudes, viscous terms ∝ ṡ): it is not affine in (u, x), so it
-//! enters as an offset evaluated with the full inverse dynamics on the previous profile
-//! (linearise, solve, verify, repeat).
+//! enters linearised on the previous profile (linearise, solve, verify, repeat): at each end of
+//! each interval `Φᵢ ≈ cᵢ + duᵢ u + dxᵢ x` ([`Lin`]), from the full inverse dynamics at the
+//! profile's (x, u), at the opposite `u` (a secant across both signs of the path acceleration:
+//! a switch of the profile that moves by an interval puts braking where accelerating was) and
+//! at 95% of x. A slider's Coulomb force jumps where it reverses (`λ'ᵢ = 0`): knots sit at
+//! those reversals and each side's friction is evaluated just inside its own interval.
 //!
 //! Constraints (each limit lowered by [`MARGIN`]; the feed is not):
 //! `|λ'ᵢ| ṡ ≤ v`, `|λ'ᵢ u + λ''ᵢ x| ≤ a`, `|τᵢ| ≤ F`, `|C'| ṡ ≤ feed`, and any per-coordinate
@@ -24,17 +28,19 @@
 //!
 //! **Rounds.** After each solve the full model (friction included) is evaluated at both ends
 //! and the middle of every interval of the new profile. The friction offsets are replaced by
-//! the new values; an interval whose middle comes within half the margin of a limit is split
+//! the new linearisations; an interval whose middle comes within half the margin of a limit is split
 //! in two, and an interval inside which the profile switches (from a limited acceleration to
 //! a cruise or a braking, or back) is split where the switch is ([`switch_point`]: where the
 //! neighbours' acceleration arcs meet; exact when the rows do not change along the interval),
-//! or halved while it lasts more than [`SWITCH_TIME`] when that point is not found. The profile is accepted when every end and middle keeps a quarter of the margin
-//! with the full model: the limits then hold on the grid, at the middles and, by the
+//! or halved while it lasts more than [`SWITCH_TIME`] when that point is not found. The
+//! profile is accepted when nothing is split, every end and middle keeps a quarter of the
+//! margin with the full model, and the linearised friction it was solved with is within a
+//! quarter of the force margin of the friction found on it: the limits then hold on the grid, at the middles and, by the
 //! smoothness of the rows on a fine grid, between them (the plan's own checks confirm it at
 //! every sample and refine around every peak). At most [`MAX_ROUNDS`] rounds; a profile not
 //! accepted by then is returned as it is, and the planner's slow-down fallback stretches it.
 //!
-//! **Grid.** Knots at segment junctions; intervals of at most [`GRID_STEP`] of pose-space
+//! **Grid.** Knots at segment junctions and, with friction, at slider reversals; intervals of at most [`GRID_STEP`] of pose-space
 //! length and [`GRID_TURN`] of tangent turning, at least [`MIN_INTERVALS`] per segment; then
 //! the splits of the rounds.
 
@@ -66,6 +72,14 @@ pub const MAX_ROUNDS: usize = 8;
 pub const SWITCH_TIME: f64 = 2e-3;
 /// Largest number of grid intervals of one piece (splitting stops there).
 pub const MAX_INTERVALS: usize = 200_000;
+/// Step of the friction's secant in the path acceleration, as a fraction of the path
+/// acceleration at which the fastest slider reaches its acceleration limit ([`Lin`]).
+const DU_STEP: f64 = 0.1;
+/// Step of the friction's secant in the squared speed, as a fraction of it.
+const DX_STEP: f64 = 0.05;
+/// How far inside an interval (fraction of an initial interval) the friction of an end at a
+/// slider reversal is evaluated.
+const REVERSAL_NUDGE: f64 = 1e-6;
 /// Slider speed (m/s) at which the friction of a point at rest is evaluated: Coulomb friction
 /// acts as soon as the motion starts, so a point at rest is judged by its first motion.
 const CREEP_SPEED: f64 = 1e-6;
@@ -148,9 +162,35 @@ struct Interval {
     seg: usize,
     a: Point,
     b: Point,
-    fa: [f64; LEGS],
-    fb: [f64; LEGS],
+    fa: Lin,
+    fb: Lin,
     mid: Option<Point>,
+    /// Where the friction of an end is evaluated when not at the end itself: just inside the
+    /// interval at a slider reversal ([`REVERSAL_NUDGE`]), so that each side of the reversal
+    /// is judged with its own sign of the Coulomb force.
+    ea: Option<Point>,
+    eb: Option<Point>,
+}
+
+/// The friction offset of one grid point linearised in the path acceleration and the squared
+/// speed, `Φᵢ ≈ cᵢ + duᵢ u + dxᵢ x` (zero without friction).
+#[derive(Debug, Clone, Copy, Default)]
+struct Lin {
+    c: [f64; LEGS],
+    du: [f64; LEGS],
+    dx: [f64; LEGS],
+}
+
+impl Lin {
+    #[inline]
+    fn at(&self, i: usize, x: f64, u: f64) -> f64 {
+        self.c[i] + self.du[i] * u + self.dx[i] * x
+    }
+
+    /// The largest difference between the friction `f` found at (x, u) and this prediction.
+    fn error(&self, f: &[f64; LEGS], x: f64, u: f64) -> f64 {
+        (0..LEGS).fold(0.0, |m, i| m.max((f[i] - self.at(i, x, u)).abs()))
+    }
 }
 
 /// Evaluates the model along one path.
@@ -256,6 +296,100 @@ impl<'a> Model<'a> {
         let f = core::array::from_fn(|i| l.force[i] - (p.a[i] * u + p.b[i] * xe + p.c[i]));
         Ok((f, l))
     }
+
+    /// λ'ᵢ at parameter s (kinematics only).
+    fn lam1(&mut self, seg: usize, s: f64, i: usize) -> Result<f64, TimingError> {
+        let d = self.geom.derivs(seg, s);
+        let st = PoseState { pose: d.0, velocity: d.1, acceleration: [0.0; 6] };
+        let geom = self.geom;
+        self.kin.update(self.robot, &st, self.model.link_model).map_err(ik_err(geom, s, seg))?;
+        Ok(self.kin.lambda_dot()[i])
+    }
+
+    /// The first slider reversal strictly between two points of a segment (a λ'ᵢ of opposite
+    /// signs at the two; only with friction, where it matters): its parameter, by the Illinois
+    /// method on λ'ᵢ.
+    fn reversal(&mut self, seg: usize, a: &Point, b: &Point) -> Result<Option<f64>, TimingError> {
+        if !self.model.dynamics.friction {
+            return Ok(None);
+        }
+        let mut first: Option<f64> = None;
+        for i in 0..LEGS {
+            let (mut s0, mut f0, mut s1, mut f1) = (a.s, a.lam1[i], b.s, b.lam1[i]);
+            if !(f0 * f1 < 0.0) {
+                continue;
+            }
+            let (mut side, mut r) = (0, s0);
+            for _ in 0..60 {
+                r = (s0 * f1 - s1 * f0) / (f1 - f0);
+                if !(r > s0 && r < s1) || s1 - s0 <= 1e-12 * (b.s - a.s) {
+                    break;
+                }
+                let f = self.lam1(seg, r, i)?;
+                if f == 0.0 {
+                    break;
+                }
+                if f * f1 < 0.0 {
+                    (s0, f0) = (r, f);
+                    if side == -1 {
+                        f1 *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    (s1, f1) = (r, f);
+                    if side == 1 {
+                        f0 *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            if r > a.s && r < b.s && first.is_none_or(|f| r < f) {
+                first = Some(r);
+            }
+        }
+        Ok(first)
+    }
+
+    /// The friction offset at (x, u) and its linearisation there ([`Lin`]): secants over a
+    /// step of [`DU_STEP`] of the path acceleration that the slider acceleration limit allows
+    /// (towards the other sign of `u`) and of [`DX_STEP`] of `x`. The offset is the friction
+    /// of reaction magnitudes that are norms of affine functions of (u, x), so it is nearly
+    /// affine: the rows stay right when a round moves a switch of the profile (where `u`
+    /// jumps from accelerating to braking) and the rounds converge like Newton's method.
+    fn linearised(
+        &mut self,
+        seg: usize,
+        p: &Point,
+        x: f64,
+        u: f64,
+        lim: &PathLimits,
+    ) -> Result<(Lin, [f64; LEGS], Loads), TimingError> {
+        let (f, l) = self.friction(seg, p, x, u)?;
+        if !self.model.dynamics.friction {
+            return Ok((Lin::default(), f, l));
+        }
+        let lmax = p.lam1.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let mut lin = Lin { c: f, ..Lin::default() };
+        if lmax > 0.0 {
+            let du = -(DU_STEP * (lim.slider_acceleration / lmax)).max(2.0 * u.abs())
+                * if u > 0.0 { 1.0 } else { -1.0 };
+            let (f1, _) = self.friction(seg, p, x, u + du)?;
+            for i in 0..LEGS {
+                lin.du[i] = (f1[i] - f[i]) / du;
+            }
+        }
+        if DX_STEP > 0.0 && x > 0.0 {
+            let dx = -DX_STEP * x;
+            let (f2, _) = self.friction(seg, p, x + dx, u)?;
+            for i in 0..LEGS {
+                lin.dx[i] = (f2[i] - f[i]) / dx;
+            }
+        }
+        for i in 0..LEGS {
+            lin.c[i] = f[i] - lin.du[i] * u - lin.dx[i] * x;
+        }
+        Ok((lin, f, l))
+    }
 }
 
 fn error_at(geom: &PathGeom, s: f64, seg: usize, reason: String) -> TimingError {
@@ -337,10 +471,11 @@ impl Bounds {
                     hi: self.a,
                     tag: tag(Kind::SliderAcceleration, i),
                 });
-                let off = p.c[i] + f[i];
+                let (pa, pb) = (p.a[i] + f.du[i], p.b[i] + f.dx[i]);
+                let off = p.c[i] + f.c[i];
                 out.push(Row {
-                    p: p.a[i] + k2 * p.b[i],
-                    q: p.b[i],
+                    p: pa + k2 * pb,
+                    q: pb,
                     lo: -self.f - off,
                     hi: self.f - off,
                     tag: tag(Kind::Force, i),
@@ -482,7 +617,37 @@ fn initial_grid(geom: &PathGeom, model: &mut Model<'_>) -> Result<Vec<Interval>,
         for k in 1..=n {
             let s = if k == n { s1 } else { s0 + (s1 - s0) * k as f64 / n as f64 };
             let p = model.point(seg, s)?;
-            out.push(Interval { seg, a: prev, b: p, fa: [0.0; LEGS], fb: [0.0; LEGS], mid: None });
+            let mut ea = None;
+            // Knots at the slider reversals inside (λ'ᵢ changes sign): a slider's Coulomb force
+            // jumps there, so no interval may straddle one.
+            while let Some(r) = model.reversal(seg, ea.as_ref().unwrap_or(&prev), &p)? {
+                let h = (p.s - prev.s).min(r - prev.s).min(p.s - r);
+                let nudge = REVERSAL_NUDGE * (s1 - s0) / n as f64;
+                let knot = model.point(seg, r)?;
+                let eb = Some(model.point(seg, r - nudge.min(0.5 * h))?);
+                out.push(Interval {
+                    seg,
+                    a: prev,
+                    b: knot,
+                    fa: Lin::default(),
+                    fb: Lin::default(),
+                    mid: None,
+                    ea,
+                    eb,
+                });
+                ea = Some(model.point(seg, r + nudge.min(0.5 * h))?);
+                prev = knot;
+            }
+            out.push(Interval {
+                seg,
+                a: prev,
+                b: p,
+                fa: Lin::default(),
+                fb: Lin::default(),
+                mid: None,
+                ea,
+                eb: None,
+            });
             prev = p;
         }
     }
@@ -574,16 +739,15 @@ pub fn time_path(
         let mut split = Vec::new();
         for (k, iv) in ivs.iter_mut().enumerate() {
             let (xa, xb, u) = (sol.x[k], sol.x[k + 1], sol.u[k]);
-            let (fa, la) = m.friction(iv.seg, &iv.a, xa, u)?;
-            let (fb, lb) = m.friction(iv.seg, &iv.b, xb, u)?;
+            let (fa, va, la) = m.linearised(iv.seg, iv.ea.as_ref().unwrap_or(&iv.a), xa, u, lim)?;
+            let (fb, vb, lb) = m.linearised(iv.seg, iv.eb.as_ref().unwrap_or(&iv.b), xb, u, lim)?;
             worst = worst
                 .max(load(&la, &iv.a, xa.sqrt(), lim))
                 .max(load(&lb, &iv.b, xb.sqrt(), lim))
                 .max(coord_load(&iv.a, xa, u, lim))
                 .max(coord_load(&iv.b, xb, u, lim));
-            for i in 0..LEGS {
-                change = change.max((fa[i] - iv.fa[i]).abs()).max((fb[i] - iv.fb[i]).abs());
-            }
+            // How far the rows the profile was solved with were from the friction found on it.
+            change = change.max(iv.fa.error(&va, xa, u)).max(iv.fb.error(&vb, xb, u));
             iv.fa = fa;
             iv.fb = fb;
             let pm = match iv.mid {
@@ -591,7 +755,7 @@ pub fn time_path(
                 None => *iv.mid.insert(m.point(iv.seg, 0.5 * (iv.a.s + iv.b.s))?),
             };
             let xm = 0.5 * (xa + xb);
-            let (fm, lm) = m.friction(iv.seg, &pm, xm, u)?;
+            let (_, lm) = m.friction(iv.seg, &pm, xm, u)?;
             let lm_load = load(&lm, &pm, xm.sqrt(), lim).max(coord_load(&pm, xm, u, lim));
             worst = worst.max(lm_load);
             // Split where the middle comes near a limit, and where the profile switches (from
@@ -607,17 +771,16 @@ pub fn time_path(
             let switch =
                 edge || (k > 0 && class(k - 1) != class(k)) || (k + 1 < n && class(k + 1) != class(k));
             if near {
-                split.push((k, pm, fm));
+                split.push((k, pm, xm, u));
             } else if switch {
                 match switch_point(k, &grid, &sol) {
                     Switch::Resolved => {}
                     Switch::At(s) if dts[k] > SWITCH_TIME => {
                         let p = m.point(iv.seg, s)?;
-                        let (f, _) = m.friction(iv.seg, &p, xa + 2.0 * u * (s - iv.a.s), u)?;
-                        split.push((k, p, f));
+                        split.push((k, p, xa + 2.0 * u * (s - iv.a.s), u));
                     }
                     Switch::At(_) => {}
-                    Switch::Unknown if dts[k] > SWITCH_TIME => split.push((k, pm, fm)),
+                    Switch::Unknown if dts[k] > SWITCH_TIME => split.push((k, pm, xm, u)),
                     Switch::Unknown => {}
                 }
             }
@@ -640,9 +803,10 @@ pub fn time_path(
         let mut split = split.into_iter().peekable();
         for (k, iv) in ivs.into_iter().enumerate() {
             match split.next_if(|s| s.0 == k) {
-                Some((_, pm, fm)) => {
-                    next.push(Interval { b: pm, fb: fm, mid: None, ..iv });
-                    next.push(Interval { a: pm, fa: fm, mid: None, ..iv });
+                Some((_, pm, xm, um)) => {
+                    let (fm, _, _) = m.linearised(iv.seg, &pm, xm, um, lim)?;
+                    next.push(Interval { b: pm, fb: fm, mid: None, eb: None, ..iv });
+                    next.push(Interval { a: pm, fa: fm, mid: None, ea: None, ..iv });
                 }
                 None => next.push(iv),
             }
