@@ -27,22 +27,23 @@
 //! TOPP-RA.
 //!
 //! **Rounds.** After each solve the full model (friction included) is evaluated at both ends
-//! and the middle of every interval of the new profile. The friction offsets are replaced by
-//! the new linearisations; an interval whose middle comes within half the margin of a limit is split
-//! in two, and an interval inside which the profile switches (from a limited acceleration to
-//! a cruise or a braking, or back) is split where the switch is ([`switch_point`]: where the
-//! neighbours' acceleration arcs meet; exact when the rows do not change along the interval),
-//! or halved while it lasts more than [`SWITCH_TIME`] when that point is not found. The
-//! profile is accepted when nothing is split, every end and middle keeps a quarter of the
-//! margin with the full model, and the linearised friction it was solved with is within a
-//! quarter of the force margin of the friction found on it: the limits then hold on the grid, at the middles and, by the
-//! smoothness of the rows on a fine grid, between them (the plan's own checks confirm it at
-//! every sample and refine around every peak). At most [`MAX_ROUNDS`] rounds; a profile not
-//! accepted by then is returned as it is, and the planner's slow-down fallback stretches it.
+//! and the middle of every interval of the new profile. The friction linearisations are
+//! replaced by new ones made on it; an interval whose middle comes within half the margin of a
+//! limit is split in two, and an interval inside which the profile switches (from a limited
+//! acceleration to a cruise or a braking, or back) is split where the switch is
+//! ([`switch_point`]: where the neighbours' acceleration arcs meet; exact when the rows do not
+//! change along the interval), or halved while it lasts more than [`SWITCH_TIME`] when that
+//! point is not found. The profile is accepted when nothing is split, every end and middle
+//! keeps a quarter of the margin with the full model, and the linearised friction it was solved
+//! with is within a quarter of the force margin of the friction found on it: the limits then
+//! hold on the grid, at the middles and, by the smoothness of the rows on a fine grid, between
+//! them (the plan's own checks confirm it at every sample and refine around every peak). At
+//! most [`MAX_ROUNDS`] rounds; a profile not accepted by then is returned as it is, and the
+//! planner's slow-down fallback stretches it if it breaks a limit at a sample.
 //!
-//! **Grid.** Knots at segment junctions and, with friction, at slider reversals; intervals of at most [`GRID_STEP`] of pose-space
-//! length and [`GRID_TURN`] of tangent turning, at least [`MIN_INTERVALS`] per segment; then
-//! the splits of the rounds.
+//! **Grid.** Knots at segment junctions and, with friction, at slider reversals; intervals of
+//! at most [`GRID_STEP`] of pose-space length and [`GRID_TURN`] of tangent turning, at least
+//! [`MIN_INTERVALS`] per segment; then the splits of the rounds.
 
 #![allow(clippy::needless_range_loop)] // index arithmetic over the six legs is the clearest form here
 
