@@ -15,6 +15,7 @@ mod gcode;
 mod gcode_frame;
 mod kinematics;
 mod machine;
+mod machine_friction;
 mod model;
 mod openapi;
 mod plan;
