@@ -340,7 +340,11 @@ fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64) -> Chan
 
 /// Why a pose at rest breaks a limit that no timing changes (the stroke, a joint angle), or
 /// `None` when it keeps them (or cannot be evaluated: the planner's own errors say why).
-pub(crate) fn pose_beyond_limits(robot: &Robot, pose: &crate::model::Pose, link_model: crate::kinematics::LinkModel) -> Option<String> {
+pub(crate) fn pose_beyond_limits(
+    robot: &Robot,
+    pose: &crate::model::Pose,
+    link_model: crate::kinematics::LinkModel,
+) -> Option<String> {
     let state = crate::kinematics::PoseState::at_rest(*pose);
     let kin = inverse_kinematics(robot, &state, link_model).ok()?;
     let lim = robot.limits();

@@ -41,7 +41,7 @@ fn dense(robot: &Robot, p: &Plan, opts: &PlanOptions) -> Dense {
     let big_t = p.trajectory.duration();
     let n = (big_t / 1e-4).ceil() as usize;
     let mut d = Dense { t: Vec::new(), lambda: Vec::new(), speed: Vec::new(), force: Vec::new() };
-    let mut push = |d: &mut Dense, t: f64| {
+    let push = |d: &mut Dense, t: f64| {
         let (l, v, f) = eval(robot, p, opts, t);
         d.t.push(t);
         d.lambda.push(l);
@@ -309,7 +309,7 @@ fn a_request_force_limit_is_kept_by_every_move_and_judged_by_the_checks() {
     assert!(!forces.is_empty());
     for v in forces {
         assert_eq!((v.limit, v.limit_source), (limit, LimitSource::Request));
-        assert_eq!(p.trajectory.piece_at(v.worst_time) != rapid, true);
+        assert_ne!(p.trajectory.piece_at(v.worst_time), rapid);
     }
     assert_eq!(
         (0..LEGS).filter(|&l| Dense::peak(&d.force, l) > limit).collect::<Vec<_>>(),
