@@ -20,7 +20,8 @@ use crate::kinematics::forward::singularity_from;
 use crate::kinematics::{Kinematics, inverse_kinematics};
 use crate::model::{LEGS, Robot};
 
-use super::plan::{PlanError, PlanOptions, PlanSample};
+pub use super::sampling::{LimitSource, TrajectoryViolation};
+use super::sampling::{PlanError, PlanOptions, PlanSample};
 use super::trajectory::Trajectory;
 use super::types::PathLimits;
 
@@ -46,26 +47,6 @@ pub const CLOSE_TO_LIMIT: f64 = 2e-4;
 /// Golden-section steps of a refinement (the bracket shrinks by 0.618 per step: 30 steps take a
 /// 4 ms bracket below 1 ns).
 pub const REFINE_STEPS: usize = 30;
-
-/// Which limit a check judged against: the robot's own, or a tighter one of the request.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum LimitSource {
-    /// The robot file's limit.
-    #[default]
-    Robot,
-    /// The request's `slider_limits`, tighter than the robot's.
-    Request,
-}
-
-impl LimitSource {
-    /// The wire name: `"robot"` or `"slider_limits"` (the request field that set it).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Robot => "robot",
-            Self::Request => "slider_limits",
-        }
-    }
-}
 
 /// One checked limit and where it comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,25 +107,6 @@ impl CheckLimits {
             _ => LimitSource::Robot,
         }
     }
-}
-
-/// A limit broken somewhere on the trajectory.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrajectoryViolation {
-    /// Which limit.
-    pub kind: ViolationKind,
-    /// The leg (None for the singularity measure).
-    pub leg: Option<usize>,
-    /// First time at which it is broken (s): a check-grid point or a refined peak.
-    pub first_time: f64,
-    /// Time of the worst value, refined (s).
-    pub worst_time: f64,
-    /// The worst value (signed, in the quantity's unit).
-    pub worst_value: f64,
-    /// The limit (for the stroke: the end of the allowed range crossed).
-    pub limit: f64,
-    /// Whose limit it is.
-    pub limit_source: LimitSource,
 }
 
 /// The checks of a plan.

@@ -15,6 +15,7 @@ pub mod path;
 pub mod plan;
 pub mod profile;
 pub mod rapid;
+pub mod sampling;
 pub mod timing;
 pub mod trajectory;
 pub mod types;

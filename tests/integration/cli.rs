@@ -550,7 +550,8 @@ fn unreachable_pose_exits_3_naming_the_sample_and_legs() {
         3,
         &["samples[1].pose", "unreachable"],
     );
-    for i in 0..6 {
+    // Messages number the legs 1..6, like the paper.
+    for i in 1..=6 {
         assert!(err.contains(&format!("leg {i}")), "z = 3 m: leg {i} not named: {err:?}");
     }
     // A pose where only some legs fail (found by walking out along y, discriminants here).
@@ -571,10 +572,11 @@ fn unreachable_pose_exits_3_naming_the_sample_and_legs() {
         &["samples[0].pose"],
     );
     for (i, v) in k.iter().enumerate() {
+        let n = i + 1;
         assert_eq!(
-            err.contains(&format!("leg {i} ")),
+            err.contains(&format!("leg {n} ")),
             *v < 0.0,
-            "leg {i} (discriminant {v}) named wrongly in {err:?}"
+            "leg {n} (discriminant {v}) named wrongly in {err:?}"
         );
     }
 }

@@ -292,3 +292,34 @@ fn machine_jerk_timing_keeps_each_moves_feed() {
         assert!(worst.iter().all(|&j| j <= jerk * (1.0 + 2e-3)), "{case}: slider jerk {worst:?} over {jerk}");
     }
 }
+
+/// The phase table says what the profile does: a feed move from rest under machine timing (the
+/// pocket program's plunge: 5 mm/s, reached within a millisecond or two) starts with an
+/// `accelerate` phase that ends where the tool is at its feed, then cruises at it; never a
+/// `cruise` from rest. Speeds from the analytic trajectory's velocity.
+#[test]
+fn a_feed_move_from_rest_starts_with_its_acceleration_phase() {
+    use hexaslide::planner::trajectory::PhaseKind;
+    let robot = Robot::paper();
+    let feed = 0.005;
+    let input = PathInput {
+        waypoints: moves(&[at(0.0, 0.0, 0.0), at(0.0, 0.0, 0.006), at(0.02, 0.0, 0.006)], &[feed, 0.01]),
+        limits: PathLimits::machine(&robot),
+        blend_tolerance: 1e-5,
+    };
+    let opts = PlanOptions { timing: TimingMode::Machine, ..PlanOptions::default() };
+    let p = plan_full(&robot, &input, &opts).unwrap();
+    let piece = &p.trajectory.pieces()[0];
+    let speed = |t: f64| {
+        let v = p.trajectory.state_at(&robot, t).unwrap().velocity;
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+    };
+    let first = piece.phases[0];
+    assert_eq!(first.kind, PhaseKind::Accelerate, "{:?}", piece.phases);
+    assert!(first.t_end - first.t_start < 0.01, "{first:?}");
+    let cruise = piece.phases.iter().find(|ph| ph.kind == PhaseKind::Cruise).expect("a cruise");
+    assert!(cruise.t_start >= first.t_end - 1e-12);
+    assert!(speed(cruise.t_start) >= 0.95 * feed, "{} at {}", speed(cruise.t_start), cruise.t_start);
+    let mid = 0.5 * (cruise.t_start + cruise.t_end);
+    assert!((speed(mid) - feed).abs() <= 0.01 * feed, "{} at {mid}", speed(mid));
+}

@@ -1002,7 +1002,7 @@ fn dwell_blocks_and_feed_caps() {
 
 #[test]
 fn a_planner_error_names_the_program_line() {
-    for (block, field) in [("N70 G0 X2000", "waypoints[2].pose"), ("N70 G0 A80", "waypoints[2]")] {
+    for (block, field) in [("N70 G0 X2000", "waypoints[2].pose"), ("N70 G0 A80", "waypoints[2].pose")] {
         let req = plan_request(&format!("G21\nG0 X1\n{block}\nM2"), "machine");
         let e = api::plan::run_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES).unwrap_err();
         assert_eq!(e.field, field, "{e}");

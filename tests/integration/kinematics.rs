@@ -817,8 +817,10 @@ fn assert_unreachable_exactly(robot: &Robot, pose: &Pose, what: &str) -> Vec<usi
             assert!((kg - ke).abs() < 1e-12 * (1.0 + ke.abs()), "{what}: leg {i} discriminant {kg} vs {ke}");
         }
         let msg = e.to_string();
+        // Messages number the legs 1..6, like the paper.
         for i in &exp_legs {
-            assert!(msg.contains(&format!("leg {i}")), "{what}: message {msg:?} does not name leg {i}");
+            let n = i + 1;
+            assert!(msg.contains(&format!("leg {n} ")), "{what}: message {msg:?} does not name leg {n}");
         }
     }
     expected.iter().map(|e| e.0).collect()

@@ -442,6 +442,12 @@ fn what_time_cannot_fix_is_refused_with_its_time() {
         .expect("a reachable pose outside the stroke");
     let input = lines(&[at(0.0, 0.0, ZH), outside], 0.0);
     match plan(&robot, &input, &machine(true)) {
+        // The end waypoint itself is beyond the stroke: refused as that, naming it, before any
+        // force verdict of the timing.
+        Err(PlanError::WaypointBeyondLimits { index, reason }) => {
+            assert_eq!(index, 1);
+            assert!(reason.starts_with("beyond the stroke of leg "), "{reason}");
+        }
         Err(PlanError::Unfixable { reason, violations, .. }) => {
             assert!(
                 reason.contains("time does not change the path") && reason.contains(" at t = "),

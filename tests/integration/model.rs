@@ -327,7 +327,10 @@ fn home_must_be_reachable() {
     let e = refuse("home z = 3", |s| s.home[2] = 3.0);
     assert!(matches!(e, ModelError::Invalid { .. }), "{e:?}");
     assert_field(&e, "home", "home z = 3");
-    assert!(e.to_string().contains("leg 0"), "message should name the first leg that cannot reach: {e}");
+    assert!(
+        e.to_string().contains("leg 1 "),
+        "message should name the first leg (1..6) that cannot reach: {e}"
+    );
 }
 
 #[test]

@@ -422,7 +422,7 @@ fn cli_plan_json_csv_and_errors() {
                  "limits":{"velocity":[1,1,1,1,1,1],"acceleration":[1,1,1,1,1,1]}}"#;
     let (code, _, err) = run_cli(&["plan", "--input", "-"], far);
     assert_eq!(code, 3, "{err}");
-    assert!(err.starts_with("error: waypoints[1].pose: pose unreachable for leg 0"), "{err}");
+    assert!(err.starts_with("error: waypoints[1].pose: pose unreachable for leg 1 "), "{err}");
     // Reject: exit 3 and the violations as details.
     let fast = r#"{"waypoints":[{"pose":[0,0,0.930172230640337,0,0,0]},{"pose":[0.1,0,0.930172230640337,0,0,0]}],
                   "timing":"coordinate","limits":{"velocity":[3,3,3,3,3,3],"acceleration":[60,60,60,60,60,60]},"on_violation":"reject"}"#;

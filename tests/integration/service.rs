@@ -894,6 +894,11 @@ async fn plan_timing_limits_and_slider_force_on_both_wires() {
     assert_eq!(field, "slider_limits.velocity");
     let (field, _) = refused(post(&url, &plan_with(r#","slider_limits":{"acceleration":25}"#, true)).await);
     assert_eq!(field, "slider_limits.acceleration");
+    // Above the robot's limit under coordinate timing too: the request's limits are the answer's.
+    let (field, _) = refused(
+        post(&url, &plan_with(r#","timing":"coordinate","slider_limits":{"force":401}"#, true)).await,
+    );
+    assert_eq!(field, "slider_limits.force");
 
     // Accepted: the answer names the timing used (default machine).
     for (extra, timing) in [
@@ -901,8 +906,8 @@ async fn plan_timing_limits_and_slider_force_on_both_wires() {
         (r#","timing":"machine""#, "machine"),
         (r#","timing":"machine","slider_limits":{"velocity":1.5,"acceleration":20,"force":400}"#, "machine"),
         (r#","timing":"coordinate""#, "coordinate"),
-        // Coordinate timing leaves force unused: a value above the robot's is no error.
-        (r#","timing":"coordinate","slider_limits":{"force":401}"#, "coordinate"),
+        // Coordinate timing judges by the request's force limit (and times rapid moves by it).
+        (r#","timing":"coordinate","slider_limits":{"force":399}"#, "coordinate"),
     ] {
         let reply = post(&url, &plan_with(extra, true)).await;
         assert_eq!(reply.status, 200, "{extra}: {}", reply.text());

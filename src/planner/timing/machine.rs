@@ -936,6 +936,10 @@ fn infeasible(m: &Model<'_>, ivs: &[Interval], e: Infeasible, lim: &PathLimits) 
     }
 }
 
+/// Relative change of the path speed over an interval that follows a speed cap above which it
+/// is not called a cruise.
+const CRUISE_CHANGE: f64 = 0.05;
+
 /// Times and phases of a solution.
 fn finish(sol: reachability::Solution, grid: Vec<f64>, seg: Vec<u32>) -> MachineTiming {
     let n = seg.len();
@@ -954,7 +958,19 @@ fn finish(sol: reachability::Solution, grid: Vec<f64>, seg: Vec<u32>) -> Machine
             Active::Row(tg) => {
                 (if u >= 0.0 { PhaseKind::Accelerate } else { PhaseKind::Decelerate }, binding(tg))
             }
-            Active::Follow(SetBound::Cap(tg)) => (PhaseKind::Cruise, binding(tg)),
+            // Following a speed cap is a cruise, unless the interval holds a start or a stop
+            // (from rest to the cap within it, e.g. a feed reached in 2 ms): then it accelerates
+            // or decelerates, bound by no limit of its own (the phase table says what happens).
+            Active::Follow(SetBound::Cap(tg)) => {
+                let (v0, v1) = (sol.x[k].max(0.0).sqrt(), sol.x[k + 1].max(0.0).sqrt());
+                if v1 > (1.0 + CRUISE_CHANGE) * v0 {
+                    (PhaseKind::Accelerate, None)
+                } else if v0 > (1.0 + CRUISE_CHANGE) * v1 {
+                    (PhaseKind::Decelerate, None)
+                } else {
+                    (PhaseKind::Cruise, binding(tg))
+                }
+            }
             Active::Follow(SetBound::Rows(tg)) => (PhaseKind::Cruise, binding(tg)),
             Active::Follow(SetBound::Decelerate(tg)) => (PhaseKind::Decelerate, binding(tg)),
             Active::Follow(SetBound::End) => (PhaseKind::Decelerate, None),
