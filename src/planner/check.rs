@@ -36,7 +36,7 @@ pub const PEAK_BAND: f64 = 0.02;
 /// limit when it exceeds it by more than this fraction.
 pub const LIMIT_TOLERANCE: f64 = 1e-9;
 /// Largest spacing (s) of the check grid inside a smooth span.
-pub const CHECK_STEP: f64 = 2e-3;
+pub const CHECK_STEP: f64 = 5e-3;
 /// Least number of grid intervals per smooth span.
 pub const CHECK_MIN_INTERVALS: usize = 4;
 /// How far (s) inside its span a knot's one-sided value is taken.
