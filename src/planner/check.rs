@@ -350,10 +350,16 @@ fn joint_angle(one_minus_cos: f64) -> f64 {
 /// The check grid of `trajectory` within `[w0, w1]`: per smooth span between two knots, its
 /// two ends ([`KNOT_OFFSET`] inside) and interior points at most [`CHECK_STEP`] apart (at
 /// least [`CHECK_MIN_INTERVALS`] intervals). Returns the times and, per time, its span's index.
-pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64)) -> (Vec<f64>, Vec<u32>) {
+/// The work is bounded by `budget` points (the plan's sample cap): a longer window is checked
+/// at its length over `budget` (a step set by the trajectory and the server, never by the
+/// sample period), and with more spans than a sixth of the budget each gets one interval.
+pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64), budget: usize) -> (Vec<f64>, Vec<u32>) {
     let mut knots: Vec<f64> = trajectory.knots().into_iter().filter(|&t| t > w0 && t < w1).collect();
     knots.insert(0, w0.max(0.0));
     knots.push(w1.min(trajectory.duration()));
+    let budget = budget.max(1) as f64;
+    let step = CHECK_STEP.max((knots[knots.len() - 1] - knots[0]) / budget);
+    let min_intervals = if 6.0 * knots.len() as f64 > budget { 1 } else { CHECK_MIN_INTERVALS };
     let mut times = Vec::new();
     let mut spans = Vec::new();
     for (i, w) in knots.windows(2).enumerate() {
@@ -362,7 +368,7 @@ pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64)) -> (Vec<f64>, V
         if !(len > 0.0) {
             continue;
         }
-        let n = ((len / CHECK_STEP).ceil() as usize).max(CHECK_MIN_INTERVALS);
+        let n = ((len / step).ceil() as usize).max(min_intervals);
         let edge = KNOT_OFFSET.min(len / (4 * n) as f64);
         times.push(a + edge);
         for j in 1..n {
@@ -384,7 +390,7 @@ pub(crate) fn check(
 ) -> Result<CheckReport, PlanError> {
     let robot = ev.robot;
     let window = window.unwrap_or((0.0, ev.trajectory.duration()));
-    let (times, spans) = check_grid(ev.trajectory, window);
+    let (times, spans) = check_grid(ev.trajectory, window, ev.opts.max_samples);
     let mut ch = Vec::with_capacity(times.len());
     for &t in &times {
         ch.push(ev.channels(t)?);
