@@ -369,7 +369,7 @@ pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64), budget: usize) 
             continue;
         }
         let n = ((len / step).ceil() as usize).max(min_intervals);
-        let edge = KNOT_OFFSET.min(len / (4 * n) as f64);
+        let edge = KNOT_OFFSET.min(len / (4.0 * n as f64));
         times.push(a + edge);
         for j in 1..n {
             times.push(a + len * j as f64 / n as f64);
