@@ -287,17 +287,27 @@ fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64) -> Chan
     } else {
         bound
     };
-    let rt = kin.platform.r.transpose();
-    let legs = robot.legs();
+    let (u, sj) = joint_channels(robot, kin);
     Channels {
         lambda: s.slider_position,
         speed: s.slider_velocity,
         accel: s.slider_acceleration,
         force: s.force,
-        u: std::array::from_fn(|i| 1.0 - kin.legs[i].n.dot(&legs[i].home_dir)),
-        s: std::array::from_fn(|i| 1.0 - (rt * kin.legs[i].n).dot(&legs[i].home_dir_platform)),
+        u,
+        s: sj,
         condition,
     }
+}
+
+/// The joint channels, 1 - cos(deflection) per leg: universal joints (seen from the slider) and
+/// spherical joints (seen from the platform).
+fn joint_channels(robot: &Robot, kin: &Kinematics) -> ([f64; LEGS], [f64; LEGS]) {
+    let rt = kin.platform.r.transpose();
+    let legs = robot.legs();
+    (
+        std::array::from_fn(|i| 1.0 - kin.legs[i].n.dot(&legs[i].home_dir)),
+        std::array::from_fn(|i| 1.0 - (rt * kin.legs[i].n).dot(&legs[i].home_dir_platform)),
+    )
 }
 
 /// Why a pose at rest breaks a limit that no timing changes (the stroke, a joint angle), or
@@ -310,8 +320,8 @@ pub(crate) fn pose_beyond_limits(
     let state = crate::kinematics::PoseState::at_rest(*pose);
     let kin = inverse_kinematics(robot, &state, link_model).ok()?;
     let lim = robot.limits();
-    let rt = kin.platform.r.transpose();
     let lambda = kin.lambda();
+    let (uj, sj) = joint_channels(robot, &kin);
     for (i, leg) in robot.legs().iter().enumerate() {
         let (lo, hi) = (lim.stroke_margin, leg.stroke - lim.stroke_margin);
         let x = lambda[i];
@@ -322,7 +332,7 @@ pub(crate) fn pose_beyond_limits(
                 i + 1
             ));
         }
-        let u = joint_angle(1.0 - kin.legs[i].n.dot(&leg.home_dir));
+        let u = joint_angle(uj[i]);
         if u > lim.u_angle * (1.0 + LIMIT_TOLERANCE) {
             return Some(format!(
                 "the universal joint of leg {} deflects {u:.6} rad, over its limit {} rad",
@@ -330,7 +340,7 @@ pub(crate) fn pose_beyond_limits(
                 lim.u_angle
             ));
         }
-        let sa = joint_angle(1.0 - (rt * kin.legs[i].n).dot(&leg.home_dir_platform));
+        let sa = joint_angle(sj[i]);
         if sa > lim.s_angle * (1.0 + LIMIT_TOLERANCE) {
             return Some(format!(
                 "the spherical joint of leg {} deflects {sa:.6} rad, over its limit {} rad",
