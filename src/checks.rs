@@ -15,6 +15,8 @@ pub enum ViolationKind {
     SliderSpeed,
     /// |lambdaddot| above the slider acceleration limit.
     SliderAcceleration,
+    /// |d³λ/dt³| above the slider jerk limit of a jerk-limited plan (trajectory checks only).
+    SliderJerk,
     /// |tau| above the actuator force limit.
     Force,
     /// Universal-joint deflection above its limit.
@@ -32,6 +34,7 @@ impl ViolationKind {
             Self::Stroke => "stroke",
             Self::SliderSpeed => "slider_speed",
             Self::SliderAcceleration => "slider_acceleration",
+            Self::SliderJerk => "slider_jerk",
             Self::Force => "force",
             Self::UJoint => "u_joint",
             Self::SJoint => "s_joint",

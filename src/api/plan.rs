@@ -197,8 +197,8 @@ pub struct PlanSampleOut {
 /// A violation over the trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryViolationOut {
-    /// "stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint",
-    /// "singularity".
+    /// "stroke", "slider_speed", "slider_acceleration", "slider_jerk" (jerk-limited pieces of a
+    /// plan with a slider jerk limit), "force", "u_joint", "s_joint", "singularity".
     pub kind: String,
     /// Leg, 0-based (absent for "singularity").
     #[serde(skip_serializing_if = "Option::is_none")]

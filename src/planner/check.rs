@@ -47,6 +47,11 @@ pub const CLOSE_TO_LIMIT: f64 = 2e-4;
 /// Golden-section steps of a refinement (the bracket shrinks by 0.618 per step: 30 steps take a
 /// 4 ms bracket below 1 ns).
 pub const REFINE_STEPS: usize = 30;
+/// Step (s) of the finite differences of the slider accelerations that give the slider jerk
+/// (central inside a span, one-sided second order at its ends; at most a quarter of a short
+/// span). Inside a span the motion is smooth, so the error is O(h²) of the fifth derivative:
+/// far below 1e-6 of any limit, and above the rounding of λ̈ divided by h.
+pub const JERK_STEP: f64 = 1e-5;
 
 /// One checked limit and where it comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,6 +72,8 @@ pub struct CheckLimits {
     pub slider_acceleration: CheckedLimit,
     /// |τ| (N).
     pub force: CheckedLimit,
+    /// |d³λ/dt³| (m/s³), checked on jerk-limited pieces when the path has a slider jerk limit.
+    pub slider_jerk: Option<CheckedLimit>,
 }
 
 impl CheckLimits {
@@ -78,6 +85,7 @@ impl CheckLimits {
             slider_speed: own(l.slider_speed),
             slider_acceleration: own(l.slider_acceleration),
             force: own(l.force),
+            slider_jerk: None,
         }
     }
 
@@ -95,6 +103,12 @@ impl CheckLimits {
             slider_speed: pick(l.slider_speed, path.slider_velocity),
             slider_acceleration: pick(l.slider_acceleration, path.slider_acceleration),
             force: pick(l.force, path.slider_force),
+            // The robot's slider jerk is the default of a jerk-limited plan, not a ceiling: the
+            // path's own limit is checked, attributed to the robot when it is the robot's value.
+            slider_jerk: path.slider_jerk.map(|value| CheckedLimit {
+                value,
+                source: if value == l.slider_jerk { LimitSource::Robot } else { LimitSource::Request },
+            }),
         }
     }
 
@@ -104,6 +118,7 @@ impl CheckLimits {
             ViolationKind::SliderSpeed => self.slider_speed.source,
             ViolationKind::SliderAcceleration => self.slider_acceleration.source,
             ViolationKind::Force => self.force.source,
+            ViolationKind::SliderJerk => self.slider_jerk.map_or(LimitSource::Robot, |j| j.source),
             _ => LimitSource::Robot,
         }
     }
@@ -133,16 +148,19 @@ struct Channels {
     lambda: [f64; LEGS],
     speed: [f64; LEGS],
     accel: [f64; LEGS],
+    /// Zero where the slider jerk is not checked.
+    jerk: [f64; LEGS],
     force: [f64; LEGS],
     u: [f64; LEGS],
     s: [f64; LEGS],
     condition: f64,
 }
 
-const PER_LEG: [ViolationKind; 6] = [
+const PER_LEG: [ViolationKind; 7] = [
     ViolationKind::Stroke,
     ViolationKind::SliderSpeed,
     ViolationKind::SliderAcceleration,
+    ViolationKind::SliderJerk,
     ViolationKind::Force,
     ViolationKind::UJoint,
     ViolationKind::SJoint,
@@ -154,6 +172,7 @@ impl Channels {
             ViolationKind::Stroke => self.lambda[leg],
             ViolationKind::SliderSpeed => self.speed[leg],
             ViolationKind::SliderAcceleration => self.accel[leg],
+            ViolationKind::SliderJerk => self.jerk[leg],
             ViolationKind::Force => self.force[leg],
             ViolationKind::UJoint => self.u[leg],
             ViolationKind::SJoint => self.s[leg],
@@ -190,6 +209,10 @@ impl Norm {
                 plain(limits.slider_acceleration.value, limits.slider_acceleration.value)
             }
             ViolationKind::Force => plain(limits.force.value, limits.force.value),
+            ViolationKind::SliderJerk => {
+                let j = limits.slider_jerk.map_or(f64::INFINITY, |j| j.value);
+                plain(j, j)
+            }
             // The joint channels hold 1 - cos(angle).
             ViolationKind::UJoint => plain(1.0 - lim.u_angle.cos(), lim.u_angle),
             ViolationKind::SJoint => plain(1.0 - lim.s_angle.cos(), lim.s_angle),
@@ -217,11 +240,20 @@ pub(crate) struct Evaluator<'a> {
     kin: Option<Kinematics>,
     /// Reused between instants ([`Dynamics::update_with_condition`]).
     dynamics: Dynamics,
+    /// The finite differences of the slider jerk ([`Evaluator::slider_jerk`]).
+    kin_jerk: Kinematics,
 }
 
 impl<'a> Evaluator<'a> {
     pub(crate) fn new(robot: &'a Robot, trajectory: &'a Trajectory, opts: &'a PlanOptions) -> Self {
-        Self { robot, trajectory, opts, kin: None, dynamics: Dynamics::default() }
+        Self {
+            robot,
+            trajectory,
+            opts,
+            kin: None,
+            dynamics: Dynamics::default(),
+            kin_jerk: Kinematics::default(),
+        }
     }
 
     /// The sample at time t, and the condition estimate of T1 (1-norm) when asked for.
@@ -261,16 +293,90 @@ impl<'a> Evaluator<'a> {
         Ok(self.eval(t, false)?.0)
     }
 
-    /// The monitored channels at time t.
-    fn channels(&mut self, t: f64) -> Result<Channels, PlanError> {
+    /// The monitored channels at time t; the slider jerk when `span` (the smooth span that
+    /// holds t) is given, else zero.
+    fn channels(&mut self, t: f64, span: Option<(f64, f64)>) -> Result<Channels, PlanError> {
+        let jerk = match span {
+            Some(span) => self.slider_jerk(t, span)?,
+            None => [0.0; LEGS],
+        };
         let (s, cond1) = self.eval(t, true)?;
         let kin = self.kin.as_ref().expect("evaluated");
-        Ok(channels(self.robot, kin, &s, cond1))
+        Ok(channels(self.robot, kin, &s, cond1, jerk))
     }
 
     /// The value of one channel at time t.
-    fn value(&mut self, t: f64, kind: ViolationKind, leg: usize) -> Result<f64, PlanError> {
-        Ok(self.channels(t)?.leg_value(kind, leg))
+    fn value(&mut self, t: f64, kind: ViolationKind, leg: usize, spans: &Spans) -> Result<f64, PlanError> {
+        if kind == ViolationKind::SliderJerk {
+            return Ok(match spans.jerk_span(t) {
+                Some(span) => self.slider_jerk(t, span)?[leg],
+                None => 0.0,
+            });
+        }
+        Ok(self.channels(t, None)?.leg_value(kind, leg))
+    }
+
+    /// The slider accelerations at time t (inverse kinematics only).
+    fn slider_acceleration(&mut self, t: f64) -> Result<[f64; LEGS], PlanError> {
+        let state = self.trajectory.state_at(self.robot, t)?;
+        self.kin_jerk
+            .update(self.robot, &state, self.opts.link_model)
+            .map_err(|source| PlanError::Unreachable { t, source })?;
+        Ok(self.kin_jerk.lambda_ddot())
+    }
+
+    /// The slider jerk d³λ/dt³ at time t inside the smooth span `(a, b)`: finite differences
+    /// of the slider accelerations at [`JERK_STEP`] (at most a quarter of the span), central
+    /// where both neighbours lie in the span, else one-sided of second order into it.
+    fn slider_jerk(&mut self, t: f64, (a, b): (f64, f64)) -> Result<[f64; LEGS], PlanError> {
+        let h = JERK_STEP.min(0.25 * (b - a));
+        let combine = |w: [f64; 3], f: [[f64; LEGS]; 3]| -> [f64; LEGS] {
+            std::array::from_fn(|i| (w[0] * f[0][i] + w[1] * f[1][i] + w[2] * f[2][i]) / h)
+        };
+        if t - a >= h && b - t >= h {
+            let (lo, hi) = (self.slider_acceleration(t - h)?, self.slider_acceleration(t + h)?);
+            return Ok(std::array::from_fn(|i| (hi[i] - lo[i]) / (2.0 * h)));
+        }
+        // Forward at the span's start, backward at its end: (∓3f(t) ± 4f(t±h) ∓ f(t±2h)) / 2h.
+        let side = if t - a < h { 1.0 } else { -1.0 };
+        let f = [
+            self.slider_acceleration(t)?,
+            self.slider_acceleration(t + side * h)?,
+            self.slider_acceleration(t + side * 2.0 * h)?,
+        ];
+        Ok(combine([-1.5 * side, 2.0 * side, -0.5 * side], f))
+    }
+}
+
+/// The smooth spans of a check grid, and where the slider jerk is checked: on the jerk-limited
+/// pieces, when the limits hold a slider jerk limit (elsewhere an acceleration may step, and a
+/// trapezoid's jerk is unbounded by design).
+struct Spans {
+    bounds: Vec<(f64, f64)>,
+    jerk: Vec<bool>,
+}
+
+impl Spans {
+    fn new(trajectory: &Trajectory, bounds: Vec<(f64, f64)>, limits: &CheckLimits) -> Self {
+        let jerk = bounds
+            .iter()
+            .map(|&(a, b)| {
+                limits.slider_jerk.is_some()
+                    && trajectory.pieces()[trajectory.piece_at(0.5 * (a + b))].jerk_limited
+            })
+            .collect();
+        Self { bounds, jerk }
+    }
+
+    /// The span of index `i` when its slider jerk is checked.
+    fn jerk_of(&self, i: usize) -> Option<(f64, f64)> {
+        self.jerk[i].then(|| self.bounds[i])
+    }
+
+    /// The span that holds t when its slider jerk is checked.
+    fn jerk_span(&self, t: f64) -> Option<(f64, f64)> {
+        let i = self.bounds.partition_point(|&(_, b)| b < t);
+        (i < self.bounds.len()).then_some(i).and_then(|i| self.jerk_of(i))
     }
 }
 
@@ -278,7 +384,7 @@ impl<'a> Evaluator<'a> {
 /// divided by 6, a lower bound of the 2-norm one, which is computed (by SVD) only when the
 /// bound says the limit might be broken. The joint channels hold 1 - cos(deflection), which
 /// orders like the angle and costs no trigonometry; [`joint_angle`] turns it back.
-fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64) -> Channels {
+fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64, jerk: [f64; LEGS]) -> Channels {
     let bound = cond1 / 6.0;
     let condition = if bound * 36.0 > robot.limits().max_condition {
         let n = kin.legs.map(|l| l.n);
@@ -292,6 +398,7 @@ fn channels(robot: &Robot, kin: &Kinematics, s: &PlanSample, cond1: f64) -> Chan
         lambda: s.slider_position,
         speed: s.slider_velocity,
         accel: s.slider_acceleration,
+        jerk,
         force: s.force,
         u,
         s: sj,
@@ -359,11 +466,16 @@ fn joint_angle(one_minus_cos: f64) -> f64 {
 
 /// The check grid of `trajectory` within `[w0, w1]`: per smooth span between two knots, its
 /// two ends ([`KNOT_OFFSET`] inside) and interior points at most [`CHECK_STEP`] apart (at
-/// least [`CHECK_MIN_INTERVALS`] intervals). Returns the times and, per time, its span's index.
+/// least [`CHECK_MIN_INTERVALS`] intervals). Returns the times, per time its span's index, and
+/// the spans' bounds.
 /// The work is bounded by `budget` points (the plan's sample cap): a longer window is checked
 /// at its length over `budget` (a step set by the trajectory and the server, never by the
 /// sample period), and with more spans than a sixth of the budget each gets one interval.
-pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64), budget: usize) -> (Vec<f64>, Vec<u32>) {
+pub fn check_grid(
+    trajectory: &Trajectory,
+    (w0, w1): (f64, f64),
+    budget: usize,
+) -> (Vec<f64>, Vec<u32>, Vec<(f64, f64)>) {
     let mut knots: Vec<f64> = trajectory.knots().into_iter().filter(|&t| t > w0 && t < w1).collect();
     knots.insert(0, w0.max(0.0));
     knots.push(w1.min(trajectory.duration()));
@@ -372,12 +484,15 @@ pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64), budget: usize) 
     let min_intervals = if 6.0 * knots.len() as f64 > budget { 1 } else { CHECK_MIN_INTERVALS };
     let mut times = Vec::new();
     let mut spans = Vec::new();
-    for (i, w) in knots.windows(2).enumerate() {
+    let mut bounds = Vec::new();
+    for w in knots.windows(2) {
         let (a, b) = (w[0], w[1]);
         let len = b - a;
         if !(len > 0.0) {
             continue;
         }
+        let i = bounds.len();
+        bounds.push((a, b));
         let n = ((len / step).ceil() as usize).max(min_intervals);
         let edge = KNOT_OFFSET.min(len / (4.0 * n as f64));
         times.push(a + edge);
@@ -387,7 +502,7 @@ pub fn check_grid(trajectory: &Trajectory, (w0, w1): (f64, f64), budget: usize) 
         times.push(b - edge);
         spans.resize(times.len(), i as u32);
     }
-    (times, spans)
+    (times, spans, bounds)
 }
 
 /// Checks `trajectory` within `window` (the whole trajectory when `None`) against `limits`:
@@ -400,10 +515,11 @@ pub(crate) fn check(
 ) -> Result<CheckReport, PlanError> {
     let robot = ev.robot;
     let window = window.unwrap_or((0.0, ev.trajectory.duration()));
-    let (times, spans) = check_grid(ev.trajectory, window, ev.opts.max_samples);
+    let (times, spans, bounds) = check_grid(ev.trajectory, window, ev.opts.max_samples);
+    let span_set = Spans::new(ev.trajectory, bounds, limits);
     let mut ch = Vec::with_capacity(times.len());
-    for &t in &times {
-        ch.push(ev.channels(t)?);
+    for (&t, &i) in times.iter().zip(&spans) {
+        ch.push(ev.channels(t, span_set.jerk_of(i as usize))?);
     }
     let mut violations = Vec::new();
     let mut peak_slider_speed = [0.0_f64; LEGS];
@@ -415,6 +531,9 @@ pub(crate) fn check(
     let n = times.len();
     let kinds = PER_LEG.iter().flat_map(|&k| (0..LEGS).map(move |l| (k, Some(l))));
     for (kind, leg) in kinds.chain(std::iter::once((ViolationKind::Singularity, None))) {
+        if kind == ViolationKind::SliderJerk && limits.slider_jerk.is_none() {
+            continue;
+        }
         let l = leg.unwrap_or(0);
         let norm = Norm::new(robot, limits, kind, l);
         let mut top = 0.0_f64;
@@ -451,7 +570,7 @@ pub(crate) fn check(
                     let (tp, lp) = parabola_peak((a, left), (times[k], ld), (b, right));
                     let reverses = ch[k - 1].speed[l].signum() != ch[k + 1].speed[l].signum();
                     let (t, v) = if lp >= 1.0 - CLOSE_TO_LIMIT || (reverses && ld >= REFINE_FRACTION) {
-                        refine_peak(ev, &norm, kind, l, a, b)?
+                        refine_peak(ev, &norm, (kind, l), &span_set, a, b)?
                     } else {
                         let side = if series[k] >= norm.offset { 1.0 } else { -1.0 };
                         (tp, norm.offset + side * lp * norm.scale)
@@ -482,7 +601,7 @@ pub(crate) fn check(
             }
         }
         if let Some(bracket) = first {
-            let first_time = first_crossing(ev, &norm, kind, l, bracket)?;
+            let first_time = first_crossing(ev, &norm, (kind, l), &span_set, bracket)?;
             let limit = norm.limit(worst_v);
             if matches!(kind, ViolationKind::UJoint | ViolationKind::SJoint) {
                 worst_v = joint_angle(worst_v);
@@ -507,6 +626,54 @@ pub(crate) fn check(
         min_stroke_margin,
         max_condition,
     })
+}
+
+/// A stretched piece's phase is bound by the slider limit (speed, acceleration, jerk or force)
+/// that comes within this fraction of its limit in the phase, the nearest one (the stretch is
+/// the least that keeps them, to [`super::plan::SLOW_DOWN_RESOLUTION`] in time).
+pub const BIND_BAND: f64 = 0.01;
+
+/// The bindings of the phases of a stretched piece `piece` of `ev`'s trajectory: per phase, the
+/// slider limit among `limits` that runs nearest to its limit there (within [`BIND_BAND`]), or
+/// `None` where none does (a stretched piece's other limits are scaled away from theirs).
+pub(crate) fn stretched_bindings(
+    ev: &mut Evaluator<'_>,
+    limits: &CheckLimits,
+    piece: usize,
+) -> Result<Vec<Option<super::types::Binding>>, PlanError> {
+    use super::profile::Limit;
+    use super::types::{Binding, LimitSource as Source};
+    let tight = |l: CheckedLimit| CheckedLimit { value: l.value * (1.0 - BIND_BAND), ..l };
+    let near = CheckLimits {
+        slider_speed: tight(limits.slider_speed),
+        slider_acceleration: tight(limits.slider_acceleration),
+        force: tight(limits.force),
+        slider_jerk: limits.slider_jerk.map(tight),
+    };
+    let phases = ev.trajectory.pieces()[piece].phases.clone();
+    let mut out = Vec::with_capacity(phases.len());
+    for ph in phases {
+        let rep = check(ev, &near, Some((ph.t_start, ph.t_end)))?;
+        let binding = rep
+            .violations
+            .iter()
+            .filter_map(|v| {
+                let (limit, full) = match v.kind {
+                    ViolationKind::SliderSpeed => (Limit::Velocity, limits.slider_speed.value),
+                    ViolationKind::SliderAcceleration => {
+                        (Limit::Acceleration, limits.slider_acceleration.value)
+                    }
+                    ViolationKind::SliderJerk => (Limit::Jerk, limits.slider_jerk?.value),
+                    ViolationKind::Force => (Limit::Force, limits.force.value),
+                    _ => return None,
+                };
+                Some((v.worst_value.abs() / full, Binding { source: Source::Slider(v.leg?), limit }))
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, b)| b);
+        out.push(binding);
+    }
+    Ok(out)
 }
 
 /// The vertex `(t, load)` of the parabola through three grid points around a local maximum
@@ -534,8 +701,8 @@ const CROSSING_STEPS: usize = 32;
 fn first_crossing(
     ev: &mut Evaluator<'_>,
     norm: &Norm,
-    kind: ViolationKind,
-    leg: usize,
+    (kind, leg): (ViolationKind, usize),
+    spans: &Spans,
     (mut ok, mut bad): (f64, f64),
 ) -> Result<f64, PlanError> {
     for _ in 0..CROSSING_STEPS {
@@ -543,7 +710,7 @@ fn first_crossing(
             break;
         }
         let mid = 0.5 * (ok + bad);
-        if norm.load(ev.value(mid, kind, leg)?) > 1.0 + LIMIT_TOLERANCE {
+        if norm.load(ev.value(mid, kind, leg, spans)?) > 1.0 + LIMIT_TOLERANCE {
             bad = mid;
         } else {
             ok = mid;
@@ -556,8 +723,8 @@ fn first_crossing(
 fn refine_peak(
     ev: &mut Evaluator<'_>,
     norm: &Norm,
-    kind: ViolationKind,
-    leg: usize,
+    (kind, leg): (ViolationKind, usize),
+    spans: &Spans,
     a: f64,
     b: f64,
 ) -> Result<(f64, f64), PlanError> {
@@ -565,17 +732,17 @@ fn refine_peak(
     let (mut a, mut b) = (a, b);
     let mut c = b - g * (b - a);
     let mut d = a + g * (b - a);
-    let mut vc = ev.value(c, kind, leg)?;
-    let mut vd = ev.value(d, kind, leg)?;
+    let mut vc = ev.value(c, kind, leg, spans)?;
+    let mut vd = ev.value(d, kind, leg, spans)?;
     for _ in 0..REFINE_STEPS {
         if norm.load(vc) >= norm.load(vd) {
             (b, d, vd) = (d, c, vc);
             c = b - g * (b - a);
-            vc = ev.value(c, kind, leg)?;
+            vc = ev.value(c, kind, leg, spans)?;
         } else {
             (a, c, vc) = (c, d, vd);
             d = a + g * (b - a);
-            vd = ev.value(d, kind, leg)?;
+            vd = ev.value(d, kind, leg, spans)?;
         }
     }
     Ok(if norm.load(vc) >= norm.load(vd) { (c, vc) } else { (d, vd) })

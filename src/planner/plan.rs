@@ -11,7 +11,7 @@ pub use super::check::{
     CHECK_MIN_INTERVALS, CHECK_STEP, CheckLimits, CheckReport, CheckedLimit, LIMIT_TOLERANCE, LimitSource,
     PEAK_BAND, REFINE_FRACTION, REFINE_STEPS, TrajectoryViolation,
 };
-use super::check::{Evaluator, check};
+use super::check::{Evaluator, check, stretched_bindings};
 pub use super::sampling::{
     DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, PlanError, PlanOptions, PlanSample, ViolationPolicy,
     sample_count, sample_times, samples_over,
@@ -89,7 +89,13 @@ fn waypoint_at(trajectory: &Trajectory, t: f64) -> usize {
 
 /// Whether a violation can be cured by stretching time.
 fn time_fixable(kind: ViolationKind) -> bool {
-    matches!(kind, ViolationKind::SliderSpeed | ViolationKind::SliderAcceleration | ViolationKind::Force)
+    matches!(
+        kind,
+        ViolationKind::SliderSpeed
+            | ViolationKind::SliderAcceleration
+            | ViolationKind::SliderJerk
+            | ViolationKind::Force
+    )
 }
 
 /// Plans, checks and samples: with machine timing, refusing what time cannot fix; with
@@ -235,11 +241,23 @@ fn stretch(
         scale[piece] = stretch_piece(robot, opts, limits, base, &mut scale, piece)?;
         changed = true;
     }
-    if !changed {
-        return Ok((current, scale, checks));
+    let (mut current, checks) = if changed {
+        let current = base.with_time_scale(&scale)?;
+        let checks = check_trajectory(robot, &current, opts, limits, None)?;
+        (current, checks)
+    } else {
+        (current, checks)
+    };
+    // A stretched piece runs at the limit that set its stretch, not at the ones of its timing.
+    for piece in 0..current.piece_count() {
+        let p = &current.pieces()[piece];
+        if p.time_scale > 1.0 && p.kind != PieceKind::Dwell {
+            let bindings = stretched_bindings(&mut Evaluator::new(robot, &current, opts), limits, piece)?;
+            for (phase, b) in bindings.into_iter().enumerate() {
+                current.set_binding(piece, phase, b);
+            }
+        }
     }
-    let current = base.with_time_scale(&scale)?;
-    let checks = check_trajectory(robot, &current, opts, limits, None)?;
     Ok((current, scale, checks))
 }
 

@@ -358,6 +358,12 @@ impl Trajectory {
         self.pieces.len()
     }
 
+    /// Sets the binding of phase `phase` of piece `piece` (for a stretched piece, the limit its
+    /// stretch runs at: [`super::check::stretched_bindings`]).
+    pub(crate) fn set_binding(&mut self, piece: usize, phase: usize, binding: Option<Binding>) {
+        self.pieces[piece].phases[phase].binding = binding;
+    }
+
     /// Index of the piece that contains time `t` (s); a time on the boundary of two pieces
     /// belongs to the earlier one. `t` is clamped to `[0, T]`.
     pub fn piece_at(&self, t: f64) -> usize {

@@ -275,7 +275,8 @@ impl fmt::Display for LimitSource {
 }
 
 /// The limit that bounds a phase: its source and whether it is a velocity, acceleration or
-/// jerk limit. For a time-scaled piece the same limit scaled by `1/k`, `1/k²`, `1/k³` binds.
+/// jerk limit. A stretched piece (time scale above 1) names the slider limit its stretch runs
+/// at, or none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Binding {
     /// Which coordinate, feed or slider.

@@ -533,7 +533,7 @@ fn base_schemas() -> Value {
             "limit": { "type": "string", "enum": ["velocity", "acceleration", "jerk", "force"], "description": "\"force\" only with \"source\": \"slider\" (the actuator force limit of machine timing)" }
         }), false),
         "TrajectoryViolation": object("A broken limit over the trajectory.", &["kind", "first_time", "worst_time", "worst_value", "limit", "limit_source"], json!({
-            "kind": { "type": "string", "enum": ["stroke", "slider_speed", "slider_acceleration", "force", "u_joint", "s_joint", "singularity"] },
+            "kind": { "type": "string", "enum": ["stroke", "slider_speed", "slider_acceleration", "slider_jerk", "force", "u_joint", "s_joint", "singularity"], "description": "\"slider_jerk\" on jerk-limited pieces of a plan with a slider jerk limit" },
             "leg": { "type": "integer", "minimum": 0, "maximum": 5 },
             "first_time": number("s"),
             "worst_time": number("s"),

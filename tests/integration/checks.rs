@@ -10,8 +10,9 @@ use hexaslide::dynamics::inverse_dynamics;
 use hexaslide::kinematics::inverse_kinematics;
 use hexaslide::model::{LEGS, PAPER_HOME_Z, Pose, Robot};
 use hexaslide::planner::plan::{CheckReport, LimitSource, Plan, PlanOptions, ViolationPolicy, plan};
+use hexaslide::planner::profile::Limit;
 use hexaslide::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
-use hexaslide::planner::types::{PieceKind, TimingMode};
+use hexaslide::planner::types::{Binding, LimitSource as Source, PieceKind, TimingMode};
 
 const ZH: f64 = PAPER_HOME_Z;
 
@@ -325,5 +326,116 @@ fn a_request_force_limit_is_kept_by_every_move_and_judged_by_the_checks() {
             legs
         },
         "the legs over 150 N"
+    );
+    // The stretched rapid move names the limit its stretch runs at: a slider's force in the
+    // phase where the dense evaluation reaches 150 N on that leg; a phase that names none keeps
+    // every slider's speed and force at least 1% inside their limits.
+    let speed_limit = robot.limits().slider_speed;
+    let mut force_bound = false;
+    for ph in &piece.phases {
+        let inside: Vec<usize> =
+            (0..d.t.len()).filter(|&k| d.t[k] >= ph.t_start && d.t[k] <= ph.t_end).collect();
+        let peak = |series: &[[f64; LEGS]], leg: usize| {
+            inside.iter().map(|&k| series[k][leg].abs()).fold(0.0, f64::max)
+        };
+        match ph.binding {
+            Some(Binding { source: Source::Slider(leg), limit: Limit::Force }) => {
+                force_bound = true;
+                assert!(
+                    peak(&d.force, leg) >= 0.99 * limit,
+                    "{ph:?}: leg {} peaks at {}",
+                    leg + 1,
+                    peak(&d.force, leg)
+                );
+            }
+            Some(b) => panic!("a phase of the rapid move stretched for force is bound by {b:?}"),
+            None => {
+                for leg in 0..LEGS {
+                    assert!(
+                        peak(&d.force, leg) < 0.995 * limit,
+                        "{ph:?} leg {}: {}",
+                        leg + 1,
+                        peak(&d.force, leg)
+                    );
+                    assert!(peak(&d.speed, leg) < 0.995 * speed_limit, "{ph:?} leg {}", leg + 1);
+                }
+            }
+        }
+    }
+    assert!(force_bound, "no phase of the stretched rapid move names the force: {:?}", piece.phases);
+}
+
+/// The slider jerk d³λ/dt³ of a plan written here: central differences (1 µs) of the slider
+/// accelerations from IK every 0.1 ms inside each phase (2 µs clear of its ends, where the
+/// jerk of a profile steps).
+fn dense_jerk(robot: &Robot, p: &Plan, opts: &PlanOptions) -> [f64; LEGS] {
+    let acc = |t: f64| {
+        let state = p.trajectory.state_at(robot, t).unwrap();
+        inverse_kinematics(robot, &state, opts.link_model).unwrap().lambda_ddot()
+    };
+    let h = 1e-6;
+    let mut peak = [0.0_f64; LEGS];
+    for piece in p.trajectory.pieces() {
+        for ph in &piece.phases {
+            let (a, b) = (ph.t_start + 2.0 * h, ph.t_end - 2.0 * h);
+            if b <= a {
+                continue;
+            }
+            let n = ((b - a) / 1e-4).ceil() as usize;
+            for k in 0..=n {
+                let t = a + (b - a) * k as f64 / n as f64;
+                let (lo, hi) = (acc(t - h), acc(t + h));
+                for leg in 0..LEGS {
+                    peak[leg] = peak[leg].max(((hi[leg] - lo[leg]) / (2.0 * h)).abs());
+                }
+            }
+        }
+    }
+    peak
+}
+
+/// With a slider jerk limit the checks judge the slider jerk of every jerk-limited piece: a
+/// coordinate-timed jerk-limited line whose slider jerk (from the dense differences written
+/// here) is 1.4x a requested `slider_limits.jerk` is reported as a `slider_jerk` violation at
+/// that peak, from the request; `slow_down` stretches it until the dense jerk keeps the limit,
+/// and names the slider jerk as the binding of the phases that run at it.
+#[test]
+fn a_slider_jerk_limit_is_checked_on_jerk_limited_pieces() {
+    let robot = Robot::paper();
+    let mut input = burst_line(&robot, 2.0);
+    input.limits.jerk = Some([40.0; 6]);
+    input.limits.slider_jerk = None;
+    let opts = coordinate(0.01);
+    let free = plan(&robot, &input, &opts).unwrap();
+    assert!(free.trajectory.pieces().iter().all(|pc| pc.jerk_limited));
+    assert!(free.checks.violations.iter().all(|v| v.kind != ViolationKind::SliderJerk));
+    let peaks = dense_jerk(&robot, &free, &opts);
+    let leg = (0..LEGS).max_by(|&a, &b| peaks[a].total_cmp(&peaks[b])).unwrap();
+    let limit = peaks[leg] / 1.4;
+    input.limits.slider_jerk = Some(limit);
+    let p = plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Report, ..opts }).unwrap();
+    let jerks: Vec<_> = p.checks.violations.iter().filter(|v| v.kind == ViolationKind::SliderJerk).collect();
+    let legs: Vec<usize> = jerks.iter().map(|v| v.leg.unwrap()).collect();
+    let over: Vec<usize> = (0..LEGS).filter(|&l| peaks[l] > limit).collect();
+    assert_eq!(legs, over, "{jerks:?}");
+    let worst = jerks.iter().find(|v| v.leg == Some(leg)).unwrap();
+    assert_eq!((worst.limit, worst.limit_source), (limit, LimitSource::Request));
+    assert!(close(worst.worst_value.abs(), peaks[leg], 1e-3, 1e-6), "{worst:?} vs the dense {}", peaks[leg]);
+
+    let opts = PlanOptions { policy: ViolationPolicy::SlowDown, ..opts };
+    let slow = plan(&robot, &input, &opts).unwrap();
+    assert!(slow.checks.ok, "{:?}", slow.checks.violations);
+    let piece = &slow.trajectory.pieces()[0];
+    assert!(piece.time_scale > 1.0);
+    let after = dense_jerk(&robot, &slow, &opts);
+    assert!(after.iter().all(|&j| j <= limit * (1.0 + 1e-3)), "{after:?} over {limit}");
+    assert!(after[leg] >= limit * 0.99, "the stretch is the least: {} of {limit}", after[leg]);
+    assert!(
+        piece
+            .phases
+            .iter()
+            .any(|ph| matches!(ph.binding, Some(Binding { source: Source::Slider(_), limit: Limit::Jerk }))),
+        "{:?}",
+        piece.phases
     );
 }
