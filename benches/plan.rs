@@ -66,7 +66,11 @@ fn planning(c: &mut Criterion) {
     let mut own = input.clone();
     own.limits = PathLimits::machine(&robot);
     let own_plan = plan(&robot, &own, &machine).unwrap();
-    let model = MachineModel { link_model: LinkModel::Slender, dynamics: DynamicsOptions::default() };
+    let model = MachineModel {
+        link_model: LinkModel::Slender,
+        dynamics: DynamicsOptions::default(),
+        cancel: Default::default(),
+    };
     let intervals: usize = own
         .waypoints
         .windows(2)

@@ -8,6 +8,7 @@ use super::error::{ApiError, finite_all};
 use super::evaluate::{CommonOptions, LinkModelDto, Prepared, prepare};
 use super::model_file::BodyFile;
 use super::robots::{RobotRef, Robots};
+use crate::cancel::Cancel;
 use crate::capacity::heatmap::{HeatValue, heatmap_svg};
 use crate::capacity::workspace::{Extent, Grid, GridPoint};
 use crate::capacity::{
@@ -211,7 +212,7 @@ pub fn capacity_error(e: CapacityError, field: &str) -> ApiError {
 }
 
 fn options(p: &Prepared) -> CapacityOptions {
-    CapacityOptions { link_model: p.link_model, dynamics: p.options }
+    CapacityOptions { link_model: p.link_model, dynamics: p.options, cancel: Default::default() }
 }
 
 /// Runs a capacity request.
@@ -583,6 +584,17 @@ pub fn run_workspace(
     max_points: usize,
     threads: usize,
 ) -> Result<WorkspaceResponse, ApiError> {
+    run_workspace_cancellable(robots, req, max_points, threads, &Cancel::default())
+}
+
+/// [`run_workspace`], stopped early when `cancel` trips (an error naming the request).
+pub fn run_workspace_cancellable(
+    robots: &Robots,
+    req: &WorkspaceRequest,
+    max_points: usize,
+    threads: usize,
+    cancel: &Cancel,
+) -> Result<WorkspaceResponse, ApiError> {
     let (reference, grid) = workspace_grid(robots, req)?;
     if grid.len() > max_points {
         return Err(too_many_points(&grid, max_points));
@@ -611,7 +623,14 @@ pub fn run_workspace(
         let summary = workspace_summary(&p.robot, &grid, &reference, threads);
         return Ok(workspace_response(p.robot.name(), req.grid.kind, &reference, &grid, &summary, &[], None));
     }
-    let map = workspace(&p.robot, &grid, &reference, &options(&p), threads);
+    let map = workspace(
+        &p.robot,
+        &grid,
+        &reference,
+        &CapacityOptions { cancel: cancel.clone(), ..options(&p) },
+        threads,
+    );
+    cancel.check().map_err(|c| ApiError::infeasible("request", c.to_string()))?;
     let svg = match heat {
         Some(h) => {
             let mark = match grid {

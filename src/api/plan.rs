@@ -625,6 +625,8 @@ pub fn prepare_plan(
         },
         max_samples,
         timing: req.timing.into(),
+        // The service sets the request's token (its deadline, its client).
+        cancel: crate::cancel::Cancel::default(),
     };
     let pose_state = match &req.include {
         None => true,
@@ -660,6 +662,9 @@ pub fn plan_error(e: PlanError) -> ApiError {
             }
         }
         PlanError::InvalidOption { field, reason } => ApiError::invalid(field, reason),
+        // The service answers a cancelled request with its deadline's error; a library caller
+        // that cancels gets this.
+        PlanError::Cancelled(c) => ApiError::infeasible("request", c.to_string()),
         PlanError::TooManySamples { samples, duration, limit } => ApiError::invalid(
             "sample_period",
             format!("{} exceed the limit of {limit}", crate::planner::plan::samples_over(samples, duration)),

@@ -91,7 +91,11 @@ fn static_force(
     opts: &CapacityOptions,
     dynamics: &DynamicsOptions,
 ) -> Result<[f64; LEGS], CapacityError> {
-    holding_force(robot, pose, &CapacityOptions { link_model: opts.link_model, dynamics: *dynamics })
+    holding_force(
+        robot,
+        pose,
+        &CapacityOptions { link_model: opts.link_model, dynamics: *dynamics, ..Default::default() },
+    )
 }
 
 /// Load capacity of `robot` (without payload) at `pose` carrying `payload`.

@@ -159,7 +159,7 @@ fn describe(b: &Binding) -> String {
 }
 
 /// What the capacity computations include.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CapacityOptions {
     /// Link model of the inverse kinematics (it only changes the joint-locked check at rest).
     pub link_model: LinkModel,
@@ -167,11 +167,18 @@ pub struct CapacityOptions {
     /// terms vanish, so `friction` does not change any figure; `wrench` is a constant external
     /// wrench included in every force figure.
     pub dynamics: DynamicsOptions,
+    /// A workspace map stops early when it trips (its remaining points unmeasured: the caller
+    /// asks the token and discards the map).
+    pub cancel: crate::cancel::Cancel,
 }
 
 impl Default for CapacityOptions {
     fn default() -> Self {
-        Self { link_model: LinkModel::Slender, dynamics: DynamicsOptions::default() }
+        Self {
+            link_model: LinkModel::Slender,
+            dynamics: DynamicsOptions::default(),
+            cancel: crate::cancel::Cancel::default(),
+        }
     }
 }
 

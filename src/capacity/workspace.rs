@@ -410,6 +410,10 @@ pub fn workspace_with(
         || (Kinematics::default(), Dynamics::default()),
         |(kin, dynamics), start, out| {
             for (k, p) in out.iter_mut().enumerate() {
+                // A full point costs some µs: the token is asked every 128 of them.
+                if k % 128 == 0 && opts.cancel.is_cancelled() {
+                    return;
+                }
                 let pose = grid.pose(start + k);
                 *p = match detail {
                     Detail::Full => grid_point(robot, &pose, opts, kin, dynamics),

@@ -242,7 +242,13 @@ pub(crate) struct Evaluator<'a> {
     dynamics: Dynamics,
     /// The finite differences of the slider jerk ([`Evaluator::slider_jerk`]).
     kin_jerk: Kinematics,
+    /// Evaluations since the cancellation token was last asked.
+    ticks: u32,
 }
+
+/// Evaluations (IK and inverse dynamics, some µs each) between two questions to the plan's
+/// cancellation token.
+const CANCEL_EVERY: u32 = 64;
 
 impl<'a> Evaluator<'a> {
     pub(crate) fn new(robot: &'a Robot, trajectory: &'a Trajectory, opts: &'a PlanOptions) -> Self {
@@ -253,11 +259,17 @@ impl<'a> Evaluator<'a> {
             kin: None,
             dynamics: Dynamics::default(),
             kin_jerk: Kinematics::default(),
+            ticks: 0,
         }
     }
 
     /// The sample at time t, and the condition estimate of T1 (1-norm) when asked for.
     fn eval(&mut self, t: f64, condition: bool) -> Result<(PlanSample, f64), PlanError> {
+        self.ticks += 1;
+        if self.ticks >= CANCEL_EVERY {
+            self.ticks = 0;
+            self.opts.cancel.check()?;
+        }
         let state = self.trajectory.state_at(self.robot, t)?;
         let unreachable = |source| PlanError::Unreachable { t, source };
         let kin = match &mut self.kin {

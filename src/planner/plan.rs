@@ -103,6 +103,16 @@ fn time_fixable(kind: ViolationKind) -> bool {
 /// the robot's and the request's slider limits, and rapid moves (timed on the sliders) are
 /// stretched until they keep them.
 pub fn plan(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan, PlanError> {
+    // A cancelled plan fails wherever it was (machine timing says so in its own error): the
+    // token is the truth.
+    plan_uncancelled(robot, input, opts).map_err(|e| match opts.cancel.check() {
+        Err(c) => PlanError::Cancelled(c),
+        Ok(()) => e,
+    })
+}
+
+fn plan_uncancelled(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan, PlanError> {
+    opts.cancel.check()?;
     if !(opts.sample_period.is_finite() && opts.sample_period > 0.0) {
         return Err(PlanError::InvalidOption {
             field: "sample_period",
@@ -128,7 +138,11 @@ pub fn plan(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Result<Plan
         }
     }
     let trajectory = if opts.timing == TimingMode::Machine {
-        let model = MachineModel { link_model: opts.link_model, dynamics: opts.dynamics };
+        let model = MachineModel {
+            link_model: opts.link_model,
+            dynamics: opts.dynamics,
+            cancel: opts.cancel.clone(),
+        };
         plan_trajectory_machine(robot, input, &model)?
     } else {
         plan_trajectory(robot, input, &[])?

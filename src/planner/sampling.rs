@@ -1,6 +1,7 @@
 //! The plan's options, its samples and its errors, and the sample times: what the pipeline
 //! ([`super::plan`]) and the checks ([`super::check`]) share.
 
+use crate::cancel::{Cancel, Cancelled};
 use crate::dynamics::{DynamicsError, DynamicsOptions};
 use crate::kinematics::{IkError, LinkModel, PoseState};
 use crate::model::LEGS;
@@ -28,7 +29,7 @@ pub enum ViolationPolicy {
 }
 
 /// Options of [`plan`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlanOptions {
     /// Link model of the inverse kinematics and dynamics.
     pub link_model: LinkModel,
@@ -45,6 +46,8 @@ pub struct PlanOptions {
     /// How the path is timed: at the machine's own limits (the default) or at the
     /// per-coordinate limits of the input.
     pub timing: TimingMode,
+    /// Stops the planning early ([`PlanError::Cancelled`]); the default never does.
+    pub cancel: Cancel,
 }
 
 impl Default for PlanOptions {
@@ -56,6 +59,7 @@ impl Default for PlanOptions {
             policy: ViolationPolicy::Report,
             max_samples: DEFAULT_MAX_SAMPLES,
             timing: TimingMode::Machine,
+            cancel: Cancel::default(),
         }
     }
 }
@@ -92,6 +96,9 @@ pub enum PlanError {
         /// What is wrong.
         reason: String,
     },
+    /// The options' cancellation token tripped (a deadline, a client gone).
+    #[error("{0}")]
+    Cancelled(#[from] Cancelled),
     /// More samples than allowed.
     #[error("sample_period: {} exceed the limit of {limit}", samples_over(*samples, *duration))]
     TooManySamples {

@@ -189,16 +189,20 @@ impl Server {
         };
         let drain_timeout = Duration::from_millis(config.shutdown.timeout_ms);
         let mut timeout_rx = stop_rx;
-        tokio::select! {
+        let served = tokio::select! {
             r = both => r.map(|_| ()),
             () = async move {
                 let _ = timeout_rx.wait_for(|stop| *stop).await;
                 tokio::time::sleep(drain_timeout).await;
             } => {
-                tracing::warn!(timeout_ms = config.shutdown.timeout_ms, "drain timed out; exiting with requests in flight");
+                tracing::warn!(timeout_ms = config.shutdown.timeout_ms, "drain timed out; cancelling the requests in flight");
                 Ok(())
             }
-        }
+        };
+        // Whatever still computes (its answer can no longer be sent) stops at its next
+        // cancellation point.
+        state.cancel_all();
+        served
     }
 }
 
@@ -431,12 +435,17 @@ pub fn serve_command(
     }
     config.insecure |= insecure;
     telemetry::init_logging(config.log_format);
-    tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .context("starting the runtime")?
-        .block_on(run(config))
+    let rt =
+        tokio::runtime::Builder::new_multi_thread().enable_all().build().context("starting the runtime")?;
+    let served = rt.block_on(run(config));
+    // Dropping the runtime would wait for every blocking task: the cancelled computations stop
+    // within milliseconds, and the process does not wait longer than this for any that does not.
+    rt.shutdown_timeout(SHUTDOWN_GRACE);
+    served
 }
+
+/// How long the process waits, after the drain, for computations to notice their cancellation.
+pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(1);
 
 /// TLS settings of a client (`hexaslide healthcheck`).
 #[derive(Debug, Clone, Default)]

@@ -22,6 +22,7 @@ use super::config::Limits;
 use super::error::ServiceError;
 use super::guard::Guard;
 use crate::api::{self, EvaluateRequest, EvaluateResponse, FkRequest, FkResponse, Robots};
+use crate::cancel::Cancel;
 
 /// An evaluate of at most this many samples is computed on the async thread (tens of
 /// microseconds at most, exact model, friction and contributions included).
@@ -72,32 +73,79 @@ pub struct Shared {
     ready: AtomicBool,
     metrics: PrometheusHandle,
     guard: Guard,
+    /// Tripped when the server stops: every request's token is its child.
+    stopping: Cancel,
 }
 
-/// A request's time budget.
-#[derive(Debug, Clone, Copy)]
+/// A request's time budget, and the token that stops its computation: it trips at the
+/// deadline, when the request's client goes away (its handler is dropped before the work
+/// ends, [`AppState::run`]) and when the server stops.
+#[derive(Debug, Clone)]
 pub struct Deadline {
     at: Instant,
     budget: Duration,
+    cancel: Cancel,
+    /// The server's token, the parent of `cancel`.
+    parent: Cancel,
 }
 
 impl Deadline {
-    /// A budget starting now.
+    /// A budget starting now (a token of its own: nothing but its deadline and
+    /// [`Cancel::cancel`] trips it).
     pub fn after(budget: Duration) -> Self {
-        Self { at: Instant::now() + budget, budget }
+        Self::under(&Cancel::new(None), budget)
+    }
+
+    /// A budget starting now whose token is a child of `parent`.
+    fn under(parent: &Cancel, budget: Duration) -> Self {
+        let at = Instant::now() + budget;
+        Self { at, budget, cancel: parent.child(Some(at)), parent: parent.clone() }
     }
 
     /// The shorter of this and `other` (a client's deadline), if any.
     pub fn min(self, other: Option<Duration>) -> Self {
         match other {
-            Some(d) if Instant::now() + d < self.at => Self::after(d),
+            Some(d) if Instant::now() + d < self.at => Self::under(&self.parent, d),
             _ => self,
         }
     }
 
-    /// An error once the budget is spent.
+    /// The token the computation asks ([`crate::cancel`]).
+    pub fn cancel(&self) -> &Cancel {
+        &self.cancel
+    }
+
+    /// An error once the budget is spent or the token has tripped.
     pub fn check(&self) -> Result<(), ServiceError> {
-        if Instant::now() >= self.at { Err(ServiceError::Timeout(self.budget)) } else { Ok(()) }
+        if Instant::now() >= self.at || self.cancel.is_cancelled() {
+            Err(ServiceError::Timeout(self.budget))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The error of a computation that failed: the deadline's when its token has tripped
+    /// (the computation stopped because of it), else `e`.
+    pub fn or_cancelled(&self, e: impl Into<ServiceError>) -> ServiceError {
+        if self.cancel.is_cancelled() { ServiceError::Timeout(self.budget) } else { e.into() }
+    }
+}
+
+/// Trips a request's token when dropped before [`TripOnDrop::disarm`]: the handler's future
+/// dropped (its client went away) or given up (the deadline).
+struct TripOnDrop(Option<Cancel>);
+
+impl TripOnDrop {
+    fn disarm(&mut self) {
+        self.0 = None;
+    }
+}
+
+impl Drop for TripOnDrop {
+    fn drop(&mut self) {
+        if let Some(c) = self.0.take() {
+            c.cancel();
+        }
     }
 }
 
@@ -120,7 +168,14 @@ impl AppState {
             ready: AtomicBool::new(true),
             metrics: super::telemetry::metrics_handle(),
             guard,
+            stopping: Cancel::new(None),
         }))
+    }
+
+    /// Stops the computation of every request (the server stops: after the drain, whatever
+    /// still runs is cancelled, so that the process can end).
+    pub fn cancel_all(&self) {
+        self.0.stopping.cancel();
     }
 
     /// Tokens, rate limit and body limit of every request.
@@ -156,7 +211,7 @@ impl AppState {
 
     /// The deadline of a request that starts now.
     pub fn deadline(&self) -> Deadline {
-        Deadline::after(Duration::from_millis(self.0.limits.timeout_ms))
+        Deadline::under(&self.0.stopping, Duration::from_millis(self.0.limits.timeout_ms))
     }
 
     /// Refuses more than `limits.max_samples` samples.
@@ -179,6 +234,9 @@ impl AppState {
         F: FnOnce(&AppState, &Deadline) -> Result<T, ServiceError> + Send + 'static,
     {
         let _admitted = self.0.pending.clone().try_acquire_owned().map_err(|_| ServiceError::Overloaded)?;
+        // Dropped with this future before the work ends (the client went away, or the
+        // deadline below gave up on it): the computation is told to stop.
+        let mut trip = TripOnDrop(Some(deadline.cancel.clone()));
         let at = tokio::time::Instant::from_std(deadline.at);
         let permit = match tokio::time::timeout_at(at, self.0.workers.clone().acquire_owned()).await {
             Ok(Ok(p)) => p,
@@ -186,6 +244,7 @@ impl AppState {
             Err(_) => return Err(ServiceError::Timeout(deadline.budget)),
         };
         let state = self.clone();
+        let budget = deadline.budget;
         let job = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let busy = metrics::gauge!("hexaslide_busy_workers");
@@ -195,9 +254,12 @@ impl AppState {
             r
         });
         match tokio::time::timeout_at(at, job).await {
-            Ok(Ok(r)) => r,
+            Ok(Ok(r)) => {
+                trip.disarm();
+                r
+            }
             Ok(Err(e)) => Err(ServiceError::Internal(format!("computation failed: {e}"))),
-            Err(_) => Err(ServiceError::Timeout(deadline.budget)),
+            Err(_) => Err(ServiceError::Timeout(budget)),
         }
     }
 
@@ -262,7 +324,8 @@ impl AppState {
     /// A plan request, as `hexaslide plan` runs it (`api::plan::to_core`, the planner,
     /// `api::plan::response`), with the server's sample limit: the planner refuses a
     /// trajectory over it once its duration is known, before any sample is computed. The
-    /// planner cannot be interrupted, so the deadline is checked before it starts.
+    /// planner asks the request's token (its deadline, its client, the server stopping) every
+    /// few milliseconds of work and stops when it trips.
     pub fn plan(
         &self,
         req: &api::plan::PlanRequest,
@@ -270,8 +333,10 @@ impl AppState {
     ) -> Result<api::plan::PlanResponse, ServiceError> {
         use crate::planner::plan::PlanError;
         deadline.check()?;
-        let p = api::plan::prepare_plan(&self.0.robots, req, self.0.limits.max_samples)?;
+        let mut p = api::plan::prepare_plan(&self.0.robots, req, self.0.limits.max_samples)?;
+        p.opts.cancel = deadline.cancel().clone();
         let plan = crate::planner::plan::plan(&p.prepared.robot, &p.input, &p.opts).map_err(|e| match e {
+            PlanError::Cancelled(_) => deadline.or_cancelled(ServiceError::Timeout(deadline.budget)),
             PlanError::TooManySamples { samples, duration, limit } => ServiceError::TooLarge {
                 field: "sample_period".into(),
                 message: format!(
@@ -322,7 +387,10 @@ impl AppState {
             return Err(ServiceError::TooLarge { field: e.field, message: e.message });
         }
         deadline.check()?;
-        let resp = api::capacity::run_workspace(&self.0.robots, req, max, api::capacity::default_threads())?;
+        let threads = api::capacity::default_threads();
+        let resp =
+            api::capacity::run_workspace_cancellable(&self.0.robots, req, max, threads, deadline.cancel())
+                .map_err(|e| deadline.or_cancelled(e))?;
         metrics::counter!("hexaslide_samples_total", "call" => "workspace")
             .increment(resp.points.len() as u64);
         Ok(resp)

@@ -15,6 +15,7 @@ const CORE: &[&str] = &[
     "src/frames.rs",
     "src/linalg.rs",
     "src/checks.rs",
+    "src/cancel.rs",
     "src/study.rs",
     "src/trajectories.rs",
 ];

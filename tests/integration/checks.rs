@@ -413,7 +413,7 @@ fn a_slider_jerk_limit_is_checked_on_jerk_limited_pieces() {
     let leg = (0..LEGS).max_by(|&a, &b| peaks[a].total_cmp(&peaks[b])).unwrap();
     let limit = peaks[leg] / 1.4;
     input.limits.slider_jerk = Some(limit);
-    let p = plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Report, ..opts }).unwrap();
+    let p = plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Report, ..opts.clone() }).unwrap();
     let jerks: Vec<_> = p.checks.violations.iter().filter(|v| v.kind == ViolationKind::SliderJerk).collect();
     let legs: Vec<usize> = jerks.iter().map(|v| v.leg.unwrap()).collect();
     let over: Vec<usize> = (0..LEGS).filter(|&l| peaks[l] > limit).collect();

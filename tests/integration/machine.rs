@@ -108,7 +108,7 @@ fn force_decomposition_matches_the_inverse_dynamics() {
     let mut worst = 0.0_f64;
     for link_model in [LinkModel::Slender, LinkModel::Exact] {
         let dynamics = DynamicsOptions { friction: false, ..DynamicsOptions::default() };
-        let model = MachineModel { link_model, dynamics };
+        let model = MachineModel { link_model, dynamics, cancel: Default::default() };
         for geom in &geoms {
             for _ in 0..40 {
                 let seg = rng.random_range(0..geom.segment_count());

@@ -4,6 +4,7 @@
 
 mod architecture;
 mod bulk;
+mod cancel;
 mod capacity;
 mod checks;
 mod cli;

@@ -247,12 +247,12 @@ fn policies_report_reject_and_slow_down() {
         assert!(v.first_time <= v.worst_time + 1e-12 || v.first_time >= 0.0);
         assert!(v.worst_value.abs() > v.limit, "{v:?}");
     }
-    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Reject, ..coordinate }) {
+    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Reject, ..coordinate.clone() }) {
         Err(PlanError::Rejected { violations }) => assert_eq!(violations, report.checks.violations),
         other => panic!("reject: {other:?}"),
     }
-    let slow =
-        plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate }).unwrap();
+    let slow = plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate.clone() })
+        .unwrap();
     assert!(slow.checks.ok, "slow_down left {:?}", slow.checks.violations);
     assert!(slow.trajectory.duration() > report.trajectory.duration());
     // No slower than needed: shrinking any stretched piece's factor by 1% breaks a limit.
@@ -293,7 +293,7 @@ fn slow_down_refuses_what_time_cannot_fix() {
         blend_tolerance: 0.0,
     };
     let coordinate = PlanOptions { timing: TimingMode::Coordinate, ..Default::default() };
-    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate }) {
+    match plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::SlowDown, ..coordinate.clone() }) {
         Err(PlanError::Unfixable { reason, violations, .. }) => {
             assert!(reason.contains("stroke"), "{reason}");
             assert!(violations.iter().any(|v| v.kind.as_str() == "stroke"));

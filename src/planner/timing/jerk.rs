@@ -109,7 +109,10 @@ pub fn time_path_jerk(
         if !model.dynamics.friction {
             break;
         }
-        for p in &mut pts {
+        for (i, p) in pts.iter_mut().enumerate() {
+            if i % 16 == 0 {
+                model.cancel.check().map_err(|c| fail(p, c.to_string()))?;
+            }
             p.phi = friction_bound(robot, geom, model, p, w, limits.a_max).map_err(|e| fail(p, e))?;
         }
     }
@@ -142,6 +145,16 @@ fn grid(
         let h = DIFF_STEP * len;
         for i in 0..=n {
             let s = s0 + len * i as f64 / n as f64;
+            if i % 16 == 0
+                && let Err(c) = model.cancel.check()
+            {
+                return Err(TimingError {
+                    fraction: (s / length).clamp(0.0, 1.0),
+                    pose: geom.derivs(seg, s).0,
+                    reason: c.to_string(),
+                    locked: None,
+                });
+            }
             let rows = |s: f64| {
                 path_rows(robot, geom, seg, s, model)
                     .map_err(|e| TimingError { fraction: (s / length).clamp(0.0, 1.0), ..e })

@@ -88,13 +88,20 @@ const REVERSAL_NUDGE: f64 = 1e-6;
 const CREEP_SPEED: f64 = 1e-6;
 
 /// The model of the dynamics used by machine timing.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MachineModel {
     /// Link model of the kinematics and dynamics.
     pub link_model: LinkModel,
     /// What the dynamics includes (friction, link inertia, wrench, friction tolerance).
     pub dynamics: DynamicsOptions,
+    /// Asked every [`CANCEL_EVERY`] model evaluations: a tripped token stops the timing with
+    /// an error that says so.
+    pub cancel: crate::cancel::Cancel,
 }
+
+/// Model evaluations (a few inverse-dynamics calls each, some µs) between two questions to the
+/// cancellation token.
+pub const CANCEL_EVERY: u32 = 64;
 
 /// Why a path cannot be timed.
 #[derive(Debug, Clone, PartialEq)]
@@ -206,6 +213,8 @@ struct Model<'a> {
     dynamics: Dynamics,
     /// The path's feed (a blended chain's segments have their own).
     feed: Option<f64>,
+    /// Evaluations since the cancellation token was last asked.
+    ticks: u32,
 }
 
 /// The full model at one state: slider velocity, acceleration and force.
@@ -226,7 +235,20 @@ impl<'a> Model<'a> {
             kin: Kinematics::default(),
             dynamics: Dynamics::default(),
             feed,
+            ticks: 0,
         }
+    }
+
+    /// Counts one model evaluation; every [`CANCEL_EVERY`], the cancellation token's verdict.
+    fn tick(&mut self, s: f64, seg: usize) -> Result<(), TimingError> {
+        self.ticks += 1;
+        if self.ticks >= CANCEL_EVERY {
+            self.ticks = 0;
+            if let Err(c) = self.model.cancel.check() {
+                return Err(self.error(s, seg, c.to_string()));
+            }
+        }
+        Ok(())
     }
 
     fn error(&self, s: f64, seg: usize, reason: String) -> TimingError {
@@ -250,6 +272,7 @@ impl<'a> Model<'a> {
     }
 
     fn point(&mut self, seg: usize, s: f64) -> Result<Point, TimingError> {
+        self.tick(s, seg)?;
         let d = self.geom.derivs(seg, s);
         let zero = [0.0; 6];
         let (c, _) = self.no_friction(&d.0, &zero, &zero, s, seg)?;
@@ -288,6 +311,7 @@ impl<'a> Model<'a> {
         x: f64,
         u: f64,
     ) -> Result<([f64; LEGS], Loads), TimingError> {
+        self.tick(p.s, seg)?;
         if !self.model.dynamics.friction {
             let l = self.full(seg, p, x, u)?;
             return Ok(([0.0; LEGS], l));
