@@ -148,6 +148,10 @@ pub struct Limits {
     /// Default 100,000 (100 s at 1 kHz). An evaluate answer is about 5.7 kB of JSON (2.2 kB of
     /// protobuf) per sample, a plan answer about 1 kB; lower it to bound memory.
     pub max_samples: usize,
+    /// Most moves in one plan (waypoints after the first, or a G-code program's translated
+    /// moves), refused with 413 before any timing. Default 20,000: a plan costs about 1.3 ms
+    /// per move on one core, so the default bounds one request to about 26 s of work.
+    pub max_moves: usize,
     /// Per-request time budget (queueing included), ms. Default 30,000. A gRPC client's shorter
     /// deadline wins.
     pub timeout_ms: u64,
@@ -177,6 +181,7 @@ impl Default for Limits {
         Self {
             body_bytes: 16 << 20,
             max_samples: 100_000,
+            max_moves: 20_000,
             timeout_ms: 30_000,
             workers: 0,
             max_pending: 1024,
@@ -227,6 +232,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("HEXASLIDE_LOG_FORMAT", "log_format"),
     ("HEXASLIDE_BODY_BYTES", "limits.body_bytes"),
     ("HEXASLIDE_MAX_SAMPLES", "limits.max_samples"),
+    ("HEXASLIDE_MAX_MOVES", "limits.max_moves"),
     ("HEXASLIDE_TIMEOUT_MS", "limits.timeout_ms"),
     ("HEXASLIDE_WORKERS", "limits.workers"),
     ("HEXASLIDE_MAX_PENDING", "limits.max_pending"),
@@ -294,6 +300,7 @@ impl Config {
                 }
                 "HEXASLIDE_BODY_BYTES" => self.limits.body_bytes = parse(var, &v)?,
                 "HEXASLIDE_MAX_SAMPLES" => self.limits.max_samples = parse(var, &v)?,
+                "HEXASLIDE_MAX_MOVES" => self.limits.max_moves = parse(var, &v)?,
                 "HEXASLIDE_TIMEOUT_MS" => self.limits.timeout_ms = parse(var, &v)?,
                 "HEXASLIDE_WORKERS" => self.limits.workers = parse(var, &v)?,
                 "HEXASLIDE_MAX_PENDING" => self.limits.max_pending = parse(var, &v)?,

@@ -334,6 +334,17 @@ impl AppState {
         use crate::planner::plan::PlanError;
         deadline.check()?;
         let mut p = api::plan::prepare_plan(&self.0.robots, req, self.0.limits.max_samples)?;
+        let (moves, max_moves) = (p.input.waypoints.len().saturating_sub(1), self.0.limits.max_moves);
+        if moves > max_moves {
+            let (field, what) =
+                if p.gcode.is_some() { ("gcode", "the program's moves") } else { ("waypoints", "moves") };
+            return Err(ServiceError::TooLarge {
+                field: field.into(),
+                message: format!(
+                    "{moves} {what} exceed the server's limit of {max_moves} per request (limits.max_moves): split the program into several plans"
+                ),
+            });
+        }
         p.opts.cancel = deadline.cancel().clone();
         let plan = crate::planner::plan::plan(&p.prepared.robot, &p.input, &p.opts).map_err(|e| match e {
             PlanError::Cancelled(_) => deadline.or_cancelled(ServiceError::Timeout(deadline.budget)),

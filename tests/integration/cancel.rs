@@ -154,3 +154,25 @@ fn sigterm_during_a_long_plan_ends_the_process_within_the_shutdown_timeout() {
     // The client got an answer or a closed connection, not a hang.
     let _ = client.join().unwrap();
 }
+
+#[test]
+fn a_plan_over_the_move_limit_is_refused_before_any_timing() {
+    let s = serve(&[("HEXASLIDE_MAX_MOVES", "100")]);
+    let t0 = Instant::now();
+    let (status, body) = request(s.http, "POST", "/v1/plan", &long_gcode_plan(4000)).expect("an answer");
+    assert_eq!(status, 413, "{body}");
+    let p: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(p["field"], "gcode", "{p}");
+    // The zigzag's 4,000 lines (the first G1 goes to the start pose, the program zero: no move).
+    let detail = p["detail"].as_str().unwrap();
+    assert!(detail.contains("4000 the program's moves exceed the server's limit of 100"), "{detail}");
+    assert!(detail.contains("limits.max_moves"), "{detail}");
+    assert!(t0.elapsed() < Duration::from_secs(5), "refused before the timing: {:?}", t0.elapsed());
+    let waypoints: Vec<String> = (0..=101)
+        .map(|k| format!(r#"{{"pose":[{},0,0.93,0,0,0]}}"#, if k % 2 == 0 { 0.0 } else { 0.01 }))
+        .collect();
+    let body = format!(r#"{{"waypoints":[{}]}}"#, waypoints.join(","));
+    let (status, body) = request(s.http, "POST", "/v1/plan", &body).expect("an answer");
+    assert_eq!(status, 413, "{body}");
+    assert!(body.contains("\"field\":\"waypoints\"") && body.contains("101 moves exceed"), "{body}");
+}
