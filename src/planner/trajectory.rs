@@ -537,9 +537,26 @@ pub fn plan_trajectory(
 /// sliders' profiles, which the pose-coordinate limits do not bound). Nothing else can lose a
 /// jerk limit: lines and arcs keep `limits.jerk`, rapid moves `slider_limits.jerk`, and
 /// machine timing refuses `limits.jerk` and keeps `slider_limits.jerk` on every piece.
+///
+/// Without `limits.jerk`, a `slider_limits.jerk` bounds the rapid moves only: one warning names
+/// the first of the other moves (lines, arcs, blended chains: acceleration-limited profiles,
+/// their slider jerk unbounded) and their count.
 fn jerk_warnings(units: &[Unit], lim: &PathLimits) -> Vec<PlanWarning> {
     if lim.jerk.is_none() {
-        return Vec::new();
+        let Some(j) = lim.slider_jerk else { return Vec::new() };
+        let mut free = units
+            .iter()
+            .filter(|u| !u.jerk_limited && !matches!(u.kind, PieceKind::Rapid | PieceKind::Dwell));
+        let Some(first) = free.next() else { return Vec::new() };
+        let count = 1 + free.count();
+        return vec![PlanWarning {
+            code: "not_jerk_limited",
+            field: format!("waypoints[{}]", first.last),
+            message: format!(
+                "slider_limits.jerk ({j} m/s³) bounds the rapid moves only under timing \"coordinate\" without limits.jerk: {count} other move(s), the first ending at waypoints[{}], run acceleration-limited profiles whose slider jerk it does not bound; set limits.jerk (jerk-limited moves, their slider jerk then checked against slider_limits.jerk), or use timing \"machine\"",
+                first.last
+            ),
+        }];
     }
     let warn = |u: &Unit, message: String| PlanWarning {
         code: "not_jerk_limited",

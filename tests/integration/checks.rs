@@ -439,3 +439,36 @@ fn a_slider_jerk_limit_is_checked_on_jerk_limited_pieces() {
         piece.phases
     );
 }
+
+/// A slider jerk limit under coordinate timing without `limits.jerk` bounds the rapid moves
+/// only: the other moves (acceleration-limited profiles) are named in one warning, with their
+/// count, never silently left unbounded; with `limits.jerk` they are jerk-limited and checked.
+#[test]
+fn a_slider_jerk_limit_that_moves_cannot_keep_is_named() {
+    let robot = Robot::paper();
+    let mut input = mixed(&robot, PathLimits::new(&robot, [0.1; 6], [1.0; 6], None));
+    input.blend_tolerance = 0.0;
+    input.limits.slider_jerk = Some(200.0);
+    let p = plan(&robot, &input, &coordinate(0.01)).unwrap();
+    let pieces = p.trajectory.pieces();
+    let free: Vec<_> = pieces
+        .iter()
+        .filter(|pc| !pc.jerk_limited && !matches!(pc.kind, PieceKind::Rapid | PieceKind::Dwell))
+        .collect();
+    assert!(free.len() >= 2, "{pieces:?}");
+    let w: Vec<_> = p.trajectory.warnings().iter().filter(|w| w.code == "not_jerk_limited").collect();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!(w[0].field, format!("waypoints[{}]", free[0].last_waypoint));
+    assert!(w[0].message.contains(&format!("{} other move(s)", free.len())), "{}", w[0].message);
+    assert!(pieces.iter().filter(|pc| pc.kind == PieceKind::Rapid).all(|pc| pc.jerk_limited));
+
+    input.limits.jerk = Some([50.0; 6]);
+    let p =
+        plan(&robot, &input, &PlanOptions { policy: ViolationPolicy::Report, ..coordinate(0.01) }).unwrap();
+    assert!(p.trajectory.pieces().iter().filter(|pc| pc.kind != PieceKind::Dwell).all(|pc| pc.jerk_limited));
+    assert!(
+        p.trajectory.warnings().iter().all(|w| w.code != "not_jerk_limited"),
+        "{:?}",
+        p.trajectory.warnings()
+    );
+}
