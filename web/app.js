@@ -19,7 +19,11 @@ const DEFAULT_REQUEST = {
   sample_period: 0.01,
 };
 
-const state = { answer: null, answerText: '', svgText: '', hidden: new Set(), waypoints: [], robot: null };
+const state = { answer: null, answerText: '', svgText: '', hidden: new Set(), waypoints: [], robot: null, gcodeLines: null };
+
+/// A plan whose samples at the request's period would exceed the server's whole-body limit is
+/// planned again at a period the page chooses: about this many samples over its duration.
+const PAGE_SAMPLES = 20000;
 
 // ---- numbers -------------------------------------------------------------------------------
 
@@ -197,20 +201,49 @@ async function plan() {
   $('status').textContent = 'planning…';
   $('plan').disabled = true;
   try {
-    const [json, svg] = await Promise.all([post(text, 'application/json'), post(text, 'image/svg+xml')]);
+    let sent = text;
+    let chosen = '';
+    let json;
+    try {
+      json = await post(sent, 'application/json');
+    } catch (problem) {
+      // Too many samples for a whole answer: plan again at a period the page chooses.
+      const period = problem && problem.status === 413 && problem.field === 'sample_period' ? coarserPeriod(problem.detail || '') : null;
+      if (period === null) throw problem;
+      const req = JSON.parse(text);
+      req.sample_period = period;
+      sent = JSON.stringify(req);
+      chosen = ' at sample_period ' + period + ' s, chosen by the page (the request\'s period gives more samples than the server answers at once: ' + (problem.detail || '') + ')';
+      json = await post(sent, 'application/json');
+    }
+    const svg = await post(sent, 'image/svg+xml');
     state.answerText = json;
     state.answer = JSON.parse(json);
     state.svgText = svg;
-    state.robot = await robotOf(JSON.parse(text));
+    const req = JSON.parse(sent);
+    state.robot = await robotOf(req);
+    state.gcodeLines = typeof req.gcode === 'string' ? req.gcode.split(/\r?\n/) : null;
     render();
     const a = state.answer;
-    $('status').textContent = a.sample_count + ' samples over ' + sig(a.duration) + ' s' + (a.checks.ok ? ', no violation' : ', ' + a.checks.violations.length + ' violation(s)');
+    $('status').textContent = a.sample_count + ' samples over ' + sig(a.duration) + ' s' + chosen + (a.checks.ok ? ', no violation' : ', ' + a.checks.violations.length + ' violation(s)') + (a.warnings && a.warnings.length ? ', ' + a.warnings.length + ' warning(s)' : '');
   } catch (problem) {
     $('status').textContent = '';
     showError(problem instanceof Error ? { title: 'Request failed', detail: problem.message } : problem);
   } finally {
     $('plan').disabled = false;
   }
+}
+
+/// The sample period for about PAGE_SAMPLES samples over the duration a 413 names ("... over
+/// D s ..."), rounded up to 1, 2 or 5 times a power of ten; null when the message names none.
+function coarserPeriod(detail) {
+  const m = /over ([0-9]+(?:\.[0-9]+)?(?:e[+-]?[0-9]+)?) s/.exec(detail);
+  const duration = m ? Number(m[1]) : NaN;
+  if (!(duration > 0) || !Number.isFinite(duration)) return null;
+  const raw = duration / PAGE_SAMPLES;
+  const p10 = Math.pow(10, Math.floor(Math.log10(raw)));
+  for (const k of [1, 2, 5, 10]) if (k * p10 >= raw) return Number((k * p10).toPrecision(1));
+  return null;
 }
 
 // ---- the figure and its interactions --------------------------------------------------------
@@ -246,8 +279,33 @@ function render() {
     });
     list.appendChild(li);
   }
+  const warnings = $('warnings');
+  warnings.textContent = '';
+  for (const w of state.answer.warnings || []) {
+    const li = document.createElement('li');
+    const field = document.createElement('span');
+    field.className = 'field';
+    field.textContent = w.field + (w.line ? ' (line ' + w.line + (w.column ? ', column ' + w.column : '') + ')' : '');
+    li.appendChild(field);
+    li.appendChild(document.createTextNode(': ' + w.message + (w.count > 1 ? ' (' + w.count + ' times)' : '')));
+    warnings.appendChild(li);
+  }
   for (const id of ['download-json', 'download-csv', 'download-svg']) $(id).disabled = false;
   $('cursor').hidden = true;
+}
+
+/// The G-code block that runs at time t (the answer's `blocks`), or null.
+function blockAt(t) {
+  const blocks = state.answer && state.answer.blocks;
+  if (!Array.isArray(blocks)) return null;
+  let best = null;
+  for (const b of blocks) {
+    if (b.t_start <= t && t <= b.t_end) {
+      best = b;
+      if (b.t_end > b.t_start) break;
+    }
+  }
+  return best;
 }
 
 function toggleLeg(leg) {
@@ -288,6 +346,16 @@ function setCursor(t) {
   drawMachine(s);
   $('cursor').hidden = false;
   $('cursor-time').textContent = 't = ' + sig(s.t, 6) + ' s (sample ' + k + ')';
+  const b = blockAt(s.t);
+  const lineBox = $('cursor-line');
+  lineBox.textContent = '';
+  if (b && state.gcodeLines) {
+    lineBox.appendChild(document.createTextNode('G-code line ' + b.line + (b.n !== null && b.n !== undefined ? ' (N' + b.n + ')' : '') + ': '));
+    const code = document.createElement('code');
+    code.textContent = (state.gcodeLines[b.line - 1] || '').trim();
+    lineBox.appendChild(code);
+  }
+  lineBox.hidden = !(b && state.gcodeLines);
   const body = $('readout').querySelector('tbody');
   body.textContent = '';
   for (let leg = 0; leg < 6; leg++) {

@@ -94,7 +94,12 @@ pub fn heatmap_svg(map: &WorkspaceMap, value: HeatValue, reference: Option<[f64;
     };
     let (pw, ph) = (cw * n0 as f64, ch * n1 as f64);
     let (left, top) = (70.0, 40.0);
-    let (width, height) = (left + pw + 110.0, top + ph + 60.0);
+    // Room on the right for the legend: its swatch, its values and "unreachable".
+    let (width, height) = (left + pw + LEGEND_WIDTH, top + ph + 60.0);
+    // Cell edges, rounded once: neighbouring cells share the very same edge (no seam where
+    // two independently rounded edges leave a hair between them).
+    let xe: Vec<f64> = (0..=n0).map(|i| round2(left + i as f64 * cw)).collect();
+    let ye: Vec<f64> = (0..=n1).map(|j| round2(top + ph - j as f64 * ch)).collect();
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -112,7 +117,7 @@ pub fn heatmap_svg(map: &WorkspaceMap, value: HeatValue, reference: Option<[f64;
     // Cells, row by row (the second direction upwards), runs of one colour merged.
     let _ = writeln!(s, r#"<g shape-rendering="crispEdges">"#);
     for j in 0..n1 {
-        let y = top + ph - (j + 1) as f64 * ch;
+        let (y, row_h) = (ye[j + 1], ye[j] - ye[j + 1]);
         let mut i = 0;
         while i < n0 {
             let key = |i: usize| {
@@ -135,9 +140,9 @@ pub fn heatmap_svg(map: &WorkspaceMap, value: HeatValue, reference: Option<[f64;
             };
             let _ = writeln!(
                 s,
-                r#"<rect x="{:.2}" y="{y:.2}" width="{:.2}" height="{ch:.2}" fill="{fill}"/>"#,
-                left + i as f64 * cw,
-                (e - i) as f64 * cw
+                r#"<rect class="hx-cell" x="{:.2}" y="{y:.2}" width="{:.2}" height="{row_h:.2}" fill="{fill}"/>"#,
+                xe[i],
+                xe[e] - xe[i]
             );
             i = e;
         }
@@ -147,25 +152,31 @@ pub fn heatmap_svg(map: &WorkspaceMap, value: HeatValue, reference: Option<[f64;
         s,
         r#"<rect x="{left}" y="{top}" width="{pw:.2}" height="{ph:.2}" fill="none" stroke="black"/>"#
     );
-    // Axis ends and labels.
-    let ticks = [(left, top + ph + 16.0, "start", a0.min), (left + pw, top + ph + 16.0, "end", a0.last())];
-    for (x, y, anchor, v) in ticks {
-        let _ = writeln!(s, r#"<text x="{x:.1}" y="{y:.1}" text-anchor="{anchor}">{v:.4}</text>"#);
+    // Axis ticks: each cell is centred on its grid value, so the axes run from half a step
+    // before the first value to half a step after the last; ticks at 1, 2 or 5 times a power
+    // of ten inside that range.
+    let (x0, x1) = (a0.min - a0.step / 2.0, a0.last() + a0.step / 2.0);
+    for v in nice_ticks(x0, x1) {
+        let x = left + (v - x0) / (x1 - x0) * pw;
+        let _ = writeln!(
+            s,
+            r#"<path class="hx-tick" d="M{x:.2} {:.2}v5" stroke="black"/><text class="hx-tick-x" data-value="{v}" x="{x:.2}" y="{:.1}" text-anchor="middle">{}</text>"#,
+            top + ph,
+            top + ph + 17.0,
+            tick_label(v)
+        );
     }
-    let _ = writeln!(
-        s,
-        r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{:.4}</text>"#,
-        left - 4.0,
-        top + ph,
-        a1.min
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{:.4}</text>"#,
-        left - 4.0,
-        top + 10.0,
-        a1.last()
-    );
+    let (y0, y1) = (a1.min - a1.step / 2.0, a1.last() + a1.step / 2.0);
+    for v in nice_ticks(y0, y1) {
+        let y = top + ph - (v - y0) / (y1 - y0) * ph;
+        let _ = writeln!(
+            s,
+            r#"<path class="hx-tick" d="M{left:.2} {y:.2}h-5" stroke="black"/><text class="hx-tick-y" data-value="{v}" x="{:.1}" y="{:.2}" text-anchor="end">{}</text>"#,
+            left - 7.0,
+            y + 4.0,
+            tick_label(v)
+        );
+    }
     let _ = writeln!(
         s,
         r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
@@ -221,4 +232,38 @@ pub fn heatmap_svg(map: &WorkspaceMap, value: HeatValue, reference: Option<[f64;
     );
     s.push_str("</svg>\n");
     Some(s)
+}
+
+/// Width (px) right of the plot area: the legend's swatch (16), its values and the
+/// "unreachable" label (about 7 px per character at 12 px) with a margin.
+const LEGEND_WIDTH: f64 = 160.0;
+
+fn round2(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
+
+/// Tick values in [a, b]: multiples of 1, 2 or 5 times a power of ten, 3 to 10 of them.
+fn nice_ticks(a: f64, b: f64) -> Vec<f64> {
+    let span = b - a;
+    if !(span > 0.0 && span.is_finite()) {
+        return Vec::new();
+    }
+    let p10 = 10f64.powf((span / 5.0).log10().floor());
+    let step =
+        [1.0, 2.0, 5.0, 10.0].iter().map(|k| k * p10).find(|&st| span / st <= 8.0).unwrap_or(10.0 * p10);
+    let first = (a / step).ceil() as i64;
+    let last = (b / step).floor() as i64;
+    // Values as k * step, snapped to the step's decimals (no 0.30000000000000004).
+    let decimals = (-step.log10().floor()).max(0.0) as i32;
+    let snap = |v: f64| {
+        let m = 10f64.powi(decimals);
+        let r = (v * m).round() / m;
+        if r == 0.0 { 0.0 } else { r }
+    };
+    (first..=last).map(|k| snap(k as f64 * step)).collect()
+}
+
+/// A tick's label: the shortest decimal that the value prints as.
+fn tick_label(v: f64) -> String {
+    format!("{v}")
 }

@@ -981,3 +981,98 @@ fn capacity_readme_slice_picture_is_current() {
         "tests/fixtures/workspace-slice.svg is not what the code draws: run with UPDATE_PICTURES=1"
     );
 }
+
+/// The heat map's geometry, read back from its SVG: the cells tile the plot area with shared
+/// edges (no seam), every label fits in the picture (7 px per character at 12 px, an upper
+/// bound of the sans-serif advance), and the axes carry ticks at 1, 2 or 5 times a power of
+/// ten, placed where the grid puts those values (cells centred on their grid values, computed
+/// here from the request).
+#[test]
+fn capacity_heat_map_has_no_seams_no_clipped_labels_and_axis_ticks() {
+    for (min, max, step) in [(-0.55f64, 0.55f64, 0.01f64), (-0.3, 0.25, 0.05), (-0.123, 0.2, 0.017)] {
+        let text = format!(
+            r#"{{"grid": {{"kind": "slice", "x": {{"min": {min}, "max": {max}, "step": {step}}}, "y": {{"min": {min}, "max": {max}, "step": {step}}}}}, "heatmap": "t1_condition"}}"#
+        );
+        let req: hexaslide::api::capacity::WorkspaceRequest = hexaslide::api::from_json(&text).unwrap();
+        let resp =
+            hexaslide::api::capacity::run_workspace(&hexaslide::api::Robots::builtin(), &req, 1_000_000, 2)
+                .unwrap();
+        let svg = resp.svg.unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let num = |n: &roxmltree::Node, a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+        let root = doc.root_element();
+        let width = num(&root, "width");
+        let frame = doc
+            .descendants()
+            .find(|n| n.has_tag_name("rect") && n.attribute("fill") == Some("none"))
+            .expect("the plot frame");
+        let (left, top, pw, ph) =
+            (num(&frame, "x"), num(&frame, "y"), num(&frame, "width"), num(&frame, "height"));
+        // Rows of cells: each row's runs abut exactly and span the frame; the rows stack exactly.
+        let mut rows: std::collections::BTreeMap<i64, Vec<(f64, f64, f64)>> = Default::default();
+        for c in doc.descendants().filter(|n| n.attribute("class") == Some("hx-cell")) {
+            let y = num(&c, "y");
+            rows.entry((y * 100.0).round() as i64).or_default().push((
+                num(&c, "x"),
+                num(&c, "width"),
+                num(&c, "height"),
+            ));
+        }
+        let n = ((max - min) / step + 1e-9).floor() as usize + 1;
+        assert_eq!(rows.len(), n, "one row per grid value");
+        let mut y_edges: Vec<(f64, f64)> = Vec::new();
+        for (y, cells) in &rows {
+            let mut cells = cells.clone();
+            cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+            assert!((cells[0].0 - left).abs() < 1e-9, "a row starts at the frame");
+            for w in cells.windows(2) {
+                assert!((w[0].0 + w[0].1 - w[1].0).abs() < 1e-9, "a seam between {:?} and {:?}", w[0], w[1]);
+            }
+            let end = cells.last().unwrap();
+            assert!((end.0 + end.1 - (left + pw)).abs() < 0.011, "a row ends at the frame: {end:?}");
+            assert!(cells.iter().all(|c| c.2 == cells[0].2), "one height per row");
+            y_edges.push((*y as f64 / 100.0, cells[0].2));
+        }
+        for w in y_edges.windows(2) {
+            assert!((w[0].0 + w[0].1 - w[1].0).abs() < 1e-9, "a seam between rows {:?} and {:?}", w[0], w[1]);
+        }
+        assert!(
+            (y_edges[0].0 - top).abs() < 0.011
+                && (y_edges.last().unwrap().0 + y_edges.last().unwrap().1 - (top + ph)).abs() < 0.011
+        );
+        // Every label inside the picture.
+        for t in doc.descendants().filter(|n| n.has_tag_name("text") && n.attribute("transform").is_none()) {
+            let x = num(&t, "x");
+            let len = 7.0 * t.text().unwrap_or("").chars().count() as f64;
+            let (a, b) = match t.attribute("text-anchor").unwrap_or("start") {
+                "end" => (x - len, x),
+                "middle" => (x - len / 2.0, x + len / 2.0),
+                _ => (x, x + len),
+            };
+            assert!(a >= 0.0 && b <= width, "label {:?} spans [{a}, {b}] of {width}", t.text());
+        }
+        // Ticks: nice values, evenly stepped, where the grid puts them.
+        let (x0, x1) = (min - step / 2.0, min + (n - 1) as f64 * step + step / 2.0);
+        for (class, horizontal) in [("hx-tick-x", true), ("hx-tick-y", false)] {
+            let ticks: Vec<(f64, f64)> = doc
+                .descendants()
+                .filter(|t| t.attribute("class") == Some(class))
+                .map(|t| (num(&t, "data-value"), if horizontal { num(&t, "x") } else { num(&t, "y") - 4.0 }))
+                .collect();
+            assert!(ticks.len() >= 3, "{class}: {ticks:?}");
+            let d = ticks[1].0 - ticks[0].0;
+            let mantissa = d / 10f64.powf(d.log10().floor());
+            assert!([1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6), "{class} step {d}");
+            for (k, &(v, pos)) in ticks.iter().enumerate() {
+                assert!((v - (ticks[0].0 + k as f64 * d)).abs() < 1e-9 * d.max(1.0), "{class}: {ticks:?}");
+                assert!(v >= x0 - 1e-12 && v <= x1 + 1e-12, "{class}: {v} outside [{x0}, {x1}]");
+                let want = if horizontal {
+                    left + (v - x0) / (x1 - x0) * pw
+                } else {
+                    top + ph - (v - x0) / (x1 - x0) * ph
+                };
+                assert!((pos - want).abs() < 0.011, "{class}: {v} at {pos}, expected {want}");
+            }
+        }
+    }
+}

@@ -1456,8 +1456,9 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
     check!(e.contains("Invalid input") && e.contains("waypoints"), "the error box: {e:?}");
 
     // A G-code program in place of the waypoints: the JSON follows, the plan has its blocks.
+    // (G64 without P is planned as exact stops, with a warning.)
     let gcode = wd("#gcode", c.find(Locator::Css("#gcode")).await)?;
-    wd("type G-code", gcode.send_keys("G21 G1 X10 F600\nG2 X20 Y0 R5\nM30").await)?;
+    wd("type G-code", gcode.send_keys("G21 G64 G1 X10 F600\nG2 X20 Y0 R5\nM30").await)?;
     let editor = wd("#request", c.find(Locator::Css("#request")).await)?;
     let text = wd("#request value", editor.prop("value").await)?.unwrap_or_default();
     let req: serde_json::Value =
@@ -1483,6 +1484,69 @@ async fn browse(c: &fantoccini::Client, url: &str) -> Result<(), String> {
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     check!(blocks.as_u64().is_some_and(|n| n >= 2), "a G-code plan with its blocks: {blocks}");
+    // Its warnings are listed, each with its field and line as the answer has them.
+    let listed = wd(
+        "warnings",
+        c.execute(
+            "return [state.answer.warnings.map(w => w.message), Array.from(document.querySelectorAll('#warnings li')).map(li => li.textContent)];",
+            vec![],
+        )
+        .await,
+    )?;
+    let (want, got) = (
+        listed[0].as_array().cloned().unwrap_or_default(),
+        listed[1].as_array().cloned().unwrap_or_default(),
+    );
+    check!(
+        !want.is_empty()
+            && want.len() == got.len()
+            && want
+                .iter()
+                .zip(&got)
+                .all(|(w, g)| g.as_str().unwrap_or("").contains(w.as_str().unwrap_or("?"))),
+        "the page lists the answer's warnings: {listed}"
+    );
+    check!(
+        got[0].as_str().unwrap_or("").contains("gcode (line 1"),
+        "a G-code warning names its line: {listed}"
+    );
+    // The program line at the cursor: over the arc's block, its text.
+    let arc = wd(
+        "the arc's block",
+        c.execute("return state.answer.blocks.find(b => b.line === 2);", vec![]).await,
+    )?;
+    let tm = 0.5 * (arc["t_start"].as_f64().unwrap_or(f64::NAN) + arc["t_end"].as_f64().unwrap_or(f64::NAN));
+    wd("cursor on the arc", c.execute(&format!("setCursor({tm});"), vec![]).await)?;
+    let line = text_of(c, "#cursor-line").await?;
+    check!(
+        line.contains("G-code line 2") && line.contains("G2 X20 Y0 R5"),
+        "the program line at the cursor: {line:?}"
+    );
+
+    // A long program whose samples at the request's period exceed the server's whole-body
+    // limit: the page plans it at a period it chooses, and says so.
+    let long: String = (0..6).map(|k| format!("G1 X{} F600\n", if k % 2 == 0 { 20 } else { 0 })).collect();
+    let long =
+        serde_json::json!({ "gcode": format!("G21 G61\n{long}M30"), "sample_period": 0.00001 }).to_string();
+    let request = wd("#request", c.find(Locator::Css("#request")).await)?;
+    wd("clear", request.clear().await)?;
+    wd("clear G-code", gcode.clear().await)?;
+    wd("type", request.send_keys(&long).await)?;
+    click(c, "#plan").await?;
+    let mut status = String::new();
+    for _ in 0..300 {
+        status = text_of(c, "#status").await?;
+        if status.contains("samples over") {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let period =
+        wd("period", c.execute("return state.answer ? state.answer.sample_period : null;", vec![]).await)?;
+    check!(
+        status.contains("chosen by the page") && period.as_f64().is_some_and(|p| p > 0.00001),
+        "the page chose a coarser period for the long program: {status:?}, period {period}"
+    );
     check!(
         wd("error hidden", c.execute("return document.getElementById('error').hidden;", vec![]).await)?
             .as_bool()
