@@ -133,7 +133,10 @@ enum Command {
         /// Robot name.
         #[arg(default_value = api::DEFAULT_ROBOT)]
         name: String,
-        /// Output format.
+        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Output format (TOML with each value's unit as a comment, or JSON).
         #[arg(long, value_enum, default_value_t = Format::Toml)]
         format: Format,
     },
@@ -156,6 +159,12 @@ enum Command {
         /// Link model.
         #[arg(long, value_enum, default_value_t = Model::Slender)]
         link_model: Model,
+        /// The robot to study (the circle is centred on its home pose).
+        #[arg(long, default_value = api::DEFAULT_ROBOT)]
+        robot: String,
+        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
     },
     /// Serve the HTTP/JSON and gRPC APIs (two listeners, one process) until SIGINT or SIGTERM.
     Serve {
@@ -171,6 +180,10 @@ enum Command {
         /// Allow a non-loopback address without TLS or without tokens (as `insecure = true`).
         #[arg(long)]
         insecure: bool,
+        /// Directory of robot files (`*.toml`, `*.json`), reloaded on SIGHUP [default: the
+        /// config file's robot_dir, or HEXASLIDE_ROBOT_DIR].
+        #[arg(long, value_name = "DIR")]
+        robot_dir: Option<PathBuf>,
     },
     /// Exit 0 if a running server is healthy (gRPC health check, or GET /readyz), else 1.
     Healthcheck {
@@ -594,13 +607,14 @@ fn workspace_command(
     Ok(ExitCode::SUCCESS)
 }
 
-/// The built-in robots plus the robot files; a bad file is reported and its exit code returned.
+/// The built-in robots plus the robot files; a bad file, or one whose name is already known
+/// (built in or an earlier file), is reported and its exit code returned.
 fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCode>> {
     let mut robots = Robots::builtin();
     for file in robot_files {
-        match read_robot_file(file)? {
-            Ok(r) => robots.insert(r),
-            Err(e) => return Ok(Err(fail(&format!("{}: ", file.display()), &e))),
+        let added = read_robot_file(file)?.and_then(|r| robots.add(r));
+        if let Err(e) = added {
+            return Ok(Err(fail(&format!("{}: ", file.display()), &e)));
         }
     }
     Ok(Ok(robots))
@@ -632,21 +646,25 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Workspace { input, robot_files, pretty, csv, svg } => {
             workspace_command(&input, &robot_files, pretty, csv, svg)
         }
-        Command::Robot { name, format } => {
-            let robots = Robots::builtin();
-            let Some(robot) = robots.get(&name) else {
-                return Ok(fail("", &ApiError::not_found("robot", format!("no robot named {name:?}"))));
+        Command::Robot { name, robot_files, format } => {
+            let robots = match load_robots(&robot_files)? {
+                Ok(r) => r,
+                Err(code) => return Ok(code),
+            };
+            let robot = match robots.resolve(&api::RobotRef::Name(name)) {
+                Ok(r) => r,
+                Err(e) => return Ok(fail("", &e)),
             };
             let file = RobotFile::from_spec(robot.spec());
             let text = match format {
-                Format::Toml => toml::to_string(&file)?,
+                Format::Toml => file.to_toml_with_units()?,
                 Format::Json => serde_json::to_string_pretty(&file)? + "\n",
             };
             std::io::stdout().lock().write_all(text.as_bytes())?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Serve { http, grpc, config, insecure } => {
-            hexaslide::service::serve_command(config.as_deref(), http, grpc, insecure)?;
+        Command::Serve { http, grpc, config, insecure, robot_dir } => {
+            hexaslide::service::serve_command(config.as_deref(), http, grpc, insecure, robot_dir)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Token { name, scopes } => {
@@ -697,11 +715,18 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        Command::Study { out, rpm, link_model, svg, png } => {
+        Command::Study { out, rpm, link_model, svg, png, robot, robot_files } => {
             if let Err(e) = png_available(png.as_deref()) {
                 return Ok(fail("", &e));
             }
-            let robot = hexaslide::model::Robot::paper();
+            let robots = match load_robots(&robot_files)? {
+                Ok(r) => r,
+                Err(code) => return Ok(code),
+            };
+            let robot = match robots.resolve(&api::RobotRef::Name(robot)) {
+                Ok(r) => r,
+                Err(e) => return Ok(fail("", &ApiError { field: "--robot".into(), ..e })),
+            };
             let model = match link_model {
                 Model::Slender => LinkModel::Slender,
                 Model::Exact => LinkModel::Exact,
@@ -714,7 +739,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let mut stdout = std::io::stdout().lock();
             writeln!(
                 stdout,
-                "Section 4 study: 100 mm circle, 3 s at 5 ms, friction and link inertia on; peak |force| per leg (N)"
+                "Section 4 study on {:?}: 100 mm circle about home, 3 s at 5 ms, friction and link inertia on; peak |force| per leg (N)",
+                robot.name()
             )?;
             writeln!(
                 stdout,
@@ -728,7 +754,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                         &ApiError::invalid("--rpm", format!("must be a finite number >= 0, got {speed}")),
                     ));
                 }
-                let rows = circle_study(&robot, speed, model).map_err(|e| anyhow::anyhow!("{e}"))?;
+                let rows = match circle_study(&robot, speed, model) {
+                    Ok(rows) => rows,
+                    Err(e) => {
+                        let e = ApiError::infeasible(
+                            "--rpm",
+                            format!("robot {:?} cannot follow the circle at {speed} rpm: {e}", robot.name()),
+                        );
+                        return Ok(fail("", &e));
+                    }
+                };
                 let path = out.join(format!("circle_{speed}rpm.csv"));
                 let mut csv = String::from("t");
                 for part in ["total", "link_inertia", "slider_friction", "u_friction", "s_friction"] {

@@ -222,6 +222,10 @@ pub struct RobotFile {
     pub slider: SliderFile,
     /// Platform.
     pub platform: BodyFile,
+    /// A tool permanently on the platform (mass, CG from C and inertia about it, platform
+    /// frame): added to every request's payload. Absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tool: Option<BodyFile>,
     /// Gravity, base frame (m/s²).
     pub gravity: [f64; 3],
     /// Home pose [x, y, z, psi, theta, phi].
@@ -267,6 +271,7 @@ impl RobotFile {
             },
             slider: SliderFile { mass: s.slider_mass },
             platform: BodyFile::from_core(&s.platform),
+            tool: s.tool.as_ref().map(BodyFile::from_core),
             gravity: s.gravity.into(),
             home: s.home,
             friction: FrictionFile {
@@ -290,6 +295,9 @@ impl RobotFile {
         })?;
         self.link.inertia.check("link.inertia")?;
         self.platform.inertia.check("platform.inertia")?;
+        if let Some(t) = &self.tool {
+            t.inertia.check("tool.inertia")?;
+        }
         let f = &self.friction;
         let spec = RobotSpec {
             name: self.name.clone(),
@@ -306,6 +314,7 @@ impl RobotFile {
             },
             slider_mass: self.slider.mass,
             platform: self.platform.to_core(),
+            tool: self.tool.as_ref().map(BodyFile::to_core),
             gravity: self.gravity.into(),
             friction: FrictionSpec {
                 slider_viscous: f.slider_viscous,
@@ -326,5 +335,59 @@ impl RobotFile {
             let field = e.field.replace("slider_mass", "slider.mass");
             ApiError { field, ..e }
         })
+    }
+}
+
+/// The unit (and frame) of each robot-file value, by table (`""` for the top level) and key.
+fn unit_of(table: &str, key: &str) -> Option<&'static str> {
+    Some(match (table, key) {
+        ("", "gravity") => "m/s², base frame",
+        ("", "home") => "x, y, z (m) of C in the base frame; psi, theta, phi (rad)",
+        ("legs", "rail_start") => "m, base frame: A0 (lambda = 0)",
+        ("legs", "rail_end") => "m, base frame: A1 (the stroke is |A1 - A0|)",
+        ("legs", "platform_joint") => "m, platform frame, from C",
+        ("legs", "u_axis") => "direction, base frame",
+        ("link", "length") | ("friction", "u_coulomb") | ("friction", "s_coulomb") => "m",
+        ("link" | "slider" | "platform" | "tool", "mass") => "kg",
+        ("link", "inertia") => "kg·m², about the link's centre, link frame",
+        ("platform" | "tool", "cg") => "m, platform frame, from C",
+        ("platform" | "tool", "inertia") => "kg·m², about the CG, platform frame",
+        ("friction", "slider_viscous") => "N·s/m",
+        ("friction", "slider_coulomb") => "1 (on |N|)",
+        ("friction", "screw_torque") => "N·m",
+        ("friction", "screw_lead") => "m/rev",
+        ("friction", "u_viscous" | "s_viscous") => "N·m·s/rad",
+        ("limits", "stroke_margin") => "m, at each end of every rail",
+        ("limits", "slider_speed") => "m/s",
+        ("limits", "slider_acceleration") => "m/s²",
+        ("limits", "slider_jerk") => "m/s³",
+        ("limits", "force") => "N",
+        ("limits", "u_angle" | "s_angle") => "rad, from the home link direction",
+        ("limits", "max_condition") => "1 (largest condition number of T1)",
+        _ => return None,
+    })
+}
+
+impl RobotFile {
+    /// The file as TOML, each value followed by its unit as a comment (`force = 400.0  # N`):
+    /// what `hexaslide robot` prints. Comments do not change what the file says.
+    pub fn to_toml_with_units(&self) -> Result<String, toml::ser::Error> {
+        let text = toml::to_string(self)?;
+        let mut out = String::with_capacity(text.len() * 2);
+        let mut table = String::new();
+        for line in text.lines() {
+            let trimmed = line.trim();
+            if trimmed.starts_with('[') {
+                table = trimmed.trim_matches(|c| c == '[' || c == ']').to_string();
+            }
+            out.push_str(line);
+            let key = trimmed.split_once(" = ").map(|(k, _)| k.trim());
+            if let Some(unit) = key.and_then(|k| unit_of(&table, k)) {
+                out.push_str("  # ");
+                out.push_str(unit);
+            }
+            out.push('\n');
+        }
+        Ok(out)
     }
 }

@@ -75,6 +75,23 @@ impl Robots {
         self.by_name.insert(robot.name().to_string(), Arc::new(robot));
     }
 
+    /// Adds a robot under its own name, refusing a name already known (the built-in "paper"
+    /// included): a robot file cannot silently replace another machine.
+    pub fn add(&mut self, robot: Robot) -> Result<(), ApiError> {
+        if self.by_name.contains_key(robot.name()) {
+            let builtin = if robot.name() == DEFAULT_ROBOT { " (the built-in machine)" } else { "" };
+            return Err(ApiError::invalid(
+                "name",
+                format!(
+                    "a robot named {:?}{builtin} is already known; names must be unique: give this file another name",
+                    robot.name()
+                ),
+            ));
+        }
+        self.insert(robot);
+        Ok(())
+    }
+
     /// A robot by name.
     pub fn get(&self, name: &str) -> Option<Arc<Robot>> {
         self.by_name.get(name).cloned()

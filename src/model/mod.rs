@@ -133,6 +133,10 @@ pub struct RobotSpec {
     pub slider_mass: f64,
     /// The platform.
     pub platform: MassProperties,
+    /// A tool (spindle, gripper, ...) permanently on the platform, in the platform frame (CG
+    /// from C, inertia about its own CG): added to the platform like a request's payload, and
+    /// to it when a request has one. `None`: no tool.
+    pub tool: Option<MassProperties>,
     /// Gravity acceleration in the base frame (m/s²); the weight of a body of mass m is m g.
     pub gravity: Vector3<f64>,
     /// Joint friction.
@@ -180,6 +184,9 @@ pub struct Leg {
 pub struct Robot {
     spec: RobotSpec,
     legs: [Leg; LEGS],
+    /// What the dynamics moves with the platform: the platform, the tool, and a payload from
+    /// [`Robot::with_payload`].
+    platform: MassProperties,
 }
 
 /// Why a [`RobotSpec`] (or a payload) was refused. Each variant names the field, as a path
@@ -351,6 +358,9 @@ impl Robot {
         inertia("link.inertia", &spec.link.inertia)?;
         positive("slider_mass", spec.slider_mass)?;
         spec.platform.validate("platform", false)?;
+        if let Some(tool) = &spec.tool {
+            tool.validate("tool", true)?;
+        }
         finite_vec("gravity", &spec.gravity)?;
         let f = &spec.friction;
         non_negative("friction.slider_viscous", f.slider_viscous)?;
@@ -468,7 +478,11 @@ impl Robot {
             });
         }
         let legs: [Leg; LEGS] = legs.try_into().expect("six legs");
-        Ok(Self { spec, legs })
+        let platform = match &spec.tool {
+            Some(tool) => spec.platform.combined(tool),
+            None => spec.platform.clone(),
+        };
+        Ok(Self { spec, legs, platform })
     }
 
     /// The paper's machine (Appendix A.1), named "paper".
@@ -491,9 +505,10 @@ impl Robot {
         &self.legs
     }
 
-    /// Platform mass properties (including a payload if built with [`Robot::with_payload`]).
+    /// Mass properties of everything rigidly on the platform: the platform, the spec's tool,
+    /// and a payload if built with [`Robot::with_payload`].
     pub fn platform(&self) -> &MassProperties {
-        &self.spec.platform
+        &self.platform
     }
 
     /// Gravity (m/s², base frame).
@@ -518,7 +533,7 @@ impl Robot {
 
     /// Total mass of everything that moves: platform, links and sliders (kg).
     pub fn moving_mass(&self) -> f64 {
-        self.spec.platform.mass + self.legs.iter().map(|l| l.link_mass + l.slider_mass).sum::<f64>()
+        self.platform.mass + self.legs.iter().map(|l| l.link_mass + l.slider_mass).sum::<f64>()
     }
 
     /// This robot with a payload (tool or workpiece) rigidly added to the platform. The
@@ -527,6 +542,7 @@ impl Robot {
         payload.validate("payload", true)?;
         let mut r = self.clone();
         r.spec.platform = self.spec.platform.combined(payload);
+        r.platform = self.platform.combined(payload);
         Ok(r)
     }
 

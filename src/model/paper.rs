@@ -58,6 +58,7 @@ pub fn paper_spec() -> RobotSpec {
             cg: Vector3::new(0.0, 0.0, 0.007),
             inertia: Matrix3::from_diagonal(&Vector3::new(0.1181489, 0.1181488, 0.2258968)),
         },
+        tool: None,
         gravity: Vector3::new(0.0, 0.0, 9.81),
         friction: FrictionSpec {
             slider_viscous: 0.001,

@@ -402,13 +402,7 @@ impl Config {
             };
             let robot =
                 file.and_then(|f| f.to_robot()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            anyhow::ensure!(
-                robots.get(robot.name()).is_none(),
-                "{}: a robot named {:?} is already known (names must be unique; \"paper\" is built in)",
-                path.display(),
-                robot.name()
-            );
-            robots.insert(robot);
+            robots.add(robot).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         }
         Ok(robots)
     }

@@ -143,6 +143,10 @@ pub fn robot_file(r: &pb::Robot, field: &str) -> Result<RobotFile, ApiError> {
         },
         slider: SliderFile { mass: slider.mass },
         platform: body(platform, &join(field, "platform"))?,
+        tool: match &r.tool {
+            Some(t) => Some(body(t, &join(field, "tool"))?),
+            None => None,
+        },
         gravity: fixed(&r.gravity, &join(field, "gravity"))?,
         home: fixed(&r.home, &join(field, "home"))?,
         friction,
@@ -173,6 +177,7 @@ pub fn robot_out(f: &RobotFile) -> pb::Robot {
         }),
         slider: Some(pb::Slider { mass: f.slider.mass }),
         platform: Some(body_out(&f.platform)),
+        tool: f.tool.as_ref().map(body_out),
         gravity: f.gravity.to_vec(),
         home: f.home.to_vec(),
         friction: Some(pb::Friction {

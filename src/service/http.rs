@@ -385,7 +385,8 @@ async fn workspace(State(state): State<AppState>, body: Result<Bytes, BytesRejec
 
 /// GET /v1/robots: `{"robots": [names, sorted]}`.
 async fn list_robots(State(state): State<AppState>) -> Response {
-    let names: Vec<&str> = state.robots().names().collect();
+    let robots = state.robots();
+    let names: Vec<&str> = robots.names().collect();
     match to_json(&serde_json::json!({ "robots": names }), false) {
         Ok(json) => json_response(json, None),
         Err(e) => e.into_response(),

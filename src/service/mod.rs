@@ -134,6 +134,7 @@ impl Server {
         };
         // Also without anything to reload, so that SIGHUP never ends the process.
         spawn_reloads(tls.clone(), tokens, config.reload_interval_ms, stop_rx.clone());
+        spawn_robot_reloads(&config, &state, stop_rx.clone());
 
         let limits = &config.limits;
         let options = |name| ListenOptions {
@@ -360,6 +361,52 @@ fn spawn_reloads(
     });
 }
 
+/// Reloads `robot_dir` on SIGHUP: the new set replaces the old one whole (requests already
+/// running keep theirs); a directory that does not load (a bad file, a name clash) keeps the
+/// previous set, logged and counted (`hexaslide_reloads_total{what="robots"}`). The handler
+/// is installed before this returns, so a SIGHUP right after start never ends the process.
+fn spawn_robot_reloads(config: &Config, state: &AppState, mut stop: watch::Receiver<bool>) {
+    let Some(dir) = config.robot_dir.clone() else { return };
+    #[cfg(unix)]
+    {
+        let mut hup = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::hangup()) {
+            Ok(h) => h,
+            Err(e) => {
+                tracing::warn!(error = %e, "no SIGHUP handler: robot_dir is not reloaded");
+                return;
+            }
+        };
+        let (config, state) = (config.clone(), state.clone());
+        tokio::spawn(async move {
+            loop {
+                tokio::select! {
+                    () = stopped_on(&mut stop) => break,
+                    got = hup.recv() => if got.is_none() { break },
+                }
+                tracing::info!(robot_dir = %dir.display(), "SIGHUP: reloading the robot files");
+                let c = config.clone();
+                match tokio::task::spawn_blocking(move || c.load_robots()).await {
+                    Ok(Ok(robots)) => {
+                        let names: Vec<String> = robots.names().map(str::to_string).collect();
+                        state.set_robots(robots);
+                        metrics::counter!("hexaslide_reloads_total", "what" => "robots", "result" => "ok")
+                            .increment(1);
+                        tracing::info!(robots = ?names, "robot files reloaded");
+                    }
+                    Ok(Err(e)) => {
+                        metrics::counter!("hexaslide_reloads_total", "what" => "robots", "result" => "error")
+                            .increment(1);
+                        tracing::warn!(error = %format!("{e:#}"), "the robot files do not load; keeping the previous robots");
+                    }
+                    Err(e) => tracing::warn!(error = %e, "reloading the robot files failed"),
+                }
+            }
+        });
+    }
+    #[cfg(not(unix))]
+    let _ = (dir, state, &mut stop);
+}
+
 async fn set_not_serving(reporter: &HealthReporter) {
     reporter.set_not_serving::<HexaslideServer<GrpcService>>().await;
     reporter.set_service_status("", ServingStatus::NotServing).await;
@@ -394,7 +441,8 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     for what in &exposure {
         tracing::warn!("insecure (insecure = true or --insecure): {what}");
     }
-    let robots: Vec<&str> = server.state().robots().names().collect();
+    let known = server.state().robots();
+    let robots: Vec<&str> = known.names().collect();
     tracing::info!(
         http = %server.http_addr(),
         grpc = %server.grpc_addr(),
@@ -410,19 +458,24 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `hexaslide serve`: defaults, then the file, then the environment, then the flags; logs;
+/// `hexaslide serve`: defaults, then the file, then the environment, then the flags
+/// (`--http`, `--grpc`, `--insecure`, `--robot-dir`); logs;
 /// a multi-threaded runtime; [`run`].
 pub fn serve_command(
     config_file: Option<&Path>,
     http: Option<SocketAddr>,
     grpc: Option<SocketAddr>,
     insecure: bool,
+    robot_dir: Option<PathBuf>,
 ) -> anyhow::Result<()> {
     let mut config = match config_file {
         Some(path) => Config::from_file(path)?,
         None => Config::default(),
     };
     config.apply_env(|k| std::env::var(k).ok())?;
+    if let Some(dir) = robot_dir {
+        config.robot_dir = Some(dir);
+    }
     if let Some(a) = http {
         config.http = a;
     }

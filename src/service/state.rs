@@ -65,7 +65,9 @@ pub struct AppState(Arc<Shared>);
 /// The shared part of [`AppState`].
 #[derive(Debug)]
 pub struct Shared {
-    robots: Robots,
+    /// Swapped whole when the robot directory is reloaded; a request keeps the set it started
+    /// with.
+    robots: std::sync::RwLock<Arc<Robots>>,
     limits: Limits,
     workers: Arc<Semaphore>,
     pending: Arc<Semaphore>,
@@ -113,7 +115,7 @@ impl AppState {
         let workers = limits.worker_count();
         let pending = limits.max_pending;
         Self(Arc::new(Shared {
-            robots,
+            robots: std::sync::RwLock::new(Arc::new(robots)),
             limits,
             workers: Arc::new(Semaphore::new(workers)),
             pending: Arc::new(Semaphore::new(pending)),
@@ -128,9 +130,15 @@ impl AppState {
         &self.0.guard
     }
 
-    /// The robots known by name.
-    pub fn robots(&self) -> &Robots {
-        &self.0.robots
+    /// The robots known by name (the set at this moment; see [`AppState::set_robots`]).
+    pub fn robots(&self) -> Arc<Robots> {
+        self.0.robots.read().unwrap_or_else(std::sync::PoisonError::into_inner).clone()
+    }
+
+    /// Replaces the robots known by name (a reload of the robot directory): requests that
+    /// started keep the previous set.
+    pub fn set_robots(&self, robots: Robots) {
+        *self.0.robots.write().unwrap_or_else(std::sync::PoisonError::into_inner) = Arc::new(robots);
     }
 
     /// The request limits.
@@ -248,7 +256,7 @@ impl AppState {
         threads: usize,
     ) -> Result<EvaluateResponse, ServiceError> {
         self.check_samples(req.samples.len())?;
-        let robots = &self.0.robots;
+        let robots = &*self.robots();
         let max = self.0.limits.max_samples;
         let resp = api::bulk::evaluate_parallel(robots, &req, max, threads, || deadline.check())?;
         metrics::counter!("hexaslide_samples_total", "call" => "evaluate")
@@ -270,7 +278,7 @@ impl AppState {
     ) -> Result<api::plan::PlanResponse, ServiceError> {
         use crate::planner::plan::PlanError;
         deadline.check()?;
-        let p = api::plan::prepare_plan(&self.0.robots, req, self.0.limits.max_samples)?;
+        let p = api::plan::prepare_plan(&*self.robots(), req, self.0.limits.max_samples)?;
         let plan = crate::planner::plan::plan(&p.prepared.robot, &p.input, &p.opts).map_err(|e| match e {
             PlanError::TooManySamples { samples, duration, limit } => ServiceError::TooLarge {
                 field: "sample_period".into(),
@@ -294,7 +302,7 @@ impl AppState {
         &self,
         req: &api::gcode::TranslateRequest,
     ) -> Result<api::gcode::TranslateResponse, ServiceError> {
-        Ok(api::gcode::translate(&self.0.robots, req)?)
+        Ok(api::gcode::translate(&*self.robots(), req)?)
     }
 
     /// `api::capacity::capacity`: the datasheet.
@@ -302,7 +310,7 @@ impl AppState {
         &self,
         req: &api::capacity::CapacityRequest,
     ) -> Result<api::capacity::CapacityResponse, ServiceError> {
-        let resp = api::capacity::capacity(&self.0.robots, req)?;
+        let resp = api::capacity::capacity(&*self.robots(), req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "capacity").increment(1);
         Ok(resp)
     }
@@ -316,13 +324,13 @@ impl AppState {
         deadline: &Deadline,
     ) -> Result<api::capacity::WorkspaceResponse, ServiceError> {
         let max = self.0.limits.max_samples;
-        let (_, grid) = api::capacity::workspace_grid(&self.0.robots, req)?;
+        let (_, grid) = api::capacity::workspace_grid(&*self.robots(), req)?;
         if grid.len() > max {
             let e = api::capacity::too_many_points(&grid, max);
             return Err(ServiceError::TooLarge { field: e.field, message: e.message });
         }
         deadline.check()?;
-        let resp = api::capacity::run_workspace(&self.0.robots, req, max, api::capacity::default_threads())?;
+        let resp = api::capacity::run_workspace(&*self.robots(), req, max, api::capacity::default_threads())?;
         metrics::counter!("hexaslide_samples_total", "call" => "workspace")
             .increment(resp.points.len() as u64);
         Ok(resp)
@@ -330,7 +338,7 @@ impl AppState {
 
     /// `api::forward`.
     pub fn forward(&self, req: &FkRequest) -> Result<FkResponse, ServiceError> {
-        let resp = api::forward(&self.0.robots, req)?;
+        let resp = api::forward(&*self.robots(), req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "fk").increment(1);
         Ok(resp)
     }

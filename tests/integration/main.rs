@@ -21,6 +21,7 @@ mod openapi;
 mod plan;
 mod plot;
 mod profile;
+mod robot_files;
 mod security;
 mod service;
 mod trajectory;
