@@ -149,7 +149,7 @@ class Violation(_message.Message):
     def __init__(self, kind: _Optional[str] = ..., leg: _Optional[int] = ..., value: _Optional[float] = ..., limit: _Optional[float] = ...) -> None: ...
 
 class Robot(_message.Message):
-    __slots__ = ("name", "legs", "link", "slider", "platform", "gravity", "home", "friction", "limits")
+    __slots__ = ("name", "legs", "link", "slider", "platform", "gravity", "home", "friction", "limits", "tool")
     NAME_FIELD_NUMBER: _ClassVar[int]
     LEGS_FIELD_NUMBER: _ClassVar[int]
     LINK_FIELD_NUMBER: _ClassVar[int]
@@ -159,6 +159,7 @@ class Robot(_message.Message):
     HOME_FIELD_NUMBER: _ClassVar[int]
     FRICTION_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
+    TOOL_FIELD_NUMBER: _ClassVar[int]
     name: str
     legs: _containers.RepeatedCompositeFieldContainer[Leg]
     link: Link
@@ -168,7 +169,8 @@ class Robot(_message.Message):
     home: _containers.RepeatedScalarFieldContainer[float]
     friction: Friction
     limits: Limits
-    def __init__(self, name: _Optional[str] = ..., legs: _Optional[_Iterable[_Union[Leg, _Mapping]]] = ..., link: _Optional[_Union[Link, _Mapping]] = ..., slider: _Optional[_Union[Slider, _Mapping]] = ..., platform: _Optional[_Union[Body, _Mapping]] = ..., gravity: _Optional[_Iterable[float]] = ..., home: _Optional[_Iterable[float]] = ..., friction: _Optional[_Union[Friction, _Mapping]] = ..., limits: _Optional[_Union[Limits, _Mapping]] = ...) -> None: ...
+    tool: Body
+    def __init__(self, name: _Optional[str] = ..., legs: _Optional[_Iterable[_Union[Leg, _Mapping]]] = ..., link: _Optional[_Union[Link, _Mapping]] = ..., slider: _Optional[_Union[Slider, _Mapping]] = ..., platform: _Optional[_Union[Body, _Mapping]] = ..., gravity: _Optional[_Iterable[float]] = ..., home: _Optional[_Iterable[float]] = ..., friction: _Optional[_Union[Friction, _Mapping]] = ..., limits: _Optional[_Union[Limits, _Mapping]] = ..., tool: _Optional[_Union[Body, _Mapping]] = ...) -> None: ...
 
 class Leg(_message.Message):
     __slots__ = ("rail_start", "rail_end", "platform_joint", "u_axis")
