@@ -26,7 +26,10 @@ def main() -> None:
         legs = range(1, 7)
         w.writerow(["t"] + [f"slider_position_{i}" for i in legs] + [f"force_{i}" for i in legs])
         for k in range(len(plan.t)):
-            w.writerow([repr(plan.t[k])] + [repr(x) for x in plan.slider_position[k]] + [repr(x) for x in plan.force[k]])
+            # float(): plain numbers (numpy 2's repr of a scalar is "np.float64(...)"); repr of a
+            # float is the shortest text that reads back to the same number.
+            row = [plan.t[k], *plan.slider_position[k], *plan.force[k]]
+            w.writerow([repr(float(x)) for x in row])
     print(f"wrote {out}")
 
 

@@ -15,12 +15,14 @@ from .client import (
     Evaluation,
     ForwardKinematics,
     Plan,
+    Workspace,
 )
 from .errors import (
     HexaslideError,
     Infeasible,
     InvalidInput,
     NotFound,
+    NotGrpc,
     Overloaded,
     PermissionDenied,
     RateLimited,
@@ -38,6 +40,7 @@ __all__ = [
     "Evaluation",
     "Plan",
     "ForwardKinematics",
+    "Workspace",
     "EVALUATE_GROUPS",
     "PLAN_GROUPS",
     "HexaslideError",
@@ -52,4 +55,5 @@ __all__ = [
     "Unauthenticated",
     "PermissionDenied",
     "Unavailable",
+    "NotGrpc",
 ]

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import math
+import re
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
@@ -10,7 +12,7 @@ import grpc
 import numpy as np
 from google.protobuf import json_format
 
-from .errors import HexaslideError, InvalidInput, from_rpc_error
+from .errors import HexaslideError, InvalidInput, NotGrpc, from_rpc_error
 from .v1 import hexaslide_pb2 as pb
 from .v1 import hexaslide_pb2_grpc as pb_grpc
 
@@ -184,6 +186,175 @@ def _dict(message) -> dict:
     return json_format.MessageToDict(message, preserving_proto_field_name=True)
 
 
+#: Absent fields the HTTP JSON leaves out (``leg`` of a violation or a bound, the G-code
+#: position of a warning, the summaries a grid kind has not); every other absent field is
+#: ``None`` there (``null``), as here.
+_OMITS = frozenset({"leg"})
+_WARNING_OMITS = frozenset({"leg", "line", "column", "count"})
+_SUMMARY_OMITS = frozenset({"area", "volume", "cube", "cylinder", "cone"})
+
+
+def _enum_name(field, number: int) -> Optional[str]:
+    """An enum value as the JSON spells it: ``GRID_KIND_SLICE`` -> ``"slice"``."""
+    prefix = re.sub(r"(?<!^)(?=[A-Z])", "_", field.enum_type.name).upper() + "_"
+    value = field.enum_type.values_by_number.get(number)
+    if value is None or value.name.endswith("_UNSPECIFIED"):
+        return None
+    return value.name[len(prefix):].lower() if value.name.startswith(prefix) else value.name.lower()
+
+
+def _fields(message, omit=_OMITS) -> dict:
+    """A message as the HTTP JSON answer has it: every field, defaults included (proto3 does
+    not send zeros, ``False`` or ``""``: they come back), an absent optional field ``None``
+    (or left out, for the names in `omit`), enums by their JSON name, 64-bit integers as ints.
+    """
+    out = {}
+    for f in message.DESCRIPTOR.fields:
+        name = f.name
+        value = getattr(message, name)
+        if f.is_repeated:
+            if f.message_type is not None:
+                out[name] = [_fields(v, omit) for v in value]
+            elif f.enum_type is not None:
+                out[name] = [_enum_name(f, v) for v in value]
+            else:
+                out[name] = list(value)
+        elif f.has_presence and not message.HasField(name):
+            if name not in omit:
+                out[name] = None
+        elif f.message_type is not None:
+            out[name] = _fields(value, omit)
+        elif f.enum_type is not None:
+            out[name] = _enum_name(f, value)
+        else:
+            out[name] = value
+    return out
+
+
+def _block(b) -> dict:
+    """A G-code block as the HTTP JSON has it: ``n`` an int when it is one, ``None`` when absent."""
+    out = _fields(b)
+    n = out["n"]
+    if n is not None and float(n).is_integer() and 0 <= n < 9.0e15:
+        out["n"] = int(n)
+    return out
+
+
+_COORDINATES = ("x", "y", "z", "psi", "theta", "phi")
+_AXES = ("x", "y", "z")
+_GRID_KINDS = {"slice": pb.GRID_KIND_SLICE, "box": pb.GRID_KIND_BOX, "tilt": pb.GRID_KIND_TILT}
+_HEAT_VALUES = {
+    "stroke_margin": pb.HEAT_VALUE_STROKE_MARGIN,
+    "joint_angle": pb.HEAT_VALUE_JOINT_ANGLE,
+    "t1_condition": pb.HEAT_VALUE_T1_CONDITION,
+    "force_ratio": pb.HEAT_VALUE_FORCE_RATIO,
+}
+_POINT_MEASURES = ("stroke_margin", "joint_angle", "t1_condition", "force_ratio")
+
+
+def _capacity(r) -> dict:
+    """The datasheet in the HTTP JSON's shape (per coordinate and per axis by name)."""
+
+    def rng(g):
+        return {"plus": _fields(g.plus), "minus": _fields(g.minus)}
+
+    return {
+        "robot": r.robot,
+        "reference": list(r.reference),
+        "payload_mass": r.payload_mass,
+        "holding_force": list(r.holding_force),
+        "travel": dict(zip(_COORDINATES, map(rng, r.travel))),
+        "speed": dict(zip(_COORDINATES, map(_fields, r.speed))),
+        "acceleration": dict(zip(_COORDINATES, map(rng, r.acceleration))),
+        "load": {
+            "mass": _fields(r.load_mass),
+            "force": dict(zip(_AXES, map(rng, r.load_force))),
+            "moment": dict(zip(_AXES, map(rng, r.load_moment))),
+        },
+    }
+
+
+@dataclass
+class Workspace:
+    """The answer of :meth:`Client.workspace`.
+
+    ``kind`` is ``"slice"``, ``"box"`` or ``"tilt"``; ``dims`` the grid's 3 sizes; ``summary``
+    the HTTP JSON's summary (``points``, ``reachable``, and ``area``, ``volume``, ``cube``,
+    ``cylinder``, ``cone`` where the grid kind has them); ``svg`` the heat map (with
+    ``heatmap``) or ``None``. ``points`` holds one entry per grid point (first grid direction
+    fastest): ``pose`` (N, 6), ``reachable`` (N,) bool, ``limit`` (a list, ``None`` where
+    nothing binds), ``leg`` (N,) int (-1 where none), ``stroke_margin``, ``joint_angle``,
+    ``t1_condition``, ``force_ratio`` (N,) with NaN where the JSON has ``null``; empty with
+    ``points=False``. :meth:`point` gives one point as the JSON's ``points[i]``.
+    """
+
+    robot: str
+    reference: list
+    kind: str
+    dims: list
+    summary: dict
+    points: dict
+    svg: Optional[str] = None
+
+    def __len__(self) -> int:
+        return len(self.points["reachable"])
+
+    def point(self, i: int) -> dict:
+        """Point `i` as the HTTP JSON's ``points[i]`` (``leg`` left out where none)."""
+        p = self.points
+        out = {"pose": p["pose"][i].tolist(), "reachable": bool(p["reachable"][i]), "limit": p["limit"][i]}
+        if p["leg"][i] >= 0:
+            out["leg"] = int(p["leg"][i])
+        for k in _POINT_MEASURES:
+            v = float(p[k][i])
+            out[k] = None if math.isnan(v) else v
+        return out
+
+
+def _workspace(r) -> Workspace:
+    c = r.points
+    n = len(c.reachable)
+    points = {
+        "pose": np.asarray(c.pose, dtype=float).reshape(n, 6),
+        "reachable": np.asarray(c.reachable, dtype=bool),
+        "limit": [x or None for x in c.limit],
+        "leg": np.asarray(c.leg, dtype=np.int64),
+    }
+    for k in _POINT_MEASURES:
+        points[k] = np.asarray(getattr(c, k), dtype=float)
+    kind = _enum_name(r.DESCRIPTOR.fields_by_name["kind"], r.kind) or "slice"
+    return Workspace(
+        robot=r.robot,
+        reference=list(r.reference),
+        kind=kind,
+        dims=list(r.dims),
+        summary=_fields(r.summary, omit=_OMITS | _SUMMARY_OMITS),
+        points=points,
+        svg=r.svg if r.HasField("svg") else None,
+    )
+
+
+def _axis(value: Any, name: str) -> pb.GridAxis:
+    if not isinstance(value, Mapping) or set(value) - {"min", "max", "step"}:
+        raise InvalidInput(f"{name}: expected {{\"min\", \"max\", \"step\"}}", field=name)
+    return pb.GridAxis(min=float(value.get("min", 0.0)), max=float(value.get("max", 0.0)), step=float(value.get("step", 0.0)))
+
+
+def _grid(g: Mapping[str, Any]) -> pb.WorkspaceGrid:
+    known = {"kind", "x", "y", "z", "height", "tilt", "azimuth"}
+    unknown = set(g) - known
+    if unknown:
+        bad = sorted(unknown)[0]
+        raise InvalidInput(f"grid.{bad}: unknown field", field=f"grid.{bad}")
+    out = pb.WorkspaceGrid(kind=_enum(_GRID_KINDS, g["kind"], "grid.kind") if "kind" in g else 0)
+    for axis in ("x", "y", "z", "tilt", "azimuth"):
+        if axis in g:
+            getattr(out, axis).CopyFrom(_axis(g[axis], f"grid.{axis}"))
+    if "height" in g:
+        out.height = float(g["height"])
+    return out
+
+
 class Client:
     """A connection to a hexaslide service over gRPC.
 
@@ -210,8 +381,9 @@ class Client:
         key: Union[str, bytes, None] = None,
         server_name: Optional[str] = None,
     ) -> None:
-        tls = target.startswith("https://") or ca is not None
-        address = target.split("://", 1)[1] if "://" in target else target
+        address, https = _parse_target(target)
+        tls = https or ca is not None
+        self._target = target
         options = [
             ("grpc.max_receive_message_length", 256 << 20),
             ("grpc.max_send_message_length", 256 << 20),
@@ -248,7 +420,78 @@ class Client:
         try:
             return method(request, timeout=self._timeout, metadata=self._metadata)
         except grpc.RpcError as e:
-            raise from_rpc_error(e) from None
+            err = from_rpc_error(e)
+            if isinstance(err, NotGrpc):
+                raise NotGrpc.at(self._target, err) from None
+            raise err from None
+
+    def capacity(
+        self,
+        *,
+        robot: Union[str, Mapping[str, Any]] = "paper",
+        reference: Optional[ArrayLike] = None,
+        payload: Optional[Mapping[str, Any]] = None,
+        link_model: Optional[str] = None,
+        friction: Optional[bool] = None,
+        link_inertia: Optional[bool] = None,
+        friction_tolerance: Optional[float] = None,
+    ) -> dict:
+        """The datasheet at `reference` (default the robot's home) carrying `payload`.
+
+        A dict shaped as the HTTP JSON answer (``POST /v1/capacity``): ``robot``,
+        ``reference``, ``payload_mass``, ``holding_force``, ``travel``, ``speed`` and
+        ``acceleration`` by coordinate (``x`` .. ``phi``), ``load`` (``mass``, ``force`` and
+        ``moment`` by axis); each figure a dict ``value`` (``None`` when unbounded),
+        ``limit`` (``None`` when nothing binds) and ``leg`` (0-based, left out when none).
+        """
+        req = pb.CapacityRequest(
+            robot=_robot(robot),
+            link_model=_enum(_LINK_MODELS, link_model, "link_model") if link_model else 0,
+            friction=friction,
+            link_inertia=link_inertia,
+            friction_tolerance=friction_tolerance,
+            reference=[] if reference is None else _rows(reference, "reference", 6)[0].tolist(),
+        )
+        if payload is not None:
+            req.payload.CopyFrom(_body(payload))
+        return _capacity(self._call(self._stub.Capacity, req))
+
+    def workspace(
+        self,
+        grid: Mapping[str, Any],
+        *,
+        robot: Union[str, Mapping[str, Any]] = "paper",
+        reference: Optional[ArrayLike] = None,
+        payload: Optional[Mapping[str, Any]] = None,
+        heatmap: Optional[str] = None,
+        points: Optional[bool] = None,
+        link_model: Optional[str] = None,
+        friction: Optional[bool] = None,
+        link_inertia: Optional[bool] = None,
+        friction_tolerance: Optional[float] = None,
+    ) -> "Workspace":
+        """A workspace map over `grid` (as the README's ``grid``: ``kind`` ``"slice"``,
+        ``"box"`` or ``"tilt"``, axes ``x``, ``y``, ``z``, ``tilt``, ``azimuth`` as
+        ``{"min", "max", "step"}``, ``height``); `heatmap` one of ``"stroke_margin"``,
+        ``"joint_angle"``, ``"t1_condition"``, ``"force_ratio"`` adds the SVG; ``points=False``
+        answers the summary only.
+        """
+        if not isinstance(grid, Mapping):
+            raise InvalidInput("grid: expected a dict (kind, x, y, z, height, tilt, azimuth)", field="grid")
+        req = pb.WorkspaceRequest(
+            robot=_robot(robot),
+            link_model=_enum(_LINK_MODELS, link_model, "link_model") if link_model else 0,
+            friction=friction,
+            link_inertia=link_inertia,
+            friction_tolerance=friction_tolerance,
+            reference=[] if reference is None else _rows(reference, "reference", 6)[0].tolist(),
+            grid=_grid(grid),
+            heatmap=_enum(_HEAT_VALUES, heatmap, "heatmap") if heatmap else 0,
+            points=points,
+        )
+        if payload is not None:
+            req.payload.CopyFrom(_body(payload))
+        return _workspace(self._call(self._stub.Workspace, req))
 
     def robots(self) -> list:
         """The names of the robots the server knows."""
@@ -276,7 +519,7 @@ class Client:
             max_iterations=max_iterations,
         )
         r = self._call(self._stub.ForwardKinematics, req)
-        return ForwardKinematics(r.robot, np.array(r.pose), r.iterations, r.residual, _dict(r.singularity))
+        return ForwardKinematics(r.robot, np.array(r.pose), r.iterations, r.residual, _fields(r.singularity))
 
     def evaluate(
         self,
@@ -429,6 +672,33 @@ class Client:
         return _plan(header, columns)
 
 
+def _parse_target(target: str):
+    """``(address, tls)`` of a target: ``HOST:PORT``, ``http://HOST:PORT`` (cleartext gRPC) or
+    ``https://HOST:PORT`` (TLS); anything else is InvalidInput naming ``target``."""
+    if not isinstance(target, str) or not target:
+        raise InvalidInput("target: expected HOST:PORT, http://HOST:PORT or https://HOST:PORT", field="target")
+    scheme, sep, rest = target.partition("://")
+    if not sep:
+        scheme, rest = "", target
+    if scheme not in ("", "http", "https"):
+        raise InvalidInput(
+            f"target: unknown scheme {scheme!r} in {target!r}: this client speaks gRPC, as HOST:PORT or "
+            "http://HOST:PORT (cleartext) or https://HOST:PORT (TLS)",
+            field="target",
+        )
+    if rest.endswith("/"):
+        rest = rest[:-1]
+    if "/" in rest or "?" in rest:
+        raise InvalidInput(
+            f"target: {target!r} has a path; a gRPC target is the gRPC listener's HOST:PORT only "
+            "(default port 50051), not an HTTP/JSON URL",
+            field="target",
+        )
+    if not rest:
+        raise InvalidInput(f"target: {target!r} has no host", field="target")
+    return rest, scheme == "https"
+
+
 def _waypoint(w: Union[ArrayLike, Mapping[str, Any]], name: str) -> pb.Waypoint:
     if not isinstance(w, Mapping):
         return pb.Waypoint(pose=_rows(w, f"{name}.pose", 6)[0].tolist())
@@ -541,7 +811,7 @@ def _evaluation(r: pb.EvaluateResponse) -> Evaluation:
     if r.HasField("violation_count"):
         out.violations = [[] for _ in range(n)]
         for k, v in zip(c.violation_sample, c.violations):
-            out.violations[k].append(_dict(v))
+            out.violations[k].append(_fields(v))
     return out
 
 
@@ -553,9 +823,7 @@ def _plan(h: pb.PlanHeader, columns: list) -> Plan:
             return None
         return flat.reshape(-1, width) if width > 1 else flat
 
-    checks = _dict(h.checks)
-    checks.setdefault("ok", False)
-    checks.setdefault("violations", [])
+    checks = _fields(h.checks)
     return Plan(
         robot=h.robot,
         timing=_TIMING_NAMES.get(h.timing, "machine"),
@@ -571,6 +839,6 @@ def _plan(h: pb.PlanHeader, columns: list) -> Plan:
         acceleration=col("acceleration", 6),
         checks=checks,
         trajectory={"pieces": json.loads(h.trajectory.pieces_json or "[]"), "time_scale": list(h.trajectory.time_scale)},
-        warnings=[_dict(w) for w in h.warnings],
-        blocks=[_dict(b) for b in h.blocks],
+        warnings=[_fields(w, omit=_WARNING_OMITS) for w in h.warnings],
+        blocks=[_block(b) for b in h.blocks],
     )

@@ -7,6 +7,7 @@ class (README, "Errors"), read from the gRPC status code and its ``google.rpc`` 
 from __future__ import annotations
 
 import json
+import re
 from typing import Any, Optional
 
 import grpc
@@ -113,6 +114,34 @@ class Unavailable(HexaslideError):
     """The service cannot be reached (UNAVAILABLE): not running, wrong address, TLS mismatch."""
 
 
+class NotGrpc(Unavailable):
+    """The target answered, but not in gRPC: most often the HTTP/JSON listener (port 8080 by
+    default) given where the gRPC listener (port 50051 by default) belongs."""
+
+    HINT = (
+        "this client speaks gRPC: give the gRPC listener's address (`grpc` in the server's "
+        "configuration, default port 50051) as HOST:PORT, http://HOST:PORT (cleartext) or "
+        "https://HOST:PORT (TLS); the HTTP/JSON listener (`http`, default port 8080) is for "
+        "curl and the page"
+    )
+
+    @classmethod
+    def at(cls, target: str, err: "NotGrpc") -> "NotGrpc":
+        """The same error, naming the target."""
+        return cls(f"{target} did not answer in gRPC ({err.answer}); {cls.HINT}", code=err.code, field="target",
+                   answer=err.answer)
+
+    def __init__(self, message: str, *, answer: str = "", **kw):
+        super().__init__(message, **kw)
+        self.answer = answer
+
+
+#: How grpc-core reports an answer that is HTTP but not gRPC (a server without the gRPC
+#: service at that port, an HTTP/1 server).
+_NOT_GRPC = re.compile(r"Received http2 header with status: \d+|http1\.x server|HTTP/1\.[01]|Bad HTTP/2 connection preface",
+                       re.IGNORECASE)
+
+
 _BY_CODE = {
     grpc.StatusCode.INVALID_ARGUMENT: InvalidInput,
     grpc.StatusCode.NOT_FOUND: NotFound,
@@ -151,6 +180,10 @@ def from_rpc_error(e: grpc.RpcError) -> HexaslideError:
                 any_.Unpack(retry)
                 retry_after = retry.retry_delay.seconds + retry.retry_delay.nanos * 1e-9
     kw = {"field": field, "code": code, "details": details}
+    m = _NOT_GRPC.search(message)
+    if m and status is None:
+        return NotGrpc(f"the server did not answer in gRPC ({m.group(0)}); {NotGrpc.HINT}", answer=m.group(0),
+                       code=code, field="target")
     if code == grpc.StatusCode.RESOURCE_EXHAUSTED:
         if retry_after is not None:
             return RateLimited(message, retry_after=retry_after, **kw)
