@@ -278,7 +278,7 @@ impl AppState {
     ) -> Result<api::plan::PlanResponse, ServiceError> {
         use crate::planner::plan::PlanError;
         deadline.check()?;
-        let p = api::plan::prepare_plan(&*self.robots(), req, self.0.limits.max_samples)?;
+        let p = api::plan::prepare_plan(&self.robots(), req, self.0.limits.max_samples)?;
         let plan = crate::planner::plan::plan(&p.prepared.robot, &p.input, &p.opts).map_err(|e| match e {
             PlanError::TooManySamples { samples, duration, limit } => ServiceError::TooLarge {
                 field: "sample_period".into(),
@@ -302,7 +302,7 @@ impl AppState {
         &self,
         req: &api::gcode::TranslateRequest,
     ) -> Result<api::gcode::TranslateResponse, ServiceError> {
-        Ok(api::gcode::translate(&*self.robots(), req)?)
+        Ok(api::gcode::translate(&self.robots(), req)?)
     }
 
     /// `api::capacity::capacity`: the datasheet.
@@ -310,7 +310,7 @@ impl AppState {
         &self,
         req: &api::capacity::CapacityRequest,
     ) -> Result<api::capacity::CapacityResponse, ServiceError> {
-        let resp = api::capacity::capacity(&*self.robots(), req)?;
+        let resp = api::capacity::capacity(&self.robots(), req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "capacity").increment(1);
         Ok(resp)
     }
@@ -324,13 +324,13 @@ impl AppState {
         deadline: &Deadline,
     ) -> Result<api::capacity::WorkspaceResponse, ServiceError> {
         let max = self.0.limits.max_samples;
-        let (_, grid) = api::capacity::workspace_grid(&*self.robots(), req)?;
+        let (_, grid) = api::capacity::workspace_grid(&self.robots(), req)?;
         if grid.len() > max {
             let e = api::capacity::too_many_points(&grid, max);
             return Err(ServiceError::TooLarge { field: e.field, message: e.message });
         }
         deadline.check()?;
-        let resp = api::capacity::run_workspace(&*self.robots(), req, max, api::capacity::default_threads())?;
+        let resp = api::capacity::run_workspace(&self.robots(), req, max, api::capacity::default_threads())?;
         metrics::counter!("hexaslide_samples_total", "call" => "workspace")
             .increment(resp.points.len() as u64);
         Ok(resp)
@@ -338,7 +338,7 @@ impl AppState {
 
     /// `api::forward`.
     pub fn forward(&self, req: &FkRequest) -> Result<FkResponse, ServiceError> {
-        let resp = api::forward(&*self.robots(), req)?;
+        let resp = api::forward(&self.robots(), req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "fk").increment(1);
         Ok(resp)
     }

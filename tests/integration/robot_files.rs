@@ -428,9 +428,10 @@ fn study_runs_on_a_robot_file() {
         })
         .collect();
     let mut largest_step = 0.0_f64;
-    for row in 0..601 {
+    assert!(totals.iter().all(|t| t.len() == 601));
+    for (row, ((r0, r1), r2)) in totals[0].iter().zip(&totals[1]).zip(&totals[2]).enumerate() {
         for leg in 0..6 {
-            let (a, b, c) = (totals[0][row][leg], totals[1][row][leg], totals[2][row][leg]);
+            let (a, b, c) = (r0[leg], r1[leg], r2[leg]);
             assert!((c - 2.0 * b + a).abs() < 1e-9 * (1.0 + a.abs()), "row {row} leg {leg}: {a} {b} {c}");
             largest_step = largest_step.max((b - a).abs());
         }
