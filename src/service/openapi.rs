@@ -313,6 +313,7 @@ fn base_schemas() -> Value {
             }), true),
             "slider": object("The sliders.", &["mass"], json!({ "mass": positive("equivalent moving mass (kg)") }), true),
             "platform": reference("Body"),
+            "tool": reference("Payload"),
             "gravity": numbers(3, "base frame (m/s²)"),
             "home": numbers(6, "home pose [x, y, z, psi, theta, phi]"),
             "friction": object("Every field defaults to 0 except screw_lead (0.01).", &[], json!({
