@@ -217,11 +217,14 @@ async function plan() {
       json = await post(sent, 'application/json');
     }
     const svg = await post(sent, 'image/svg+xml');
+    const req = JSON.parse(sent);
+    const robot = await robotOf(req);
+    // The answer and everything drawn from it change together (a test, or a user, that sees
+    // the new answer sees its figure and lists).
     state.answerText = json;
     state.answer = JSON.parse(json);
     state.svgText = svg;
-    const req = JSON.parse(sent);
-    state.robot = await robotOf(req);
+    state.robot = robot;
     state.gcodeLines = typeof req.gcode === 'string' ? req.gcode.split(/\r?\n/) : null;
     render();
     const a = state.answer;

@@ -66,7 +66,9 @@ pub struct AppState(Arc<Shared>);
 /// The shared part of [`AppState`].
 #[derive(Debug)]
 pub struct Shared {
-    robots: Robots,
+    /// Swapped whole when the robot directory is reloaded; a request keeps the set it started
+    /// with.
+    robots: std::sync::RwLock<Arc<Robots>>,
     limits: Limits,
     workers: Arc<Semaphore>,
     pending: Arc<Semaphore>,
@@ -161,7 +163,7 @@ impl AppState {
         let workers = limits.worker_count();
         let pending = limits.max_pending;
         Self(Arc::new(Shared {
-            robots,
+            robots: std::sync::RwLock::new(Arc::new(robots)),
             limits,
             workers: Arc::new(Semaphore::new(workers)),
             pending: Arc::new(Semaphore::new(pending)),
@@ -183,9 +185,15 @@ impl AppState {
         &self.0.guard
     }
 
-    /// The robots known by name.
-    pub fn robots(&self) -> &Robots {
-        &self.0.robots
+    /// The robots known by name (the set at this moment; see [`AppState::set_robots`]).
+    pub fn robots(&self) -> Arc<Robots> {
+        self.0.robots.read().unwrap_or_else(std::sync::PoisonError::into_inner).clone()
+    }
+
+    /// Replaces the robots known by name (a reload of the robot directory): requests that
+    /// started keep the previous set.
+    pub fn set_robots(&self, robots: Robots) {
+        *self.0.robots.write().unwrap_or_else(std::sync::PoisonError::into_inner) = Arc::new(robots);
     }
 
     /// The request limits.
@@ -310,7 +318,7 @@ impl AppState {
         threads: usize,
     ) -> Result<EvaluateResponse, ServiceError> {
         self.check_samples(req.samples.len())?;
-        let robots = &self.0.robots;
+        let robots = &*self.robots();
         let max = self.0.limits.max_samples;
         let resp = api::bulk::evaluate_parallel(robots, &req, max, threads, || deadline.check())?;
         metrics::counter!("hexaslide_samples_total", "call" => "evaluate")
@@ -333,7 +341,7 @@ impl AppState {
     ) -> Result<api::plan::PlanResponse, ServiceError> {
         use crate::planner::plan::PlanError;
         deadline.check()?;
-        let mut p = api::plan::prepare_plan(&self.0.robots, req, self.0.limits.max_samples)?;
+        let mut p = api::plan::prepare_plan(&self.robots(), req, self.0.limits.max_samples)?;
         let (moves, max_moves) = (p.input.waypoints.len().saturating_sub(1), self.0.limits.max_moves);
         if moves > max_moves {
             let (field, what) =
@@ -370,7 +378,7 @@ impl AppState {
         &self,
         req: &api::gcode::TranslateRequest,
     ) -> Result<api::gcode::TranslateResponse, ServiceError> {
-        Ok(api::gcode::translate(&self.0.robots, req)?)
+        Ok(api::gcode::translate(&self.robots(), req)?)
     }
 
     /// `api::capacity::capacity`: the datasheet.
@@ -378,7 +386,7 @@ impl AppState {
         &self,
         req: &api::capacity::CapacityRequest,
     ) -> Result<api::capacity::CapacityResponse, ServiceError> {
-        let resp = api::capacity::capacity(&self.0.robots, req)?;
+        let resp = api::capacity::capacity(&self.robots(), req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "capacity").increment(1);
         Ok(resp)
     }
@@ -392,7 +400,7 @@ impl AppState {
         deadline: &Deadline,
     ) -> Result<api::capacity::WorkspaceResponse, ServiceError> {
         let max = self.0.limits.max_samples;
-        let (_, grid) = api::capacity::workspace_grid(&self.0.robots, req)?;
+        let (_, grid) = api::capacity::workspace_grid(&self.robots(), req)?;
         if grid.len() > max {
             let e = api::capacity::too_many_points(&grid, max);
             return Err(ServiceError::TooLarge { field: e.field, message: e.message });
@@ -400,7 +408,7 @@ impl AppState {
         deadline.check()?;
         let threads = api::capacity::default_threads();
         let resp =
-            api::capacity::run_workspace_cancellable(&self.0.robots, req, max, threads, deadline.cancel())
+            api::capacity::run_workspace_cancellable(&self.robots(), req, max, threads, deadline.cancel())
                 .map_err(|e| deadline.or_cancelled(e))?;
         metrics::counter!("hexaslide_samples_total", "call" => "workspace")
             .increment(resp.points.len() as u64);
@@ -409,7 +417,7 @@ impl AppState {
 
     /// `api::forward`.
     pub fn forward(&self, req: &FkRequest) -> Result<FkResponse, ServiceError> {
-        let resp = api::forward(&self.0.robots, req)?;
+        let resp = api::forward(&self.robots(), req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "fk").increment(1);
         Ok(resp)
     }

@@ -1135,12 +1135,21 @@ fn cli_plan_gcode_with_the_other_options_from_input() {
 // 8. HTTP and gRPC, through the real server on loopback
 // ---------------------------------------------------------------------------------------------
 
-use super::service::{post, start_default};
+use super::service::post;
 use hexaslide_client::pb;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+/// A server whose time budget fits a debug build's CAM plans on a loaded machine.
+async fn slow_server() -> super::service::Running {
+    let mut config = hexaslide::service::Config::default();
+    config.limits.timeout_ms = 300_000;
+    super::service::start(config).await
+}
+
 async fn http_translates_plans_and_refuses_programs() {
-    let s = start_default().await;
+    // The CAM program's machine-timed plan takes seconds in a debug build: more than the
+    // default 30 s budget when the machine is busy.
+    let s = slow_server().await;
     let program = std::fs::read_to_string(data("fusion_planes.ngc")).unwrap();
     let body = serde_json::json!({ "gcode": program }).to_string();
     let r = post(&s.url("/v1/gcode/translate"), &body).await;
@@ -1174,8 +1183,14 @@ async fn http_translates_plans_and_refuses_programs() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn grpc_translates_plans_and_refuses_programs() {
-    let s = start_default().await;
-    let client = s.client().await;
+    // The CAM program's machine-timed plan takes seconds in a debug build: more than the
+    // default 30 s budget when the machine is busy.
+    let s = slow_server().await;
+    let config = hexaslide_client::ClientConfig {
+        timeout: Some(std::time::Duration::from_secs(300)),
+        ..Default::default()
+    };
+    let client = hexaslide_client::Client::connect_with(format!("http://{}", s.grpc), &config).await.unwrap();
     let program = std::fs::read_to_string(data("fusion_planes.ngc")).unwrap();
     let t = client
         .translate_gcode(pb::TranslateGcodeRequest { gcode: program.clone(), ..Default::default() })

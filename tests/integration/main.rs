@@ -22,6 +22,7 @@ mod openapi;
 mod plan;
 mod plot;
 mod profile;
+mod robot_files;
 mod security;
 mod service;
 mod trajectory;
