@@ -1138,7 +1138,6 @@ fn cli_plan_gcode_with_the_other_options_from_input() {
 use super::service::post;
 use hexaslide_client::pb;
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 /// A server whose time budget fits a debug build's CAM plans on a loaded machine.
 async fn slow_server() -> super::service::Running {
     let mut config = hexaslide::service::Config::default();
@@ -1146,6 +1145,7 @@ async fn slow_server() -> super::service::Running {
     super::service::start(config).await
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn http_translates_plans_and_refuses_programs() {
     // The CAM program's machine-timed plan takes seconds in a debug build: more than the
     // default 30 s budget when the machine is busy.
