@@ -18,6 +18,15 @@ pub struct Config {
     pub http: SocketAddr,
     /// Address of the gRPC listener. Default 127.0.0.1:50051.
     pub grpc: SocketAddr,
+    /// Address of a separate listener that serves only `GET /metrics`, without a token (for a
+    /// Prometheus scraper on a private network). Default none: `/metrics` is served on the
+    /// HTTP listener only, and needs a token with the scope `metrics` when tokens are on.
+    /// Per-token counts are left out of this listener's answer.
+    pub metrics: Option<SocketAddr>,
+    /// Host names (without a port) served in tokenless mode besides `localhost`,
+    /// `127.0.0.1` and `[::1]` (e.g. a name under which an insecure test server is reached).
+    /// Ignored when tokens are on. Default none.
+    pub allowed_hosts: Vec<String>,
     /// Directory of robot files (`*.toml`, `*.json`) made known by name besides the built-in
     /// "paper". A relative path in a file is relative to that file's directory.
     pub robot_dir: Option<PathBuf>,
@@ -72,8 +81,10 @@ pub struct Auth {
     /// TOML file of `[[tokens]]` entries (`name`, `sha256` of the secret, `scopes`); without
     /// it every request is served without a token. Reloaded like the TLS files.
     pub tokens_file: Option<PathBuf>,
-    /// `GET /metrics` needs a token with the scope `metrics` (default false: open).
-    pub protect_metrics: bool,
+    /// Kept so that older files load: `/metrics` needs a token with the scope `metrics`
+    /// whenever tokens are on. `false` is refused (use `metrics`, a separate listener, to
+    /// serve it without a token).
+    pub protect_metrics: Option<bool>,
 }
 
 /// `[http2]`: HTTP/2 limits, the same on both listeners.
@@ -113,6 +124,8 @@ impl Default for Config {
         Self {
             http: SocketAddr::from(([127, 0, 0, 1], 8080)),
             grpc: SocketAddr::from(([127, 0, 0, 1], 50051)),
+            metrics: None,
+            allowed_hosts: Vec::new(),
             robot_dir: None,
             reflection: true,
             log_format: LogFormat::Text,
@@ -164,6 +177,14 @@ pub struct Limits {
     /// Open connections per listener; a connection beyond it is closed at once (logged).
     /// Default 1024.
     pub max_connections: usize,
+    /// Open connections per listener from one client address (IP); a connection beyond it
+    /// is closed at once (logged), so one address's idle connections cannot take every
+    /// slot. A value above `max_connections` acts as `max_connections`. Default 64.
+    pub max_connections_per_address: usize,
+    /// Time for a request's whole body to arrive after its headers, ms (HTTP and gRPC, with
+    /// a token or without); a slower body is cut: 408 (HTTP) or CANCELLED (gRPC). Default
+    /// 30,000.
+    pub body_read_timeout_ms: u64,
     /// Time for a client to send a request's headers (HTTP/1) and to finish the TLS
     /// handshake, ms. Default 10,000.
     pub header_read_timeout_ms: u64,
@@ -183,6 +204,8 @@ impl Default for Limits {
             rate_per_s: 0.0,
             burst: 20,
             max_connections: 1024,
+            max_connections_per_address: 64,
+            body_read_timeout_ms: 30_000,
             header_read_timeout_ms: 10_000,
             idle_timeout_ms: 60_000,
         }
@@ -233,6 +256,9 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("HEXASLIDE_RATE_PER_S", "limits.rate_per_s"),
     ("HEXASLIDE_BURST", "limits.burst"),
     ("HEXASLIDE_MAX_CONNECTIONS", "limits.max_connections"),
+    ("HEXASLIDE_MAX_CONNECTIONS_PER_ADDRESS", "limits.max_connections_per_address"),
+    ("HEXASLIDE_BODY_READ_TIMEOUT_MS", "limits.body_read_timeout_ms"),
+    ("HEXASLIDE_METRICS", "metrics"),
     ("HEXASLIDE_INSECURE", "insecure"),
     ("HEXASLIDE_TLS_CERT", "tls.cert"),
     ("HEXASLIDE_TLS_KEY", "tls.key"),
@@ -300,6 +326,11 @@ impl Config {
                 "HEXASLIDE_RATE_PER_S" => self.limits.rate_per_s = parse(var, &v)?,
                 "HEXASLIDE_BURST" => self.limits.burst = parse(var, &v)?,
                 "HEXASLIDE_MAX_CONNECTIONS" => self.limits.max_connections = parse(var, &v)?,
+                "HEXASLIDE_MAX_CONNECTIONS_PER_ADDRESS" => {
+                    self.limits.max_connections_per_address = parse(var, &v)?;
+                }
+                "HEXASLIDE_BODY_READ_TIMEOUT_MS" => self.limits.body_read_timeout_ms = parse(var, &v)?,
+                "HEXASLIDE_METRICS" => self.metrics = Some(parse(var, &v)?),
                 "HEXASLIDE_INSECURE" => self.insecure = parse(var, &v)?,
                 "HEXASLIDE_TLS_CERT" => self.tls.cert = Some(PathBuf::from(v)),
                 "HEXASLIDE_TLS_KEY" => self.tls.key = Some(PathBuf::from(v)),
@@ -323,6 +354,8 @@ impl Config {
             ("limits.timeout_ms", l.timeout_ms),
             ("limits.max_pending", l.max_pending as u64),
             ("limits.max_connections", l.max_connections as u64),
+            ("limits.max_connections_per_address", l.max_connections_per_address as u64),
+            ("limits.body_read_timeout_ms", l.body_read_timeout_ms),
             ("limits.header_read_timeout_ms", l.header_read_timeout_ms),
             ("limits.idle_timeout_ms", l.idle_timeout_ms),
             ("http2.max_concurrent_streams", u64::from(self.http2.max_concurrent_streams)),
@@ -330,6 +363,29 @@ impl Config {
             ("http2.keepalive_timeout_ms", self.http2.keepalive_timeout_ms),
         ] {
             anyhow::ensure!(v > 0, "{name}: must be > 0");
+        }
+        anyhow::ensure!(
+            self.auth.protect_metrics != Some(false),
+            "auth.protect_metrics: false is no longer supported (GET /metrics needs a token with the \
+             scope \"metrics\" when tokens are on); set `metrics = \"ADDR:PORT\"` to serve it \
+             without a token on a separate listener"
+        );
+        for (i, h) in self.allowed_hosts.iter().enumerate() {
+            let name_ok = |s: &str| {
+                !s.is_empty() && s.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'.')
+            };
+            let ipv6_ok =
+                |s: &str| s.len() > 2 && s.bytes().all(|b| b.is_ascii_hexdigit() || b == b':' || b == b'.');
+            let ok = h.len() <= 253
+                && match h.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+                    Some(v6) => ipv6_ok(v6),
+                    None => name_ok(h),
+                };
+            anyhow::ensure!(
+                ok,
+                "allowed_hosts[{i}]: {h:?} is not a host name (letters, digits, '-' and '.', or an \
+                 IPv6 address in brackets; without a port)"
+            );
         }
         anyhow::ensure!(
             l.rate_per_s.is_finite() && l.rate_per_s >= 0.0,

@@ -19,7 +19,8 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 pub struct Problem {
     /// A URI naming the class: `urn:hexaslide:problem:invalid-input`, `not-found`,
     /// `infeasible`, `self-locking`, `too-large`, `timeout`, `overloaded`, `no-route`,
-    /// `method-not-allowed`, `unauthenticated`, `forbidden`, `rate-limited`, or `about:blank`
+    /// `method-not-allowed`, `unauthenticated`, `forbidden`, `rate-limited`, `misdirected`,
+    /// `unsupported-media-type`, `body-timeout`, or `about:blank`
     /// (internal error).
     #[serde(rename = "type")]
     pub kind: String,
@@ -78,6 +79,15 @@ pub enum ServiceError {
     /// Over `limits.rate_per_s` (HTTP 429 with Retry-After, RESOURCE_EXHAUSTED with a
     /// google.rpc.RetryInfo); the time until the next request is allowed.
     RateLimited(Duration),
+    /// HTTP, tokenless mode: a `Host` header that is not a loopback name nor one of
+    /// `allowed_hosts` (421); the text names the header and the names served.
+    MisdirectedHost(String),
+    /// HTTP, tokenless mode: a POST body whose `Content-Type` is not `application/json`
+    /// (415); the text names the header.
+    UnsupportedMediaType(String),
+    /// The body did not arrive within `limits.body_read_timeout_ms` (HTTP 408; gRPC
+    /// DEADLINE_EXCEEDED); the limit in ms.
+    BodyTimeout(u64),
     /// A bug (a panic in a computation). Logged; the client gets a generic message.
     Internal(String),
 }
@@ -95,6 +105,8 @@ impl ServiceError {
             Self::Api(e) => &e.field,
             Self::TooLarge { field, .. } => field,
             Self::Unauthenticated(_) | Self::Forbidden { .. } => "authorization",
+            Self::MisdirectedHost(_) => "host",
+            Self::UnsupportedMediaType(_) => "content-type",
             _ => "",
         }
     }
@@ -123,6 +135,11 @@ impl ServiceError {
                 "over the rate limit (limits.rate_per_s); retry in {} s",
                 super::ratelimit::retry_after_secs(*wait)
             ),
+            Self::MisdirectedHost(m) => format!("host: {m}"),
+            Self::UnsupportedMediaType(m) => format!("content-type: {m}"),
+            Self::BodyTimeout(ms) => {
+                format!("the request body did not arrive within limits.body_read_timeout_ms ({ms} ms)")
+            }
             Self::Internal(_) => "internal error (logged on the server)".to_string(),
         }
     }
@@ -181,6 +198,17 @@ impl ServiceError {
             Self::RateLimited(_) => {
                 (StatusCode::TOO_MANY_REQUESTS, "urn:hexaslide:problem:rate-limited", "Too many requests")
             }
+            Self::MisdirectedHost(_) => {
+                (StatusCode::MISDIRECTED_REQUEST, "urn:hexaslide:problem:misdirected", "Host not served")
+            }
+            Self::UnsupportedMediaType(_) => (
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "urn:hexaslide:problem:unsupported-media-type",
+                "Unsupported media type",
+            ),
+            Self::BodyTimeout(_) => {
+                (StatusCode::REQUEST_TIMEOUT, "urn:hexaslide:problem:body-timeout", "Body too slow")
+            }
             Self::Internal(_) => (StatusCode::INTERNAL_SERVER_ERROR, "about:blank", "Internal error"),
         }
     }
@@ -196,7 +224,8 @@ impl ServiceError {
             Self::TooLarge { .. } | Self::Overloaded | Self::RateLimited(_) => Code::ResourceExhausted,
             Self::Unauthenticated(_) => Code::Unauthenticated,
             Self::Forbidden { .. } => Code::PermissionDenied,
-            Self::Timeout(_) => Code::DeadlineExceeded,
+            Self::Timeout(_) | Self::BodyTimeout(_) => Code::DeadlineExceeded,
+            Self::MisdirectedHost(_) | Self::UnsupportedMediaType(_) => Code::InvalidArgument,
             Self::MethodNotAllowed(_) => Code::Unimplemented,
             Self::NoRoute(_) => Code::NotFound,
             Self::Internal(_) => Code::Internal,

@@ -47,24 +47,88 @@ pub struct Guard(Arc<Inner>);
 struct Inner {
     tokens: Option<Arc<TokenStore>>,
     limiter: Option<RateLimiter>,
-    protect_metrics: bool,
-    body_limit: usize,
+    settings: GuardSettings,
 }
 
+/// The guard's limits besides tokens and rate.
+#[derive(Debug, Clone)]
+pub struct GuardSettings {
+    /// `limits.body_bytes`.
+    pub body_limit: usize,
+    /// `limits.body_read_timeout_ms`: the whole body within this time after the headers.
+    pub body_timeout: Duration,
+    /// `allowed_hosts`: Host names served in tokenless mode besides the loopback names
+    /// (lower case, no port).
+    pub allowed_hosts: Vec<String>,
+}
+
+impl GuardSettings {
+    /// This body limit; the default body timeout (30 s), no extra host names.
+    pub fn new(body_limit: usize) -> Self {
+        Self { body_limit, body_timeout: Duration::from_secs(30), allowed_hosts: Vec::new() }
+    }
+}
+
+/// The Host names always served in tokenless mode (any port).
+pub const LOOPBACK_HOSTS: [&str; 3] = ["localhost", "127.0.0.1", "[::1]"];
+
 impl Guard {
-    /// A guard with these tokens (None: no token needed), rate limit and body limit.
+    /// A guard with these tokens (None: no token needed), rate limit and settings.
     pub fn new(
         tokens: Option<Arc<TokenStore>>,
         limiter: Option<RateLimiter>,
-        protect_metrics: bool,
-        body_limit: usize,
+        settings: GuardSettings,
     ) -> Self {
-        Self(Arc::new(Inner { tokens, limiter, protect_metrics, body_limit }))
+        let mut settings = settings;
+        for h in &mut settings.allowed_hosts {
+            *h = h.to_ascii_lowercase();
+        }
+        Self(Arc::new(Inner { tokens, limiter, settings }))
     }
 
     /// No tokens, no rate limit.
     pub fn open(body_limit: usize) -> Self {
-        Self::new(None, None, false, body_limit)
+        Self::new(None, None, GuardSettings::new(body_limit))
+    }
+
+    /// The tokenless mode's rules for a request of a web page's kind (README "Security"):
+    /// its Host must be a loopback name (or one of `allowed_hosts`), and a POST body must be
+    /// `application/json`, which a page of another origin cannot send without the server's
+    /// consent (CORS), so DNS rebinding and simple cross-origin POSTs are refused.
+    fn tokenless_rules(&self, req: &Request) -> Result<(), ServiceError> {
+        let host = req.uri().authority().map(|a| a.as_str().to_string()).or_else(|| {
+            req.headers().get(header::HOST).map(|v| String::from_utf8_lossy(v.as_bytes()).into_owned())
+        });
+        if let Some(host) = host {
+            let name = host_name(&host).to_ascii_lowercase();
+            let served = LOOPBACK_HOSTS.contains(&name.as_str())
+                || self.0.settings.allowed_hosts.iter().any(|h| *h == name);
+            if !served {
+                let mut names: Vec<&str> = LOOPBACK_HOSTS.to_vec();
+                names.extend(self.0.settings.allowed_hosts.iter().map(String::as_str));
+                return Err(ServiceError::MisdirectedHost(format!(
+                    "{:?} is not served without tokens (only {}, any port; more with `allowed_hosts`)",
+                    shorten(&host),
+                    names.join(", ")
+                )));
+            }
+        }
+        if req.method() == http::Method::POST {
+            let media = req
+                .headers()
+                .get(header::CONTENT_TYPE)
+                .map(|v| String::from_utf8_lossy(v.as_bytes()).into_owned());
+            let ok = media.as_deref().is_some_and(|m| {
+                m.split(';').next().unwrap_or("").trim().eq_ignore_ascii_case("application/json")
+            });
+            if !ok {
+                let got = media.map_or_else(|| "none".to_string(), |m| format!("{:?}", shorten(&m)));
+                return Err(ServiceError::UnsupportedMediaType(format!(
+                    "a POST body must be sent as `Content-Type: application/json` without tokens; got {got}"
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Whether tokens are checked.
@@ -77,8 +141,9 @@ impl Guard {
         match route {
             // Health, and the page's static files (its calls to the API carry the token).
             "/healthz" | "/readyz" | "/" | "/app.js" | "/app.css" => Access::Open,
-            "/metrics" if !self.0.protect_metrics => Access::Open,
-            "/metrics" => Access::Scope(Scope::Metrics),
+            // With tokens, always the scope (`metrics` serves it open on its own listener).
+            "/metrics" if self.has_tokens() => Access::Scope(Scope::Metrics),
+            "/metrics" => Access::Open,
             "/v1/robots" | "/v1/robots/{name}" => Access::Scope(Scope::Robots),
             "/v1/evaluate"
             | "/v1/fk"
@@ -226,14 +291,76 @@ fn too_large(limit: usize) -> ServiceError {
     }
 }
 
-/// The HTTP guard (an axum middleware): tokens, rate limit, then the body, read here up to
-/// `limits.body_bytes` (413 at once beyond it, by `Content-Length` or while reading).
+/// The name part of a Host value: `[::1]:8080` -> `[::1]`, `localhost:8080` -> `localhost`.
+fn host_name(host: &str) -> &str {
+    let host = host.trim();
+    // Userinfo has no place in Host; an authority with one is judged by what follows it.
+    let host = host.rsplit_once('@').map_or(host, |(_, h)| h);
+    if host.starts_with('[') {
+        return host.find(']').map_or(host, |i| &host[..=i]);
+    }
+    host.split_once(':').map_or(host, |(h, _)| h)
+}
+
+/// At most 64 characters of a client's header value, for a message.
+fn shorten(s: &str) -> String {
+    s.chars().take(64).collect()
+}
+
+/// Why a body could not be read.
+enum BodyError {
+    TooLarge,
+    Broken(String),
+}
+
+/// Reads `body` up to `limit` bytes. The first frame is kept as it is (short bodies come in
+/// one); later ones are joined, into room for the declared length (a long body grown by
+/// doubling was copied about twice over, into fresh pages each time).
+async fn read_body(body: &mut Body, limit: usize, room: usize) -> Result<Bytes, BodyError> {
+    let mut first: Option<Bytes> = None;
+    let mut rest = BytesMut::new();
+    let mut len = 0usize;
+    loop {
+        match body.frame().await {
+            None => break,
+            Some(Ok(frame)) => {
+                let Ok(d) = frame.into_data() else { continue };
+                len += d.len();
+                if len > limit {
+                    return Err(BodyError::TooLarge);
+                }
+                match &first {
+                    None => first = Some(d),
+                    Some(f) => {
+                        if rest.is_empty() {
+                            rest.reserve(room.max(f.len() + d.len()));
+                            rest.extend_from_slice(f);
+                        }
+                        rest.extend_from_slice(&d);
+                    }
+                }
+            }
+            Some(Err(e)) => return Err(BodyError::Broken(e.to_string())),
+        }
+    }
+    Ok(if rest.is_empty() { first.unwrap_or_default() } else { rest.freeze() })
+}
+
+/// The HTTP guard (an axum middleware): in tokenless mode the Host and Content-Type rules
+/// (421, 415), then tokens, rate limit, then the body, read here up to `limits.body_bytes`
+/// (413 at once beyond it, by `Content-Length` or while reading) within
+/// `limits.body_read_timeout_ms` (408).
 pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) -> Response {
     let route = super::routes::route_label(req.uri().path());
     let access = guard.http_access(route);
     let remote = req.extensions().get::<PeerInfo>().and_then(|p| p.remote).map(|a| a.ip());
     let version = req.version();
-    let limit = guard.0.body_limit;
+    let limit = guard.0.settings.body_limit;
+    if !guard.has_tokens()
+        && let Err(e) = guard.tokenless_rules(&req)
+    {
+        return answer_early(e.into_response(), req.into_body(), version, limit);
+    }
     let principal = match guard.check(access, req.headers().get(header::AUTHORIZATION), remote) {
         Ok(p) => p,
         Err(refusal) => {
@@ -259,41 +386,31 @@ pub async fn http_guard(State(guard): State<Guard>, req: Request, next: Next) ->
             return with_name(answer_early(too_large(limit).into_response(), body, version, limit), name);
         }
         let mut body = body;
-        // The first frame is kept as it is (short bodies come in one); later ones are joined,
-        // into room for the declared length (a long body grown by doubling was copied about
-        // twice over, into fresh pages each time).
-        let mut first: Option<Bytes> = None;
-        let mut rest = BytesMut::new();
         let room = declared.map_or(0, |n| n as usize);
-        let mut len = 0usize;
-        loop {
-            match body.frame().await {
-                None => break,
-                Some(Ok(frame)) => {
-                    let Ok(d) = frame.into_data() else { continue };
-                    len += d.len();
-                    if len > limit {
-                        let res = answer_early(too_large(limit).into_response(), body, version, limit);
-                        return with_name(res, name);
-                    }
-                    match &first {
-                        None => first = Some(d),
-                        Some(f) => {
-                            if rest.is_empty() {
-                                rest.reserve(room.max(f.len() + d.len()));
-                                rest.extend_from_slice(f);
-                            }
-                            rest.extend_from_slice(&d);
-                        }
-                    }
-                }
-                Some(Err(e)) => {
-                    let e = crate::api::ApiError::invalid("", format!("reading the body: {e}"));
-                    return with_name(ServiceError::from(e).into_response(), name);
-                }
+        let timeout = guard.0.settings.body_timeout;
+        let bytes = match tokio::time::timeout(timeout, read_body(&mut body, limit, room)).await {
+            Ok(Ok(b)) => b,
+            Ok(Err(BodyError::TooLarge)) => {
+                let res = answer_early(too_large(limit).into_response(), body, version, limit);
+                return with_name(res, name);
             }
-        }
-        let bytes = if rest.is_empty() { first.unwrap_or_default() } else { rest.freeze() };
+            Ok(Err(BodyError::Broken(e))) => {
+                let e = crate::api::ApiError::invalid("", format!("reading the body: {e}"));
+                return with_name(ServiceError::from(e).into_response(), name);
+            }
+            Err(_) => {
+                tracing::info!(
+                    listener = "http",
+                    timeout_ms = timeout.as_millis() as u64,
+                    "cut a request body that did not arrive in time (limits.body_read_timeout_ms)"
+                );
+                let mut res = ServiceError::BodyTimeout(timeout.as_millis() as u64).into_response();
+                if version < http::Version::HTTP_2 {
+                    res.headers_mut().insert(header::CONNECTION, HeaderValue::from_static("close"));
+                }
+                return with_name(res, name);
+            }
+        };
         parts.headers.remove(header::TRANSFER_ENCODING);
         parts.headers.insert(header::CONTENT_LENGTH, HeaderValue::from(bytes.len()));
         Request::from_parts(parts, Body::from(bytes))
@@ -331,9 +448,11 @@ type BoxFuture<T> = Pin<Box<dyn Future<Output = T> + Send>>;
 
 impl<S, B, RB> tower::Service<http::Request<B>> for GuardService<S>
 where
-    S: tower::Service<http::Request<B>, Response = http::Response<RB>>,
+    S: tower::Service<http::Request<tonic::body::Body>, Response = http::Response<RB>>,
     S::Future: Send + 'static,
     S::Error: Send + 'static,
+    B: http_body::Body<Data = Bytes> + Send + 'static,
+    B::Error: Into<Box<dyn std::error::Error + Send + Sync>>,
     RB: http_body::Body<Data = Bytes> + Send + 'static,
     RB::Error: Into<Box<dyn std::error::Error + Send + Sync>>,
 {
@@ -360,6 +479,8 @@ where
                 Box::pin(std::future::ready(Ok(res)))
             }
             Ok(principal) => {
+                let timeout = self.guard.0.settings.body_timeout;
+                let req = req.map(|b| tonic::body::Body::new(Timed::new(b, timeout)));
                 let fut = self.inner.call(req);
                 Box::pin(async move {
                     let res = fut.await?;
@@ -371,6 +492,73 @@ where
                 })
             }
         }
+    }
+}
+
+pin_project_lite::pin_project! {
+    /// A request body that must end within a time (`limits.body_read_timeout_ms`); after it,
+    /// the next read fails with DEADLINE_EXCEEDED (a body that ended is not timed).
+    pub struct Timed<B> {
+        #[pin]
+        inner: B,
+        deadline: Pin<Box<tokio::time::Sleep>>,
+        timeout: Duration,
+        done: bool,
+    }
+}
+
+impl<B> Timed<B> {
+    /// `inner`, to end within `timeout` from now.
+    pub fn new(inner: B, timeout: Duration) -> Self {
+        Self { inner, deadline: Box::pin(tokio::time::sleep(timeout)), timeout, done: false }
+    }
+}
+
+impl<B> http_body::Body for Timed<B>
+where
+    B: http_body::Body<Data = Bytes>,
+    B::Error: Into<Box<dyn std::error::Error + Send + Sync>>,
+{
+    type Data = Bytes;
+    type Error = Box<dyn std::error::Error + Send + Sync>;
+
+    fn poll_frame(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+    ) -> Poll<Option<Result<http_body::Frame<Bytes>, Self::Error>>> {
+        let this = self.project();
+        if *this.done {
+            return this.inner.poll_frame(cx).map_err(Into::into);
+        }
+        match this.inner.poll_frame(cx) {
+            Poll::Ready(None) => {
+                *this.done = true;
+                Poll::Ready(None)
+            }
+            Poll::Ready(Some(r)) => Poll::Ready(Some(r.map_err(Into::into))),
+            Poll::Pending => {
+                if this.deadline.as_mut().poll(cx).is_ready() {
+                    *this.done = true;
+                    let ms = this.timeout.as_millis() as u64;
+                    tracing::info!(
+                        listener = "grpc",
+                        timeout_ms = ms,
+                        "cut a request body that did not arrive in time (limits.body_read_timeout_ms)"
+                    );
+                    let status = ServiceError::BodyTimeout(ms).to_status();
+                    return Poll::Ready(Some(Err(Box::new(status))));
+                }
+                Poll::Pending
+            }
+        }
+    }
+
+    fn is_end_stream(&self) -> bool {
+        self.inner.is_end_stream()
+    }
+
+    fn size_hint(&self) -> http_body::SizeHint {
+        self.inner.size_hint()
     }
 }
 
@@ -391,8 +579,11 @@ mod tests {
             };
             assert_eq!(a, want, "{route}");
         }
-        let p = Guard::new(None, None, true, 1);
-        assert_eq!(p.http_access("/metrics"), Access::Scope(Scope::Metrics));
+        assert_eq!(host_name("[::1]:8080"), "[::1]");
+        assert_eq!(host_name("localhost:8080"), "localhost");
+        assert_eq!(host_name("127.0.0.1"), "127.0.0.1");
+        assert_eq!(host_name("evil.example:80"), "evil.example");
+        assert_eq!(host_name("x@localhost:1"), "localhost");
         assert_eq!(g.http_access("unmatched"), Access::Authenticated);
         assert_eq!(Guard::grpc_access("/grpc.health.v1.Health/Check"), Access::Open);
         assert_eq!(Guard::grpc_access("/hexaslide.v1.Hexaslide/Plan"), Access::Scope(Scope::Compute));

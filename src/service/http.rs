@@ -79,6 +79,15 @@ async fn observe(req: Request, next: Next) -> Response {
     if let Some(v) = telemetry::instance() {
         res.headers_mut().insert(telemetry::INSTANCE_HEADER, v.clone());
     }
+    // Whatever a browser would render (the page, an SVG figure) cannot be framed or load
+    // anything from elsewhere.
+    let rendered = res.headers().get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).is_some_and(|t| {
+        let t = t.trim_start().to_ascii_lowercase();
+        t.starts_with("text/html") || t.starts_with(SVG)
+    });
+    if rendered {
+        super::page::protect(res.headers_mut());
+    }
     let seconds = start.elapsed().as_secs_f64();
     let status = res.status();
     let token = res.extensions().get::<TokenName>().map(|t| t.0.clone());
@@ -441,10 +450,31 @@ async fn readyz(State(state): State<AppState>) -> Response {
     }
 }
 
+/// The media type of the Prometheus text format.
+const PROMETHEUS_TEXT: &str = "text/plain; version=0.0.4; charset=utf-8";
+
 /// GET /metrics: Prometheus text format.
 async fn metrics(State(state): State<AppState>) -> Response {
-    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")], state.render_metrics())
+    ([(header::CONTENT_TYPE, PROMETHEUS_TEXT)], state.render_metrics()).into_response()
+}
+
+/// The open metrics listener (config `metrics`): only `GET /metrics`, without a token and
+/// without the `token` label (the counts summed over tokens), so no token name is shown to
+/// whoever can reach it.
+pub fn metrics_router(state: AppState) -> Router {
+    async fn open_metrics(State(state): State<AppState>) -> Response {
+        let text = telemetry::without_token_label(&state.render_metrics());
+        ([(header::CONTENT_TYPE, PROMETHEUS_TEXT)], text).into_response()
+    }
+    async fn only_metrics(req: Request) -> Response {
+        ServiceError::NoRoute(format!(
+            "no route {} {}; this listener serves only GET /metrics",
+            req.method(),
+            req.uri().path()
+        ))
         .into_response()
+    }
+    Router::new().route("/metrics", get(open_metrics)).fallback(only_metrics).with_state(state)
 }
 
 async fn no_route(req: Request) -> Response {

@@ -1,18 +1,19 @@
-//! The accept loop of both listeners: a cap on open connections, the TLS handshake (in its
-//! own task, under `limits.header_read_timeout_ms`), and connections that close themselves
-//! when idle.
+//! The accept loop of both listeners: a cap on open connections (in all, and per client
+//! address), the TLS handshake (in its own task, under `limits.header_read_timeout_ms`), and
+//! connections that close themselves when idle.
 //!
 //! A [`Conn`] counts the requests in flight on it (each request holds an [`InFlight`] until
 //! its response body is dropped, see [`Guarded`]); when none has been in flight for
 //! `limits.idle_timeout_ms` its reads end (EOF), so the HTTP/1 or HTTP/2 server on it closes
 //! the connection. HTTP/2 pings do not count as activity.
 
+use std::collections::HashMap;
 use std::future::Future;
 use std::io;
-use std::net::SocketAddr;
+use std::net::{IpAddr, SocketAddr};
 use std::pin::Pin;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll};
 use std::time::{Duration, Instant};
 
@@ -30,6 +31,8 @@ pub struct ListenOptions {
     pub name: &'static str,
     /// Open connections at most.
     pub max_connections: usize,
+    /// Open connections from one client address (IP) at most.
+    pub max_per_address: usize,
     /// Time for the TLS handshake.
     pub handshake_timeout: Duration,
     /// A connection without a request in flight for this long is closed.
@@ -94,6 +97,41 @@ pub struct Conn {
     timer: Pin<Box<tokio::time::Sleep>>,
     closed: bool,
     _permit: tokio::sync::OwnedSemaphorePermit,
+    _slot: AddressSlot,
+}
+
+/// Open connections per client address.
+type PerAddress = Arc<Mutex<HashMap<IpAddr, usize>>>;
+
+/// A connection's place under the per-address cap; given back on drop.
+struct AddressSlot {
+    counts: PerAddress,
+    ip: IpAddr,
+}
+
+impl AddressSlot {
+    /// A slot for `ip`, or None when it has `max` open already.
+    fn take(counts: &PerAddress, ip: IpAddr, max: usize) -> Option<Self> {
+        let mut map = counts.lock().unwrap_or_else(|e| e.into_inner());
+        let n = map.entry(ip).or_insert(0);
+        if *n >= max {
+            return None;
+        }
+        *n += 1;
+        Some(Self { counts: counts.clone(), ip })
+    }
+}
+
+impl Drop for AddressSlot {
+    fn drop(&mut self) {
+        let mut map = self.counts.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(n) = map.get_mut(&self.ip) {
+            *n -= 1;
+            if *n == 0 {
+                map.remove(&self.ip);
+            }
+        }
+    }
 }
 
 impl std::fmt::Debug for Conn {
@@ -201,8 +239,9 @@ impl tonic::transport::server::Connected for Conn {
     }
 }
 
-/// Accepts on `listener` until `stop` turns true: at most `max_connections` open at once (a
-/// connection beyond it is closed at once, with a warning at most every 10 s), TLS when
+/// Accepts on `listener` until `stop` turns true: at most `max_connections` open at once, and
+/// `max_per_address` from one IP address (a connection beyond either is closed at once, with
+/// a warning at most every 10 s), TLS when
 /// `tls` is given (the gRPC or HTTP configuration of the current set, per handshake).
 pub fn accept(
     listener: TcpListener,
@@ -212,6 +251,7 @@ pub fn accept(
 ) -> mpsc::Receiver<Conn> {
     let (tx, rx) = mpsc::channel::<Conn>(64);
     let permits = Arc::new(Semaphore::new(opts.max_connections));
+    let per_address: PerAddress = Arc::default();
     tokio::spawn(async move {
         let mut last_warning: Option<Instant> = None;
         let mut refused_since_warning = 0u64;
@@ -229,16 +269,29 @@ pub fn accept(
                     continue;
                 }
             };
-            let Ok(permit) = permits.clone().try_acquire_owned() else {
+            // The per-address cap first: one address at its cap takes no global slot.
+            let slot = AddressSlot::take(&per_address, remote.ip(), opts.max_per_address);
+            let permit = slot.as_ref().and_then(|_| permits.clone().try_acquire_owned().ok());
+            let (Some(slot), Some(permit)) = (slot, permit) else {
+                let (reason, setting, max) = if permits.available_permits() == 0 {
+                    ("total", "limits.max_connections", opts.max_connections)
+                } else {
+                    ("per_address", "limits.max_connections_per_address", opts.max_per_address)
+                };
                 refused_since_warning += 1;
-                metrics::counter!("hexaslide_connections_refused_total", "listener" => opts.name)
-                    .increment(1);
+                metrics::counter!(
+                    "hexaslide_connections_refused_total",
+                    "listener" => opts.name, "reason" => reason
+                )
+                .increment(1);
                 if last_warning.is_none_or(|t| t.elapsed() >= Duration::from_secs(10)) {
                     tracing::warn!(
                         listener = opts.name,
-                        max_connections = opts.max_connections,
+                        limit = setting,
+                        max,
+                        %remote,
                         refused = refused_since_warning,
-                        "connection limit reached (limits.max_connections): new connections are closed at once"
+                        "connection limit reached ({setting}): new connections are closed at once"
                     );
                     last_warning = Some(Instant::now());
                     refused_since_warning = 0;
@@ -260,6 +313,7 @@ pub fn accept(
                 timer: Box::pin(tokio::time::sleep(idle)),
                 closed: false,
                 _permit: permit,
+                _slot: slot,
             };
             match &tls {
                 None => {

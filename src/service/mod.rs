@@ -67,6 +67,7 @@ pub struct Server {
     state: AppState,
     http: TcpListener,
     grpc: TcpListener,
+    metrics: Option<TcpListener>,
     tls: Option<Arc<Reloader>>,
     tokens: Option<Arc<TokenStore>>,
 }
@@ -83,8 +84,12 @@ impl Server {
             None => None,
         };
         let limiter = ratelimit::RateLimiter::new(config.limits.rate_per_s, config.limits.burst);
-        let guard =
-            Guard::new(tokens.clone(), limiter, config.auth.protect_metrics, config.limits.body_bytes);
+        let settings = guard::GuardSettings {
+            body_limit: config.limits.body_bytes,
+            body_timeout: Duration::from_millis(config.limits.body_read_timeout_ms),
+            allowed_hosts: config.allowed_hosts.clone(),
+        };
+        let guard = Guard::new(tokens.clone(), limiter, settings);
         let state = AppState::with_guard(robots, config.limits.clone(), guard);
         let http = TcpListener::bind(config.http)
             .await
@@ -92,7 +97,13 @@ impl Server {
         let grpc = TcpListener::bind(config.grpc)
             .await
             .with_context(|| format!("binding the gRPC listener {}", config.grpc))?;
-        Ok(Self { config, state, http, grpc, tls, tokens })
+        let metrics = match config.metrics {
+            Some(a) => Some(
+                TcpListener::bind(a).await.with_context(|| format!("binding the metrics listener {a}"))?,
+            ),
+            None => None,
+        };
+        Ok(Self { config, state, http, grpc, metrics, tls, tokens })
     }
 
     /// The HTTP listener's address.
@@ -105,6 +116,11 @@ impl Server {
         self.grpc.local_addr().expect("a bound listener has an address")
     }
 
+    /// The open metrics listener's address (config `metrics`), if there is one.
+    pub fn metrics_addr(&self) -> Option<SocketAddr> {
+        self.metrics.as_ref().map(|l| l.local_addr().expect("a bound listener has an address"))
+    }
+
     /// The shared state.
     pub fn state(&self) -> &AppState {
         &self.state
@@ -114,7 +130,7 @@ impl Server {
     /// NOT_SERVING, `shutdown.drain_delay_ms` later both listeners stop accepting, and the
     /// in-flight requests finish (for at most `shutdown.timeout_ms`).
     pub async fn serve(self, shutdown: impl Future<Output = ()> + Send + 'static) -> anyhow::Result<()> {
-        let Self { config, state, http, grpc, tls, tokens } = self;
+        let Self { config, state, http, grpc, metrics, tls, tokens } = self;
         let (reporter, health_service) = tonic_health::server::health_reporter();
         reporter.set_serving::<HexaslideServer<GrpcService>>().await;
 
@@ -139,6 +155,7 @@ impl Server {
         let options = |name| ListenOptions {
             name,
             max_connections: limits.max_connections,
+            max_per_address: limits.max_connections_per_address.min(limits.max_connections),
             handshake_timeout: Duration::from_millis(limits.header_read_timeout_ms),
             idle_timeout: Duration::from_millis(limits.idle_timeout_ms),
         };
@@ -146,6 +163,16 @@ impl Server {
             listen::accept(http, tls.clone().map(|t| (t, false)), options("http"), stop_rx.clone());
         let grpc_conns = listen::accept(grpc, tls.map(|t| (t, true)), options("grpc"), stop_rx.clone());
         let http = serve_http(http_conns, router(state.clone()), &config, stop_rx.clone());
+        // The open metrics listener: cleartext, no token, no per-token counts.
+        let metrics_conns = metrics.map(|l| listen::accept(l, None, options("metrics"), stop_rx.clone()));
+        let metrics_stop = stop_rx.clone();
+        let metrics_router = http::metrics_router(state.clone());
+        let metrics = async {
+            match metrics_conns {
+                Some(conns) => serve_http(conns, metrics_router, &config, metrics_stop).await,
+                None => Ok(()),
+            }
+        };
 
         let api = HexaslideServer::new(GrpcService::new(state.clone()))
             .max_decoding_message_size(config.limits.body_bytes)
@@ -183,9 +210,11 @@ impl Server {
             .serve_with_incoming_shutdown(incoming, stopped(stop_rx.clone()));
 
         let both = async {
-            tokio::try_join!(async { http.await.context("HTTP server") }, async {
-                grpc.await.context("gRPC server")
-            })
+            tokio::try_join!(
+                async { http.await.context("HTTP server") },
+                async { grpc.await.context("gRPC server") },
+                async { metrics.await.context("metrics server") }
+            )
         };
         let drain_timeout = Duration::from_millis(config.shutdown.timeout_ms);
         let mut timeout_rx = stop_rx;
@@ -219,6 +248,9 @@ async fn serve_http(
         .http1()
         .timer(TokioTimer::new())
         .header_read_timeout(Duration::from_millis(config.limits.header_read_timeout_ms))
+        // The request line and headers at most `http2.max_header_list_size` bytes, as on
+        // HTTP/2: beyond it hyper answers 431 and closes (its read buffer's cap; 8 KiB at least).
+        .max_buf_size((config.http2.max_header_list_size as usize).max(8192))
         .keep_alive(true);
     let h2 = &config.http2;
     builder
@@ -398,6 +430,7 @@ pub async fn run(config: Config) -> anyhow::Result<()> {
     tracing::info!(
         http = %server.http_addr(),
         grpc = %server.grpc_addr(),
+        metrics = ?server.metrics_addr(),
         tls = server.tls.is_some(),
         mutual_tls = server.config.tls.client_ca.is_some(),
         tokens = server.tokens.as_ref().map(|t| t.tokens().len()),

@@ -1,7 +1,8 @@
 //! The page at `/` (README "The page"): three files from `web/`, compiled into the binary, so
 //! that it works offline and needs no build step. Every answer carries
-//! `Content-Security-Policy: default-src 'self'` (nothing from another origin can load, and no
-//! inline script or style runs), `Cache-Control: no-cache` with an ETag of the content (a
+//! `Content-Security-Policy: default-src 'self'; frame-ancestors 'none'` (nothing from another
+//! origin can load, no inline script or style runs, and no page can frame it) with
+//! `X-Frame-Options: DENY` for browsers without `frame-ancestors`, `Cache-Control: no-cache` with an ETag of the content (a
 //! reload revalidates: 304 when unchanged), and `X-Content-Type-Options: nosniff`.
 
 use std::sync::OnceLock;
@@ -16,8 +17,14 @@ pub const ASSETS: [(&str, &str, &str); 3] = [
     ("/app.css", "text/css; charset=utf-8", include_str!("../../web/app.css")),
 ];
 
-/// The policy of every page answer.
-pub const CSP: &str = "default-src 'self'";
+/// The policy of every page answer (and of every HTML or SVG answer of the API).
+pub const CSP: &str = "default-src 'self'; frame-ancestors 'none'";
+
+/// Sets the policy and `X-Frame-Options: DENY` on `h` (an answer a browser may render).
+pub(crate) fn protect(h: &mut HeaderMap) {
+    h.insert(header::CONTENT_SECURITY_POLICY, HeaderValue::from_static(CSP));
+    h.insert(header::X_FRAME_OPTIONS, HeaderValue::from_static("DENY"));
+}
 
 /// FNV-1a, 64 bits: a content hash for the ETag (not a security measure).
 fn fnv1a(text: &str) -> u64 {
@@ -46,7 +53,7 @@ pub(crate) fn asset(path: &str, headers: &HeaderMap) -> Response {
     if !fresh {
         h.insert(header::CONTENT_TYPE, HeaderValue::from_static(media));
     }
-    h.insert(header::CONTENT_SECURITY_POLICY, HeaderValue::from_static(CSP));
+    protect(h);
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
     h.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
     if let Ok(v) = HeaderValue::from_str(tag) {

@@ -128,3 +128,104 @@ pub(crate) fn request_id(client: Option<&axum::http::HeaderValue>) -> String {
     });
     format!("{prefix:08x}-{:010}", NEXT.fetch_add(1, Ordering::Relaxed))
 }
+
+/// Prometheus text without the `token` label: the series that differed only by it summed,
+/// each at the place of its first line. For the open metrics listener, which shows no token
+/// name.
+pub(crate) fn without_token_label(text: &str) -> String {
+    enum Line<'a> {
+        Text(&'a str),
+        Sum(String),
+    }
+    let mut lines = Vec::new();
+    let mut sums: std::collections::HashMap<String, f64> = std::collections::HashMap::new();
+    for line in text.lines() {
+        match strip_token(line) {
+            Some((series, value)) => {
+                let v = value.trim().parse::<f64>().unwrap_or(0.0);
+                match sums.get_mut(&series) {
+                    Some(s) => *s += v,
+                    None => {
+                        sums.insert(series.clone(), v);
+                        lines.push(Line::Sum(series));
+                    }
+                }
+            }
+            None => lines.push(Line::Text(line)),
+        }
+    }
+    let mut out = String::with_capacity(text.len());
+    for line in lines {
+        match line {
+            Line::Text(t) => out.push_str(t),
+            Line::Sum(series) => {
+                let v = sums[&series];
+                out.push_str(&series);
+                out.push(' ');
+                if v.fract() == 0.0 && v.abs() < 1e15 {
+                    out.push_str(&format!("{}", v as i64));
+                } else {
+                    out.push_str(&format!("{v}"));
+                }
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// A series line with a `token` label: the series without it, and the value.
+fn strip_token(line: &str) -> Option<(String, &str)> {
+    if line.starts_with('#') {
+        return None;
+    }
+    let (series, value) = line.rsplit_once(' ')?;
+    let open = series.find('{')?;
+    let (at, first) = match series[open..].find(",token=\"") {
+        Some(i) => (open + i, false),
+        None if series[open..].starts_with("{token=\"") => (open, true),
+        None => return None,
+    };
+    // The label value ends at the first quote not escaped by a backslash.
+    let bytes = series.as_bytes();
+    let mut i = at + 8;
+    while i < bytes.len() && bytes[i] != b'"' {
+        i += if bytes[i] == b'\\' { 2 } else { 1 };
+    }
+    if i >= bytes.len() {
+        return None;
+    }
+    let after = &series[i + 1..];
+    let stripped = if first {
+        // The first label: drop the comma after it, or the braces when it was the only one.
+        match after.strip_prefix(',') {
+            Some(rest) => format!("{}{{{rest}", &series[..at]),
+            None => format!("{}{}", &series[..at], after.strip_prefix('}').unwrap_or(after)),
+        }
+    } else {
+        format!("{}{after}", &series[..at])
+    };
+    Some((stripped, value))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_token_label_is_summed_away() {
+        let text = "# TYPE hexaslide_requests_total counter\n\
+            hexaslide_requests_total{transport=\"http\",route=\"/\",status=\"200\",token=\"a\"} 2\n\
+            hexaslide_requests_total{transport=\"http\",route=\"/\",status=\"200\",token=\"b\\\"x\"} 3\n\
+            hexaslide_requests_total{transport=\"http\",route=\"/\",status=\"401\",token=\"-\"} 1\n\
+            other{token=\"a\"} 4\nother{token=\"b\",k=\"v\"} 5\nplain 7\n";
+        let out = without_token_label(text);
+        assert_eq!(
+            out,
+            "# TYPE hexaslide_requests_total counter\n\
+             hexaslide_requests_total{transport=\"http\",route=\"/\",status=\"200\"} 5\n\
+             hexaslide_requests_total{transport=\"http\",route=\"/\",status=\"401\"} 1\n\
+             other 4\nother{k=\"v\"} 5\nplain 7\n"
+        );
+    }
+}

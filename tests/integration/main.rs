@@ -2,6 +2,7 @@
 //! Expected values come from independent computations (closed forms, finite differences,
 //! energy balance, a second formulation), never from the code under test.
 
+mod abuse;
 mod architecture;
 mod bulk;
 mod capacity;

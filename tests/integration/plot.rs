@@ -1063,7 +1063,12 @@ async fn the_page_is_served_with_a_strict_policy_and_stays_open_under_tokens() {
         let r = call("GET", &s.url(path), &[], "").await;
         assert_eq!(r.status, 200, "GET {path} without a token: {}", r.text());
         assert_eq!(r.header("content-type"), media, "{path}");
-        assert_eq!(r.header("content-security-policy"), "default-src 'self'", "{path}");
+        assert_eq!(
+            r.header("content-security-policy"),
+            "default-src 'self'; frame-ancestors 'none'",
+            "{path}"
+        );
+        assert_eq!(r.header("x-frame-options"), "DENY", "{path}");
         assert_eq!(r.header("cache-control"), "no-cache", "{path}");
         assert_eq!(r.header("x-content-type-options"), "nosniff", "{path}");
         assert_eq!(r.body, std::fs::read(root.join(file)).unwrap(), "{path} is {file}");

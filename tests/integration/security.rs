@@ -520,18 +520,19 @@ async fn tokens_on_every_route_and_method() {
         .await
         .unwrap();
     assert_eq!(grpc_health(channel).await.unwrap(), 1, "gRPC health SERVING without a token");
-    // ... and the metrics name the tokens, never a secret.
-    let m = http(s.http, None, None, "GET", "/metrics", "").await.unwrap().text();
+    // ... and the metrics (a token with the scope metrics) name the tokens, never a secret.
+    let m = http(s.http, None, Some(&secrets["all"]), "GET", "/metrics", "").await.unwrap().text();
     assert!(m.contains(r#"token="compute""#) && m.contains(r#"token="robots""#), "{m}");
     for secret in secrets.values() {
         assert!(!m.contains(secret.as_str()));
     }
     s.stop().await;
 
-    // `[auth] protect_metrics`: /metrics needs the scope metrics.
+    // With tokens, /metrics needs the scope metrics (`[auth] protect_metrics = true` is the
+    // same, kept so older files load).
     let mut config = Config::default();
     config.auth.tokens_file = Some(dir.join("tokens.toml"));
-    config.auth.protect_metrics = true;
+    config.auth.protect_metrics = Some(true);
     let s = start(config).await;
     assert_eq!(http(s.http, None, None, "GET", "/metrics", "").await.unwrap().status, 401);
     assert_eq!(
@@ -875,7 +876,7 @@ fn a_public_address_needs_tls_and_tokens_or_insecure() {
     )
     .unwrap();
     assert_eq!((c.limits.burst, c.limits.max_connections, c.http2.max_concurrent_streams), (7, 9, 10));
-    assert!(c.http2.keepalive_interval().is_none() && c.auth.protect_metrics);
+    assert!(c.http2.keepalive_interval().is_none() && c.auth.protect_metrics == Some(true));
     let e = Config::from_toml_str("[tls]\ncertificate = \"c.pem\"\n").unwrap_err();
     assert_eq!(e.field, "tls.certificate", "{e}");
     let mut c = Config::default();
