@@ -90,7 +90,8 @@ fi
 # configuration must parse with the HAProxy that will run it, with the files it names.
 docker/make-secrets.sh "$out/planner/hexaslide"
 secrets=${HEXASLIDE_SECRETS_DIR:-$root/docker/secrets}
-timeout 60 docker run --rm --network none -v "$root/docker/haproxy.cfg:/etc/haproxy/haproxy.cfg:ro" \
+timeout 60 docker run --rm --network none --user "${HEXASLIDE_UID:-65532}:${HEXASLIDE_GID:-65532}" \
+    -v "$root/docker/haproxy.cfg:/etc/haproxy/haproxy.cfg:ro" \
     -v "$secrets/server:/run/secrets/hexaslide:ro" \
     hexaslide/lb:dev haproxy -c -q -f /etc/haproxy/haproxy.cfg
 t3=$(date +%s)

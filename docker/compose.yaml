@@ -14,7 +14,12 @@
 # defaults 50443 and 8443); replicas: HEXASLIDE_REPLICAS (default 3) or --scale planner=N
 # (the balancer has 9 slots). Secrets: HEXASLIDE_SECRETS (default ./secrets, i.e.
 # docker/secrets/ as docker/make-secrets.sh writes it): server/ is mounted into the replicas
-# and the balancer at /run/secrets/hexaslide, client/ into the curl test container.
+# and the balancer at /run/secrets/hexaslide, client/ into the curl test container. The secret
+# files are mode 0600, owned by the containers' user (HEXASLIDE_UID:HEXASLIDE_GID, default
+# 65532:65532; docker/make-secrets.sh chowns them when run as root, else set both to your own
+# ids). Limits per replica: HEXASLIDE_PLANNER_CPUS (default 1.0), HEXASLIDE_PLANNER_MEMORY
+# (default 2g). The replicas publish no port: only the balancer is reachable from the host,
+# and its stats page only from inside its container (docker/haproxy.cfg).
 
 x-hardening: &hardening
   read_only: true
@@ -27,10 +32,16 @@ services:
     pull_policy: never
     command: ["serve", "--config", "/etc/hexaslide/service.toml"]
     <<: *hardening
-    user: "65532:65532"
+    user: "${HEXASLIDE_UID:-65532}:${HEXASLIDE_GID:-65532}"
     init: true
     deploy:
       replicas: ${HEXASLIDE_REPLICAS:-3}
+    # A runaway request cannot take the host: CPU and memory per replica (a 100,000-sample
+    # evaluate answer, limits.max_samples, is about 570 MB of JSON).
+    cpus: ${HEXASLIDE_PLANNER_CPUS:-1.0}
+    mem_limit: ${HEXASLIDE_PLANNER_MEMORY:-2g}
+    memswap_limit: ${HEXASLIDE_PLANNER_MEMORY:-2g}
+    pids_limit: 256
     environment:
       RUST_LOG: ${HEXASLIDE_RUST_LOG:-info}
     volumes:
@@ -38,10 +49,11 @@ services:
       - ./robots:/etc/hexaslide/robots:ro
       # A directory, not single files, so that renewed certificates and tokens are seen.
       - ${HEXASLIDE_SECRETS:-./secrets}/server:/run/secrets/hexaslide:ro
-    expose: ["8080", "50051"]
+    # No `ports:` and no `expose:`: the replicas are reached only through the balancer.
     healthcheck:
-      # gRPC health over TLS (open: no token); the certificate names 127.0.0.1.
-      test: ["CMD", "/hexaslide", "healthcheck", "--grpc", "https://127.0.0.1:50051", "--ca", "/run/secrets/hexaslide/ca.pem"]
+      # Readiness: GET /readyz over TLS (open: no token; 503 while draining); the certificate
+      # names 127.0.0.1. The balancer checks the same endpoint every second.
+      test: ["CMD", "/hexaslide", "healthcheck", "--http", "https://127.0.0.1:8080", "--ca", "/run/secrets/hexaslide/ca.pem"]
       interval: 2s
       timeout: 4s
       retries: 3
@@ -55,7 +67,11 @@ services:
     pull_policy: never
     command: ["haproxy", "-db", "-f", "/etc/haproxy/haproxy.cfg"]
     <<: *hardening
-    user: haproxy
+    # The owner of the secret files (lb.pem, mode 0600), like the replicas.
+    user: "${HEXASLIDE_UID:-65532}:${HEXASLIDE_GID:-65532}"
+    cpus: 1.0
+    mem_limit: 256m
+    pids_limit: 128
     volumes:
       - ./haproxy.cfg:/etc/haproxy/haproxy.cfg:ro
       - ${HEXASLIDE_SECRETS:-./secrets}/server:/run/secrets/hexaslide:ro

@@ -173,6 +173,17 @@ build() {
     token=$(cat "$secrets/client/itest.token") && [[ -n "$token" ]]
 }
 
+# The secret files: 0600 (keys, token file, the token), the certificates public.
+secret_modes() {
+    local f m bad=0
+    for f in server/server.key server/lb.pem server/tokens.toml client/itest.token; do
+        m=$(stat -c %a "$secrets/$f") || return 1
+        echo "$f: $m"
+        [[ "$m" == 600 ]] || bad=1
+    done
+    return $bad
+}
+
 stack_up() {
     timeout 60 "${CT[@]}" down -v --remove-orphans -t 5 >/dev/null 2>&1 || true
     timeout 180 "${C[@]}" up -d || return 1
@@ -236,7 +247,11 @@ curl_container() {
     echo "POST http://lb:8080/v1/evaluate: ${out:0:100}..."
     out=$(incurl -f -o /dev/null -w '%{http_code}' http://lb:8404/healthz) || return 1
     echo "balancer /healthz: $out"
-    csv=$(incurl -f 'http://lb:8404/stats;csv') || return 1
+    # The stats page is not on the network, only on the balancer's own loopback.
+    out=$(incurl -o /dev/null -w '%{http_code}' 'http://lb:8404/stats;csv')
+    echo "balancer /stats from the network: ${out:-no answer}"
+    [[ "$out" != 200 ]] || return 1
+    csv=$(timeout 30 "${C[@]}" exec -T lb curl -fsS 'http://127.0.0.1:8405/stats;csv') || return 1
     # Columns: pxname, svname, ..., status (18th).
     up_count() { awk -F, -v b="$1" '$1 == b && $2 != "BACKEND" && $18 == "UP"' <<<"$csv" | wc -l; }
     echo "servers UP in the balancer: gRPC $(up_count planners_grpc), HTTP $(up_count planners_http)"
@@ -305,9 +320,17 @@ replica_metrics() {
         name=$(d inspect -f '{{.Name}}' "$id")
         name=${name#/}
         ip=$(d inspect -f '{{range .NetworkSettings.Networks}}{{.IPAddress}} {{end}}' "$id" | awk '{print $1}')
-        # Each replica over TLS, by its address, checked against the certificate's name.
+        # Each replica over TLS, by its address, checked against the certificate's name; with
+        # tokens, /metrics needs one with the scope metrics (the test token has it). Without
+        # it: 401 (checked on the first replica).
+        if ((bad == 0)) && [[ -z "${checked_401:-}" ]]; then
+            checked_401=$(incurl -o /dev/null -w '%{http_code}' --cacert /run/secrets/hexaslide-client/ca.pem \
+                --resolve "planner:8080:$ip" "https://planner:8080/metrics")
+            echo "$name: /metrics without a token: $checked_401"
+            [[ "$checked_401" == 401 ]] || bad=1
+        fi
         m=$(incurl -f --cacert /run/secrets/hexaslide-client/ca.pem --resolve "planner:8080:$ip" \
-            "https://planner:8080/metrics") || {
+            -H "Authorization: Bearer $token" "https://planner:8080/metrics") || {
             echo "$name: no /metrics"
             bad=1
             continue
@@ -323,6 +346,7 @@ replica_metrics() {
 step "build the images" build || finish
 step "Kubernetes manifests (offline)" docker/k8s/check.sh
 step "compose file is valid" timeout 60 "${C[@]}" config -q
+step "secret files are mode 0600" secret_modes
 step "stack up: $replicas replicas and the balancer healthy" stack_up || finish
 step "from the host: HTTP and gRPC through the published 127.0.0.1 ports" from_host
 step "from the host: TLS and tokens through the balancer (HTTPS, gRPC over TLS, 401 without a token)" tls_and_tokens

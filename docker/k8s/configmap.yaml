@@ -38,6 +38,11 @@ data:
     timeout_ms = 30000
     workers = 0
     max_pending = 1024
+    # Requests come through the L7 proxy's few addresses: the per-address cap is the global
+    # one here (cap per client at the proxy).
+    max_connections = 1024
+    max_connections_per_address = 1024
+    body_read_timeout_ms = 30000
 
     [shutdown]
     # On SIGTERM (docker stop, a rolling update) /readyz answers 503 at once; the balancer's

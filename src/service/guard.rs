@@ -91,18 +91,22 @@ impl Guard {
         Self::new(None, None, GuardSettings::new(body_limit))
     }
 
-    /// The tokenless mode's rules for a request of a web page's kind (README "Security"):
-    /// its Host must be a loopback name (or one of `allowed_hosts`), and a POST body must be
+    /// The tokenless mode's rules for a request of a web page's kind (README "Security"),
+    /// health and readiness excepted: its Host must be a loopback name (or one of `allowed_hosts`), and a POST body must be
     /// `application/json`, which a page of another origin cannot send without the server's
     /// consent (CORS), so DNS rebinding and simple cross-origin POSTs are refused.
     fn tokenless_rules(&self, req: &Request) -> Result<(), ServiceError> {
+        // Probes (a kubelet sends the pod's address as Host) read nothing and start no work.
+        if matches!(req.uri().path(), "/healthz" | "/readyz") {
+            return Ok(());
+        }
         let host = req.uri().authority().map(|a| a.as_str().to_string()).or_else(|| {
             req.headers().get(header::HOST).map(|v| String::from_utf8_lossy(v.as_bytes()).into_owned())
         });
         if let Some(host) = host {
             let name = host_name(&host).to_ascii_lowercase();
-            let served = LOOPBACK_HOSTS.contains(&name.as_str())
-                || self.0.settings.allowed_hosts.iter().any(|h| *h == name);
+            let served =
+                LOOPBACK_HOSTS.contains(&name.as_str()) || self.0.settings.allowed_hosts.contains(&name);
             if !served {
                 let mut names: Vec<&str> = LOOPBACK_HOSTS.to_vec();
                 names.extend(self.0.settings.allowed_hosts.iter().map(String::as_str));

@@ -1,6 +1,8 @@
 //! Logs, metrics and request ids.
 //!
-//! Metrics (Prometheus text at `GET /metrics`):
+//! Metrics (Prometheus text at `GET /metrics`; with tokens it needs the scope `metrics`, and
+//! the open `metrics` listener shows them without the `token` label, see
+//! [`without_token_label`]):
 //!
 //! | metric | labels | what |
 //! |---|---|---|
@@ -9,7 +11,7 @@
 //! | `hexaslide_samples_total` | `call` (evaluate, fk, plan) | samples computed |
 //! | `hexaslide_violations_total` | `kind` | limit violations found in answers |
 //! | `hexaslide_busy_workers` | | computations running now |
-//! | `hexaslide_connections_refused_total` | `listener` | connections closed at once at `limits.max_connections` |
+//! | `hexaslide_connections_refused_total` | `listener`, `reason` (total, per_address) | connections closed at once at `limits.max_connections` or `limits.max_connections_per_address` |
 //! | `hexaslide_tls_handshake_failures_total` | `listener` | handshakes that failed or timed out |
 //! | `hexaslide_reloads_total` | `what` (tls, tokens), `result` (ok, error) | reloads of changed files |
 //!

@@ -519,6 +519,24 @@ async fn tokenless_mode_serves_loopback_hosts_and_json_bodies_only() {
         }
         let r = call(h2, "POST", "localhost", Some("Application/JSON; charset=utf-8")).await;
         assert_eq!(r.status, 200, "{}", r.text());
+        // Probes are served whatever the Host (a kubelet sends the pod's address).
+        for path in ["/healthz", "/readyz"] {
+            let io = TcpStream::connect(s.http).await.unwrap();
+            let (uri, h): (String, Vec<(&str, &str)>) = if h2 {
+                (format!("http://10.1.2.3:8080{path}"), vec![])
+            } else {
+                (path.to_string(), vec![("host", "10.1.2.3:8080")])
+            };
+            assert_eq!(send(io, h2, request("GET", &uri, &h, "")).await.unwrap().status, 200, "{path}");
+        }
+        // The page is not: a rebound name gets no page either.
+        let io = TcpStream::connect(s.http).await.unwrap();
+        let (uri, h): (String, Vec<(&str, &str)>) = if h2 {
+            ("http://evil.example/".into(), vec![])
+        } else {
+            ("/".into(), vec![("host", "evil.example")])
+        };
+        assert_eq!(send(io, h2, request("GET", &uri, &h, "")).await.unwrap().status, 421);
     }
     // gRPC is not a browser's: served as before.
     let c = Client::connect(format!("http://{}", s.grpc)).await.unwrap();

@@ -879,6 +879,10 @@ pub(crate) async fn call(method: &str, url: &str, headers: &[(&str, &str)], body
     for (k, v) in headers {
         req = req.header(*k, *v);
     }
+    // A JSON body says so (without tokens the server refuses other media types).
+    if method == "POST" && !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("content-type")) {
+        req = req.header("content-type", "application/json");
+    }
     let req = req.body(http_body_util::Full::new(bytes::Bytes::from(body.to_string()))).unwrap();
     let res = client.request(req).await.unwrap_or_else(|e| panic!("{method} {url}: {e}"));
     let status = res.status().as_u16();

@@ -448,8 +448,9 @@ async fn tokens_on_every_route_and_method() {
             _ => "",
         };
         let (right, under): (Option<&str>, Option<&str>) = match *template {
-            "/healthz" | "/readyz" | "/metrics" | "/" | "/app.js" | "/app.css" => (None, None),
+            "/healthz" | "/readyz" | "/" | "/app.js" | "/app.css" => (None, None),
             "/openapi.json" => (Some("robots"), None),
+            "/metrics" => (Some("all"), Some("compute")),
             t if t.starts_with("/v1/robots") => (Some("robots"), Some("compute")),
             _ => (Some("compute"), Some("robots")),
         };
