@@ -879,6 +879,10 @@ pub(crate) async fn call(method: &str, url: &str, headers: &[(&str, &str)], body
     for (k, v) in headers {
         req = req.header(*k, *v);
     }
+    // A JSON body says so (without tokens the server refuses other media types).
+    if method == "POST" && !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("content-type")) {
+        req = req.header("content-type", "application/json");
+    }
     let req = req.body(http_body_util::Full::new(bytes::Bytes::from(body.to_string()))).unwrap();
     let res = client.request(req).await.unwrap_or_else(|e| panic!("{method} {url}: {e}"));
     let status = res.status().as_u16();
@@ -1063,7 +1067,12 @@ async fn the_page_is_served_with_a_strict_policy_and_stays_open_under_tokens() {
         let r = call("GET", &s.url(path), &[], "").await;
         assert_eq!(r.status, 200, "GET {path} without a token: {}", r.text());
         assert_eq!(r.header("content-type"), media, "{path}");
-        assert_eq!(r.header("content-security-policy"), "default-src 'self'", "{path}");
+        assert_eq!(
+            r.header("content-security-policy"),
+            "default-src 'self'; frame-ancestors 'none'",
+            "{path}"
+        );
+        assert_eq!(r.header("x-frame-options"), "DENY", "{path}");
         assert_eq!(r.header("cache-control"), "no-cache", "{path}");
         assert_eq!(r.header("x-content-type-options"), "nosniff", "{path}");
         assert_eq!(r.body, std::fs::read(root.join(file)).unwrap(), "{path} is {file}");
