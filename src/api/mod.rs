@@ -12,6 +12,7 @@ pub mod gcode;
 pub mod model_file;
 pub mod plan;
 pub mod robots;
+pub mod stream;
 pub mod waypoint;
 
 pub use error::{ApiError, ErrorKind, from_json, from_toml, has_negative_zero};

@@ -148,6 +148,11 @@ pub struct Limits {
     /// Default 100,000 (100 s at 1 kHz). An evaluate answer is about 5.7 kB of JSON (2.2 kB of
     /// protobuf) per sample, a plan answer about 1 kB; lower it to bound memory.
     pub max_samples: usize,
+    /// Most samples of one streamed plan (`POST /v1/plan` with `Accept: text/csv` or
+    /// `application/x-ndjson`, gRPC `PlanStream`), which `max_samples` does not cap: the
+    /// samples are computed a chunk at a time as the client reads. Default 10,000,000 (2.8 h at
+    /// 1 kHz).
+    pub max_stream_samples: usize,
     /// Per-request time budget (queueing included), ms. Default 30,000. A gRPC client's shorter
     /// deadline wins.
     pub timeout_ms: u64,
@@ -177,6 +182,7 @@ impl Default for Limits {
         Self {
             body_bytes: 16 << 20,
             max_samples: 100_000,
+            max_stream_samples: 10_000_000,
             timeout_ms: 30_000,
             workers: 0,
             max_pending: 1024,
@@ -227,6 +233,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("HEXASLIDE_LOG_FORMAT", "log_format"),
     ("HEXASLIDE_BODY_BYTES", "limits.body_bytes"),
     ("HEXASLIDE_MAX_SAMPLES", "limits.max_samples"),
+    ("HEXASLIDE_MAX_STREAM_SAMPLES", "limits.max_stream_samples"),
     ("HEXASLIDE_TIMEOUT_MS", "limits.timeout_ms"),
     ("HEXASLIDE_WORKERS", "limits.workers"),
     ("HEXASLIDE_MAX_PENDING", "limits.max_pending"),
@@ -294,6 +301,7 @@ impl Config {
                 }
                 "HEXASLIDE_BODY_BYTES" => self.limits.body_bytes = parse(var, &v)?,
                 "HEXASLIDE_MAX_SAMPLES" => self.limits.max_samples = parse(var, &v)?,
+                "HEXASLIDE_MAX_STREAM_SAMPLES" => self.limits.max_stream_samples = parse(var, &v)?,
                 "HEXASLIDE_TIMEOUT_MS" => self.limits.timeout_ms = parse(var, &v)?,
                 "HEXASLIDE_WORKERS" => self.limits.workers = parse(var, &v)?,
                 "HEXASLIDE_MAX_PENDING" => self.limits.max_pending = parse(var, &v)?,
@@ -320,6 +328,7 @@ impl Config {
         for (name, v) in [
             ("limits.body_bytes", l.body_bytes as u64),
             ("limits.max_samples", l.max_samples as u64),
+            ("limits.max_stream_samples", l.max_stream_samples as u64),
             ("limits.timeout_ms", l.timeout_ms),
             ("limits.max_pending", l.max_pending as u64),
             ("limits.max_connections", l.max_connections as u64),

@@ -573,11 +573,10 @@ pub fn plan_request(r: &pb::PlanRequest) -> Result<PlanRequest, ApiError> {
 }
 
 /// Samples `range` of a plan answer, column-oriented.
-pub fn plan_columns(r: &PlanResponse, range: std::ops::Range<usize>) -> pb::SampleColumns {
-    let samples = &r.samples[range.clone()];
+pub fn plan_columns(samples: &[crate::api::plan::PlanSampleOut], first_index: usize) -> pb::SampleColumns {
     let n = samples.len();
     let mut c = pb::SampleColumns {
-        first_index: range.start as u64,
+        first_index: first_index as u64,
         t: Vec::with_capacity(n),
         pose: Vec::with_capacity(6 * n),
         velocity: Vec::with_capacity(6 * n),
@@ -774,7 +773,7 @@ pub fn plan_response(r: &PlanResponse) -> pb::PlanResponse {
         duration: r.duration,
         sample_period: r.sample_period,
         sample_count: r.sample_count as u64,
-        samples: Some(plan_columns(r, 0..r.samples.len())),
+        samples: Some(plan_columns(&r.samples, 0)),
         checks: Some(plan_checks(r)),
         trajectory: Some(plan_trajectory(r)),
         timing: timing_out(r.timing),

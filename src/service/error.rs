@@ -19,7 +19,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 pub struct Problem {
     /// A URI naming the class: `urn:hexaslide:problem:invalid-input`, `not-found`,
     /// `infeasible`, `self-locking`, `too-large`, `timeout`, `overloaded`, `no-route`,
-    /// `method-not-allowed`, `unauthenticated`, `forbidden`, `rate-limited`, or `about:blank`
+    /// `method-not-allowed`, `not-acceptable`, `unauthenticated`, `forbidden`, `rate-limited`, or `about:blank`
     /// (internal error).
     #[serde(rename = "type")]
     pub kind: String,
@@ -65,6 +65,8 @@ pub enum ServiceError {
     NoRoute(String),
     /// HTTP only: the path exists, the method does not.
     MethodNotAllowed(String),
+    /// HTTP only: none of the media types the Accept header asks for can be given (406).
+    NotAcceptable(String),
     /// No token, or one the server does not know (HTTP 401, UNAUTHENTICATED). The text says
     /// which; it never repeats what the client sent.
     Unauthenticated(String),
@@ -95,6 +97,7 @@ impl ServiceError {
             Self::Api(e) => &e.field,
             Self::TooLarge { field, .. } => field,
             Self::Unauthenticated(_) | Self::Forbidden { .. } => "authorization",
+            Self::NotAcceptable(_) => "accept",
             _ => "",
         }
     }
@@ -112,7 +115,7 @@ impl ServiceError {
                 format!("the request took longer than its time budget of {} ms", d.as_millis())
             }
             Self::Overloaded => "the server is at its limit of admitted requests; retry later".to_string(),
-            Self::NoRoute(m) | Self::MethodNotAllowed(m) => m.clone(),
+            Self::NoRoute(m) | Self::MethodNotAllowed(m) | Self::NotAcceptable(m) => m.clone(),
             Self::Unauthenticated(m) => format!("authorization: {m}"),
             Self::Forbidden { token, scope } => {
                 format!(
@@ -174,6 +177,9 @@ impl ServiceError {
                 "urn:hexaslide:problem:method-not-allowed",
                 "Method not allowed",
             ),
+            Self::NotAcceptable(_) => {
+                (StatusCode::NOT_ACCEPTABLE, "urn:hexaslide:problem:not-acceptable", "Not acceptable")
+            }
             Self::Unauthenticated(_) => {
                 (StatusCode::UNAUTHORIZED, "urn:hexaslide:problem:unauthenticated", "Unauthenticated")
             }
@@ -198,6 +204,7 @@ impl ServiceError {
             Self::Forbidden { .. } => Code::PermissionDenied,
             Self::Timeout(_) => Code::DeadlineExceeded,
             Self::MethodNotAllowed(_) => Code::Unimplemented,
+            Self::NotAcceptable(_) => Code::InvalidArgument,
             Self::NoRoute(_) => Code::NotFound,
             Self::Internal(_) => Code::Internal,
         }

@@ -58,54 +58,40 @@ impl Hexaslide for GrpcService {
             .state
             .run(deadline, move |state, deadline| {
                 let req = convert::plan_request(&req)?;
-                Ok(convert::plan_response(&state.plan(&req, deadline)?))
+                Ok(convert::plan_response(&super::planstream::plan_whole(state, &req, deadline)?))
             })
             .await?;
         Ok(Response::new(resp))
     }
 
-    type PlanStreamStream = tokio_stream::wrappers::ReceiverStream<Result<pb::PlanChunk, Status>>;
+    type PlanStreamStream = PlanChunks;
 
-    /// The whole plan is computed and checked first (an error is a status, never a partial
-    /// stream); then a header and chunks of `chunk_samples` samples.
+    /// The plan is planned and checked first (an error is a status, never a partial stream);
+    /// then a header and chunks of `chunk_samples` samples, each computed as the client reads
+    /// (`super::planstream`): not capped by `limits.max_samples`, only by
+    /// `limits.max_stream_samples`.
     async fn plan_stream(
         &self,
         req: Request<pb::PlanRequest>,
     ) -> Result<Response<Self::PlanStreamStream>, Status> {
+        use super::planstream::{Delivery, Encode, plan_unsampled, produce};
         let deadline = self.state.deadline().min(client_deadline(&req));
         let req = req.into_inner();
         let chunk = req.chunk_samples.unwrap_or(DEFAULT_CHUNK_SAMPLES).clamp(1, MAX_CHUNK_SAMPLES) as usize;
-        let resp = self
+        let (header, cursor) = self
             .state
             .run(deadline, move |state, deadline| {
                 let req = convert::plan_request(&req)?;
-                state.plan(&req, deadline)
+                plan_unsampled(state, &req, deadline, Delivery::Streamed)
             })
             .await?;
-        let (tx, rx) = tokio::sync::mpsc::channel(4);
-        // The producer stops when the client goes away (the channel closes).
-        tokio::spawn(async move {
-            let header =
-                pb::PlanChunk { chunk: Some(pb::plan_chunk::Chunk::Header(convert::plan_header(&resp))) };
-            if tx.send(Ok(header)).await.is_err() {
-                return;
-            }
-            let n = resp.samples.len();
-            let mut start = 0;
-            while start < n {
-                let end = (start + chunk).min(n);
-                let samples = convert::plan_columns(&resp, start..end);
-                if tx
-                    .send(Ok(pb::PlanChunk { chunk: Some(pb::plan_chunk::Chunk::Samples(samples)) }))
-                    .await
-                    .is_err()
-                {
-                    return;
-                }
-                start = end;
-            }
+        let header =
+            pb::PlanChunk { chunk: Some(pb::plan_chunk::Chunk::Header(convert::plan_header(&header))) };
+        let encode: Encode<pb::PlanChunk> = std::sync::Arc::new(|first, _, _, samples| pb::PlanChunk {
+            chunk: Some(pb::plan_chunk::Chunk::Samples(convert::plan_columns(&samples, first))),
         });
-        Ok(Response::new(tokio_stream::wrappers::ReceiverStream::new(rx)))
+        let rx = produce(self.state.clone(), cursor, chunk, header, encode);
+        Ok(Response::new(PlanChunks { rx, done: false }))
     }
 
     async fn evaluate(
@@ -210,6 +196,40 @@ impl Hexaslide for GrpcService {
             })
             .await?;
         Ok(Response::new(resp))
+    }
+}
+
+/// The messages of a PlanStream: the pieces of `super::planstream::produce`, a failed chunk as
+/// its status.
+pub struct PlanChunks {
+    rx: tokio::sync::mpsc::Receiver<super::planstream::Piece<pb::PlanChunk>>,
+    done: bool,
+}
+
+impl tokio_stream::Stream for PlanChunks {
+    type Item = Result<pb::PlanChunk, Status>;
+
+    fn poll_next(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<Option<Self::Item>> {
+        use super::planstream::Piece;
+        if self.done {
+            return Poll::Ready(None);
+        }
+        match self.rx.poll_recv(cx) {
+            Poll::Pending => Poll::Pending,
+            Poll::Ready(Some(Piece::Data(c))) => Poll::Ready(Some(Ok(c))),
+            Poll::Ready(Some(Piece::End)) => {
+                self.done = true;
+                Poll::Ready(None)
+            }
+            Poll::Ready(Some(Piece::Failed(e))) => {
+                self.done = true;
+                Poll::Ready(Some(Err(e.into())))
+            }
+            Poll::Ready(None) => {
+                self.done = true;
+                Poll::Ready(Some(Err(Status::aborted("the streamed plan was stopped"))))
+            }
+        }
     }
 }
 

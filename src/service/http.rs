@@ -3,7 +3,7 @@
 //! `hexaslide fk`, `hexaslide plan`, `hexaslide robot --format json`), byte for byte; plan and
 //! evaluate answer the CLI's `--svg` figure instead when the client accepts `image/svg+xml`.
 
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 use axum::Router;
@@ -203,8 +203,10 @@ async fn fk(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) 
     }
 }
 
-/// POST /v1/plan: the `hexaslide plan` JSON, or with `Accept: image/svg+xml` its figure (the
-/// `plan --svg` file).
+/// POST /v1/plan, by the Accept header ([`plan_format`]): the `hexaslide plan` JSON, its
+/// figure (the `plan --svg` file), or streamed as the `plan --csv` CSV or as NDJSON (a header
+/// line: the JSON answer without `samples`; then one sample per line), computed a chunk at a
+/// time as the client reads (`super::planstream`).
 async fn plan(
     State(state): State<AppState>,
     headers: HeaderMap,
@@ -214,11 +216,18 @@ async fn plan(
         Ok(b) => b,
         Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
     };
-    let svg = wants_svg(&headers);
+    let format = match plan_format(&headers) {
+        Ok(f) => f,
+        Err(e) => return negotiated(e.into_response()),
+    };
+    if matches!(format, PlanFormat::Csv | PlanFormat::Ndjson) {
+        return negotiated(plan_streamed(state, body, format).await);
+    }
+    let svg = format == PlanFormat::Svg;
     let answer = state
         .run(state.deadline(), move |state, deadline| {
             let req: api::plan::PlanRequest = parse(&body)?;
-            let resp = state.plan(&req, deadline)?;
+            let resp = super::planstream::plan_whole(state, &req, deadline)?;
             let out = if svg {
                 let robot = state.robots().resolve(&req.robot)?;
                 Answer::Svg(plot::plan_svg(&resp, &PlotLimits::of(&robot)))
@@ -231,6 +240,149 @@ async fn plan(
     match answer {
         Ok((out, n)) => out.into_response(Some(n)),
         Err(e) => negotiated(e.into_response()),
+    }
+}
+
+/// A streamed plan: planned (and checked) first, so that an error is a whole problem answer;
+/// then the header and the samples as the client reads them.
+async fn plan_streamed(state: AppState, body: Bytes, format: PlanFormat) -> Response {
+    use super::planstream::{Delivery, Encode, HTTP_CHUNK_SAMPLES, StreamBody, plan_unsampled, produce};
+    let planned = state
+        .run(state.deadline(), move |state, deadline| {
+            let req: api::plan::PlanRequest = parse(&body)?;
+            let (header, cursor) = plan_unsampled(state, &req, deadline, Delivery::Streamed)?;
+            let mut first = Vec::with_capacity(1024);
+            match format {
+                PlanFormat::Csv => api::csv::write_plan_header(&mut first, cursor.pose_state())
+                    .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?,
+                _ => first = to_json(&header, false)?,
+            }
+            Ok((first, header.sample_count, cursor))
+        })
+        .await;
+    let (first, count, cursor) = match planned {
+        Ok(p) => p,
+        Err(e) => return e.into_response(),
+    };
+    let encode: Encode<Bytes> = match format {
+        PlanFormat::Csv => Arc::new(|first, count, period, samples| {
+            let mut out = Vec::with_capacity(samples.len() * 900);
+            // Writing into a Vec cannot fail.
+            let _ = api::csv::write_plan_rows(&mut out, &samples, first, count, period);
+            Bytes::from(out)
+        }),
+        _ => Arc::new(|_, _, _, samples| {
+            let mut out = Vec::with_capacity(samples.len() * 1100);
+            for s in &samples {
+                // Numbers and arrays of numbers: encoding cannot fail.
+                let _ = serde_json::to_writer(&mut out, s);
+                out.push(b'\n');
+            }
+            Bytes::from(out)
+        }),
+    };
+    let failed: Option<fn(&ServiceError) -> Bytes> = match format {
+        PlanFormat::Ndjson => Some(|e| {
+            let mut line =
+                serde_json::to_vec(&serde_json::json!({ "error": e.problem() })).unwrap_or_default();
+            line.push(b'\n');
+            Bytes::from(line)
+        }),
+        _ => None,
+    };
+    let rx = produce(state, cursor, HTTP_CHUNK_SAMPLES, Bytes::from(first), encode);
+    let mut res = ([(header::CONTENT_TYPE, format.media_type())], Body::new(StreamBody::new(rx, failed)))
+        .into_response();
+    res.extensions_mut().insert(SampleCount(count));
+    res
+}
+
+/// The answers `POST /v1/plan` can give.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanFormat {
+    /// `application/json` (the default).
+    Json,
+    /// `image/svg+xml`: the figure.
+    Svg,
+    /// `text/csv`: streamed.
+    Csv,
+    /// `application/x-ndjson`: streamed.
+    Ndjson,
+}
+
+/// The CSV media type.
+pub const CSV: &str = "text/csv";
+/// The NDJSON media type.
+pub const NDJSON: &str = "application/x-ndjson";
+
+impl PlanFormat {
+    const ALL: [(&'static str, PlanFormat); 4] = [
+        ("application/json", PlanFormat::Json),
+        (SVG, PlanFormat::Svg),
+        (CSV, PlanFormat::Csv),
+        (NDJSON, PlanFormat::Ndjson),
+    ];
+
+    /// The Content-Type of the answer.
+    pub fn media_type(self) -> &'static str {
+        match self {
+            Self::Json => "application/json",
+            Self::Svg => SVG,
+            Self::Csv => "text/csv; charset=utf-8; header=present",
+            Self::Ndjson => NDJSON,
+        }
+    }
+}
+
+/// The plan's answer by the Accept header: the type with the highest q above 0 (a type named
+/// exactly before a wildcard of the same q, then the one listed first); `*/*` and
+/// `application/*` give JSON, `image/*` the figure, `text/*` CSV. No Accept header: JSON. A
+/// header none of whose types the endpoint can give: 406, naming them and the four it gives.
+pub fn plan_format(headers: &HeaderMap) -> Result<PlanFormat, ServiceError> {
+    let mut best: Option<(f64, bool, usize, PlanFormat)> = None;
+    let mut asked = Vec::new();
+    let mut position = 0usize;
+    for value in headers.get_all(header::ACCEPT) {
+        let Ok(text) = value.to_str() else { continue };
+        for item in text.split(',') {
+            let mut parts = item.split(';');
+            let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
+            if media.is_empty() {
+                continue;
+            }
+            let q = parts
+                .filter_map(|p| p.trim().strip_prefix("q=").or_else(|| p.trim().strip_prefix("Q=")))
+                .find_map(|q| q.trim().parse::<f64>().ok())
+                .unwrap_or(1.0);
+            position += 1;
+            let (format, exact) = match media.as_str() {
+                "*/*" | "application/*" => (Some(PlanFormat::Json), false),
+                "image/*" => (Some(PlanFormat::Svg), false),
+                "text/*" => (Some(PlanFormat::Csv), false),
+                m => (PlanFormat::ALL.iter().find(|(t, _)| *t == m).map(|&(_, f)| f), true),
+            };
+            asked.push(media.clone());
+            let Some(format) = format else { continue };
+            if !(q > 0.0) {
+                continue;
+            }
+            let better = match best {
+                None => true,
+                Some((bq, bexact, _, _)) => q > bq || (q == bq && exact && !bexact),
+            };
+            if better {
+                best = Some((q, exact, position, format));
+            }
+        }
+    }
+    match best {
+        Some((_, _, _, f)) => Ok(f),
+        None if asked.is_empty() => Ok(PlanFormat::Json),
+        None => Err(ServiceError::NotAcceptable(format!(
+            "accept: POST /v1/plan cannot answer {} (or was refused them with q=0); it answers application/json, \
+             image/svg+xml, text/csv and application/x-ndjson",
+            asked.join(", ")
+        ))),
     }
 }
 

@@ -26,6 +26,7 @@ pub mod http;
 pub mod listen;
 pub mod openapi;
 pub mod page;
+pub mod planstream;
 pub mod ratelimit;
 pub mod routes;
 pub mod state;

@@ -125,8 +125,8 @@ fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
     (header, lines.map(|l| l.split(',').map(str::to_string).collect()).collect())
 }
 
-fn legs(name: &str) -> Vec<String> {
-    (1..=6).map(|i| format!("{name}_{i}")).collect()
+fn legs(name: &str, unit: &str) -> Vec<String> {
+    (1..=6).map(|i| format!("{name}_{i}_{unit}")).collect()
 }
 
 #[test]
@@ -143,14 +143,19 @@ fn evaluate_csv_carries_the_json_numbers() {
         let csv_out = crate::cli::run(&["evaluate", "--input", "-", "--csv"], &text);
         assert!(csv_out.status.success(), "{}", String::from_utf8_lossy(&csv_out.stderr));
         let (header, rows) = parse_csv(std::str::from_utf8(&csv_out.stdout).unwrap());
-        let mut want = vec!["t".to_string()];
-        for q in ["slider_position", "slider_velocity", "slider_acceleration", "force"] {
-            want.extend(legs(q));
+        let mut want = vec!["t_s".to_string()];
+        for (q, unit) in [
+            ("slider_position", "m"),
+            ("slider_velocity", "m_per_s"),
+            ("slider_acceleration", "m_per_s2"),
+            ("force", "N"),
+        ] {
+            want.extend(legs(q, unit));
         }
         if include.is_none() {
-            want.extend(legs("stroke_margin"));
-            want.extend(legs("u_angle"));
-            want.extend(legs("s_angle"));
+            want.extend(legs("stroke_margin", "m"));
+            want.extend(legs("u_angle", "rad"));
+            want.extend(legs("s_angle", "rad"));
             want.extend(
                 ["t1_condition", "min_transmission", "min_transmission_leg", "violations"].map(String::from),
             );
@@ -164,7 +169,7 @@ fn evaluate_csv_carries_the_json_numbers() {
                 "u_friction",
                 "s_friction",
             ] {
-                want.extend(legs(q));
+                want.extend(legs(q, "N"));
             }
         }
         assert_eq!(header, want, "CSV columns ({include:?})");
@@ -173,8 +178,13 @@ fn evaluate_csv_carries_the_json_numbers() {
         for (row, s) in rows.iter().zip(samples) {
             assert_eq!(row.len(), header.len());
             for (name, cell) in header.iter().zip(row) {
-                let expected = match name.rsplit_once('_') {
-                    _ if name == "t" => s["t"].clone(),
+                // QUANTITY_LEG_UNIT: the unit off, then the leg.
+                let unit_off = ["_m_per_s2", "_m_per_s", "_m", "_rad", "_N"]
+                    .iter()
+                    .find_map(|u| name.strip_suffix(u))
+                    .unwrap_or(name);
+                let expected = match unit_off.rsplit_once('_') {
+                    _ if name == "t_s" => s["t"].clone(),
                     _ if name == "violations" => json!(s["violations"].as_array().unwrap().len()),
                     _ if ["t1_condition", "min_transmission", "min_transmission_leg"]
                         .contains(&name.as_str()) =>
@@ -280,8 +290,8 @@ fn plan_include_leaves_out_the_pose_state_and_nothing_else() {
         let out = crate::cli::run(&["plan", "--input", "-", "--csv"], &req.to_string());
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let header = String::from_utf8_lossy(&out.stdout).lines().next().unwrap().to_string();
-        assert_eq!(header.starts_with("t,x,y,z,"), with_pose, "{header}");
-        assert!(header.contains(",force_6"));
+        assert_eq!(header.starts_with("t_s,x_m,y_m,z_m,"), with_pose, "{header}");
+        assert!(header.ends_with(",force_6_N"));
     }
     let mut req = plan.clone();
     req["include"] = json!(["pose_state", "reactions"]);

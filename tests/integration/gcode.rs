@@ -1107,7 +1107,7 @@ fn cli_plan_gcode_with_the_other_options_from_input() {
     let program = std::fs::read_to_string(&file).unwrap();
     let o = run(&["plan", "--gcode", "-", "--csv"], &program);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(text(&o.stdout).starts_with("t,x,y,z,"));
+    assert!(text(&o.stdout).starts_with("t_s,x_m,y_m,z_m,"));
     // --input must not carry waypoints (or gcode).
     std::fs::write(&input, r#"{"waypoints":[{"pose":[0,0,0.93,0,0,0]},{"pose":[0,0,0.94,0,0,0]}]}"#).unwrap();
     let o = run(&["plan", "--gcode", file.to_str().unwrap(), "--input", input.to_str().unwrap()], "");

@@ -23,5 +23,6 @@ mod plot;
 mod profile;
 mod security;
 mod service;
+mod streaming;
 mod trajectory;
 mod waypoints;

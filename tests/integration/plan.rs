@@ -345,7 +345,11 @@ fn cli_plan_json_csv_and_errors() {
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), n + 1);
-    assert!(lines[0].starts_with("t,x,y,z,psi,theta,phi,vx"));
+    assert!(lines[0].starts_with("t_s,x_m,y_m,z_m,psi_rad,theta_rad,phi_rad,vx_m_per_s"), "{}", lines[0]);
+    // Times are the multiples of the period (0.01 s) they are, in its decimals.
+    for (k, l) in lines[1..n].iter().enumerate() {
+        assert_eq!(l.split(',').next().unwrap(), format!("{:.2}", k as f64 / 100.0), "row {k}");
+    }
     assert_eq!(lines[0].split(',').count(), 1 + 18 + 24);
     assert!(lines[1..].iter().all(|l| l.split(',').count() == 43));
 

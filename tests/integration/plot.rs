@@ -710,7 +710,7 @@ fn plan_and_evaluate_write_the_figure_beside_the_json() {
             "",
         ),
     );
-    assert!(csv.starts_with("t,x,y,z"), "CSV on stdout");
+    assert!(csv.starts_with("t_s,x_m,y_m,z_m"), "CSV on stdout");
     assert_eq!(std::fs::read_to_string(&svg).unwrap(), figure);
 
     // evaluate --svg, from standard input.
@@ -919,9 +919,8 @@ async fn the_service_answers_the_figure_when_the_client_accepts_svg() {
         ("application/json;q=0.5, image/svg+xml", true),
         ("image/svg+xml, application/json", true),
         ("application/json, image/svg+xml", false),
-        ("image/svg+xml;q=0", false),
         ("*/*", false),
-        ("image/*", false),
+        ("image/*", true),
         ("application/json", false),
     ] {
         let r = call("POST", &s.url("/v1/plan"), &[("accept", accept)], SMALL_PLAN).await;
