@@ -622,11 +622,24 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "FkRequest",
             "FkResponse",
         ),
-        ("POST", "/v1/plan") => drawn(post(
-            "Plan a time-parametrised trajectory through waypoints, with slider motion, feedforward forces and limit checks (the JSON of `hexaslide plan`; with `Accept: image/svg+xml` the figure of `plan --svg`)",
-            "PlanRequest",
-            "PlanResponse",
-        )),
+        ("POST", "/v1/plan") => {
+            let mut op = drawn(post(
+                "Plan a time-parametrised trajectory through waypoints, with slider motion, feedforward forces and limit checks (the JSON of `hexaslide plan`; with `Accept: image/svg+xml` the figure of `plan --svg`; with `Accept: text/csv` the `plan --csv` CSV, with `Accept: application/x-ndjson` a header line and one sample per line, both streamed: capped by limits.max_stream_samples, not limits.max_samples)",
+                "PlanRequest",
+                "PlanResponse",
+            ));
+            let content = &mut op["responses"]["200"]["content"];
+            content["text/csv"] = json!({
+                "schema": { "type": "string", "description": "streamed: a header line (t_s, the pose state's columns with units, slider_position_1_m .. force_6_N), then one row per sample" }
+            });
+            content["application/x-ndjson"] = json!({
+                "schema": { "type": "string", "description": "streamed: the PlanResponse without samples (sample_count given) on the first line, then one PlanSample per line; a failure while sampling ends it with a line {\"error\": problem} and a cut body" }
+            });
+            op["responses"]["406"] = problem(
+                "none of the Accept header's media types can be given (field accept; the detail names them and the four this endpoint gives)",
+            );
+            op
+        }
         ("POST", "/v1/gcode/translate") => post(
             "Translate a G-code program into waypoints (the plan request's form), warnings and a source map, without planning (the JSON of `hexaslide gcode`)",
             "TranslateRequest",

@@ -116,6 +116,70 @@ def test_plan_of_10000_samples_equals_the_json_answer(server):
     same(lean.force, p.force, "force without the pose state")
 
 
+# A program of four and a half minutes: a 50 mm square and its diagonal at 1 mm/s (F60).
+LONG_PROGRAM = "G21 G90\nG1 X50 F60\nG1 Y50\nG1 X0\nG1 Y0\nG1 X50 Y50\nM2\n"
+LONG_PATH_M = 0.2 + 0.05 * math.sqrt(2)
+
+
+def sample_count(duration, period):
+    """Every period from 0 below the end (1e-9 periods of slack), then the end."""
+    return math.ceil(duration / period - 1e-9) + 1
+
+
+def peak_rss_kib(pid):
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    raise AssertionError("no VmHWM in /proc/PID/status")
+
+
+def test_a_long_program_streams_at_1_ms_over_grpc_and_http_with_bounded_server_memory(make_server):
+    s = make_server()
+    with hexaslide.Client(s.grpc, timeout=120) as c:
+        # The planning alone (the same trajectory and checks: they do not depend on the period).
+        coarse = c.plan(gcode=LONG_PROGRAM, sample_period=1.0)
+        duration = coarse.duration
+        assert LONG_PATH_M / 0.001 < duration < LONG_PATH_M / 0.001 + 5, duration
+        n = sample_count(duration, 0.001)
+        assert n > 100_000, "more samples than the whole-body cap (limits.max_samples)"
+        # A whole answer is refused with the ways out.
+        with pytest.raises(urllib.error.HTTPError) as e:
+            http_post(s, "/v1/plan", {"gcode": LONG_PROGRAM})
+        problem = json.loads(e.value.read())
+        assert e.value.code == 413 and problem["field"] == "sample_period"
+        assert f"the plan has {n} samples" in problem["detail"], problem["detail"]
+        assert "limits.max_samples = 100000" in problem["detail"] and "text/csv" in problem["detail"]
+        base = peak_rss_kib(s.proc.pid)
+        p = c.plan(gcode=LONG_PROGRAM, include=[])
+    assert len(p.t) == n and p.force.shape == (n, 6)
+    assert p.t[1000] == 1000 * 0.001 and p.t[-1] == duration
+    # The same plan as CSV over HTTP, read in 1 MiB blocks.
+    req = urllib.request.Request(
+        f"http://{s.http}/v1/plan",
+        data=json.dumps({"gcode": LONG_PROGRAM}).encode(),
+        headers={"content-type": "application/json", "accept": "text/csv"},
+    )
+    lines = size = 0
+    with urllib.request.urlopen(req, timeout=120) as r:
+        assert r.headers["content-type"].startswith("text/csv")
+        first = r.readline()
+        assert first.startswith(b"t_s,x_m,y_m,z_m,") and first.rstrip().endswith(b",force_6_N")
+        size = len(first)
+        while True:
+            block = r.read(1 << 20)
+            if not block:
+                break
+            lines += block.count(b"\n")
+            size += len(block)
+    assert lines == n, f"{lines} rows for {n} samples"
+    grown_mib = (peak_rss_kib(s.proc.pid) - base) / 1024
+    print(f"streamed {n} samples twice ({size / 2**20:.0f} MiB of CSV); server peak RSS grew {grown_mib:.1f} MiB")
+    # A whole answer held in memory would be larger than the CSV itself.
+    assert size > 150 * 2**20
+    assert grown_mib < 48, f"the server's peak RSS grew {grown_mib:.1f} MiB while streaming"
+
+
 def test_plan_from_gcode_and_waypoint_options(server):
     program = "G21 G90\nG1 X10 F600\nG4 P0.1\nG1 Y10\nM2\n"
     with hexaslide.Client(server.grpc) as c:
@@ -199,14 +263,17 @@ def test_errors_are_typed_exceptions(server):
 
 
 def test_too_large_overloaded_and_rate_limited(make_server):
-    small = make_server({"HEXASLIDE_MAX_SAMPLES": "100"})
+    small = make_server({"HEXASLIDE_MAX_SAMPLES": "100", "HEXASLIDE_MAX_STREAM_SAMPLES": "500"})
     with hexaslide.Client(small.grpc) as c:
         with pytest.raises(hexaslide.TooLarge) as e:
             c.evaluate(np.tile(HOME, (101, 1)))
         assert "100" in str(e.value)
+        # The plan streams underneath: only the streamed answer's own cap applies.
+        assert len(c.plan([HOME, [0.05, 0, HOME[2], 0, 0, 0]], sample_period=5e-4).t) > 100
         with pytest.raises(hexaslide.TooLarge) as e:
             c.plan([HOME, [0.05, 0, HOME[2], 0, 0, 0]], sample_period=1e-4)
         assert e.value.field == "sample_period"
+        assert "limits.max_stream_samples = 500" in str(e.value), str(e.value)
     busy = make_server({"HEXASLIDE_WORKERS": "1", "HEXASLIDE_MAX_PENDING": "1"})
     poses, vel, acc = random_states(20000, 4)
     errors = []
