@@ -237,10 +237,11 @@ async function plan() {
   }
 }
 
-/// The sample period for about PAGE_SAMPLES samples over the duration a 413 names ("... over
-/// D s ..."), rounded up to 1, 2 or 5 times a power of ten; null when the message names none.
+/// The sample period for about PAGE_SAMPLES samples over the duration a 413 names ("the plan
+/// has N samples (D s at a sample_period of P s) ..."), rounded up to 1, 2 or 5 times a power of
+/// ten; null when the message names none.
 function coarserPeriod(detail) {
-  const m = /over ([0-9]+(?:\.[0-9]+)?(?:e[+-]?[0-9]+)?) s/.exec(detail);
+  const m = /\(([0-9]+(?:\.[0-9]+)?(?:e[+-]?[0-9]+)?) s at a sample_period/.exec(detail);
   const duration = m ? Number(m[1]) : NaN;
   if (!(duration > 0) || !Number.isFinite(duration)) return null;
   const raw = duration / PAGE_SAMPLES;

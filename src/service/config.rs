@@ -165,6 +165,11 @@ pub struct Limits {
     /// moves), refused with 413 before any timing. Default 20,000: a plan costs about 1.3 ms
     /// per move on one core, so the default bounds one request to about 26 s of work.
     pub max_moves: usize,
+    /// Most samples of one streamed plan (`POST /v1/plan` with `Accept: text/csv` or
+    /// `application/x-ndjson`, gRPC `PlanStream`), which `max_samples` does not cap: the
+    /// samples are computed a chunk at a time as the client reads. Default 10,000,000 (2.8 h at
+    /// 1 kHz).
+    pub max_stream_samples: usize,
     /// Per-request time budget (queueing included), ms. Default 30,000. A gRPC client's shorter
     /// deadline wins.
     pub timeout_ms: u64,
@@ -203,6 +208,7 @@ impl Default for Limits {
             body_bytes: 16 << 20,
             max_samples: 100_000,
             max_moves: 20_000,
+            max_stream_samples: 10_000_000,
             timeout_ms: 30_000,
             workers: 0,
             max_pending: 1024,
@@ -256,6 +262,7 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("HEXASLIDE_BODY_BYTES", "limits.body_bytes"),
     ("HEXASLIDE_MAX_SAMPLES", "limits.max_samples"),
     ("HEXASLIDE_MAX_MOVES", "limits.max_moves"),
+    ("HEXASLIDE_MAX_STREAM_SAMPLES", "limits.max_stream_samples"),
     ("HEXASLIDE_TIMEOUT_MS", "limits.timeout_ms"),
     ("HEXASLIDE_WORKERS", "limits.workers"),
     ("HEXASLIDE_MAX_PENDING", "limits.max_pending"),
@@ -327,6 +334,7 @@ impl Config {
                 "HEXASLIDE_BODY_BYTES" => self.limits.body_bytes = parse(var, &v)?,
                 "HEXASLIDE_MAX_SAMPLES" => self.limits.max_samples = parse(var, &v)?,
                 "HEXASLIDE_MAX_MOVES" => self.limits.max_moves = parse(var, &v)?,
+                "HEXASLIDE_MAX_STREAM_SAMPLES" => self.limits.max_stream_samples = parse(var, &v)?,
                 "HEXASLIDE_TIMEOUT_MS" => self.limits.timeout_ms = parse(var, &v)?,
                 "HEXASLIDE_WORKERS" => self.limits.workers = parse(var, &v)?,
                 "HEXASLIDE_MAX_PENDING" => self.limits.max_pending = parse(var, &v)?,
@@ -358,6 +366,7 @@ impl Config {
         for (name, v) in [
             ("limits.body_bytes", l.body_bytes as u64),
             ("limits.max_samples", l.max_samples as u64),
+            ("limits.max_stream_samples", l.max_stream_samples as u64),
             ("limits.timeout_ms", l.timeout_ms),
             ("limits.max_pending", l.max_pending as u64),
             ("limits.max_connections", l.max_connections as u64),

@@ -19,7 +19,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 pub struct Problem {
     /// A URI naming the class: `urn:hexaslide:problem:invalid-input`, `not-found`,
     /// `infeasible`, `self-locking`, `too-large`, `timeout`, `overloaded`, `no-route`,
-    /// `method-not-allowed`, `unauthenticated`, `forbidden`, `rate-limited`, `misdirected`,
+    /// `method-not-allowed`, `not-acceptable`, `unauthenticated`, `forbidden`, `rate-limited`, `misdirected`,
     /// `unsupported-media-type`, `body-timeout`, or `about:blank`
     /// (internal error).
     #[serde(rename = "type")]
@@ -66,6 +66,8 @@ pub enum ServiceError {
     NoRoute(String),
     /// HTTP only: the path exists, the method does not.
     MethodNotAllowed(String),
+    /// HTTP only: none of the media types the Accept header asks for can be given (406).
+    NotAcceptable(String),
     /// No token, or one the server does not know (HTTP 401, UNAUTHENTICATED). The text says
     /// which; it never repeats what the client sent.
     Unauthenticated(String),
@@ -107,6 +109,7 @@ impl ServiceError {
             Self::Unauthenticated(_) | Self::Forbidden { .. } => "authorization",
             Self::MisdirectedHost(_) => "host",
             Self::UnsupportedMediaType(_) => "content-type",
+            Self::NotAcceptable(_) => "accept",
             _ => "",
         }
     }
@@ -124,7 +127,7 @@ impl ServiceError {
                 format!("the request took longer than its time budget of {} ms", d.as_millis())
             }
             Self::Overloaded => "the server is at its limit of admitted requests; retry later".to_string(),
-            Self::NoRoute(m) | Self::MethodNotAllowed(m) => m.clone(),
+            Self::NoRoute(m) | Self::MethodNotAllowed(m) | Self::NotAcceptable(m) => m.clone(),
             Self::Unauthenticated(m) => format!("authorization: {m}"),
             Self::Forbidden { token, scope } => {
                 format!(
@@ -191,6 +194,9 @@ impl ServiceError {
                 "urn:hexaslide:problem:method-not-allowed",
                 "Method not allowed",
             ),
+            Self::NotAcceptable(_) => {
+                (StatusCode::NOT_ACCEPTABLE, "urn:hexaslide:problem:not-acceptable", "Not acceptable")
+            }
             Self::Unauthenticated(_) => {
                 (StatusCode::UNAUTHORIZED, "urn:hexaslide:problem:unauthenticated", "Unauthenticated")
             }
@@ -227,6 +233,7 @@ impl ServiceError {
             Self::Timeout(_) | Self::BodyTimeout(_) => Code::DeadlineExceeded,
             Self::MisdirectedHost(_) | Self::UnsupportedMediaType(_) => Code::InvalidArgument,
             Self::MethodNotAllowed(_) => Code::Unimplemented,
+            Self::NotAcceptable(_) => Code::InvalidArgument,
             Self::NoRoute(_) => Code::NotFound,
             Self::Internal(_) => Code::Internal,
         }

@@ -329,50 +329,6 @@ impl AppState {
         Ok(resp)
     }
 
-    /// A plan request, as `hexaslide plan` runs it (`api::plan::to_core`, the planner,
-    /// `api::plan::response`), with the server's sample limit: the planner refuses a
-    /// trajectory over it once its duration is known, before any sample is computed. The
-    /// planner asks the request's token (its deadline, its client, the server stopping) every
-    /// few milliseconds of work and stops when it trips.
-    pub fn plan(
-        &self,
-        req: &api::plan::PlanRequest,
-        deadline: &Deadline,
-    ) -> Result<api::plan::PlanResponse, ServiceError> {
-        use crate::planner::plan::PlanError;
-        deadline.check()?;
-        let mut p = api::plan::prepare_plan(&self.robots(), req, self.0.limits.max_samples)?;
-        let (moves, max_moves) = (p.input.waypoints.len().saturating_sub(1), self.0.limits.max_moves);
-        if moves > max_moves {
-            let (field, what) =
-                if p.gcode.is_some() { ("gcode", "the program's moves") } else { ("waypoints", "moves") };
-            return Err(ServiceError::TooLarge {
-                field: field.into(),
-                message: format!(
-                    "{moves} {what} exceed the server's limit of {max_moves} per request (limits.max_moves): split the program into several plans"
-                ),
-            });
-        }
-        p.opts.cancel = deadline.cancel().clone();
-        let plan = crate::planner::plan::plan(&p.prepared.robot, &p.input, &p.opts).map_err(|e| match e {
-            PlanError::Cancelled(_) => deadline.or_cancelled(ServiceError::Timeout(deadline.budget)),
-            PlanError::TooManySamples { samples, duration, limit } => ServiceError::TooLarge {
-                field: "sample_period".into(),
-                message: format!(
-                    "{} exceed the server's limit of {limit} per request",
-                    crate::planner::plan::samples_over(samples, duration)
-                ),
-            },
-            other => p.error(api::plan::plan_error(other)).into(),
-        })?;
-        let resp = p.response(&plan);
-        metrics::counter!("hexaslide_samples_total", "call" => "plan").increment(resp.samples.len() as u64);
-        for v in &resp.checks.violations {
-            metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
-        }
-        Ok(resp)
-    }
-
     /// `api::gcode::translate`.
     pub fn translate_gcode(
         &self,

@@ -26,5 +26,6 @@ mod profile;
 mod robot_files;
 mod security;
 mod service;
+mod streaming;
 mod trajectory;
 mod waypoints;
