@@ -594,7 +594,12 @@ async fn healthz() -> Response {
 
 /// GET /readyz: 200 while serving, 503 while draining.
 async fn readyz(State(state): State<AppState>) -> Response {
-    if state.is_ready() {
+    if state.is_stuck() {
+        // Every worker holds a computation its cancellation did not stop.
+        let mut res = json_response(b"{\"status\":\"stuck\"}\n".to_vec(), None);
+        *res.status_mut() = StatusCode::SERVICE_UNAVAILABLE;
+        res
+    } else if state.is_ready() {
         json_response(b"{\"status\":\"ready\"}\n".to_vec(), None)
     } else {
         let mut res = json_response(b"{\"status\":\"draining\"}\n".to_vec(), None);

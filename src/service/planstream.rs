@@ -82,7 +82,8 @@ pub fn plan_unsampled(
     let mut p = crate::api::plan::prepare_plan(&state.robots(), req, limits.max_samples)?;
     let (moves, max_moves) = (p.input.waypoints.len().saturating_sub(1), limits.max_moves);
     if moves > max_moves {
-        let (field, what) = if p.gcode.is_some() { ("gcode", "the program's moves") } else { ("waypoints", "moves") };
+        let (field, what) =
+            if p.gcode.is_some() { ("gcode", "the program's moves") } else { ("waypoints", "moves") };
         return Err(ServiceError::TooLarge {
             field: field.into(),
             message: format!(
@@ -116,7 +117,9 @@ pub fn plan_whole(
     let mut samples = Vec::with_capacity(cursor.count());
     while !cursor.is_done() {
         deadline.check()?;
-        samples.extend(cursor.next_chunk(crate::api::evaluate::CHUNK_SAMPLES).map_err(|e| deadline.or_cancelled(e))?);
+        samples.extend(
+            cursor.next_chunk(crate::api::evaluate::CHUNK_SAMPLES).map_err(|e| deadline.or_cancelled(e))?,
+        );
     }
     metrics::counter!("hexaslide_samples_total", "call" => "plan").increment(samples.len() as u64);
     header.samples = samples;

@@ -73,6 +73,10 @@ pub struct Shared {
     workers: Arc<Semaphore>,
     pending: Arc<Semaphore>,
     ready: AtomicBool,
+    /// The deadlines of the computations running on the workers (one entry per running job).
+    running: std::sync::Mutex<Vec<(u64, Instant)>>,
+    /// Numbers the entries of `running`.
+    job_ids: std::sync::atomic::AtomicU64,
     metrics: PrometheusHandle,
     guard: Guard,
     /// Tripped when the server stops: every request's token is its child.
@@ -133,6 +137,31 @@ impl Deadline {
     }
 }
 
+/// A computation past its deadline by this much while every worker is held so makes the
+/// server not ready ([`AppState::is_stuck`]).
+pub const STUCK_AFTER: Duration = Duration::from_secs(5);
+
+/// A computation on a worker, listed in [`Shared::running`] while it lives.
+struct Running {
+    state: AppState,
+    id: u64,
+}
+
+impl Running {
+    fn new(state: &AppState, deadline: Instant) -> Self {
+        let id = state.0.job_ids.fetch_add(1, Ordering::Relaxed);
+        state.0.running.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push((id, deadline));
+        Self { state: state.clone(), id }
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        let mut running = self.state.0.running.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        running.retain(|&(id, _)| id != self.id);
+    }
+}
+
 /// Trips a request's token when dropped before [`TripOnDrop::disarm`]: the handler's future
 /// dropped (its client went away) or given up (the deadline).
 struct TripOnDrop(Option<Cancel>);
@@ -168,6 +197,8 @@ impl AppState {
             workers: Arc::new(Semaphore::new(workers)),
             pending: Arc::new(Semaphore::new(pending)),
             ready: AtomicBool::new(true),
+            running: std::sync::Mutex::new(Vec::new()),
+            job_ids: std::sync::atomic::AtomicU64::new(0),
             metrics: super::telemetry::metrics_handle(),
             guard,
             stopping: Cancel::new(None),
@@ -204,6 +235,15 @@ impl AppState {
     /// Whether the server takes new work (false while draining).
     pub fn is_ready(&self) -> bool {
         self.0.ready.load(Ordering::Relaxed)
+    }
+
+    /// Whether every worker runs a computation that is past its deadline by more than
+    /// [`STUCK_AFTER`]: its cancellation has not stopped it, and no new request can be
+    /// computed (readiness then fails, so a balancer sends the work elsewhere).
+    pub fn is_stuck(&self) -> bool {
+        let running = self.0.running.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let now = Instant::now();
+        running.len() >= self.0.limits.worker_count() && running.iter().all(|&(_, d)| now > d + STUCK_AFTER)
     }
 
     /// Marks the server (not) ready.
@@ -255,6 +295,7 @@ impl AppState {
         let budget = deadline.budget;
         let job = tokio::task::spawn_blocking(move || {
             let _permit = permit;
+            let _running = Running::new(&state, deadline.at);
             let busy = metrics::gauge!("hexaslide_busy_workers");
             busy.increment(1.0);
             let r = deadline.check().and_then(|()| f(&state, &deadline));
@@ -382,6 +423,34 @@ impl AppState {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A computation that ignores its cancellation and holds the only worker past its
+    /// deadline by more than STUCK_AFTER makes the server stuck (not ready); when it ends the
+    /// server is not stuck any more.
+    #[test]
+    fn a_worker_held_past_its_deadline_makes_the_server_stuck() {
+        let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
+        let limits = Limits { workers: 1, ..Limits::default() };
+        let state = AppState::new(Robots::builtin(), limits);
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let s = state.clone();
+        let job = rt.spawn(async move {
+            // Deadline 10 ms; the work waits for the test, whatever its token says.
+            s.run(Deadline::after(Duration::from_millis(10)), move |_, _| {
+                let _ = rx.recv();
+                Ok(())
+            })
+            .await
+        });
+        std::thread::sleep(Duration::from_millis(200));
+        assert!(!state.is_stuck(), "past its deadline by less than STUCK_AFTER");
+        std::thread::sleep(STUCK_AFTER);
+        assert!(state.is_stuck(), "the only worker is held past its deadline by more than STUCK_AFTER");
+        tx.send(()).unwrap();
+        let _ = rt.block_on(job);
+        std::thread::sleep(Duration::from_millis(50));
+        assert!(!state.is_stuck(), "the worker is free again");
+    }
 
     #[test]
     fn a_loan_takes_the_idle_workers_and_gives_them_back() {
