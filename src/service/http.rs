@@ -350,7 +350,41 @@ impl PlanFormat {
 pub fn plan_format(headers: &HeaderMap) -> Result<PlanFormat, ServiceError> {
     let mut best: Option<(f64, bool, usize, PlanFormat)> = None;
     let mut asked = Vec::new();
-    let mut position = 0usize;
+    for (media, q, position) in accept_items(headers) {
+        let (format, exact) = match media.as_str() {
+            "*/*" | "application/*" => (Some(PlanFormat::Json), false),
+            "image/*" => (Some(PlanFormat::Svg), false),
+            "text/*" => (Some(PlanFormat::Csv), false),
+            m => (PlanFormat::ALL.iter().find(|(t, _)| *t == m).map(|&(_, f)| f), true),
+        };
+        asked.push(media.clone());
+        let Some(format) = format else { continue };
+        if !(q > 0.0) {
+            continue;
+        }
+        let better = match best {
+            None => true,
+            Some((bq, bexact, _, _)) => q > bq || (q == bq && exact && !bexact),
+        };
+        if better {
+            best = Some((q, exact, position, format));
+        }
+    }
+    match best {
+        Some((_, _, _, f)) => Ok(f),
+        None if asked.is_empty() => Ok(PlanFormat::Json),
+        None => Err(ServiceError::NotAcceptable(format!(
+            "accept: POST /v1/plan cannot answer {} (or was refused them with q=0); it answers application/json, \
+             image/svg+xml, text/csv and application/x-ndjson",
+            asked.join(", ")
+        ))),
+    }
+}
+
+/// The media ranges of the Accept headers, in order: (lower-case type, q (default 1), position
+/// from 1). Empty items are skipped.
+fn accept_items(headers: &HeaderMap) -> Vec<(String, f64, usize)> {
+    let mut out = Vec::new();
     for value in headers.get_all(header::ACCEPT) {
         let Ok(text) = value.to_str() else { continue };
         for item in text.split(',') {
@@ -363,36 +397,10 @@ pub fn plan_format(headers: &HeaderMap) -> Result<PlanFormat, ServiceError> {
                 .filter_map(|p| p.trim().strip_prefix("q=").or_else(|| p.trim().strip_prefix("Q=")))
                 .find_map(|q| q.trim().parse::<f64>().ok())
                 .unwrap_or(1.0);
-            position += 1;
-            let (format, exact) = match media.as_str() {
-                "*/*" | "application/*" => (Some(PlanFormat::Json), false),
-                "image/*" => (Some(PlanFormat::Svg), false),
-                "text/*" => (Some(PlanFormat::Csv), false),
-                m => (PlanFormat::ALL.iter().find(|(t, _)| *t == m).map(|&(_, f)| f), true),
-            };
-            asked.push(media.clone());
-            let Some(format) = format else { continue };
-            if !(q > 0.0) {
-                continue;
-            }
-            let better = match best {
-                None => true,
-                Some((bq, bexact, _, _)) => q > bq || (q == bq && exact && !bexact),
-            };
-            if better {
-                best = Some((q, exact, position, format));
-            }
+            out.push((media, q, out.len() + 1));
         }
     }
-    match best {
-        Some((_, _, _, f)) => Ok(f),
-        None if asked.is_empty() => Ok(PlanFormat::Json),
-        None => Err(ServiceError::NotAcceptable(format!(
-            "accept: POST /v1/plan cannot answer {} (or was refused them with q=0); it answers application/json, \
-             image/svg+xml, text/csv and application/x-ndjson",
-            asked.join(", ")
-        ))),
-    }
+    out
 }
 
 /// The SVG media type of a figure.
@@ -464,22 +472,11 @@ fn negotiated(mut res: Response) -> Response {
 /// Accept, `*/*` or `image/*` alone: JSON, as before.
 pub fn wants_svg(headers: &HeaderMap) -> bool {
     let (mut svg, mut json) = (None, None);
-    let mut position = 0usize;
-    for value in headers.get_all(header::ACCEPT) {
-        let Ok(text) = value.to_str() else { continue };
-        for item in text.split(',') {
-            let mut parts = item.split(';');
-            let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
-            let q = parts
-                .filter_map(|p| p.trim().strip_prefix("q=").or_else(|| p.trim().strip_prefix("Q=")))
-                .find_map(|q| q.trim().parse::<f64>().ok())
-                .unwrap_or(1.0);
-            position += 1;
-            match media.as_str() {
-                SVG if svg.is_none() => svg = Some((q, position)),
-                "application/json" if json.is_none() => json = Some((q, position)),
-                _ => {}
-            }
+    for (media, q, position) in accept_items(headers) {
+        match media.as_str() {
+            SVG if svg.is_none() => svg = Some((q, position)),
+            "application/json" if json.is_none() => json = Some((q, position)),
+            _ => {}
         }
     }
     match (svg, json) {

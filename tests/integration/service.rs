@@ -1243,7 +1243,10 @@ async fn openapi_documents_exactly_the_served_routes() {
     let fk = post(&s.url("/v1/fk"), r#"{"slider_position":[0.35,0.35,0.35,0.35,0.35,0.35]}"#).await.json();
     assert_eq!(keys(&schemas["FkResponse"]["properties"]), keys(&fk));
     let robot = get(&s.url("/v1/robots/paper")).await.json();
-    assert_eq!(keys(&schemas["RobotFile"]["properties"]), keys(&robot));
+    // `tool` is in robot files that carry one only (the paper machine has none).
+    let mut robot_keys = keys(&robot);
+    robot_keys.insert("tool".into());
+    assert_eq!(keys(&schemas["RobotFile"]["properties"]), robot_keys);
     let plan = post(&s.url("/v1/plan"), PLAN).await.json();
     // `blocks` is in G-code plans only.
     let mut plan_keys = keys(&plan);
