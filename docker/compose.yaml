@@ -98,8 +98,13 @@ services:
     pull_policy: never
     profiles: ["test"]
     <<: *hardening
-    user: "65532:65532"
+    user: "${HEXASLIDE_UID:-65532}:${HEXASLIDE_GID:-65532}"
     command: ["--grpc", "http://lb:50051", "--http", "lb:8080", "--robot", "demo-hexaglide", "--smoke"]
+    # The token the replicas check, read from the client secrets (HEXASLIDE_TOKEN overrides it).
+    environment:
+      HEXASLIDE_TOKEN_FILE: /run/secrets/hexaslide-client/itest.token
+    volumes:
+      - ${HEXASLIDE_SECRETS:-./secrets}/client:/run/secrets/hexaslide-client:ro
     networks: [backplane]
 
   curl:

@@ -351,6 +351,8 @@ step "stack up: $replicas replicas and the balancer healthy" stack_up || finish
 step "from the host: HTTP and gRPC through the published 127.0.0.1 ports" from_host
 step "from the host: TLS and tokens through the balancer (HTTPS, gRPC over TLS, 401 without a token)" tls_and_tokens
 step "client container: every gRPC and HTTP call through the balancer (itest --smoke)" itest --smoke
+step "the README's client-container command as written (the token from the mounted client secrets)" \
+    timeout 180 "${CT[@]}" run --rm -T --no-deps itest
 step "curl container: HTTP through the balancer; balancer health and stats" curl_container
 step "failover: SIGKILL a replica mid-stream, restart it (at most 4 failed calls)" failover failover-kill kill 1 4
 step "failover: SIGTERM (graceful drain) a replica mid-stream, restart it (no failed call)" failover failover-stop stop 2 0

@@ -16,8 +16,9 @@
 //!   (bit for bit, across replicas and wires).
 //!
 //! A token for a server with `[auth] tokens_file` comes from the environment variable
-//! `HEXASLIDE_TOKEN` (so it is not on the command line): sent as `Authorization: Bearer` on
-//! HTTP and as `authorization` metadata on gRPC.
+//! `HEXASLIDE_TOKEN`, or from the file named by `HEXASLIDE_TOKEN_FILE` (so it is not on the
+//! command line): sent as `Authorization: Bearer` on HTTP and as `authorization` metadata on
+//! gRPC.
 //!
 //! Exit status 0 when failures <= `--max-failures` (default 0) and at least
 //! `--expect-instances` replicas (default 1) answered on each wire, else 1.
@@ -128,9 +129,14 @@ fn main() -> std::process::ExitCode {
 // HTTP/1.1 over a plain socket (keep-alive, Content-Length or chunked answers)
 // ---------------------------------------------------------------------------------------------
 
-/// The access token (`HEXASLIDE_TOKEN`), if any.
+/// The access token: `HEXASLIDE_TOKEN`, else the first line of the file `HEXASLIDE_TOKEN_FILE`
+/// (the compose stack mounts the client secrets and names the token file), if any.
 fn token() -> Option<String> {
-    std::env::var("HEXASLIDE_TOKEN").ok().filter(|t| !t.trim().is_empty())
+    std::env::var("HEXASLIDE_TOKEN").ok().filter(|t| !t.trim().is_empty()).or_else(|| {
+        let path = std::env::var_os("HEXASLIDE_TOKEN_FILE")?;
+        let text = std::fs::read_to_string(path).ok()?;
+        text.lines().next().map(|l| l.trim().to_string()).filter(|t| !t.is_empty())
+    })
 }
 
 struct HttpReply {
