@@ -14,8 +14,8 @@
 #   client/itest.token     the token's secret (only here; the token file holds its SHA-256)
 # server/ is mounted read-only into the replicas and the balancer at /run/secrets/hexaslide.
 # Every key, token file and secret is created mode 0600 (umask 077; the certificates and the CA
-# are public, 0644), in directories of mode 0711. Run as root, the server/ files are given to
-# the containers' user, HEXASLIDE_UID:HEXASLIDE_GID (default 65532:65532, as in compose.yaml);
+# are public, 0644), in directories of mode 0711. Run as root, the server/ files and the
+# client's token are given to the containers' user, HEXASLIDE_UID:HEXASLIDE_GID (default 65532:65532, as in compose.yaml);
 # otherwise they stay yours, and compose must run the containers as you
 # (HEXASLIDE_UID=$(id -u) HEXASLIDE_GID=$(id -g)). In production, use your own CA.
 # An existing set is kept (delete the directory to make a new one); its modes are set again.
@@ -33,7 +33,8 @@ protect() {
     chmod 0600 "$dir/server/server.key" "$dir/server/lb.pem" "$dir/server/tokens.toml" "$dir/client/itest.token"
     chmod 0644 "$dir/server/ca.pem" "$dir/server/server.pem" "$dir/client/ca.pem"
     if [[ $(id -u) == 0 ]]; then
-        chown "$uid:$gid" "$dir"/server/*
+        # The client's token too: the compose itest container (the same user) reads it.
+        chown "$uid:$gid" "$dir"/server/* "$dir/client/itest.token"
     elif [[ "$uid" != "$(id -u)" ]]; then
         echo "note: not root, so the files stay owned by uid $(id -u): run compose with HEXASLIDE_UID=$(id -u) HEXASLIDE_GID=$(id -g)" >&2
     fi
