@@ -579,7 +579,13 @@ fn compute_errors(responses: &mut Map<String, Value>) {
             "invalid input: a request the schema refuses (malformed JSON, a wrong type, length, bound or enum value, a missing or unknown field, a presence rule of oneOf / if / dependentRequired); `field` names it (`gcode` with `line` and `column` for an error in a G-code program)",
         ),
         ("404", "unknown robot"),
-        ("413", "body over the size limit, or more samples than the server's limit"),
+        ("408", "the body did not arrive within limits.body_read_timeout_ms"),
+        (
+            "413",
+            "body over the size limit, or more samples (or plan moves: limits.max_moves) than the server's limit",
+        ),
+        ("415", "without tokens: a body not sent as application/json (`field` content-type)"),
+        ("421", "without tokens: a Host that is not a loopback name nor in allowed_hosts (`field` host)"),
         (
             "422",
             "valid by the schema but refused by a check across fields or against the machine: an unreachable or singular pose; an inconsistent robot (RobotFile: rails, stroke margin, home pose, u_axis, inertia matrix); slider_limits above the robot's; a waypoint option misplaced for its move (Waypoint), an arc that is not one, limits.jerk with machine timing, waypoints that never move; machine timing finding no admissible motion; a plan rejected under on_violation \"reject\" (`details`: the violations)",
@@ -674,8 +680,8 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "responses": { "200": ok("alive", "Status") }
         }),
         ("GET", "/readyz") => json!({
-            "summary": "Readiness: 200 while serving, 503 while draining on shutdown",
-            "responses": { "200": ok("ready", "Status"), "503": ok("draining", "Status") }
+            "summary": "Readiness: 200 while serving, 503 while draining on shutdown or while every worker is stuck past its deadline",
+            "responses": { "200": ok("ready", "Status"), "503": ok("draining or stuck", "Status") }
         }),
         ("GET", "/metrics") => json!({
             "summary": "Prometheus metrics: requests by route and status, latency histograms, samples, violations",
