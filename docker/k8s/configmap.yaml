@@ -31,6 +31,10 @@ data:
 
     [auth]
     tokens_file = "/run/secrets/hexaslide/tokens.toml"
+    # With tokens, GET /metrics needs a token with the scope "metrics" (the test token has it).
+    # To scrape without a token, add a separate listener on the private network; it serves only
+    # /metrics, in cleartext, with the per-token counts summed away:
+    # metrics = "0.0.0.0:9464"
 
     [limits]
     body_bytes = 16777216
@@ -38,10 +42,13 @@ data:
     timeout_ms = 30000
     workers = 0
     max_pending = 1024
-    # Requests come through the L7 proxy's few addresses: the per-address cap is the global
-    # one here (cap per client at the proxy).
+    # Every request comes from the balancer's address here, so the per-address cap is the global
+    # one (the balancer caps per client: maxconn, timeouts); on a server reached directly, keep
+    # the default 64 so that one address's idle connections cannot take every slot.
     max_connections = 1024
     max_connections_per_address = 1024
+    # A request body must arrive within 30 s of its headers, with a token or without (408 /
+    # DEADLINE_EXCEEDED).
     body_read_timeout_ms = 30000
 
     [shutdown]
