@@ -135,7 +135,8 @@ fn sigterm_during_a_long_plan_ends_the_process_within_the_shutdown_timeout() {
     std::thread::sleep(Duration::from_millis(800));
     assert!(s.child.try_wait().unwrap().is_none(), "the server is running");
     let t0 = Instant::now();
-    let kill = Command::new("kill").args(["-TERM", &s.child.id().to_string()]).status().expect("kill");
+    // The shell's own kill (no procps needed on a fresh machine).
+    let kill = Command::new("sh").args(["-c", &format!("kill -TERM {}", s.child.id())]).status().expect("sh");
     assert!(kill.success());
     let exited = loop {
         if let Some(status) = s.child.try_wait().unwrap() {
