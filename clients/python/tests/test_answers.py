@@ -2,27 +2,17 @@
 workspace calls, targets that are not gRPC, and the shipped example's CSV: through the real
 client against the real release server, compared with the HTTP JSON of the same request."""
 
-import json
 import math
 import pathlib
 import subprocess
 import sys
-import urllib.request
 
 import numpy as np
 import pytest
 
 import hexaslide
 
-HOME = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0]
-
-
-def http_post(server, path, body):
-    req = urllib.request.Request(
-        f"http://{server.http}{path}", data=json.dumps(body).encode(), headers={"content-type": "application/json"}
-    )
-    with urllib.request.urlopen(req, timeout=60) as r:
-        return json.loads(r.read())
+from helpers import HOME, http_post
 
 
 def test_plan_blocks_warnings_and_checks_equal_the_http_json(server):

@@ -16,15 +16,7 @@ import pytest
 
 import hexaslide
 
-HOME = [0.0, 0.0, 0.930172230640337, 0.0, 0.0, 0.0]
-
-
-def http_post(server, path, body):
-    req = urllib.request.Request(
-        f"http://{server.http}{path}", data=json.dumps(body).encode(), headers={"content-type": "application/json"}
-    )
-    with urllib.request.urlopen(req, timeout=60) as r:
-        return json.loads(r.read())
+from helpers import HOME, http_post
 
 
 def bits(a):
