@@ -327,18 +327,8 @@ pub fn encode_evaluate_pieces<E: From<serde_json::Error>>(
     mut sink: impl FnMut(Vec<u8>) -> Result<Vec<u8>, E>,
 ) -> Result<(), E> {
     let threads = threads_for(resp.samples.len(), threads);
-    // The envelope with no samples ends in `"samples":[]}` (samples is its last field).
-    let mut envelope = serde_json::to_vec(&EvaluateResponse {
-        robot: resp.robot.clone(),
-        link_model: resp.link_model,
-        friction: resp.friction,
-        link_inertia: resp.link_inertia,
-        ok: resp.ok,
-        violation_count: resp.violation_count,
-        samples: Vec::new(),
-    })?;
-    envelope.truncate(envelope.strip_suffix(b"]}").expect("samples is the answer's last field").len());
-    sink(envelope)?;
+    let (head, tail) = envelope(resp)?;
+    sink(head)?;
     // Each thread owns its buffer while it encodes (buffers side by side in one Vec, each
     // thread writing its own's length at every push, made the two threads slower than one).
     let mut buffers = vec![Vec::new(); threads];
@@ -365,7 +355,131 @@ pub fn encode_evaluate_pieces<E: From<serde_json::Error>>(
         }
         buffers.resize_with(threads, Vec::new);
     }
-    sink(b"]}\n".to_vec()).map(drop)
+    sink(tail).map(drop)
+}
+
+/// The JSON of `resp` without its samples, cut where they go: the text before the first
+/// sample (ending in `"samples":[`) and the text after the last (from `]`, the fields after
+/// the samples and a newline).
+fn envelope(resp: &EvaluateResponse) -> Result<(Vec<u8>, Vec<u8>), serde_json::Error> {
+    let mut head = serde_json::to_vec(&EvaluateResponse {
+        robot: resp.robot.clone(),
+        link_model: resp.link_model,
+        friction: resp.friction,
+        link_inertia: resp.link_inertia,
+        samples: Vec::new(),
+        ok: resp.ok,
+        violation_count: resp.violation_count,
+    })?;
+    const SAMPLES: &[u8] = b"\"samples\":[";
+    let at = head.windows(SAMPLES.len()).position(|w| w == SAMPLES).expect("the answer has samples")
+        + SAMPLES.len();
+    let mut tail = head.split_off(at);
+    tail.push(b'\n');
+    Ok((head, tail))
+}
+
+/// An evaluate answer computed and encoded a chunk of samples at a time, for an answer sent
+/// as it is computed: [`EvaluateCursor::head`], then each [`EvaluateCursor::next_chunk`], then
+/// [`EvaluateCursor::tail`] are, joined, exactly [`encode_evaluate`]'s bytes of the whole
+/// answer. The request's checks (robot, options, sample count) are made by
+/// [`EvaluateCursor::new`]; a sample's own error comes with the chunk that holds it.
+#[derive(Debug)]
+pub struct EvaluateCursor {
+    req: EvaluateRequest,
+    p: super::evaluate::Prepared,
+    include: super::evaluate::Include,
+    next: usize,
+    violations: usize,
+}
+
+impl EvaluateCursor {
+    /// Checks `req` (as [`evaluate_parallel`] does before any sample) and starts at its first
+    /// sample.
+    pub fn new(robots: &Robots, req: EvaluateRequest, max_samples: usize) -> Result<Self, ApiError> {
+        let (p, include) = prepare_request(robots, &req, max_samples)?;
+        Ok(Self { req, p, include, next: 0, violations: 0 })
+    }
+
+    /// The samples of the request.
+    pub fn count(&self) -> usize {
+        self.req.samples.len()
+    }
+
+    /// The samples computed so far.
+    pub fn position(&self) -> usize {
+        self.next
+    }
+
+    /// Whether every sample was computed.
+    pub fn is_done(&self) -> bool {
+        self.next >= self.req.samples.len()
+    }
+
+    /// The answer's text before its first sample.
+    pub fn head(&self) -> Result<Vec<u8>, serde_json::Error> {
+        Ok(envelope(&self.summary())?.0)
+    }
+
+    /// The answer's text after its last sample (`ok` and `violation_count` sum over the
+    /// samples computed, all of them once [`Self::is_done`]).
+    pub fn tail(&self) -> Result<Vec<u8>, serde_json::Error> {
+        Ok(envelope(&self.summary())?.1)
+    }
+
+    fn summary(&self) -> EvaluateResponse {
+        let mut r = response(&self.p, &self.req, self.include, Vec::new());
+        if let Some(n) = r.violation_count.as_mut() {
+            *n = self.violations;
+            r.ok = Some(self.violations == 0);
+        }
+        r
+    }
+
+    /// The next `n` samples (fewer at the end), computed and encoded on `threads` threads
+    /// (each a contiguous share), with the comma before each but the answer's first;
+    /// `between` is called by each thread before every [`super::evaluate::CHUNK_SAMPLES`] of
+    /// its samples. On an error (the first bad sample's) the cursor does not move.
+    pub fn next_chunk<E: From<ApiError> + From<serde_json::Error> + Send>(
+        &mut self,
+        n: usize,
+        threads: usize,
+        between: impl Fn() -> Result<(), E> + Sync,
+    ) -> Result<Vec<u8>, E> {
+        let first = self.next;
+        let end = (first + n).min(self.req.samples.len());
+        let chunk = &self.req.samples[first..end];
+        let share = chunk.len().div_ceil(threads_for(chunk.len(), threads)).max(1);
+        let (p, include) = (&self.p, self.include);
+        let parts = on_threads(chunk.chunks(share).collect(), |k, part: &[SampleIn]| {
+            let start = first + k * share;
+            let samples = evaluate_samples(p, include, part, start, &between)?;
+            let mut buf = Vec::new();
+            let mut violations = 0;
+            for (j, sample) in samples.iter().enumerate() {
+                if start + j > 0 {
+                    buf.push(b',');
+                }
+                encode_sample(&mut buf, sample)?;
+                violations += sample.violations.as_ref().map_or(0, Vec::len);
+            }
+            Ok::<_, E>((buf, violations))
+        });
+        let mut out = Vec::new();
+        let mut violations = 0;
+        for part in parts {
+            let (buf, v) = part?;
+            if out.is_empty() {
+                out = buf;
+            } else {
+                out.extend_from_slice(&buf);
+            }
+            violations += v;
+        }
+        self.next = end;
+        self.violations += violations;
+        Ok(out)
+    }
 }
 
 /// [`encode_evaluate`]'s pieces, each in its own buffer (a long answer sent as they are, not

@@ -431,14 +431,15 @@ pub struct EvaluateResponse {
     pub friction: bool,
     /// Whether link inertia was included.
     pub link_inertia: bool,
+    /// The samples, in request order. Before `ok` and `violation_count`, which sum over them,
+    /// so that a long answer can be sent as its samples are computed.
+    pub samples: Vec<SampleOut>,
     /// True when no sample broke a limit (absent without the `violations` group).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ok: Option<bool>,
     /// Number of limit violations over all samples (absent without the `violations` group).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub violation_count: Option<usize>,
-    /// The samples, in request order.
-    pub samples: Vec<SampleOut>,
 }
 
 /// Everything decided once per request.

@@ -200,6 +200,14 @@ pub struct Limits {
     /// A connection with no request in flight for this long is closed, ms. Default 60,000.
     /// (An HTTP/1.1 connection waiting for its next request gets `header_read_timeout_ms`.)
     pub idle_timeout_ms: u64,
+    /// A connection whose client takes none of what the server writes for this long is
+    /// closed, and the work of its answers cancelled, ms. Default 30,000.
+    pub write_timeout_ms: u64,
+    /// Bytes of encoded answers that may wait to be sent, all requests together (a whole
+    /// answer from its encoding until its body is dropped, a streamed answer's chunks from
+    /// their encoding until they are written). An answer that would pass it waits for room,
+    /// within its deadline; a whole answer larger than it is refused with 413. Default 512 MiB.
+    pub answer_memory_bytes: usize,
 }
 
 impl Default for Limits {
@@ -219,6 +227,8 @@ impl Default for Limits {
             body_read_timeout_ms: 30_000,
             header_read_timeout_ms: 10_000,
             idle_timeout_ms: 60_000,
+            write_timeout_ms: 30_000,
+            answer_memory_bytes: 512 << 20,
         }
     }
 }
@@ -271,6 +281,8 @@ pub const ENV_VARS: &[(&str, &str)] = &[
     ("HEXASLIDE_MAX_CONNECTIONS", "limits.max_connections"),
     ("HEXASLIDE_MAX_CONNECTIONS_PER_ADDRESS", "limits.max_connections_per_address"),
     ("HEXASLIDE_BODY_READ_TIMEOUT_MS", "limits.body_read_timeout_ms"),
+    ("HEXASLIDE_WRITE_TIMEOUT_MS", "limits.write_timeout_ms"),
+    ("HEXASLIDE_ANSWER_MEMORY_BYTES", "limits.answer_memory_bytes"),
     ("HEXASLIDE_METRICS", "metrics"),
     ("HEXASLIDE_INSECURE", "insecure"),
     ("HEXASLIDE_TLS_CERT", "tls.cert"),
@@ -345,6 +357,8 @@ impl Config {
                     self.limits.max_connections_per_address = parse(var, &v)?;
                 }
                 "HEXASLIDE_BODY_READ_TIMEOUT_MS" => self.limits.body_read_timeout_ms = parse(var, &v)?,
+                "HEXASLIDE_WRITE_TIMEOUT_MS" => self.limits.write_timeout_ms = parse(var, &v)?,
+                "HEXASLIDE_ANSWER_MEMORY_BYTES" => self.limits.answer_memory_bytes = parse(var, &v)?,
                 "HEXASLIDE_METRICS" => self.metrics = Some(parse(var, &v)?),
                 "HEXASLIDE_INSECURE" => self.insecure = parse(var, &v)?,
                 "HEXASLIDE_TLS_CERT" => self.tls.cert = Some(PathBuf::from(v)),
@@ -374,6 +388,8 @@ impl Config {
             ("limits.body_read_timeout_ms", l.body_read_timeout_ms),
             ("limits.header_read_timeout_ms", l.header_read_timeout_ms),
             ("limits.idle_timeout_ms", l.idle_timeout_ms),
+            ("limits.write_timeout_ms", l.write_timeout_ms),
+            ("limits.answer_memory_bytes", l.answer_memory_bytes as u64),
             ("http2.max_concurrent_streams", u64::from(self.http2.max_concurrent_streams)),
             ("http2.max_header_list_size", u64::from(self.http2.max_header_list_size)),
             ("http2.keepalive_timeout_ms", self.http2.keepalive_timeout_ms),

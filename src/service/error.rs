@@ -100,6 +100,13 @@ impl From<ApiError> for ServiceError {
     }
 }
 
+/// Encoding an answer that serde_json refused (a bug).
+impl From<serde_json::Error> for ServiceError {
+    fn from(e: serde_json::Error) -> Self {
+        Self::Internal(format!("encoding the answer: {e}"))
+    }
+}
+
 impl ServiceError {
     /// The field the error concerns ("" when none).
     pub fn field(&self) -> &str {

@@ -12,7 +12,7 @@ use hexaslide_proto::v1::hexaslide_server::Hexaslide;
 use tonic::{Request, Response, Status};
 
 use super::convert;
-use super::state::{AppState, INLINE_SAMPLES};
+use super::state::{AppState, Deadline, INLINE_SAMPLES};
 use super::telemetry;
 
 /// Samples per PlanStream chunk unless the request says (about 70 kB per chunk).
@@ -49,6 +49,17 @@ fn client_deadline<T>(req: &Request<T>) -> Option<Duration> {
     })
 }
 
+impl GrpcService {
+    /// The response of a whole answer, once room for its encoding is made in the answer
+    /// memory (within `deadline`), held until its body is dropped (`listen::Guarded`).
+    async fn held<M: prost::Message>(&self, msg: M, deadline: &Deadline) -> Result<Response<M>, Status> {
+        let held = self.state.hold(msg.encoded_len(), deadline).await?;
+        let mut res = Response::new(msg);
+        res.extensions_mut().insert(held);
+        Ok(res)
+    }
+}
+
 #[tonic::async_trait]
 impl Hexaslide for GrpcService {
     async fn plan(&self, req: Request<pb::PlanRequest>) -> Result<Response<pb::PlanResponse>, Status> {
@@ -56,12 +67,12 @@ impl Hexaslide for GrpcService {
         let req = req.into_inner();
         let resp = self
             .state
-            .run(deadline, move |state, deadline| {
+            .run(deadline.clone(), move |state, deadline| {
                 let req = convert::plan_request(&req)?;
                 Ok(convert::plan_response(&super::planstream::plan_whole(state, &req, deadline)?))
             })
             .await?;
-        Ok(Response::new(resp))
+        self.held(resp, &deadline).await
     }
 
     type PlanStreamStream = PlanChunks;
@@ -74,10 +85,17 @@ impl Hexaslide for GrpcService {
         &self,
         req: Request<pb::PlanRequest>,
     ) -> Result<Response<Self::PlanStreamStream>, Status> {
-        use super::planstream::{Delivery, Encode, plan_unsampled, produce};
+        use super::planstream::{Delivery, Encode, PlanSamples, plan_unsampled, produce};
+        use prost::Message;
         let deadline = self.state.deadline().min(client_deadline(&req));
         let req = req.into_inner();
-        let chunk = req.chunk_samples.unwrap_or(DEFAULT_CHUNK_SAMPLES).clamp(1, MAX_CHUNK_SAMPLES) as usize;
+        let chunk = req.chunk_samples.unwrap_or(DEFAULT_CHUNK_SAMPLES);
+        if !(1..=MAX_CHUNK_SAMPLES).contains(&chunk) {
+            return Err(Status::invalid_argument(format!(
+                "chunk_samples: must be between 1 and {MAX_CHUNK_SAMPLES}, got {chunk}"
+            )));
+        }
+        let chunk = chunk as usize;
         let (header, cursor) = self
             .state
             .run(deadline, move |state, deadline| {
@@ -90,8 +108,9 @@ impl Hexaslide for GrpcService {
         let encode: Encode<pb::PlanChunk> = std::sync::Arc::new(|first, _, _, samples| pb::PlanChunk {
             chunk: Some(pb::plan_chunk::Chunk::Samples(convert::plan_columns(&samples, first))),
         });
-        let rx = produce(self.state.clone(), cursor, chunk, header, encode);
-        Ok(Response::new(PlanChunks { rx, done: false }))
+        let source = PlanSamples::new(cursor, chunk, encode, |c: &pb::PlanChunk| c.encoded_len());
+        let rx = produce(self.state.clone(), source, header);
+        Ok(Response::new(PlanChunks { rx, done: false, held: None }))
     }
 
     async fn evaluate(
@@ -107,7 +126,7 @@ impl Hexaslide for GrpcService {
         let small = count <= INLINE_SAMPLES;
         let resp = self
             .state
-            .run_small(small, deadline, move |state, deadline| {
+            .run_small(small, deadline.clone(), move |state, deadline| {
                 let loan = state.lend_for(count, crate::api::bulk::PARALLEL_SAMPLES);
                 let req = convert::evaluate_request(&req)?;
                 let resp = state.evaluate(req, deadline, loan.threads())?;
@@ -118,7 +137,7 @@ impl Hexaslide for GrpcService {
                 })
             })
             .await?;
-        Ok(Response::new(resp))
+        self.held(resp, &deadline).await
     }
 
     async fn forward_kinematics(
@@ -204,6 +223,9 @@ impl Hexaslide for GrpcService {
 pub struct PlanChunks {
     rx: tokio::sync::mpsc::Receiver<super::planstream::Piece<pb::PlanChunk>>,
     done: bool,
+    /// The room of the chunk given last, held until the next is asked for (tonic has then
+    /// encoded it and handed it to the transport).
+    held: Option<super::memory::Held>,
 }
 
 impl tokio_stream::Stream for PlanChunks {
@@ -216,7 +238,10 @@ impl tokio_stream::Stream for PlanChunks {
         }
         match self.rx.poll_recv(cx) {
             Poll::Pending => Poll::Pending,
-            Poll::Ready(Some(Piece::Data(c))) => Poll::Ready(Some(Ok(c))),
+            Poll::Ready(Some(Piece::Data(c, held))) => {
+                self.held = Some(held);
+                Poll::Ready(Some(Ok(c)))
+            }
             Poll::Ready(Some(Piece::End)) => {
                 self.done = true;
                 Poll::Ready(None)

@@ -488,7 +488,7 @@ where
                 let fut = self.inner.call(req);
                 Box::pin(async move {
                     let res = fut.await?;
-                    let mut res = res.map(|b| tonic::body::Body::new(Guarded::new(b, in_flight)));
+                    let mut res = Guarded::response(res, in_flight).map(tonic::body::Body::new);
                     if let Some(p) = principal {
                         res.extensions_mut().insert(TokenName(p.name));
                     }

@@ -157,41 +157,86 @@ fn json_response(body: impl IntoResponse, samples: Option<usize>) -> Response {
 }
 
 /// POST /v1/evaluate: the `hexaslide evaluate` JSON, or with `Accept: image/svg+xml` its
-/// figure (the `evaluate --svg` file).
+/// figure (the `evaluate --svg` file). An answer of more than
+/// [`super::planstream::EVALUATE_CHUNK_SAMPLES`] samples is computed a chunk at a time as the
+/// client reads ([`super::planstream::EvaluateChunks`]); its first [`HOLD_BYTES`] are held
+/// back, so that an answer of at most that size is sent whole (with its length, or as an
+/// error status when a sample fails), and a longer one streams, cut (the body ends early, not
+/// valid JSON) if a later sample fails.
 async fn evaluate(
     State(state): State<AppState>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
+    use super::planstream::{EVALUATE_CHUNK_SAMPLES, EvaluateChunks, Piece, StreamBody, produce};
     let body = match body {
         Ok(b) => b,
         Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
     };
     let svg = wants_svg(&headers);
     let small = body.len() <= INLINE_BODY_BYTES;
+    let deadline = state.deadline();
     let answer = state
-        .run_small(small, state.deadline(), move |state, deadline| {
+        .run_small(small, deadline.clone(), move |state, deadline| {
             let loan = state.lend_for(body.len(), api::bulk::PARALLEL_BYTES);
             let threads = loan.threads();
             let req = api::bulk::parse_evaluate(body_text(&body)?, threads)?;
-            let robot = svg.then(|| req.robot.clone());
-            let resp = state.evaluate(req, deadline, threads)?;
-            let out = match robot {
-                Some(r) => {
-                    let robot = state.robots().resolve(&r)?;
-                    Answer::Svg(plot::evaluate_svg(&resp, &PlotLimits::of(&robot)))
-                }
-                None => {
-                    Answer::Pieces(api::bulk::evaluate_json_pieces(&resp, threads).map_err(encoding_error)?)
-                }
-            };
-            Ok((out, resp.samples.len()))
+            if svg {
+                let robot = req.robot.clone();
+                let resp = state.evaluate(req, deadline, threads)?;
+                let robot = state.robots().resolve(&robot)?;
+                let n = resp.samples.len();
+                return Ok(Evaluated::Whole(
+                    Answer::Svg(plot::evaluate_svg(&resp, &PlotLimits::of(&robot))),
+                    n,
+                ));
+            }
+            state.check_samples(req.samples.len())?;
+            let mut cursor =
+                api::bulk::EvaluateCursor::new(&state.robots(), req, state.limits().max_samples)?;
+            let n = cursor.count();
+            let head = cursor.head()?;
+            if n > EVALUATE_CHUNK_SAMPLES {
+                return Ok(Evaluated::Streamed(head, Box::new(cursor)));
+            }
+            let samples =
+                cursor.next_chunk(n, threads, || deadline.check()).map_err(|e| deadline.or_cancelled(e))?;
+            metrics::counter!("hexaslide_samples_total", "call" => "evaluate").increment(n as u64);
+            let pieces = vec![head, samples, cursor.tail()?];
+            Ok(Evaluated::Whole(Answer::Pieces(pieces.into_iter().map(Bytes::from).collect()), n))
         })
         .await;
-    match answer {
-        Ok((out, n)) => out.into_response(Some(n)),
-        Err(e) => negotiated(e.into_response()),
+    let (head, cursor) = match answer {
+        Ok(Evaluated::Whole(out, n)) => return out.held(&state, &deadline, Some(n)).await,
+        Ok(Evaluated::Streamed(head, cursor)) => (head, *cursor),
+        Err(e) => return negotiated(e.into_response()),
+    };
+    let n = cursor.count();
+    let mut rx = produce(state, EvaluateChunks::new(cursor, deadline), Bytes::from(head));
+    let mut ahead = Vec::new();
+    let mut held_back = 0;
+    while held_back < HOLD_BYTES {
+        match rx.recv().await {
+            Some(Piece::Data(b, held)) => {
+                held_back += b.len();
+                ahead.push(super::memory::attach(b, held));
+            }
+            Some(Piece::End) => return Answer::Pieces(ahead).into_response(Some(n)),
+            Some(Piece::Failed(e)) => return negotiated(e.into_response()),
+            None => return negotiated(ServiceError::Overloaded.into_response()),
+        }
     }
+    negotiated(json_response(Body::new(StreamBody::after(ahead, rx)), Some(n)))
+}
+
+/// The bytes of a long evaluate answer held back before it is sent (8 MiB: 1,200 to 4,000
+/// samples, by the groups asked for).
+pub const HOLD_BYTES: usize = 8 << 20;
+
+/// An evaluate answer: whole, or its head and the cursor of its samples.
+enum Evaluated {
+    Whole(Answer, usize),
+    Streamed(Vec<u8>, Box<api::bulk::EvaluateCursor>),
 }
 
 /// POST /v1/fk: the `hexaslide fk` JSON.
@@ -233,8 +278,9 @@ async fn plan(
         return negotiated(plan_streamed(state, body, format).await);
     }
     let svg = format == PlanFormat::Svg;
+    let deadline = state.deadline();
     let answer = state
-        .run(state.deadline(), move |state, deadline| {
+        .run(deadline.clone(), move |state, deadline| {
             let req: api::plan::PlanRequest = parse(&body)?;
             let resp = super::planstream::plan_whole(state, &req, deadline)?;
             let out = if svg {
@@ -247,7 +293,7 @@ async fn plan(
         })
         .await;
     match answer {
-        Ok((out, n)) => out.into_response(Some(n)),
+        Ok((out, n)) => out.held(&state, &deadline, Some(n)).await,
         Err(e) => negotiated(e.into_response()),
     }
 }
@@ -255,7 +301,9 @@ async fn plan(
 /// A streamed plan: planned (and checked) first, so that an error is a whole problem answer;
 /// then the header and the samples as the client reads them.
 async fn plan_streamed(state: AppState, body: Bytes, format: PlanFormat) -> Response {
-    use super::planstream::{Delivery, Encode, HTTP_CHUNK_SAMPLES, StreamBody, plan_unsampled, produce};
+    use super::planstream::{
+        Delivery, Encode, HTTP_CHUNK_SAMPLES, PlanSamples, StreamBody, plan_unsampled, produce,
+    };
     let planned = state
         .run(state.deadline(), move |state, deadline| {
             let req: api::plan::PlanRequest = parse(&body)?;
@@ -299,7 +347,8 @@ async fn plan_streamed(state: AppState, body: Bytes, format: PlanFormat) -> Resp
         }),
         _ => None,
     };
-    let rx = produce(state, cursor, HTTP_CHUNK_SAMPLES, Bytes::from(first), encode);
+    let source = PlanSamples::new(cursor, HTTP_CHUNK_SAMPLES, encode, Bytes::len);
+    let rx = produce(state, source, Bytes::from(first));
     let mut res = ([(header::CONTENT_TYPE, format.media_type())], Body::new(StreamBody::new(rx, failed)))
         .into_response();
     res.extensions_mut().insert(SampleCount(count));
@@ -409,12 +458,48 @@ pub const SVG: &str = "image/svg+xml";
 /// The answer of a call that can also draw it.
 enum Answer {
     Json(Vec<u8>),
-    /// JSON in the pieces it was encoded in (`api::bulk::evaluate_json_pieces`).
-    Pieces(Vec<Vec<u8>>),
+    /// JSON in the pieces it was encoded in.
+    Pieces(Vec<Bytes>),
     Svg(String),
 }
 
 impl Answer {
+    /// Its bytes.
+    fn len(&self) -> usize {
+        match self {
+            Self::Json(b) => b.len(),
+            Self::Pieces(p) => p.iter().map(Bytes::len).sum(),
+            Self::Svg(s) => s.len(),
+        }
+    }
+
+    /// The response, once room for it is made in the answer memory (within `deadline`),
+    /// which its body holds until it is dropped.
+    async fn held(
+        self,
+        state: &AppState,
+        deadline: &super::state::Deadline,
+        samples: Option<usize>,
+    ) -> Response {
+        let held = match state.hold(self.len(), deadline).await {
+            Ok(h) => h,
+            Err(e) => return negotiated(e.into_response()),
+        };
+        let attach = |b: Bytes| super::memory::attach(b, held.clone());
+        let this = match self {
+            Self::Json(b) => Self::Pieces(vec![attach(b.into())]),
+            Self::Pieces(p) => Self::Pieces(p.into_iter().map(attach).collect()),
+            Self::Svg(s) => {
+                let mut res = ([(header::CONTENT_TYPE, SVG)], Body::from(attach(s.into()))).into_response();
+                if let Some(n) = samples {
+                    res.extensions_mut().insert(SampleCount(n));
+                }
+                return negotiated(res);
+            }
+        };
+        this.into_response(samples)
+    }
+
     fn into_response(self, samples: Option<usize>) -> Response {
         let res = match self {
             Self::Json(body) => json_response(body, samples),
@@ -436,8 +521,8 @@ impl Answer {
 struct Pieces(std::collections::VecDeque<Bytes>);
 
 impl Pieces {
-    fn new(pieces: Vec<Vec<u8>>) -> Self {
-        Pieces(pieces.into_iter().filter(|p| !p.is_empty()).map(Bytes::from).collect())
+    fn new(pieces: Vec<Bytes>) -> Self {
+        Pieces(pieces.into_iter().filter(|p| !p.is_empty()).collect())
     }
 }
 

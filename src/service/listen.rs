@@ -37,6 +37,8 @@ pub struct ListenOptions {
     pub handshake_timeout: Duration,
     /// A connection without a request in flight for this long is closed.
     pub idle_timeout: Duration,
+    /// A connection whose writes make no progress for this long is closed.
+    pub write_timeout: Duration,
 }
 
 /// Who is on the other end of a connection; in every request's extensions (both listeners).
@@ -63,12 +65,28 @@ struct Activity {
     inflight: AtomicUsize,
     /// ms since `epoch` of the last request's end (or the connection's start).
     last_ms: AtomicU64,
+    /// Response bodies that gave the transport data and have not been asked for more since:
+    /// the connection waits for its client to take what it has (not for a computation).
+    client_waits: AtomicUsize,
+    /// ms since `epoch` of the last write that took bytes (or the connection's start).
+    last_write_ms: AtomicU64,
     epoch: Instant,
 }
 
 impl Activity {
+    fn now_ms(&self) -> u64 {
+        self.epoch.elapsed().as_millis() as u64
+    }
+
     fn touch(&self) {
-        self.last_ms.store(self.epoch.elapsed().as_millis() as u64, Ordering::Release);
+        self.last_ms.store(self.now_ms(), Ordering::Release);
+    }
+
+    /// How long the connection has waited for its client to take bytes, when it does.
+    fn waiting_for_client(&self) -> Option<Duration> {
+        (self.client_waits.load(Ordering::Acquire) > 0).then(|| {
+            Duration::from_millis(self.now_ms().saturating_sub(self.last_write_ms.load(Ordering::Acquire)))
+        })
     }
 }
 
@@ -96,6 +114,9 @@ pub struct Conn {
     idle: Duration,
     timer: Pin<Box<tokio::time::Sleep>>,
     closed: bool,
+    write_timeout: Duration,
+    /// Armed while a write waits for the client to take bytes.
+    write_timer: Option<Pin<Box<tokio::time::Sleep>>>,
     _permit: tokio::sync::OwnedSemaphorePermit,
     _slot: AddressSlot,
 }
@@ -155,7 +176,24 @@ impl Conn {
             let a = &self.peer.activity;
             let now = tokio::time::Instant::now();
             if a.inflight.load(Ordering::Acquire) > 0 {
-                self.timer.as_mut().reset(now + self.idle);
+                // Answers in flight: the connection stays open unless its client has taken
+                // nothing of them for the write timeout (an HTTP/2 client that grants no
+                // flow-control window keeps the socket writable but takes nothing).
+                match a.waiting_for_client() {
+                    Some(waited) if waited >= self.write_timeout => {
+                        metrics::counter!("hexaslide_write_timeouts_total").increment(1);
+                        tracing::info!(
+                            remote = ?self.peer.remote,
+                            timeout_ms = self.write_timeout.as_millis() as u64,
+                            "closing a connection whose client took none of its answers in time (limits.write_timeout_ms)"
+                        );
+                        return true;
+                    }
+                    Some(waited) => {
+                        self.timer.as_mut().reset(now + (self.write_timeout - waited).min(self.idle))
+                    }
+                    None => self.timer.as_mut().reset(now + self.idle.min(self.write_timeout)),
+                }
                 continue;
             }
             let since =
@@ -190,26 +228,59 @@ impl AsyncRead for Conn {
     }
 }
 
+impl Conn {
+    /// `r`, a write's outcome; while writes wait (`Pending`) for longer than the write
+    /// timeout, an error instead, which makes the HTTP/1, HTTP/2 or gRPC server close the
+    /// connection and drop its answers (their producers then stop).
+    fn write_progress<T>(&mut self, cx: &mut Context<'_>, r: Poll<io::Result<T>>) -> Poll<io::Result<T>> {
+        if r.is_ready() {
+            self.write_timer = None;
+            let a = &self.peer.activity;
+            a.last_write_ms.store(a.now_ms(), Ordering::Release);
+            return r;
+        }
+        let timeout = self.write_timeout;
+        let timer = self.write_timer.get_or_insert_with(|| Box::pin(tokio::time::sleep(timeout)));
+        if timer.as_mut().poll(cx).is_ready() {
+            self.write_timer = None;
+            metrics::counter!("hexaslide_write_timeouts_total").increment(1);
+            tracing::info!(
+                remote = ?self.peer.remote,
+                timeout_ms = timeout.as_millis() as u64,
+                "closing a connection whose client read nothing in time (limits.write_timeout_ms)"
+            );
+            return Poll::Ready(Err(io::Error::new(
+                io::ErrorKind::TimedOut,
+                "the client read nothing within limits.write_timeout_ms",
+            )));
+        }
+        Poll::Pending
+    }
+}
+
 impl AsyncWrite for Conn {
     fn poll_write(mut self: Pin<&mut Self>, cx: &mut Context<'_>, buf: &[u8]) -> Poll<io::Result<usize>> {
-        match &mut self.io {
+        let r = match &mut self.io {
             Io::Plain(s) => Pin::new(s).poll_write(cx, buf),
             Io::Tls(s) => Pin::new(s.as_mut()).poll_write(cx, buf),
-        }
+        };
+        self.write_progress(cx, r)
     }
 
     fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
-        match &mut self.io {
+        let r = match &mut self.io {
             Io::Plain(s) => Pin::new(s).poll_flush(cx),
             Io::Tls(s) => Pin::new(s.as_mut()).poll_flush(cx),
-        }
+        };
+        self.write_progress(cx, r)
     }
 
     fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
-        match &mut self.io {
+        let r = match &mut self.io {
             Io::Plain(s) => Pin::new(s).poll_shutdown(cx),
             Io::Tls(s) => Pin::new(s.as_mut()).poll_shutdown(cx),
-        }
+        };
+        self.write_progress(cx, r)
     }
 
     fn poll_write_vectored(
@@ -217,10 +288,11 @@ impl AsyncWrite for Conn {
         cx: &mut Context<'_>,
         bufs: &[io::IoSlice<'_>],
     ) -> Poll<io::Result<usize>> {
-        match &mut self.io {
+        let r = match &mut self.io {
             Io::Plain(s) => Pin::new(s).poll_write_vectored(cx, bufs),
             Io::Tls(s) => Pin::new(s.as_mut()).poll_write_vectored(cx, bufs),
-        }
+        };
+        self.write_progress(cx, r)
     }
 
     fn is_write_vectored(&self) -> bool {
@@ -303,15 +375,19 @@ pub fn accept(
             let activity = Arc::new(Activity {
                 inflight: AtomicUsize::new(0),
                 last_ms: AtomicU64::new(0),
+                client_waits: AtomicUsize::new(0),
+                last_write_ms: AtomicU64::new(0),
                 epoch: Instant::now(),
             });
-            let idle = opts.idle_timeout;
+            let (idle, write_timeout) = (opts.idle_timeout, opts.write_timeout);
             let make = move |io: Io, tls: bool| Conn {
                 io,
                 peer: PeerInfo { remote: Some(remote), tls, activity },
                 idle,
                 timer: Box::pin(tokio::time::sleep(idle)),
                 closed: false,
+                write_timeout,
+                write_timer: None,
                 _permit: permit,
                 _slot: slot,
             };
@@ -362,18 +438,40 @@ pub async fn stopped_on(stop: &mut watch::Receiver<bool>) {
 }
 
 pin_project_lite::pin_project! {
-    /// A response body that keeps its request counted as in flight until it is dropped.
+    /// A response body that keeps its request counted as in flight, and its room in the
+    /// answer memory, until it is dropped.
     pub struct Guarded<B> {
         #[pin]
         inner: B,
         guard: Option<InFlight>,
+        held: Option<super::memory::Held>,
+        // Counted in the connection's `client_waits` (its last poll gave data).
+        waiting: bool,
+    }
+
+    impl<B> PinnedDrop for Guarded<B> {
+        fn drop(this: Pin<&mut Self>) {
+            let this = this.project();
+            if *this.waiting
+                && let Some(g) = this.guard.as_ref()
+            {
+                g.0.client_waits.fetch_sub(1, Ordering::AcqRel);
+            }
+        }
     }
 }
 
 impl<B> Guarded<B> {
     /// Wraps `inner`.
     pub fn new(inner: B, guard: Option<InFlight>) -> Self {
-        Self { inner, guard }
+        Self { inner, guard, held: None, waiting: false }
+    }
+
+    /// Wraps the body of `res`, with the room its extensions hold ([`super::memory::Held`]).
+    pub fn response(res: axum::http::Response<B>, guard: Option<InFlight>) -> axum::http::Response<Self> {
+        let (mut parts, inner) = res.into_parts();
+        let held = parts.extensions.remove::<super::memory::Held>();
+        axum::http::Response::from_parts(parts, Self { inner, guard, held, waiting: false })
     }
 }
 
@@ -385,7 +483,21 @@ impl<B: http_body::Body> http_body::Body for Guarded<B> {
         self: Pin<&mut Self>,
         cx: &mut Context<'_>,
     ) -> Poll<Option<Result<http_body::Frame<Self::Data>, Self::Error>>> {
-        self.project().inner.poll_frame(cx)
+        let this = self.project();
+        let r = this.inner.poll_frame(cx);
+        // Data given: until the transport asks again, the answer waits for its client.
+        let waiting = matches!(r, Poll::Ready(Some(Ok(_))));
+        if waiting != *this.waiting {
+            if let Some(g) = this.guard.as_ref() {
+                if waiting {
+                    g.0.client_waits.fetch_add(1, Ordering::AcqRel);
+                } else {
+                    g.0.client_waits.fetch_sub(1, Ordering::AcqRel);
+                }
+            }
+            *this.waiting = waiting;
+        }
+        r
     }
 
     fn is_end_stream(&self) -> bool {

@@ -24,6 +24,7 @@ pub mod grpc;
 pub mod guard;
 pub mod http;
 pub mod listen;
+pub mod memory;
 pub mod openapi;
 pub mod page;
 pub mod planstream;
@@ -160,6 +161,7 @@ impl Server {
             max_per_address: limits.max_connections_per_address.min(limits.max_connections),
             handshake_timeout: Duration::from_millis(limits.header_read_timeout_ms),
             idle_timeout: Duration::from_millis(limits.idle_timeout_ms),
+            write_timeout: Duration::from_millis(limits.write_timeout_ms),
         };
         let http_conns =
             listen::accept(http, tls.clone().map(|t| (t, false)), options("http"), stop_rx.clone());

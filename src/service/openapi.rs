@@ -582,7 +582,7 @@ fn compute_errors(responses: &mut Map<String, Value>) {
         ("408", "the body did not arrive within limits.body_read_timeout_ms"),
         (
             "413",
-            "body over the size limit, or more samples (or plan moves: limits.max_moves) than the server's limit",
+            "body over the size limit, more samples (or plan moves: limits.max_moves) than the server's limit, or an answer larger than limits.answer_memory_bytes",
         ),
         ("415", "without tokens: a body not sent as application/json (`field` content-type)"),
         ("421", "without tokens: a Host that is not a loopback name nor in allowed_hosts (`field` host)"),
@@ -590,7 +590,10 @@ fn compute_errors(responses: &mut Map<String, Value>) {
             "422",
             "valid by the schema but refused by a check across fields or against the machine: an unreachable or singular pose; an inconsistent robot (RobotFile: rails, stroke margin, home pose, u_axis, inertia matrix); slider_limits above the robot's; a waypoint option misplaced for its move (Waypoint), an arc that is not one, limits.jerk with machine timing, waypoints that never move; machine timing finding no admissible motion; a plan rejected under on_violation \"reject\" (`details`: the violations)",
         ),
-        ("503", "overloaded (Retry-After)"),
+        (
+            "503",
+            "overloaded: limits.max_pending requests admitted, or no room for the answer in limits.answer_memory_bytes in time (Retry-After)",
+        ),
         ("504", "over the per-request time budget"),
     ] {
         responses.insert(code.into(), problem(text));

@@ -1,4 +1,7 @@
-//! Plans answered in pieces. Every plan is planned first without its samples
+//! Answers sent in pieces as they are computed: streamed plans, and long evaluate answers
+//! ([`EvaluateChunks`]), through one producer ([`produce`]) and one HTTP body ([`StreamBody`]).
+//!
+//! Every plan is planned first without its samples
 //! ([`plan_unsampled`]: the trajectory and its checks, so an error is a status, never a partial
 //! answer, and the sample count is the plan's own); then its samples are computed from the
 //! cursor: all at once for a whole answer (at most `limits.max_samples`), or, for a streamed
@@ -16,7 +19,9 @@ use std::time::Duration;
 use tokio::sync::mpsc;
 
 use super::error::ServiceError;
+use super::memory::Held;
 use super::state::{AppState, Deadline};
+use crate::api::bulk::EvaluateCursor;
 use crate::api::plan::{PlanRequest, PlanResponse, PlanSampleOut};
 use crate::api::stream::SampleCursor;
 
@@ -129,10 +134,11 @@ pub fn plan_whole(
 /// One piece of a streamed answer.
 #[derive(Debug)]
 pub enum Piece<T> {
-    /// The next part.
-    Data(T),
+    /// The next part, and its room in the answer memory (`limits.answer_memory_bytes`),
+    /// held until the transport is done with it.
+    Data(T, Held),
     /// The samples could not be computed (an instant the trajectory cannot be evaluated at,
-    /// an overloaded server): the stream ends with this error.
+    /// a bad evaluate sample, an overloaded server): the stream ends with this error.
     Failed(ServiceError),
     /// Every sample was sent.
     End,
@@ -141,55 +147,199 @@ pub enum Piece<T> {
 /// Encodes a chunk: (index of its first sample, the plan's sample count, the period, samples).
 pub type Encode<T> = Arc<dyn Fn(usize, usize, f64, Vec<PlanSampleOut>) -> T + Send + Sync>;
 
-/// Streams `first` (the header), then the samples of `cursor`, `chunk` at a time, each encoded
-/// by `encode` on the worker that computed it. The receiver gets [`Piece::End`] after the last
-/// chunk; it sees the channel close without it when the producer stopped: the client read
-/// nothing for `limits.idle_timeout_ms`.
-pub fn produce<T: Send + 'static>(
-    state: AppState,
-    mut cursor: SampleCursor,
+/// What a streamed answer is computed from, a chunk at a time on a worker.
+pub trait Chunks: Send + 'static {
+    /// A chunk as the transport takes it.
+    type Out: Send + 'static;
+    /// The call, for the samples metric and the log: "plan" or "evaluate".
+    const CALL: &'static str;
+    /// Whether every chunk was produced.
+    fn is_done(&self) -> bool;
+    /// (samples produced, samples in all), for the log.
+    fn progress(&self) -> (usize, usize);
+    /// The next chunk and its samples, computed on this worker within `deadline`.
+    fn next(&mut self, state: &AppState, deadline: &Deadline) -> Result<(Self::Out, usize), ServiceError>;
+    /// The piece after the last chunk, if any (computed on the async thread: small).
+    fn last(&mut self) -> Result<Option<Self::Out>, ServiceError> {
+        Ok(None)
+    }
+    /// The bytes `out` holds, for the answer memory.
+    fn size(&self, out: &Self::Out) -> usize;
+    /// The time budget of the next chunk: a chunk's own (`limits.timeout_ms`) by default, as
+    /// for a streamed plan, whose samples come at the client's pace.
+    fn deadline(&self, state: &AppState) -> Deadline {
+        state.deadline()
+    }
+}
+
+/// A plan's samples, encoded by `encode`.
+pub struct PlanSamples<T> {
+    cursor: SampleCursor,
     chunk: usize,
-    first: T,
     encode: Encode<T>,
-) -> mpsc::Receiver<Piece<T>> {
+    size: fn(&T) -> usize,
+}
+
+impl<T> PlanSamples<T> {
+    /// The samples of `cursor`, `chunk` at a time, each chunk encoded by `encode` and `size`
+    /// bytes large.
+    pub fn new(cursor: SampleCursor, chunk: usize, encode: Encode<T>, size: fn(&T) -> usize) -> Self {
+        Self { cursor, chunk, encode, size }
+    }
+}
+
+impl<T: Send + 'static> Chunks for PlanSamples<T> {
+    type Out = T;
+    const CALL: &'static str = "plan";
+
+    fn is_done(&self) -> bool {
+        self.cursor.is_done()
+    }
+
+    fn progress(&self) -> (usize, usize) {
+        (self.cursor.position(), self.cursor.count())
+    }
+
+    fn next(&mut self, _: &AppState, deadline: &Deadline) -> Result<(T, usize), ServiceError> {
+        self.cursor.set_cancel(deadline.cancel().clone());
+        let first = self.cursor.position();
+        let samples = self.cursor.next_chunk(self.chunk)?;
+        let n = samples.len();
+        Ok(((self.encode)(first, self.cursor.count(), self.cursor.period(), samples), n))
+    }
+
+    fn size(&self, out: &T) -> usize {
+        (self.size)(out)
+    }
+}
+
+/// Samples per chunk of an evaluate answer sent as it is computed (2 to 7 MB of JSON, by the
+/// groups asked for).
+pub const EVALUATE_CHUNK_SAMPLES: usize = 2048;
+
+/// An evaluate answer's samples ([`EvaluateCursor`]), then its last fields, all within the
+/// request's deadline (an evaluate is one computation, sent as it goes).
+pub struct EvaluateChunks {
+    cursor: EvaluateCursor,
+    tail: bool,
+    deadline: Deadline,
+}
+
+impl EvaluateChunks {
+    /// The samples of `cursor`, [`EVALUATE_CHUNK_SAMPLES`] at a time, within `deadline`.
+    pub fn new(cursor: EvaluateCursor, deadline: Deadline) -> Self {
+        Self { cursor, tail: false, deadline }
+    }
+}
+
+impl Chunks for EvaluateChunks {
+    type Out = bytes::Bytes;
+    const CALL: &'static str = "evaluate";
+
+    fn is_done(&self) -> bool {
+        self.cursor.is_done()
+    }
+
+    fn progress(&self) -> (usize, usize) {
+        (self.cursor.position(), self.cursor.count())
+    }
+
+    fn next(&mut self, state: &AppState, deadline: &Deadline) -> Result<(bytes::Bytes, usize), ServiceError> {
+        let loan = state.lend_for(EVALUATE_CHUNK_SAMPLES, crate::api::bulk::PARALLEL_SAMPLES);
+        let before = self.cursor.position();
+        let chunk = self
+            .cursor
+            .next_chunk(EVALUATE_CHUNK_SAMPLES, loan.threads(), || deadline.check())
+            .map_err(|e: ServiceError| deadline.or_cancelled(e))?;
+        Ok((chunk.into(), self.cursor.position() - before))
+    }
+
+    fn last(&mut self) -> Result<Option<bytes::Bytes>, ServiceError> {
+        if std::mem::replace(&mut self.tail, true) {
+            return Ok(None);
+        }
+        let tail =
+            self.cursor.tail().map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?;
+        Ok(Some(tail.into()))
+    }
+
+    fn size(&self, out: &bytes::Bytes) -> usize {
+        out.len()
+    }
+
+    fn deadline(&self, _: &AppState) -> Deadline {
+        self.deadline.clone()
+    }
+}
+
+/// Streams `first` (the header), then the chunks of `source`, each computed on a worker (the
+/// worker free between chunks) and given room in the answer memory before it is sent. The
+/// receiver gets [`Piece::End`] after the last chunk; it sees the channel close without it
+/// when the producer stopped: the client read nothing for `limits.idle_timeout_ms` (or went
+/// away), or no room was made in the answer memory for as long.
+pub fn produce<C: Chunks>(state: AppState, mut source: C, first: C::Out) -> mpsc::Receiver<Piece<C::Out>> {
     let (tx, rx) = mpsc::channel(1);
     tokio::spawn(async move {
         let stall = Duration::from_millis(state.limits().idle_timeout_ms);
-        let send = |piece: Piece<T>| {
+        let send = |piece: Piece<C::Out>| {
             let tx = tx.clone();
             async move { matches!(tokio::time::timeout(stall, tx.send(piece)).await, Ok(Ok(()))) }
         };
-        if !send(Piece::Data(first)).await {
+        let stopped = |source: &C| {
+            let (sent, of) = source.progress();
+            tracing::info!(
+                call = C::CALL,
+                sent,
+                of,
+                "streamed answer stopped: its client went away or read nothing for limits.idle_timeout_ms"
+            );
+        };
+        let room = |bytes: usize| state.memory().hold(bytes, stall);
+        let Ok(held) = room(source.size(&first)).await else { return };
+        if !send(Piece::Data(first, held)).await {
             return;
         }
-        while !cursor.is_done() {
-            let encode = encode.clone();
+        while !source.is_done() {
             let job = state
-                .run(state.deadline(), move |_, deadline| {
-                    cursor.set_cancel(deadline.cancel().clone());
-                    let first = cursor.position();
-                    let samples = cursor.next_chunk(chunk)?;
-                    let n = samples.len();
-                    Ok((encode(first, cursor.count(), cursor.period(), samples), n, cursor))
+                .run(source.deadline(&state), move |state, deadline| {
+                    let r = source.next(state, deadline);
+                    Ok((r, source))
                 })
                 .await;
-            match job {
-                Ok((data, n, c)) => {
-                    cursor = c;
-                    metrics::counter!("hexaslide_samples_total", "call" => "plan").increment(n as u64);
-                    if !send(Piece::Data(data)).await {
-                        tracing::info!(
-                            sent = cursor.position(),
-                            of = cursor.count(),
-                            "streamed plan stopped: its client went away or read nothing for limits.idle_timeout_ms"
-                        );
-                        return;
-                    }
+            let (data, n) = match job {
+                Ok((Ok(chunk), s)) => {
+                    source = s;
+                    chunk
                 }
+                Ok((Err(e), _)) | Err(e) => {
+                    let _ = send(Piece::Failed(e)).await;
+                    return;
+                }
+            };
+            metrics::counter!("hexaslide_samples_total", "call" => C::CALL).increment(n as u64);
+            let held = match room(source.size(&data)).await {
+                Ok(h) => h,
                 Err(e) => {
                     let _ = send(Piece::Failed(e)).await;
                     return;
                 }
+            };
+            if !send(Piece::Data(data, held)).await {
+                stopped(&source);
+                return;
+            }
+        }
+        match source.last() {
+            Ok(Some(last)) => {
+                let Ok(held) = room(source.size(&last)).await else { return };
+                if !send(Piece::Data(last, held)).await {
+                    return;
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                let _ = send(Piece::Failed(e)).await;
+                return;
             }
         }
         let _ = send(Piece::End).await;
@@ -205,6 +355,8 @@ pub struct StreamBody {
     failed: Option<fn(&ServiceError) -> bytes::Bytes>,
     error: Option<ServiceError>,
     done: bool,
+    /// Pieces received before the body was made, sent first.
+    ahead: std::collections::VecDeque<bytes::Bytes>,
 }
 
 impl StreamBody {
@@ -213,7 +365,12 @@ impl StreamBody {
         rx: mpsc::Receiver<Piece<bytes::Bytes>>,
         failed: Option<fn(&ServiceError) -> bytes::Bytes>,
     ) -> Self {
-        Self { rx, failed, error: None, done: false }
+        Self { rx, failed, error: None, done: false, ahead: Default::default() }
+    }
+
+    /// The body of `rx` after `ahead`, pieces already received from it.
+    pub fn after(ahead: Vec<bytes::Bytes>, rx: mpsc::Receiver<Piece<bytes::Bytes>>) -> Self {
+        Self { ahead: ahead.into(), ..Self::new(rx, None) }
     }
 }
 
@@ -233,13 +390,18 @@ impl http_body::Body for StreamBody {
         if self.done {
             return Poll::Ready(None);
         }
+        if let Some(b) = self.ahead.pop_front() {
+            return Poll::Ready(Some(Ok(http_body::Frame::data(b))));
+        }
         if let Some(e) = self.error.take() {
             self.done = true;
             return Poll::Ready(Some(Err(Cut(e.detail()))));
         }
         match self.rx.poll_recv(cx) {
             Poll::Pending => Poll::Pending,
-            Poll::Ready(Some(Piece::Data(b))) => Poll::Ready(Some(Ok(http_body::Frame::data(b)))),
+            Poll::Ready(Some(Piece::Data(b, held))) => {
+                Poll::Ready(Some(Ok(http_body::Frame::data(super::memory::attach(b, held)))))
+            }
             Poll::Ready(Some(Piece::End)) => {
                 self.done = true;
                 Poll::Ready(None)

@@ -81,6 +81,8 @@ pub struct Shared {
     guard: Guard,
     /// Tripped when the server stops: every request's token is its child.
     stopping: Cancel,
+    /// The encoded answers waiting for their clients.
+    memory: super::memory::AnswerMemory,
 }
 
 /// A request's time budget, and the token that stops its computation: it trips at the
@@ -191,6 +193,7 @@ impl AppState {
     pub fn with_guard(robots: Robots, limits: Limits, guard: Guard) -> Self {
         let workers = limits.worker_count();
         let pending = limits.max_pending;
+        let memory = super::memory::AnswerMemory::new(limits.answer_memory_bytes);
         Self(Arc::new(Shared {
             robots: std::sync::RwLock::new(Arc::new(robots)),
             limits,
@@ -202,6 +205,7 @@ impl AppState {
             metrics: super::telemetry::metrics_handle(),
             guard,
             stopping: Cancel::new(None),
+            memory,
         }))
     }
 
@@ -209,6 +213,23 @@ impl AppState {
     /// still runs is cancelled, so that the process can end).
     pub fn cancel_all(&self) {
         self.0.stopping.cancel();
+    }
+
+    /// Room for `bytes` of an encoded answer (`limits.answer_memory_bytes`), waited for until
+    /// `deadline`.
+    pub async fn hold(&self, bytes: usize, deadline: &Deadline) -> Result<super::memory::Held, ServiceError> {
+        let wait = deadline.at.saturating_duration_since(Instant::now());
+        self.0.memory.hold(bytes, wait).await.map_err(|e| match e {
+            ServiceError::Overloaded if Instant::now() >= deadline.at => {
+                ServiceError::Timeout(deadline.budget)
+            }
+            e => e,
+        })
+    }
+
+    /// The budget of encoded answers.
+    pub fn memory(&self) -> &super::memory::AnswerMemory {
+        &self.0.memory
     }
 
     /// Tokens, rate limit and body limit of every request.

@@ -12,9 +12,9 @@ use std::time::{Duration, Instant};
 const BIN: &str = env!("CARGO_BIN_EXE_hexaslide");
 
 /// A `hexaslide serve` child on two free loopback ports, killed on drop.
-struct Served {
-    child: Child,
-    http: SocketAddr,
+pub(crate) struct Served {
+    pub(crate) child: Child,
+    pub(crate) http: SocketAddr,
 }
 
 impl Drop for Served {
@@ -28,7 +28,7 @@ fn free_port() -> SocketAddr {
     TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap()
 }
 
-fn serve(env: &[(&str, &str)]) -> Served {
+pub(crate) fn serve(env: &[(&str, &str)]) -> Served {
     let (http, grpc) = (free_port(), free_port());
     let mut cmd = Command::new(BIN);
     cmd.args(["serve", "--http", &http.to_string(), "--grpc", &grpc.to_string()])
@@ -47,7 +47,7 @@ fn serve(env: &[(&str, &str)]) -> Served {
 }
 
 /// One HTTP/1.1 request (Connection: close): status and body, `None` when the connection fails.
-fn request(addr: SocketAddr, method: &str, path: &str, body: &str) -> Option<(u16, String)> {
+pub(crate) fn request(addr: SocketAddr, method: &str, path: &str, body: &str) -> Option<(u16, String)> {
     let mut s = TcpStream::connect(addr).ok()?;
     s.set_read_timeout(Some(Duration::from_secs(120))).ok()?;
     let head = format!(
@@ -57,7 +57,10 @@ fn request(addr: SocketAddr, method: &str, path: &str, body: &str) -> Option<(u1
     s.write_all(head.as_bytes()).ok()?;
     s.write_all(body.as_bytes()).ok()?;
     let mut out = Vec::new();
-    s.read_to_end(&mut out).ok()?;
+    // A body cut by the server may end in a reset: what came before it counts.
+    if s.read_to_end(&mut out).is_err() && out.is_empty() {
+        return None;
+    }
     let text = String::from_utf8_lossy(&out).into_owned();
     let status = text.split_whitespace().nth(1)?.parse().ok()?;
     let body = text.split_once("\r\n\r\n").map(|(_, b)| b.to_string()).unwrap_or_default();
@@ -109,7 +112,10 @@ fn a_long_plan_and_a_long_evaluate_cut_by_their_deadline_stop_computing() {
         let t0 = Instant::now();
         let (status, text) = request(s.http, "POST", path, &body).expect("an answer");
         let waited = t0.elapsed();
-        assert_eq!(status, 504, "{name}: {}", text.chars().take(300).collect::<String>());
+        // A long evaluate streams once its first 8 MiB are computed: cut at the deadline, its
+        // chunked body ends without the last chunk.
+        let cut = name == "evaluate" && status == 200 && !text.ends_with("\r\n0\r\n\r\n");
+        assert!(status == 504 || cut, "{name}: {status} {}", text.chars().take(300).collect::<String>());
         assert!(
             waited < Duration::from_secs(5),
             "{name}: answered at the deadline, not after the work: {waited:?}"

@@ -18,6 +18,7 @@ mod gcode_frame;
 mod kinematics;
 mod machine;
 mod machine_friction;
+mod memory;
 mod model;
 mod openapi;
 mod plan;
