@@ -334,7 +334,9 @@ where
             let token = res.extensions().get::<super::guard::TokenName>().map(|t| t.0.clone());
             let token = token.as_deref().unwrap_or("-");
             telemetry::record_request("grpc", route, &status, token, seconds);
-            tracing::info!(
+            let quiet = telemetry::quiet_probe(route, code == tonic::Code::Ok);
+            telemetry::request_line!(
+                quiet,
                 transport = "grpc",
                 request_id = %id,
                 route,

@@ -94,7 +94,9 @@ async fn observe(req: Request, next: Next) -> Response {
     let token = token.as_deref().unwrap_or("-");
     telemetry::record_request("http", route, status.as_str(), token, seconds);
     let samples = res.extensions().get::<SampleCount>().map(|s| s.0);
-    tracing::info!(
+    let quiet = telemetry::quiet_probe(route, status.is_success());
+    telemetry::request_line!(
+        quiet,
         transport = "http",
         request_id = %id,
         method = %method,

@@ -60,6 +60,25 @@ pub fn metrics_handle() -> PrometheusHandle {
         .clone()
 }
 
+/// Whether a request is a probe (health, readiness, metrics, gRPC health) that succeeded:
+/// its log line is at DEBUG, so that a balancer's probes every second do not fill the log
+/// (failed probes stay at INFO, and every probe is counted in the metrics).
+pub(crate) fn quiet_probe(route: &str, ok: bool) -> bool {
+    ok && matches!(route, "/healthz" | "/readyz" | "/metrics" | "/grpc.health.v1.Health/")
+}
+
+/// One log line per request: at INFO, or at DEBUG for a [`quiet_probe`].
+macro_rules! request_line {
+    ($quiet:expr, $($field:tt)+) => {
+        if $quiet {
+            tracing::debug!($($field)+)
+        } else {
+            tracing::info!($($field)+)
+        }
+    };
+}
+pub(crate) use request_line;
+
 /// Counts one answered request and its latency.
 pub(crate) fn record_request(transport: &'static str, route: &str, status: &str, token: &str, seconds: f64) {
     metrics::counter!(

@@ -29,11 +29,21 @@ fn free_port() -> SocketAddr {
 }
 
 pub(crate) fn serve(env: &[(&str, &str)]) -> Served {
+    serve_binary(BIN, env)
+}
+
+/// [`serve`] with another `hexaslide` binary (a release build, for measurements).
+pub(crate) fn serve_binary(bin: &str, env: &[(&str, &str)]) -> Served {
+    serve_logging(bin, env, Stdio::null())
+}
+
+/// [`serve_binary`] with its log (standard error) going to `log`.
+pub(crate) fn serve_logging(bin: &str, env: &[(&str, &str)], log: Stdio) -> Served {
     let (http, grpc) = (free_port(), free_port());
-    let mut cmd = Command::new(BIN);
+    let mut cmd = Command::new(bin);
     cmd.args(["serve", "--http", &http.to_string(), "--grpc", &grpc.to_string()])
         .stdout(Stdio::null())
-        .stderr(Stdio::null());
+        .stderr(log);
     for (k, v) in env {
         cmd.env(k, v);
     }
@@ -181,4 +191,25 @@ fn a_plan_over_the_move_limit_is_refused_before_any_timing() {
     let (status, body) = request(s.http, "POST", "/v1/plan", &body).expect("an answer");
     assert_eq!(status, 413, "{body}");
     assert!(body.contains("\"field\":\"waypoints\"") && body.contains("101 moves exceed"), "{body}");
+}
+
+#[test]
+fn probes_that_succeed_are_logged_at_debug_and_requests_at_info() {
+    let log = std::env::temp_dir().join(format!("hexaslide-probes-{}.log", std::process::id()));
+    let file = std::fs::File::create(&log).unwrap();
+    let s = serve_logging(BIN, &[("RUST_LOG", "info")], Stdio::from(file));
+    for path in ["/healthz", "/readyz", "/metrics", "/healthz"] {
+        assert_eq!(request(s.http, "GET", path, "").map(|r| r.0), Some(200), "{path}");
+    }
+    assert_eq!(request(s.http, "POST", "/v1/fk", FK).map(|r| r.0), Some(200));
+    assert_eq!(request(s.http, "GET", "/nope", "").map(|r| r.0), Some(404));
+    drop(s);
+    let text = std::fs::read_to_string(&log).unwrap();
+    let _ = std::fs::remove_file(&log);
+    let lines: Vec<&str> = text.lines().filter(|l| l.contains("request")).collect();
+    assert!(lines.iter().any(|l| l.contains("/v1/fk")), "the fk request is logged: {text}");
+    assert!(lines.iter().any(|l| l.contains("unmatched")), "a 404 is logged: {text}");
+    for probe in ["/healthz", "/readyz", "/metrics"] {
+        assert!(!lines.iter().any(|l| l.contains(probe)), "{probe} is not logged at INFO: {text}");
+    }
 }

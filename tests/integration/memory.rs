@@ -261,3 +261,113 @@ fn a_streamed_evaluate_is_the_whole_answer_and_a_bad_sample_is_an_error_or_a_cut
     assert!(streamed.starts_with(&cut), "what came is the whole answer's start");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The README's peak-RSS table under the issue's abuse cases, on the server's defaults (512
+/// MiB answer memory, 30 s write timeout): run it on a release build,
+/// `cargo build --release --bin hexaslide && HEXASLIDE_SERVER_BIN=target/release/hexaslide
+/// cargo test --test integration memory::peak_rss_under_abuse -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement for the README (minutes)"]
+fn peak_rss_under_abuse() {
+    let bin =
+        std::env::var("HEXASLIDE_SERVER_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_hexaslide").into());
+    let s = super::cancel::serve_binary(&bin, &[]);
+    let pid = s.child.id();
+    let http = s.http;
+    let mut rows = Vec::new();
+    let mut case = |name: &str, run: &mut dyn FnMut()| {
+        reset_peak_rss(pid);
+        let before = peak_rss(pid);
+        let t0 = Instant::now();
+        run();
+        let grew = peak_rss(pid).saturating_sub(before);
+        assert_eq!(request(http, "GET", "/healthz", "").map(|r| r.0), Some(200), "{name}: served after");
+        rows.push(format!("| {name} | {} MB | {:.0} s |", grew >> 20, t0.elapsed().as_secs_f64()));
+    };
+    let wait_timeouts = |n: f64| {
+        let t0 = Instant::now();
+        while metric(http, "hexaslide_write_timeouts_total") < n && t0.elapsed() < Duration::from_secs(300) {
+            std::thread::sleep(Duration::from_millis(500));
+        }
+    };
+    let big = evaluate_body(100_000, None);
+    case("four 100,000-sample evaluates (3.2 MB each) never read, HTTP/1.1", &mut || {
+        let held: Vec<TcpStream> = (0..4)
+            .map(|_| {
+                let mut c = TcpStream::connect(http).unwrap();
+                let head = format!(
+                    "POST /v1/evaluate HTTP/1.1\r\nHost: localhost\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+                    big.len()
+                );
+                c.write_all(head.as_bytes()).unwrap();
+                c.write_all(big.as_bytes()).unwrap();
+                c
+            })
+            .collect();
+        wait_timeouts(4.0);
+        drop(held);
+    });
+    case("six such evaluates on one HTTP/2 connection, never read", &mut || {
+        let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+        rt.block_on(async {
+            let io = TokioIo::new(tokio::net::TcpStream::connect(http).await.unwrap());
+            let (mut tx, conn) =
+                hyper::client::conn::http2::handshake(TokioExecutor::new(), io).await.unwrap();
+            let conn = tokio::spawn(conn);
+            let mut pending = Vec::new();
+            for _ in 0..6 {
+                let req = hyper::Request::post(format!("http://{http}/v1/evaluate"))
+                    .header("content-type", "application/json")
+                    .body(Full::new(Bytes::from(big.clone())))
+                    .unwrap();
+                tx.ready().await.unwrap();
+                pending.push(tx.send_request(req));
+            }
+            let mut bodies = Vec::new();
+            for p in pending {
+                if let Ok(r) = p.await {
+                    bodies.push(r.into_body());
+                }
+            }
+            let _ = tokio::time::timeout(Duration::from_secs(300), conn).await;
+            drop(bodies);
+        });
+    });
+    case("three 10 MB G-code programs to /v1/plan", &mut || {
+        let mut g = String::from("G21 G90\\nG1 F3000 X0 Y0 Z0\\n");
+        let mut k = 0;
+        while g.len() < 10_000_000 {
+            g.push_str(&format!("G1 X{:.3} Y{:.3}\\n", (k % 2) as f64 * 20.0, (k % 1000) as f64 * 0.02));
+            k += 1;
+        }
+        let body = format!(r#"{{"gcode": "{g}"}}"#);
+        let threads: Vec<_> = (0..3)
+            .map(|_| {
+                let body = body.clone();
+                std::thread::spawn(move || request(http, "POST", "/v1/plan", &body).map(|r| r.0))
+            })
+            .collect();
+        for t in threads {
+            assert_eq!(t.join().unwrap(), Some(413), "refused by limits.max_moves");
+        }
+    });
+    case("1,024 idle connections from one address", &mut || {
+        let held: Vec<_> = (0..1024).filter_map(|_| TcpStream::connect(http).ok()).collect();
+        std::thread::sleep(Duration::from_secs(2));
+        drop(held);
+    });
+    case("1,000 unfinished 400 KB header blocks", &mut || {
+        let pad = "a".repeat(400 << 10);
+        let held: Vec<_> = (0..1000)
+            .filter_map(|_| {
+                let mut c = TcpStream::connect(http).ok()?;
+                c.set_write_timeout(Some(Duration::from_millis(200))).ok()?;
+                let _ = write!(c, "GET /healthz HTTP/1.1\r\nHost: localhost\r\nX-Pad: {pad}");
+                Some(c)
+            })
+            .collect();
+        std::thread::sleep(Duration::from_secs(2));
+        drop(held);
+    });
+    eprintln!("| case | peak RSS growth | took |\n|---|---|---|\n{}", rows.join("\n"));
+}
