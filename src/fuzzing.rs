@@ -132,7 +132,7 @@ pub fn grpc_request(data: &[u8]) {
 }
 
 fn run_translate(req: &TranslateRequest) {
-    if let Ok(r) = translate(&Robots::builtin(), req) {
+    if let Ok(r) = translate(&Robots::builtin(), req, None) {
         serde_json::to_string(&r).expect("a translation encodes as JSON");
     }
 }

@@ -537,7 +537,7 @@ fn gcode_command(
         gcode: read_input(file)?,
         gcode_options,
     };
-    match api::gcode::translate(&robots, &req) {
+    match api::gcode::translate(&robots, &req, None) {
         Ok(resp) => {
             write_json(&resp, pretty)?;
             Ok(ExitCode::SUCCESS)

@@ -18,6 +18,9 @@ pub enum ErrorKind {
     /// The joints lock under friction: no consistent joint friction exists at this state
     /// (HTTP 422, FAILED_PRECONDITION; details name the joints).
     SelfLocking,
+    /// The request is over a cost limit of the caller's, e.g. a G-code program with more moves
+    /// than the server takes (HTTP 413, RESOURCE_EXHAUSTED).
+    TooLarge,
 }
 
 /// An error with the path of the field it concerns (e.g. `samples[3].pose[2]`) and, where one
@@ -86,6 +89,11 @@ impl ApiError {
     /// A self-locking verdict (the details name the joints).
     pub fn self_locking(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self::new(ErrorKind::SelfLocking, field.into(), message.into())
+    }
+
+    /// A request over a cost limit.
+    pub fn too_large(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::TooLarge, field.into(), message.into())
     }
 
     /// An unknown-robot error.

@@ -214,16 +214,26 @@ pub fn options(robot: &Robot, dto: Option<&GcodeOptionsDto>) -> Result<Options, 
 
 /// A program error on the wire: field `gcode`, with line and column.
 pub fn gcode_error(e: GcodeError) -> ApiError {
+    if e.too_large {
+        let message = format!(
+            "{} (limits.max_moves, the server's limit per request): split the program into several plans",
+            e.message
+        );
+        return ApiError::too_large("gcode", message).at(e.line, e.column);
+    }
     ApiError::invalid("gcode", e.message).at(e.line, e.column)
 }
 
-/// Translates `text` for `robot`.
+/// Translates `text` for `robot`, refusing it (413) as soon as it has more than `max_moves`
+/// moves (`None`: no limit): the rest of the text is then never translated.
 pub fn translate_program(
     robot: &Robot,
     text: &str,
     dto: Option<&GcodeOptionsDto>,
+    max_moves: Option<usize>,
 ) -> Result<Translation, ApiError> {
-    let o = options(robot, dto)?;
+    let mut o = options(robot, dto)?;
+    o.max_moves = max_moves;
     crate::gcode::translate(text, &o).map_err(gcode_error)
 }
 
@@ -286,10 +296,15 @@ pub fn translation_out(t: &Translation) -> TranslateResponse {
     }
 }
 
-/// `hexaslide gcode` / `POST /v1/gcode/translate`.
-pub fn translate(robots: &Robots, req: &TranslateRequest) -> Result<TranslateResponse, ApiError> {
+/// `hexaslide gcode` / `POST /v1/gcode/translate`, with at most `max_moves` moves (`None`:
+/// no limit).
+pub fn translate(
+    robots: &Robots,
+    req: &TranslateRequest,
+    max_moves: Option<usize>,
+) -> Result<TranslateResponse, ApiError> {
     let robot = robots.resolve(&req.robot)?;
-    let t = translate_program(&robot, &req.gcode, req.gcode_options.as_ref())?;
+    let t = translate_program(&robot, &req.gcode, req.gcode_options.as_ref(), max_moves)?;
     Ok(translation_out(&t))
 }
 

@@ -459,7 +459,7 @@ pub fn to_core(
     req: &PlanRequest,
     max_samples: usize,
 ) -> Result<(super::evaluate::Prepared, PathInput, PlanOptions), ApiError> {
-    let p = prepare_plan(robots, req, max_samples)?;
+    let p = prepare_plan(robots, req, max_samples, None)?;
     Ok((p.prepared, p.input, p.opts))
 }
 
@@ -469,8 +469,9 @@ fn gcode_waypoints(
     robot: &crate::model::Robot,
     req: &PlanRequest,
     text: &str,
+    max_moves: Option<usize>,
 ) -> Result<(Vec<Waypoint>, crate::gcode::Translation), ApiError> {
-    let t = super::gcode::translate_program(robot, text, req.gcode_options.as_ref())?;
+    let t = super::gcode::translate_program(robot, text, req.gcode_options.as_ref(), max_moves)?;
     let cap = req.limits.as_ref().and_then(|l| l.feed);
     if let Some(c) = cap
         && !(c.is_finite() && c > 0.0)
@@ -486,11 +487,13 @@ fn gcode_waypoints(
 }
 
 /// Converts a request into the core's inputs (validated), translating its program if it has
-/// one.
+/// one; a program with more than `max_moves` moves (`None`: no limit) is refused (413) as soon
+/// as its translation passes the limit.
 pub fn prepare_plan(
     robots: &Robots,
     req: &PlanRequest,
     max_samples: usize,
+    max_moves: Option<usize>,
 ) -> Result<PreparedPlan, ApiError> {
     let p = prepare(
         robots,
@@ -520,7 +523,7 @@ pub fn prepare_plan(
             }
             (w.as_slice(), None)
         }
-        (None, Some(text)) => (&[][..], Some(gcode_waypoints(&p.robot, req, text)?)),
+        (None, Some(text)) => (&[][..], Some(gcode_waypoints(&p.robot, req, text, max_moves)?)),
     };
     if gcode.is_none() && dtos.len() < 2 {
         return Err(ApiError::invalid("waypoints", format!("need at least 2 waypoints, got {}", dtos.len())));
@@ -709,7 +712,7 @@ pub fn plan_error(e: PlanError) -> ApiError {
 
 /// Runs a plan request.
 pub fn run_plan(robots: &Robots, req: &PlanRequest, max_samples: usize) -> Result<PlanResponse, ApiError> {
-    let p = prepare_plan(robots, req, max_samples)?;
+    let p = prepare_plan(robots, req, max_samples, None)?;
     let result = p.plan()?;
     Ok(p.response(&result))
 }

@@ -90,7 +90,7 @@ pub struct Lexer {
 }
 
 fn err(line: usize, column: usize, message: impl Into<String>) -> GcodeError {
-    GcodeError { line, column, message: message.into() }
+    GcodeError { line, column, message: message.into(), too_large: false }
 }
 
 impl Lexer {

@@ -105,6 +105,11 @@ pub struct Options {
     pub rapid: RapidMode,
     /// The corner tolerance (m) of a `G64` without P; `None`: 0 (exact stop) and a warning.
     pub plain_g64_tolerance: Option<f64>,
+    /// The most moves (waypoints after the start) the caller takes; `None`: no limit. A longer
+    /// program is refused ([`GcodeError::too_large`]) at the line of its first move beyond the
+    /// limit, as soon as that line is read: the rest is never translated, so the translation's
+    /// memory stays bounded by the limit whatever the text's length.
+    pub max_moves: Option<usize>,
 }
 
 impl Options {
@@ -121,6 +126,7 @@ impl Options {
             angles: AngleConvention::Direct,
             rapid: RapidMode::Linear,
             plain_g64_tolerance: None,
+            max_moves: None,
         }
     }
 }
@@ -136,6 +142,9 @@ pub struct GcodeError {
     pub column: usize,
     /// What is wrong.
     pub message: String,
+    /// The program is over the caller's [`Options::max_moves`]: a cost limit, not a fault of
+    /// the program.
+    pub too_large: bool,
 }
 
 impl fmt::Display for GcodeError {

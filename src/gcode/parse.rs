@@ -198,7 +198,7 @@ impl Block {
 }
 
 fn err(line: usize, column: usize, message: impl Into<String>) -> GcodeError {
-    GcodeError { line, column, message: message.into() }
+    GcodeError { line, column, message: message.into(), too_large: false }
 }
 
 /// A G or M number in tenths: within 1e-4 of an integer or a tenth, >= 0.

@@ -111,7 +111,7 @@ struct State<'a> {
 }
 
 fn err(line: usize, column: usize, message: impl Into<String>) -> GcodeError {
-    GcodeError { line, column, message: message.into() }
+    GcodeError { line, column, message: message.into(), too_large: false }
 }
 
 /// Shortest decimal of a value for messages.
@@ -266,6 +266,18 @@ pub fn translate(text: &str, opts: &Options) -> Result<Translation, GcodeError> 
             LineKind::Words => {
                 parse(line, &lexer.words, &mut block)?;
                 ended = execute(&mut st, line, &block)?;
+                if let Some(max) = opts.max_moves
+                    && st.out.waypoints.len() > max.saturating_add(1)
+                {
+                    return Err(GcodeError {
+                        line,
+                        column: 1,
+                        message: format!(
+                            "the program has more than {max} moves by this line, over the limit of {max} moves"
+                        ),
+                        too_large: true,
+                    });
+                }
             }
         }
         first_nonblank = false;

@@ -186,6 +186,9 @@ impl ServiceError {
                     "urn:hexaslide:problem:self-locking",
                     "The joints lock under friction",
                 ),
+                ErrorKind::TooLarge => {
+                    (StatusCode::PAYLOAD_TOO_LARGE, "urn:hexaslide:problem:too-large", "Request too large")
+                }
                 _ => (StatusCode::BAD_REQUEST, "urn:hexaslide:problem:invalid-input", "Invalid input"),
             },
             Self::TooLarge { .. } => {
@@ -232,6 +235,7 @@ impl ServiceError {
             Self::Api(e) => match e.kind {
                 ErrorKind::NotFound => Code::NotFound,
                 ErrorKind::Infeasible | ErrorKind::SelfLocking => Code::FailedPrecondition,
+                ErrorKind::TooLarge => Code::ResourceExhausted,
                 _ => Code::InvalidArgument,
             },
             Self::TooLarge { .. } | Self::Overloaded | Self::RateLimited(_) => Code::ResourceExhausted,

@@ -582,7 +582,7 @@ fn compute_errors(responses: &mut Map<String, Value>) {
         ("408", "the body did not arrive within limits.body_read_timeout_ms"),
         (
             "413",
-            "body over the size limit, more samples (or plan moves: limits.max_moves) than the server's limit, or an answer larger than limits.answer_memory_bytes",
+            "body over the size limit, more samples (or moves: limits.max_moves; a G-code program's with the `line` and `column` of its first move beyond it) than the server's limit, or an answer larger than limits.answer_memory_bytes",
         ),
         ("415", "without tokens: a body not sent as application/json (`field` content-type)"),
         ("421", "without tokens: a Host that is not a loopback name nor in allowed_hosts (`field` host)"),

@@ -84,7 +84,8 @@ pub fn plan_unsampled(
 ) -> Result<(PlanResponse, SampleCursor), ServiceError> {
     deadline.check()?;
     let limits = state.limits();
-    let mut p = crate::api::plan::prepare_plan(&state.robots(), req, limits.max_samples)?;
+    let mut p =
+        crate::api::plan::prepare_plan(&state.robots(), req, limits.max_samples, Some(limits.max_moves))?;
     let (moves, max_moves) = (p.input.waypoints.len().saturating_sub(1), limits.max_moves);
     if moves > max_moves {
         let (field, what) =

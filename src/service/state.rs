@@ -396,7 +396,7 @@ impl AppState {
         &self,
         req: &api::gcode::TranslateRequest,
     ) -> Result<api::gcode::TranslateResponse, ServiceError> {
-        Ok(api::gcode::translate(&self.robots(), req)?)
+        Ok(api::gcode::translate(&self.robots(), req, Some(self.limits().max_moves))?)
     }
 
     /// `api::capacity::capacity`: the datasheet.

@@ -179,11 +179,18 @@ fn a_plan_over_the_move_limit_is_refused_before_any_timing() {
     assert_eq!(status, 413, "{body}");
     let p: serde_json::Value = serde_json::from_str(&body).unwrap();
     assert_eq!(p["field"], "gcode", "{p}");
-    // The zigzag's 4,000 lines (the first G1 goes to the start pose, the program zero: no move).
+    // Refused at the 101st move, read on line 103 (the first G1 goes to the start pose, the
+    // program zero: no move), before the other 3,899 lines are translated.
     let detail = p["detail"].as_str().unwrap();
-    assert!(detail.contains("4000 the program's moves exceed the server's limit of 100"), "{detail}");
+    assert!(detail.contains("more than 100 moves by this line"), "{detail}");
     assert!(detail.contains("limits.max_moves"), "{detail}");
+    assert_eq!((p["line"].as_u64(), p["column"].as_u64()), (Some(103), Some(1)), "{p}");
     assert!(t0.elapsed() < Duration::from_secs(5), "refused before the timing: {:?}", t0.elapsed());
+    // The translation alone has the same limit.
+    let gcode = long_gcode_plan(4000).replace(r#", "sample_period": 0.01"#, "");
+    let (status, body) = request(s.http, "POST", "/v1/gcode/translate", &gcode).expect("an answer");
+    assert_eq!(status, 413, "{body}");
+    assert!(body.contains("\"line\":103") && body.contains("limits.max_moves"), "{body}");
     let waypoints: Vec<String> = (0..=101)
         .map(|k| format!(r#"{{"pose":[{},0,0.93,0,0,0]}}"#, if k % 2 == 0 { 0.0 } else { 0.01 }))
         .collect();

@@ -856,7 +856,8 @@ fn data(name: &str) -> std::path::PathBuf {
 fn translation_json(name: &str) -> String {
     let text = std::fs::read_to_string(data(name)).unwrap();
     let req = api::gcode::TranslateRequest { robot: Default::default(), gcode: text, gcode_options: None };
-    let resp = api::gcode::translate(&Robots::builtin(), &req).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let resp =
+        api::gcode::translate(&Robots::builtin(), &req, None).unwrap_or_else(|e| panic!("{name}: {e}"));
     serde_json::to_string_pretty(&resp).unwrap() + "\n"
 }
 
@@ -935,7 +936,7 @@ fn the_fusion_job_switches_planes() {
 
 fn plan_program(text: &str, timing: &str) -> hexaslide::planner::plan::Plan {
     let req = plan_request(text, timing);
-    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES).unwrap();
+    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES, None).unwrap();
     p.plan().unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -954,7 +955,7 @@ fn plan_request(text: &str, timing: &str) -> api::plan::PlanRequest {
 fn a_translated_program_plans_and_its_blocks_tile_the_time() {
     let text = std::fs::read_to_string(data("freecad_mm.ngc")).unwrap();
     let req = plan_request(&text, "machine");
-    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES).unwrap();
+    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES, None).unwrap();
     let plan = p.plan().unwrap_or_else(|e| panic!("{e}"));
     let resp = p.response(&plan);
     assert!(resp.checks.ok, "{:?}", resp.checks.violations);
@@ -987,7 +988,7 @@ fn dwell_blocks_and_feed_caps() {
     let text = "G21 G1 X5 F600\nG4 P0.5\nG4 P0.25 X10\nG0 X0\nM2";
     let mut req = plan_request(text, "coordinate");
     req.limits.as_mut().unwrap().feed = Some(0.005);
-    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES).unwrap();
+    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES, None).unwrap();
     // min(F, limits.feed) on feed moves; none on the G0 (and none on the path).
     let feeds: Vec<_> = p.input.waypoints.iter().map(|w| w.feed).collect();
     assert_eq!(feeds, [None, Some(0.005), Some(0.005), None]);

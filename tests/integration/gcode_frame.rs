@@ -95,7 +95,7 @@ fn paper_gravity() -> [f64; 3] {
 fn translate(text: &str, options: Value) -> Result<api::gcode::TranslateResponse, api::ApiError> {
     let req = json!({ "gcode": text, "gcode_options": options }).to_string();
     let req: api::gcode::TranslateRequest = api::from_json(&req)?;
-    api::gcode::translate(&Robots::builtin(), &req)
+    api::gcode::translate(&Robots::builtin(), &req, None)
 }
 
 fn pose_of(t: &api::gcode::TranslateResponse, i: usize) -> Pose {
@@ -192,7 +192,7 @@ fn a_robot_whose_gravity_is_minus_z_gets_the_identity_by_default() {
         gcode: "G21 G0 Z5\nG1 X10 Y10 F600\nM2".into(),
         gcode_options: None,
     };
-    let t = api::gcode::translate(&Robots::builtin(), &req).unwrap();
+    let t = api::gcode::translate(&Robots::builtin(), &req, None).unwrap();
     assert_eq!(t.work_rotation, IDENTITY);
     assert_eq!(pose_of(&t, 1), [0.0, 0.0, HZ + 0.005, 0.0, 0.0, 0.0]);
     assert_eq!(pose_of(&t, 2), [0.01, 0.01, HZ + 0.005, 0.0, 0.0, 0.0]);
@@ -203,7 +203,7 @@ fn a_robot_whose_gravity_is_minus_z_gets_the_identity_by_default() {
 fn planned_sweep(text: &str, line: usize, centre: [f64; 3], axis: [f64; 3]) -> f64 {
     let req: api::plan::PlanRequest =
         api::from_json(&json!({ "gcode": text, "sample_period": 0.01 }).to_string()).unwrap();
-    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES).unwrap();
+    let p = api::plan::prepare_plan(&Robots::builtin(), &req, api::plan::MAX_SAMPLES, None).unwrap();
     let plan = p.plan().unwrap_or_else(|e| panic!("{e}"));
     let resp = p.response(&plan);
     let b = resp.blocks.as_ref().unwrap().iter().find(|b| b.line == line).unwrap();
@@ -603,4 +603,28 @@ fn the_core_reads_a_program_in_the_frame_of_its_options() {
     let pi = Options { angles: AngleConvention::PiUvw, ..o };
     let t = gcode::translate("G21 G0 A90\nM2", &pi).unwrap_err().to_string();
     assert!(t.starts_with("gcode:1:5: A90 B0 C0 gives psi = 90"), "{t}");
+}
+
+/// `Options::max_moves`: a program is refused at the line of its first move beyond the limit
+/// (counted here by hand: comments, blank lines, modal words and dwell-free lines are not
+/// moves), and one exactly at the limit is translated whole.
+#[test]
+fn the_move_limit_stops_the_translation_at_the_line_of_the_first_move_beyond_it() {
+    let text = "G21 G90 G1 F600\n(a comment)\n\nX1\nY1\nG4 P0.5\nX0\nM2\n";
+    // Moves: X1 (line 4), Y1 (line 5), X0 (line 7), and the dwell (line 6) if it is a waypoint
+    // of its own: either way X0 is the last.
+    let mut o = Options::new(HOME, [0.0, 0.0, -9.81]);
+    o.units = None;
+    let whole = gcode::translate(text, &o).unwrap();
+    let moves = whole.waypoints.len() - 1;
+    o.max_moves = Some(moves);
+    assert_eq!(gcode::translate(text, &o).unwrap().waypoints.len() - 1, moves, "at the limit: whole");
+    o.max_moves = Some(moves - 1);
+    let e = gcode::translate(text, &o).unwrap_err();
+    assert!(e.too_large, "{e}");
+    assert_eq!((e.line, e.column), (7, 1), "the last move, X0, is the first beyond: {e}");
+    assert!(e.message.contains(&format!("more than {} moves", moves - 1)), "{e}");
+    o.max_moves = Some(1);
+    let e = gcode::translate(text, &o).unwrap_err();
+    assert_eq!((e.line, e.too_large), (5, true), "the second move, Y1: {e}");
 }

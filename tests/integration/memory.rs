@@ -329,7 +329,14 @@ fn peak_rss_under_abuse() {
                     bodies.push(r.into_body());
                 }
             }
-            let _ = tokio::time::timeout(Duration::from_secs(300), conn).await;
+            // Until the server's write timeout has closed the six streams (or the connection).
+            let t0 = Instant::now();
+            while !conn.is_finished()
+                && metric(http, "hexaslide_write_timeouts_total") < 10.0
+                && t0.elapsed() < Duration::from_secs(300)
+            {
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
             drop(bodies);
         });
     });
