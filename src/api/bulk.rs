@@ -403,6 +403,9 @@ pub fn encode_sample(buf: &mut Vec<u8>, sample: &SampleOut) -> Result<(), serde_
         stroke_margin,
         singularity,
         violations,
+        motor_torque,
+        motor_speed,
+        motor_position,
     } = sample;
     let numbers = &mut zmij::Buffer::new();
     buf.reserve(5 + 25 * 24 + 80);
@@ -421,6 +424,15 @@ pub fn encode_sample(buf: &mut Vec<u8>, sample: &SampleOut) -> Result<(), serde_
     optional(buf, b",\"stroke_margin\":", stroke_margin)?;
     optional(buf, b",\"singularity\":", singularity)?;
     optional(buf, b",\"violations\":", violations)?;
+    for (key, v) in [
+        (&b",\"motor_torque\":"[..], motor_torque),
+        (b",\"motor_speed\":", motor_speed),
+        (b",\"motor_position\":", motor_position),
+    ] {
+        if let Some(v) = v {
+            six(buf, numbers, key, v);
+        }
+    }
     buf.push(b'}');
     Ok(())
 }

@@ -2,9 +2,9 @@
 //! `hexaslide evaluate --csv`, `POST /v1/plan` with `Accept: text/csv`): one row per sample,
 //! one column per number, named alike in all of them. A column is named
 //! `QUANTITY[_LEG]_UNIT`: the quantity, the leg 1..6 for per-leg numbers, and the SI unit
-//! (`s`, `m`, `rad`, `N`, `m_per_s`, `m_per_s2`, `rad_per_s`, `rad_per_s2`), none for a pure
-//! number: `t_s`, `x_m`, `vpsi_rad_per_s`, `slider_position_1_m`, `force_6_N`,
-//! `t1_condition`. Numbers are written in Rust's shortest form that parses back to the same
+//! (`s`, `m`, `rad`, `N`, `m_per_s`, `m_per_s2`, `rad_per_s`, `rad_per_s2`, and for a robot with
+//! drives `Nm`, `rpm`, `counts`), none for a pure number: `t_s`, `x_m`, `vpsi_rad_per_s`,
+//! `slider_position_1_m`, `force_6_N`, `motor_torque_1_Nm`, `t1_condition`. Numbers are written in Rust's shortest form that parses back to the same
 //! double; a plan's times as the exact multiple of the period they are ([`time_text`]).
 
 use std::io::{self, Write};
@@ -21,6 +21,10 @@ const PER_LEG: [(&str, &str); 4] = [
     ("slider_acceleration", "m_per_s2"),
     ("force", "N"),
 ];
+/// The motor setpoints of a robot with drives, with their units.
+const MOTOR: [(&str, &str); 3] =
+    [("motor_torque", "Nm"), ("motor_speed", "rpm"), ("motor_position", "counts")];
+
 /// The pose, its rates and their accelerations (a plan's `pose_state`), with their units.
 const POSE_STATE: [(&str, &str); 18] = [
     ("x", "m"),
@@ -70,15 +74,18 @@ fn values<'a, W: Write + ?Sized>(out: &mut W, v: impl IntoIterator<Item = &'a f6
 /// The plan's samples: `t_s`, the pose `x_m` .. `phi_rad`, its rates `vx_m_per_s` ..
 /// `vphi_rad_per_s` and `ax_m_per_s2` .. `aphi_rad_per_s2` (with the `pose_state` group), then
 /// `slider_position_1_m..6`, `slider_velocity_1_m_per_s..6`, `slider_acceleration_1_m_per_s2..6`,
-/// `force_1_N..6`.
+/// `force_1_N..6`, and for a robot with drives `motor_torque_1_Nm..6`, `motor_speed_1_rpm..6`,
+/// `motor_position_1_counts..6`.
 pub fn write_plan<W: Write + ?Sized>(out: &mut W, resp: &PlanResponse) -> io::Result<()> {
     let pose_state = resp.samples.first().is_some_and(|s| s.pose.is_some());
-    write_plan_header(out, pose_state)?;
+    let motor = resp.samples.first().is_some_and(|s| s.motor_torque.is_some());
+    write_plan_header(out, pose_state, motor)?;
     write_plan_rows(out, &resp.samples, 0, resp.samples.len(), resp.sample_period)
 }
 
-/// The header line of a plan's CSV ([`write_plan`]).
-pub fn write_plan_header<W: Write + ?Sized>(out: &mut W, pose_state: bool) -> io::Result<()> {
+/// The header line of a plan's CSV ([`write_plan`]): with the pose state and the motor
+/// setpoints as asked.
+pub fn write_plan_header<W: Write + ?Sized>(out: &mut W, pose_state: bool, motor: bool) -> io::Result<()> {
     write!(out, "t_s")?;
     if pose_state {
         for (name, unit) in POSE_STATE {
@@ -88,7 +95,25 @@ pub fn write_plan_header<W: Write + ?Sized>(out: &mut W, pose_state: bool) -> io
     for (q, unit) in PER_LEG {
         legs(out, q, unit)?;
     }
+    if motor {
+        for (q, unit) in MOTOR {
+            legs(out, q, unit)?;
+        }
+    }
     writeln!(out)
+}
+
+/// The motor setpoints of a sample, when it has them.
+fn motor_values<W: Write + ?Sized>(
+    out: &mut W,
+    torque: &Option<[f64; 6]>,
+    speed: &Option<[f64; 6]>,
+    position: &Option<[f64; 6]>,
+) -> io::Result<()> {
+    if let (Some(t), Some(s), Some(p)) = (torque, speed, position) {
+        values(out, t.iter().chain(s).chain(p))?;
+    }
+    Ok(())
 }
 
 /// The rows of a plan's samples `first..` of `count` (the plan's), at `period`.
@@ -108,13 +133,16 @@ pub fn write_plan_rows<W: Write + ?Sized>(
             out,
             s.slider_position.iter().chain(&s.slider_velocity).chain(&s.slider_acceleration).chain(&s.force),
         )?;
+        motor_values(out, &s.motor_torque, &s.motor_speed, &s.motor_position)?;
         writeln!(out)?;
     }
     Ok(())
 }
 
 /// The evaluate answer's samples: `t_s`, `slider_position_1_m..6`, `slider_velocity_1_m_per_s..6`,
-/// `slider_acceleration_1_m_per_s2..6`, `force_1_N..6`, then the per-leg numbers of the included
+/// `slider_acceleration_1_m_per_s2..6`, `force_1_N..6`, for a robot with drives
+/// `motor_torque_1_Nm..6`, `motor_speed_1_rpm..6`, `motor_position_1_counts..6`, then the per-leg
+/// numbers of the included
 /// groups: `stroke_margin_1_m..6`; `u_angle_1_rad..6`, `s_angle_1_rad..6`; `t1_condition` (empty
 /// when T1 is singular), `min_transmission`, `min_transmission_leg`; `violations` (the
 /// count at the sample); and `contributions` as `slider_inertia_1_N..6` .. `s_friction_1_N..6`. The vector
@@ -125,6 +153,11 @@ pub fn write_evaluate<W: Write + ?Sized>(out: &mut W, resp: &EvaluateResponse) -
     write!(out, "t_s")?;
     for (q, unit) in PER_LEG {
         legs(out, q, unit)?;
+    }
+    if has(|s| s.motor_torque.is_some()) {
+        for (q, unit) in MOTOR {
+            legs(out, q, unit)?;
+        }
     }
     if has(|s| s.stroke_margin.is_some()) {
         legs(out, "stroke_margin", "m")?;
@@ -151,6 +184,7 @@ pub fn write_evaluate<W: Write + ?Sized>(out: &mut W, resp: &EvaluateResponse) -
             out,
             s.slider_position.iter().chain(&s.slider_velocity).chain(&s.slider_acceleration).chain(&s.force),
         )?;
+        motor_values(out, &s.motor_torque, &s.motor_speed, &s.motor_position)?;
         if let Some(m) = &s.stroke_margin {
             values(out, m)?;
         }

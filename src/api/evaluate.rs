@@ -10,7 +10,7 @@ use super::robots::{RobotRef, Robots};
 use crate::checks::{self, Violation};
 use crate::dynamics::{
     Contributions, Dynamics, DynamicsError, DynamicsOptions, FRICTION_MAX_ITERATIONS, FRICTION_TOLERANCE,
-    LockedJoint, Wrench, force_contributions,
+    LockedJoint, Wrench, force_contributions, motor_setpoints,
 };
 use crate::kinematics::forward::singularity_from;
 use crate::kinematics::{IkError, Kinematics, LinkModel, PoseState, Singularity};
@@ -418,6 +418,16 @@ pub struct SampleOut {
     /// Limits broken at this sample.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub violations: Option<Vec<ViolationOut>>,
+    /// Motor torque feedforward per leg (N·m); present when the robot has drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_torque: Option<[f64; LEGS]>,
+    /// Motor speed per leg (rpm); present when the robot has drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_speed: Option<[f64; LEGS]>,
+    /// Motor position per leg (encoder counts from lambda = 0); present when the robot has
+    /// drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_position: Option<[f64; LEGS]>,
 }
 
 /// The answer.
@@ -591,11 +601,14 @@ pub fn sample_out(
     let violations = has(Group::Violations).then(|| {
         checks::violations(robot, kin, Some(&dynamics.force), sing.as_ref()).iter().map(Into::into).collect()
     });
+    let (lambda, lambda_dot, lambda_ddot) = (kin.lambda(), kin.lambda_dot(), kin.lambda_ddot());
+    let motor =
+        robot.drives().map(|d| motor_setpoints(d, &lambda, &lambda_dot, &lambda_ddot, &dynamics.force));
     SampleOut {
         t,
-        slider_position: kin.lambda(),
-        slider_velocity: kin.lambda_dot(),
-        slider_acceleration: kin.lambda_ddot(),
+        slider_position: lambda,
+        slider_velocity: lambda_dot,
+        slider_acceleration: lambda_ddot,
         force: dynamics.force,
         reactions: has(Group::Reactions).then(|| {
             Box::new(ReactionsOut {
@@ -628,6 +641,9 @@ pub fn sample_out(
         stroke_margin: has(Group::StrokeMargin).then(|| checks::stroke_margins(robot, kin)),
         singularity: sing.as_ref().filter(|_| has(Group::Singularity)).map(Into::into),
         violations,
+        motor_torque: motor.map(|m| m.torque),
+        motor_speed: motor.map(|m| m.speed_rpm),
+        motor_position: motor.map(|m| m.position_counts),
     }
 }
 

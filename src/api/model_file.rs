@@ -6,8 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use super::error::{ApiError, from_json, from_toml};
 use crate::model::{
-    FrictionSpec, LegSpec, LimitsSpec, LinkSpec, MassProperties, Robot, RobotSpec, paper_spec,
+    DriveSpec, DrivesSpec, FrictionSpec, LegSpec, LimitsSpec, LinkSpec, MassProperties, Robot, RobotSpec,
+    paper_spec,
 };
+
+/// `friction.screw_lead` when neither it nor a drive gives a lead (m/rev).
+pub const DEFAULT_SCREW_LEAD: f64 = 0.01;
 
 /// An inertia matrix: either its diagonal `[Ixx, Iyy, Izz]` or the full 3x3 rows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -68,6 +72,61 @@ pub struct LegFile {
     /// Universal joint's fixed axis (base frame); default unit(a x n) at the home pose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u_axis: Option<[f64; 3]>,
+    /// This leg's drive: its fields replace the robot's `[drive]` field by field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive: Option<DriveFile>,
+}
+
+/// A servo drive on a ball screw (`[drive]` for every leg, `legs[i].drive` per leg). After
+/// the merge `efficiency`, `motor_inertia`, `screw_inertia` and `encoder_counts` are needed;
+/// `screw_lead` defaults to `friction.screw_lead` and `gear_ratio` to 1.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveFile {
+    /// m per screw revolution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub screw_lead: Option<f64>,
+    /// 0 < efficiency <= 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efficiency: Option<f64>,
+    /// Rotor inertia (kg·m²).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_inertia: Option<f64>,
+    /// Screw inertia, screw side (kg·m²).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub screw_inertia: Option<f64>,
+    /// Motor revolutions per screw revolution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gear_ratio: Option<f64>,
+    /// Counts per motor revolution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub encoder_counts: Option<f64>,
+}
+
+impl DriveFile {
+    /// As the core's drive (checked by the model).
+    pub fn to_core(&self) -> DriveSpec {
+        DriveSpec {
+            screw_lead: self.screw_lead,
+            efficiency: self.efficiency,
+            motor_inertia: self.motor_inertia,
+            screw_inertia: self.screw_inertia,
+            gear_ratio: self.gear_ratio,
+            encoder_counts: self.encoder_counts,
+        }
+    }
+
+    /// The file form of a core drive.
+    pub fn from_core(d: &DriveSpec) -> Self {
+        Self {
+            screw_lead: d.screw_lead,
+            efficiency: d.efficiency,
+            motor_inertia: d.motor_inertia,
+            screw_inertia: d.screw_inertia,
+            gear_ratio: d.gear_ratio,
+            encoder_counts: d.encoder_counts,
+        }
+    }
 }
 
 /// The links.
@@ -113,7 +172,8 @@ impl BodyFile {
     }
 }
 
-/// Friction; every field defaults to 0 (no friction) except `screw_lead` (0.01 m/rev).
+/// Friction; every field defaults to 0 (no friction) except `screw_lead` (the drive's lead,
+/// else 0.01 m/rev).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FrictionFile {
@@ -123,8 +183,9 @@ pub struct FrictionFile {
     pub slider_coulomb: f64,
     /// tau_b (N·m).
     pub screw_torque: f64,
-    /// Ball-screw lead (m/rev).
-    pub screw_lead: f64,
+    /// Ball-screw lead (m/rev). Absent: the drive's `screw_lead`, else 0.01.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub screw_lead: Option<f64>,
     /// c_u (N·m·s/rad).
     pub u_viscous: f64,
     /// k_u (m).
@@ -141,7 +202,7 @@ impl Default for FrictionFile {
             slider_viscous: 0.0,
             slider_coulomb: 0.0,
             screw_torque: 0.0,
-            screw_lead: 0.01,
+            screw_lead: None,
             u_viscous: 0.0,
             u_coulomb: 0.0,
             s_viscous: 0.0,
@@ -236,6 +297,9 @@ pub struct RobotFile {
     /// Limits (the built-in defaults if absent).
     #[serde(default)]
     pub limits: LimitsFile,
+    /// The drive of every leg (absent: none, unless the legs give their own).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive: Option<DriveFile>,
 }
 
 impl RobotFile {
@@ -257,11 +321,13 @@ impl RobotFile {
             legs: s
                 .legs
                 .iter()
-                .map(|l| LegFile {
+                .zip(&s.drives.legs)
+                .map(|(l, d)| LegFile {
                     rail_start: l.rail_start.into(),
                     rail_end: l.rail_end.into(),
                     platform_joint: l.platform_joint.into(),
                     u_axis: l.u_axis.map(Into::into),
+                    drive: d.as_ref().map(DriveFile::from_core),
                 })
                 .collect(),
             link: LinkFile {
@@ -278,13 +344,14 @@ impl RobotFile {
                 slider_viscous: f.slider_viscous,
                 slider_coulomb: f.slider_coulomb,
                 screw_torque: f.screw_torque,
-                screw_lead: f.screw_lead,
+                screw_lead: Some(f.screw_lead),
                 u_viscous: f.u_viscous,
                 u_coulomb: f.u_coulomb,
                 s_viscous: f.s_viscous,
                 s_coulomb: f.s_coulomb,
             },
             limits: LimitsFile::from_core(&s.limits),
+            drive: s.drives.common.as_ref().map(DriveFile::from_core),
         }
     }
 
@@ -299,6 +366,12 @@ impl RobotFile {
             t.inertia.check("tool.inertia")?;
         }
         let f = &self.friction;
+        let drives = DrivesSpec {
+            common: self.drive.as_ref().map(DriveFile::to_core),
+            legs: std::array::from_fn(|i| legs[i].drive.as_ref().map(DriveFile::to_core)),
+        };
+        // One lead for the screw friction and the drives: given in either place, it is both.
+        let screw_lead = f.screw_lead.or(drives.screw_lead()).unwrap_or(DEFAULT_SCREW_LEAD);
         let spec = RobotSpec {
             name: self.name.clone(),
             legs: legs.map(|l| LegSpec {
@@ -320,13 +393,14 @@ impl RobotFile {
                 slider_viscous: f.slider_viscous,
                 slider_coulomb: f.slider_coulomb,
                 screw_torque: f.screw_torque,
-                screw_lead: f.screw_lead,
+                screw_lead,
                 u_viscous: f.u_viscous,
                 u_coulomb: f.u_coulomb,
                 s_viscous: f.s_viscous,
                 s_coulomb: f.s_coulomb,
             },
             limits: self.limits.to_core(),
+            drives,
             home: self.home,
         };
         Robot::new(spec).map_err(|e| {
@@ -364,6 +438,12 @@ fn unit_of(table: &str, key: &str) -> Option<&'static str> {
         ("limits", "force") => "N",
         ("limits", "u_angle" | "s_angle") => "rad, from the home link direction",
         ("limits", "max_condition") => "1 (largest condition number of T1)",
+        ("drive" | "legs.drive", "screw_lead") => "m per screw revolution (default friction.screw_lead)",
+        ("drive" | "legs.drive", "efficiency") => "1, 0 < efficiency <= 1 (divides the motor torque)",
+        ("drive" | "legs.drive", "motor_inertia") => "kg·m², rotor, on the motor shaft",
+        ("drive" | "legs.drive", "screw_inertia") => "kg·m², screw side of the gear",
+        ("drive" | "legs.drive", "gear_ratio") => "motor revolutions per screw revolution (default 1)",
+        ("drive" | "legs.drive", "encoder_counts") => "counts per motor revolution",
         _ => return None,
     })
 }

@@ -9,11 +9,11 @@ use super::gcode::{BlockOut, GcodeOptionsDto};
 use super::model_file::BodyFile;
 use super::robots::{RobotRef, Robots};
 pub use super::waypoint::{MoveDto, WaypointDto};
-use crate::dynamics::DynamicsError;
-use crate::model::LEGS;
+use crate::dynamics::{DynamicsError, motor_setpoints};
+use crate::model::{Drive, LEGS};
 use crate::planner::plan::{
-    DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, Plan, PlanError, PlanOptions, TrajectoryViolation,
-    ViolationPolicy, plan, sample_count,
+    DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLE_PERIOD, Plan, PlanError, PlanOptions, PlanSample,
+    TrajectoryViolation, ViolationPolicy, plan, sample_count,
 };
 use crate::planner::trajectory::{Move, PathInput, PathLimits, Waypoint};
 use crate::planner::types::TimingMode;
@@ -192,6 +192,39 @@ pub struct PlanSampleOut {
     pub slider_acceleration: [f64; LEGS],
     /// Feedforward forces (N).
     pub force: [f64; LEGS],
+    /// Motor torque feedforward per leg (N·m); present when the robot has drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_torque: Option<[f64; LEGS]>,
+    /// Motor speed per leg (rpm); present when the robot has drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_speed: Option<[f64; LEGS]>,
+    /// Motor position per leg (encoder counts from lambda = 0); present when the robot has
+    /// drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_position: Option<[f64; LEGS]>,
+}
+
+impl PlanSampleOut {
+    /// The wire form of a planned sample: the pose state with `pose_state`, the motor
+    /// setpoints with `drives`.
+    pub fn new(s: &PlanSample, pose_state: bool, drives: Option<&[Drive; LEGS]>) -> Self {
+        let motor = drives.map(|d| {
+            motor_setpoints(d, &s.slider_position, &s.slider_velocity, &s.slider_acceleration, &s.force)
+        });
+        Self {
+            t: s.t,
+            pose: pose_state.then_some(s.state.pose),
+            velocity: pose_state.then_some(s.state.velocity),
+            acceleration: pose_state.then_some(s.state.acceleration),
+            slider_position: s.slider_position,
+            slider_velocity: s.slider_velocity,
+            slider_acceleration: s.slider_acceleration,
+            force: s.force,
+            motor_torque: motor.map(|m| m.torque),
+            motor_speed: motor.map(|m| m.speed_rpm),
+            motor_position: motor.map(|m| m.position_counts),
+        }
+    }
 }
 
 /// A violation over the trajectory.
@@ -436,7 +469,8 @@ impl PreparedPlan {
 
     /// The answer to this request.
     pub fn response(&self, plan: &Plan) -> PlanResponse {
-        let mut r = response(self.prepared.robot.name(), plan, &self.opts, self.pose_state);
+        let robot = &self.prepared.robot;
+        let mut r = response(robot.name(), plan, &self.opts, self.pose_state, robot.drives());
         if let Some(t) = &self.gcode {
             let gw = t.warnings.iter().map(|w| WarningOut {
                 code: w.code.to_string(),
@@ -715,7 +749,13 @@ pub fn run_plan(robots: &Robots, req: &PlanRequest, max_samples: usize) -> Resul
 }
 
 /// Builds the answer (`opts`: the options it was planned with).
-pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions, pose_state: bool) -> PlanResponse {
+pub fn response(
+    robot: &str,
+    plan: &Plan,
+    opts: &PlanOptions,
+    pose_state: bool,
+    drives: Option<&[Drive; LEGS]>,
+) -> PlanResponse {
     let c = &plan.checks;
     PlanResponse {
         robot: robot.to_string(),
@@ -723,20 +763,7 @@ pub fn response(robot: &str, plan: &Plan, opts: &PlanOptions, pose_state: bool) 
         duration: plan.trajectory.duration(),
         sample_period: opts.sample_period,
         sample_count: plan.samples.len(),
-        samples: plan
-            .samples
-            .iter()
-            .map(|s| PlanSampleOut {
-                t: s.t,
-                pose: pose_state.then_some(s.state.pose),
-                velocity: pose_state.then_some(s.state.velocity),
-                acceleration: pose_state.then_some(s.state.acceleration),
-                slider_position: s.slider_position,
-                slider_velocity: s.slider_velocity,
-                slider_acceleration: s.slider_acceleration,
-                force: s.force,
-            })
-            .collect(),
+        samples: plan.samples.iter().map(|s| PlanSampleOut::new(s, pose_state, drives)).collect(),
         checks: ChecksOut {
             ok: c.ok,
             violations: c.violations.iter().map(Into::into).collect(),

@@ -82,6 +82,11 @@ impl SampleCursor {
         self.pose_state
     }
 
+    /// Whether the samples carry the motor setpoints (the robot has drives).
+    pub fn motor(&self) -> bool {
+        self.robot.drives().is_some()
+    }
+
     /// The sample period (s).
     pub fn period(&self) -> f64 {
         self.opts.sample_period
@@ -108,16 +113,7 @@ impl SampleCursor {
                     None => e,
                 }
             })?;
-            out.push(PlanSampleOut {
-                t: s.t,
-                pose: self.pose_state.then_some(s.state.pose),
-                velocity: self.pose_state.then_some(s.state.velocity),
-                acceleration: self.pose_state.then_some(s.state.acceleration),
-                slider_position: s.slider_position,
-                slider_velocity: s.slider_velocity,
-                slider_acceleration: s.slider_acceleration,
-                force: s.force,
-            });
+            out.push(PlanSampleOut::new(&s, self.pose_state, self.robot.drives()));
         }
         self.next = end;
         Ok(out)

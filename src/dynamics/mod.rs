@@ -43,8 +43,10 @@ use crate::kinematics::{Kinematics, LegMotion, LinkModel};
 use crate::linalg::Lu6;
 use crate::model::{LEGS, Leg, Robot};
 
+pub mod drive;
 mod friction;
 
+pub use drive::{MotorSetpoints, motor_setpoints};
 pub use friction::{FrictionMethod, Joint, LockedJoint};
 
 fn locked_list(joints: &[LockedJoint]) -> String {

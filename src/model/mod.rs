@@ -9,8 +9,10 @@
 //! Frames: the base frame O is fixed to the ground; the platform frame is fixed to the platform
 //! at the tool point C. See `../shared/conventions.md` and the README's "Conventions" section.
 
+mod drive;
 mod paper;
 
+pub use drive::{Drive, DriveSpec, DrivesSpec};
 pub use paper::{PAPER_HOME_Z, paper_spec};
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -143,6 +145,8 @@ pub struct RobotSpec {
     pub friction: FrictionSpec,
     /// Limits.
     pub limits: LimitsSpec,
+    /// Servo drives (screw, motor, encoder), for every leg or per leg; none by default.
+    pub drives: DrivesSpec,
     /// Home pose: the reference for joint deflections and the default starting guess of
     /// forward kinematics.
     pub home: Pose,
@@ -187,6 +191,8 @@ pub struct Robot {
     /// What the dynamics moves with the platform: the platform, the tool, and a payload from
     /// [`Robot::with_payload`].
     platform: MassProperties,
+    /// The six legs' drives, when the spec gives them.
+    drives: Option<[Drive; LEGS]>,
 }
 
 /// Why a [`RobotSpec`] (or a payload) was refused. Each variant names the field, as a path
@@ -234,6 +240,24 @@ pub enum ModelError {
         /// Smallest eigenvalue (kg·m²).
         min_eigenvalue: f64,
     },
+    /// A number above its largest allowed value.
+    #[error("{field}: must be <= {max}, got {value}")]
+    AboveMax {
+        /// Field path.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The largest allowed value.
+        max: f64,
+    },
+    /// A field that must be given (after defaults and merges) is absent.
+    #[error("{field}: missing field: {reason}")]
+    Missing {
+        /// Field path.
+        field: String,
+        /// Why it is needed.
+        reason: String,
+    },
     /// Any other inconsistency, explained.
     #[error("{field}: {reason}")]
     Invalid {
@@ -253,7 +277,11 @@ impl ModelError {
     /// 400; its API description states every check of the second kind.
     pub fn is_cross_field(&self) -> bool {
         match self {
-            Self::NotFinite { .. } | Self::NotPositive { .. } | Self::Negative { .. } => false,
+            Self::NotFinite { .. }
+            | Self::NotPositive { .. }
+            | Self::Negative { .. }
+            | Self::AboveMax { .. }
+            | Self::Missing { .. } => false,
             Self::NotSymmetric { .. } | Self::NotPositiveSemiDefinite { .. } => true,
             Self::Invalid { field, .. } => !matches!(field.as_str(), "name" | "limits.max_condition"),
         }
@@ -267,6 +295,8 @@ impl ModelError {
             | Self::Negative { field, .. }
             | Self::NotSymmetric { field, .. }
             | Self::NotPositiveSemiDefinite { field, .. }
+            | Self::AboveMax { field, .. }
+            | Self::Missing { field, .. }
             | Self::Invalid { field, .. } => field,
         }
     }
@@ -478,11 +508,12 @@ impl Robot {
             });
         }
         let legs: [Leg; LEGS] = legs.try_into().expect("six legs");
+        let drives = drive::resolve(&spec.drives, f.screw_lead)?;
         let platform = match &spec.tool {
             Some(tool) => spec.platform.combined(tool),
             None => spec.platform.clone(),
         };
-        Ok(Self { spec, legs, platform })
+        Ok(Self { spec, legs, platform, drives })
     }
 
     /// The paper's machine (Appendix A.1), named "paper".
@@ -524,6 +555,11 @@ impl Robot {
     /// Limits.
     pub fn limits(&self) -> &LimitsSpec {
         &self.spec.limits
+    }
+
+    /// The six legs' validated drives, or `None` for a robot without drives.
+    pub fn drives(&self) -> Option<&[Drive; LEGS]> {
+        self.drives.as_ref()
     }
 
     /// Home pose.

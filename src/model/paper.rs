@@ -80,6 +80,7 @@ pub fn paper_spec() -> RobotSpec {
             s_angle: 35f64.to_radians(),
             max_condition: 1.0e3,
         },
+        drives: Default::default(),
         home: [0.0, 0.0, PAPER_HOME_Z, 0.0, 0.0, 0.0],
     }
 }

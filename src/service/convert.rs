@@ -14,7 +14,7 @@ use crate::api::gcode::{
     AnglesDto, GcodeOptionsDto, RapidDto, TranslateRequest, TranslateResponse, UnitsDto,
 };
 use crate::api::model_file::{
-    BodyFile, FrictionFile, InertiaFile, LegFile, LimitsFile, LinkFile, SliderFile,
+    BodyFile, DriveFile, FrictionFile, InertiaFile, LegFile, LimitsFile, LinkFile, SliderFile,
 };
 use crate::api::plan::{
     LimitsDto, MoveDto, OnViolationDto, PlanRequest, PlanResponse, SliderLimitsDto, TimingDto, WaypointDto,
@@ -99,6 +99,7 @@ pub fn robot_file(r: &pb::Robot, field: &str) -> Result<RobotFile, ApiError> {
                 rail_end: fixed(&l.rail_end, &join(&f, "rail_end"))?,
                 platform_joint: fixed(&l.platform_joint, &join(&f, "platform_joint"))?,
                 u_axis: if l.u_axis.is_empty() { None } else { Some(fixed(&l.u_axis, &join(&f, "u_axis"))?) },
+                drive: l.drive.as_ref().map(drive_file),
             })
         })
         .collect::<Result<Vec<_>, ApiError>>()?;
@@ -112,7 +113,7 @@ pub fn robot_file(r: &pb::Robot, field: &str) -> Result<RobotFile, ApiError> {
             slider_viscous: f.slider_viscous.unwrap_or(fd.slider_viscous),
             slider_coulomb: f.slider_coulomb.unwrap_or(fd.slider_coulomb),
             screw_torque: f.screw_torque.unwrap_or(fd.screw_torque),
-            screw_lead: f.screw_lead.unwrap_or(fd.screw_lead),
+            screw_lead: f.screw_lead,
             u_viscous: f.u_viscous.unwrap_or(fd.u_viscous),
             u_coulomb: f.u_coulomb.unwrap_or(fd.u_coulomb),
             s_viscous: f.s_viscous.unwrap_or(fd.s_viscous),
@@ -151,7 +152,30 @@ pub fn robot_file(r: &pb::Robot, field: &str) -> Result<RobotFile, ApiError> {
         home: fixed(&r.home, &join(field, "home"))?,
         friction,
         limits,
+        drive: r.drive.as_ref().map(drive_file),
     })
+}
+
+fn drive_file(d: &pb::Drive) -> DriveFile {
+    DriveFile {
+        screw_lead: d.screw_lead,
+        efficiency: d.efficiency,
+        motor_inertia: d.motor_inertia,
+        screw_inertia: d.screw_inertia,
+        gear_ratio: d.gear_ratio,
+        encoder_counts: d.encoder_counts,
+    }
+}
+
+fn drive_out(d: &DriveFile) -> pb::Drive {
+    pb::Drive {
+        screw_lead: d.screw_lead,
+        efficiency: d.efficiency,
+        motor_inertia: d.motor_inertia,
+        screw_inertia: d.screw_inertia,
+        gear_ratio: d.gear_ratio,
+        encoder_counts: d.encoder_counts,
+    }
 }
 
 /// A robot file as a protobuf robot (every friction and limit field present).
@@ -168,6 +192,7 @@ pub fn robot_out(f: &RobotFile) -> pb::Robot {
                 rail_end: l.rail_end.to_vec(),
                 platform_joint: l.platform_joint.to_vec(),
                 u_axis: l.u_axis.map(|a| a.to_vec()).unwrap_or_default(),
+                drive: l.drive.as_ref().map(drive_out),
             })
             .collect(),
         link: Some(pb::Link {
@@ -184,7 +209,7 @@ pub fn robot_out(f: &RobotFile) -> pb::Robot {
             slider_viscous: Some(fr.slider_viscous),
             slider_coulomb: Some(fr.slider_coulomb),
             screw_torque: Some(fr.screw_torque),
-            screw_lead: Some(fr.screw_lead),
+            screw_lead: fr.screw_lead,
             u_viscous: Some(fr.u_viscous),
             u_coulomb: Some(fr.u_coulomb),
             s_viscous: Some(fr.s_viscous),
@@ -200,6 +225,7 @@ pub fn robot_out(f: &RobotFile) -> pb::Robot {
             s_angle: Some(l.s_angle),
             max_condition: Some(l.max_condition),
         }),
+        drive: f.drive.as_ref().map(drive_out),
     }
 }
 
@@ -369,6 +395,9 @@ fn sample_out(s: &SampleOut) -> pb::SampleOut {
         stroke_margin: s.stroke_margin.map_or_else(Vec::new, |v| v.to_vec()),
         singularity: s.singularity.as_ref().map(singularity_out),
         violations: s.violations.iter().flatten().map(violation_out).collect(),
+        motor_torque: s.motor_torque.map_or_else(Vec::new, |v| v.to_vec()),
+        motor_speed: s.motor_speed.map_or_else(Vec::new, |v| v.to_vec()),
+        motor_position: s.motor_position.map_or_else(Vec::new, |v| v.to_vec()),
     }
 }
 
@@ -441,6 +470,15 @@ pub fn evaluate_columns_response(r: &EvaluateResponse) -> pb::EvaluateResponse {
         for v in x.violations.iter().flatten() {
             c.violations.push(violation_out(v));
             c.violation_sample.push(k as u64);
+        }
+        for (col, v) in [
+            (&mut c.motor_torque, &x.motor_torque),
+            (&mut c.motor_speed, &x.motor_speed),
+            (&mut c.motor_position, &x.motor_position),
+        ] {
+            if let Some(v) = v {
+                put(col, v);
+            }
         }
     }
     pb::EvaluateResponse {
@@ -590,6 +628,7 @@ pub fn plan_columns(samples: &[crate::api::plan::PlanSampleOut], first_index: us
         slider_velocity: Vec::with_capacity(6 * n),
         slider_acceleration: Vec::with_capacity(6 * n),
         force: Vec::with_capacity(6 * n),
+        ..Default::default()
     };
     for s in samples {
         c.t.push(s.t);
@@ -604,6 +643,15 @@ pub fn plan_columns(samples: &[crate::api::plan::PlanSampleOut], first_index: us
         c.slider_velocity.extend_from_slice(&s.slider_velocity);
         c.slider_acceleration.extend_from_slice(&s.slider_acceleration);
         c.force.extend_from_slice(&s.force);
+        for (col, v) in [
+            (&mut c.motor_torque, &s.motor_torque),
+            (&mut c.motor_speed, &s.motor_speed),
+            (&mut c.motor_position, &s.motor_position),
+        ] {
+            if let Some(v) = v {
+                col.extend_from_slice(v);
+            }
+        }
     }
     c
 }

@@ -316,7 +316,8 @@ fn base_schemas() -> Value {
             "tool": reference("Payload"),
             "gravity": numbers(3, "base frame (m/s²)"),
             "home": numbers(6, "home pose [x, y, z, psi, theta, phi]"),
-            "friction": object("Every field defaults to 0 except screw_lead (0.01).", &[], json!({
+            "drive": reference("Drive"),
+            "friction": object("Every field defaults to 0 except screw_lead (the drive's screw_lead, else 0.01).", &[], json!({
                 "slider_viscous": non_negative("c_s (N·s/m)"), "slider_coulomb": non_negative("mu_s"),
                 "screw_torque": non_negative("tau_b (N·m)"), "screw_lead": positive("m/rev"),
                 "u_viscous": non_negative("c_u (N·m·s/rad)"), "u_coulomb": non_negative("k_u (m)"),
@@ -332,7 +333,16 @@ fn base_schemas() -> Value {
             "rail_start": numbers(3, "A0, base frame (m)"),
             "rail_end": numbers(3, "A1, base frame (m)"),
             "platform_joint": numbers(3, "CB', platform frame (m)"),
-            "u_axis": numbers(3, "universal joint's fixed axis; default unit(a x n) at home")
+            "u_axis": numbers(3, "universal joint's fixed axis; default unit(a x n) at home"),
+            "drive": reference("Drive")
+        }), true),
+        "Drive": object("A servo drive on a ball screw: the robot's `drive` for every leg, a leg's `drive` replacing its fields one by one. After that merge every leg needs efficiency, motor_inertia, screw_inertia and encoder_counts (400 naming the field otherwise); with drives on some legs only and no robot `drive`, 422. screw_lead must equal friction.screw_lead (422 otherwise).", &[], json!({
+            "screw_lead": positive("m per screw revolution; default friction.screw_lead"),
+            "efficiency": { "type": "number", "exclusiveMinimum": 0, "maximum": 1, "description": "screw efficiency eta; divides the motor torque" },
+            "motor_inertia": non_negative("rotor inertia J_m on the motor shaft (kg·m²)"),
+            "screw_inertia": non_negative("screw inertia J_s, screw side of the gear (kg·m²)"),
+            "gear_ratio": positive("motor revolutions per screw revolution; default 1"),
+            "encoder_counts": positive("counts per motor revolution")
         }), true),
         "Body": object("A rigid body: the platform.", &["mass", "cg", "inertia"], json!({
             "mass": positive("kg"),
@@ -384,6 +394,9 @@ fn base_schemas() -> Value {
             "slider_velocity": numbers(6, "m/s"),
             "slider_acceleration": numbers(6, "m/s²"),
             "force": numbers(6, "actuator forces tau_i (N)"),
+            "motor_torque": numbers(6, "with a drive: motor torque feedforward tau_m = F lead / (2 pi eta n) + (J_m + J_s / n²) 2 pi n lambdaddot / lead (N·m); absent without"),
+            "motor_speed": numbers(6, "with a drive: motor speed 60 n lambdadot / lead (rpm); absent without"),
+            "motor_position": numbers(6, "with a drive: motor position counts n lambda / lead (encoder counts from lambda = 0, not rounded); absent without"),
             "reactions": object("Joint reactions, base frame.", &["f_a", "f_b", "normal", "u_moment"], json!({
                 "f_a": per_leg_vectors("slider on link at A (N)"), "f_b": per_leg_vectors("platform on link at B (N)"),
                 "normal": per_leg_vectors("guide on slider (N)"), "u_moment": per_leg_vectors("U-joint constraint moment (N·m)")
@@ -486,7 +499,10 @@ fn base_schemas() -> Value {
                 "slider_position": numbers(6, "lambda (m)"),
                 "slider_velocity": numbers(6, "m/s"),
                 "slider_acceleration": numbers(6, "m/s²"),
-                "force": numbers(6, "feedforward forces (N)")
+                "force": numbers(6, "feedforward forces (N)"),
+                "motor_torque": numbers(6, "with a drive: motor torque feedforward (N·m), as the evaluate answer's; absent without"),
+                "motor_speed": numbers(6, "with a drive: motor speed (rpm); absent without"),
+                "motor_position": numbers(6, "with a drive: motor position (encoder counts); absent without")
             }), false) },
             "checks": object("Limit checks over the whole trajectory.",
                 &["ok", "violations", "peak_slider_speed", "peak_force", "min_stroke_margin", "max_condition"], json!({

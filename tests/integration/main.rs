@@ -9,6 +9,7 @@ mod cancel;
 mod capacity;
 mod checks;
 mod cli;
+mod drive;
 mod dynamics;
 mod feeds;
 mod friction;

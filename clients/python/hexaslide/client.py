@@ -118,7 +118,9 @@ class Evaluation:
     ``method`` (list)), ``contributions`` (dict of (N, 6)), ``links`` (dict of (N, 6, 3)),
     ``u_angle``, ``s_angle``, ``stroke_margin`` ((N, 6)), ``singularity`` (``t1_condition``
     (N,), infinite where T1 is singular, ``min_transmission``, ``min_transmission_leg``),
-    ``violations`` (per sample, a list of dicts), and ``ok`` and ``violation_count``.
+    ``violations`` (per sample, a list of dicts), and ``ok`` and ``violation_count``. For a
+    robot with drives, ``motor_torque`` (N·m), ``motor_speed`` (rpm) and ``motor_position``
+    (encoder counts) are (N, 6); ``None`` without drives (as the HTTP JSON leaves them out).
     """
 
     robot: str
@@ -141,6 +143,9 @@ class Evaluation:
     stroke_margin: Optional[np.ndarray] = None
     singularity: Optional[dict] = None
     violations: Optional[list] = None
+    motor_torque: Optional[np.ndarray] = None
+    motor_speed: Optional[np.ndarray] = None
+    motor_position: Optional[np.ndarray] = None
 
 
 @dataclass
@@ -150,7 +155,9 @@ class Plan:
     ``t`` is (N,); ``slider_position`` .. ``force`` are (N, 6); ``pose``, ``velocity`` and
     ``acceleration`` are (N, 6), or ``None`` with ``include=[]``. ``checks`` holds ``ok``,
     ``violations`` (dicts), ``peak_slider_speed``, ``peak_force``, ``min_stroke_margin`` and
-    ``max_condition``; ``trajectory`` the pieces (as the JSON answer's ``trajectory``).
+    ``max_condition``; ``trajectory`` the pieces (as the JSON answer's ``trajectory``). For a
+    robot with drives, ``motor_torque`` (N·m), ``motor_speed`` (rpm) and ``motor_position``
+    (encoder counts) are (N, 6); ``None`` without drives.
     """
 
     robot: str
@@ -169,6 +176,9 @@ class Plan:
     trajectory: dict
     warnings: list = field(default_factory=list)
     blocks: list = field(default_factory=list)
+    motor_torque: Optional[np.ndarray] = None
+    motor_speed: Optional[np.ndarray] = None
+    motor_position: Optional[np.ndarray] = None
 
 
 @dataclass
@@ -799,6 +809,9 @@ def _evaluation(r: pb.EvaluateResponse) -> Evaluation:
             "angular_velocity": legs3(c.link_angular_velocity),
             "angular_acceleration": legs3(c.link_angular_acceleration),
         }
+    out.motor_torque = col(c.motor_torque, 6)
+    out.motor_speed = col(c.motor_speed, 6)
+    out.motor_position = col(c.motor_position, 6)
     out.u_angle = col(c.u_angle, 6)
     out.s_angle = col(c.s_angle, 6)
     out.stroke_margin = col(c.stroke_margin, 6)
@@ -841,4 +854,7 @@ def _plan(h: pb.PlanHeader, columns: list) -> Plan:
         trajectory={"pieces": json.loads(h.trajectory.pieces_json or "[]"), "time_scale": list(h.trajectory.time_scale)},
         warnings=[_fields(w, omit=_WARNING_OMITS) for w in h.warnings],
         blocks=[_block(b) for b in h.blocks],
+        motor_torque=col("motor_torque", 6),
+        motor_speed=col("motor_speed", 6),
+        motor_position=col("motor_position", 6),
     )

@@ -336,6 +336,9 @@ pub async fn collect_plan(
                 all.slider_velocity.extend(s.slider_velocity);
                 all.slider_acceleration.extend(s.slider_acceleration);
                 all.force.extend(s.force);
+                all.motor_torque.extend(s.motor_torque);
+                all.motor_speed.extend(s.motor_speed);
+                all.motor_position.extend(s.motor_position);
             }
             None => {}
         }

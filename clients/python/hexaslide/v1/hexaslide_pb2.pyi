@@ -149,7 +149,7 @@ class Violation(_message.Message):
     def __init__(self, kind: _Optional[str] = ..., leg: _Optional[int] = ..., value: _Optional[float] = ..., limit: _Optional[float] = ...) -> None: ...
 
 class Robot(_message.Message):
-    __slots__ = ("name", "legs", "link", "slider", "platform", "gravity", "home", "friction", "limits", "tool")
+    __slots__ = ("name", "legs", "link", "slider", "platform", "gravity", "home", "friction", "limits", "tool", "drive")
     NAME_FIELD_NUMBER: _ClassVar[int]
     LEGS_FIELD_NUMBER: _ClassVar[int]
     LINK_FIELD_NUMBER: _ClassVar[int]
@@ -160,6 +160,7 @@ class Robot(_message.Message):
     FRICTION_FIELD_NUMBER: _ClassVar[int]
     LIMITS_FIELD_NUMBER: _ClassVar[int]
     TOOL_FIELD_NUMBER: _ClassVar[int]
+    DRIVE_FIELD_NUMBER: _ClassVar[int]
     name: str
     legs: _containers.RepeatedCompositeFieldContainer[Leg]
     link: Link
@@ -170,19 +171,38 @@ class Robot(_message.Message):
     friction: Friction
     limits: Limits
     tool: Body
-    def __init__(self, name: _Optional[str] = ..., legs: _Optional[_Iterable[_Union[Leg, _Mapping]]] = ..., link: _Optional[_Union[Link, _Mapping]] = ..., slider: _Optional[_Union[Slider, _Mapping]] = ..., platform: _Optional[_Union[Body, _Mapping]] = ..., gravity: _Optional[_Iterable[float]] = ..., home: _Optional[_Iterable[float]] = ..., friction: _Optional[_Union[Friction, _Mapping]] = ..., limits: _Optional[_Union[Limits, _Mapping]] = ..., tool: _Optional[_Union[Body, _Mapping]] = ...) -> None: ...
+    drive: Drive
+    def __init__(self, name: _Optional[str] = ..., legs: _Optional[_Iterable[_Union[Leg, _Mapping]]] = ..., link: _Optional[_Union[Link, _Mapping]] = ..., slider: _Optional[_Union[Slider, _Mapping]] = ..., platform: _Optional[_Union[Body, _Mapping]] = ..., gravity: _Optional[_Iterable[float]] = ..., home: _Optional[_Iterable[float]] = ..., friction: _Optional[_Union[Friction, _Mapping]] = ..., limits: _Optional[_Union[Limits, _Mapping]] = ..., tool: _Optional[_Union[Body, _Mapping]] = ..., drive: _Optional[_Union[Drive, _Mapping]] = ...) -> None: ...
+
+class Drive(_message.Message):
+    __slots__ = ("screw_lead", "efficiency", "motor_inertia", "screw_inertia", "gear_ratio", "encoder_counts")
+    SCREW_LEAD_FIELD_NUMBER: _ClassVar[int]
+    EFFICIENCY_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    SCREW_INERTIA_FIELD_NUMBER: _ClassVar[int]
+    GEAR_RATIO_FIELD_NUMBER: _ClassVar[int]
+    ENCODER_COUNTS_FIELD_NUMBER: _ClassVar[int]
+    screw_lead: float
+    efficiency: float
+    motor_inertia: float
+    screw_inertia: float
+    gear_ratio: float
+    encoder_counts: float
+    def __init__(self, screw_lead: _Optional[float] = ..., efficiency: _Optional[float] = ..., motor_inertia: _Optional[float] = ..., screw_inertia: _Optional[float] = ..., gear_ratio: _Optional[float] = ..., encoder_counts: _Optional[float] = ...) -> None: ...
 
 class Leg(_message.Message):
-    __slots__ = ("rail_start", "rail_end", "platform_joint", "u_axis")
+    __slots__ = ("rail_start", "rail_end", "platform_joint", "u_axis", "drive")
     RAIL_START_FIELD_NUMBER: _ClassVar[int]
     RAIL_END_FIELD_NUMBER: _ClassVar[int]
     PLATFORM_JOINT_FIELD_NUMBER: _ClassVar[int]
     U_AXIS_FIELD_NUMBER: _ClassVar[int]
+    DRIVE_FIELD_NUMBER: _ClassVar[int]
     rail_start: _containers.RepeatedScalarFieldContainer[float]
     rail_end: _containers.RepeatedScalarFieldContainer[float]
     platform_joint: _containers.RepeatedScalarFieldContainer[float]
     u_axis: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, rail_start: _Optional[_Iterable[float]] = ..., rail_end: _Optional[_Iterable[float]] = ..., platform_joint: _Optional[_Iterable[float]] = ..., u_axis: _Optional[_Iterable[float]] = ...) -> None: ...
+    drive: Drive
+    def __init__(self, rail_start: _Optional[_Iterable[float]] = ..., rail_end: _Optional[_Iterable[float]] = ..., platform_joint: _Optional[_Iterable[float]] = ..., u_axis: _Optional[_Iterable[float]] = ..., drive: _Optional[_Union[Drive, _Mapping]] = ...) -> None: ...
 
 class Link(_message.Message):
     __slots__ = ("length", "mass", "inertia")
@@ -295,7 +315,7 @@ class SampleInColumns(_message.Message):
     def __init__(self, t: _Optional[_Iterable[float]] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class EvaluateColumns(_message.Message):
-    __slots__ = ("t", "slider_position", "slider_velocity", "slider_acceleration", "force", "f_a", "f_b", "normal", "u_moment", "friction_slider", "friction_u_joint", "friction_s_joint", "friction_iterations", "friction_change", "friction_method", "slider_inertia", "link_inertia", "platform", "gravity", "wrench", "slider_friction", "u_friction", "s_friction", "link_direction", "link_angular_velocity", "link_angular_acceleration", "u_angle", "s_angle", "stroke_margin", "t1_condition", "min_transmission", "min_transmission_leg", "violations", "violation_sample")
+    __slots__ = ("t", "slider_position", "slider_velocity", "slider_acceleration", "force", "f_a", "f_b", "normal", "u_moment", "friction_slider", "friction_u_joint", "friction_s_joint", "friction_iterations", "friction_change", "friction_method", "slider_inertia", "link_inertia", "platform", "gravity", "wrench", "slider_friction", "u_friction", "s_friction", "link_direction", "link_angular_velocity", "link_angular_acceleration", "u_angle", "s_angle", "stroke_margin", "t1_condition", "min_transmission", "min_transmission_leg", "violations", "violation_sample", "motor_torque", "motor_speed", "motor_position")
     T_FIELD_NUMBER: _ClassVar[int]
     SLIDER_POSITION_FIELD_NUMBER: _ClassVar[int]
     SLIDER_VELOCITY_FIELD_NUMBER: _ClassVar[int]
@@ -330,6 +350,9 @@ class EvaluateColumns(_message.Message):
     MIN_TRANSMISSION_LEG_FIELD_NUMBER: _ClassVar[int]
     VIOLATIONS_FIELD_NUMBER: _ClassVar[int]
     VIOLATION_SAMPLE_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_SPEED_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_POSITION_FIELD_NUMBER: _ClassVar[int]
     t: _containers.RepeatedScalarFieldContainer[float]
     slider_position: _containers.RepeatedScalarFieldContainer[float]
     slider_velocity: _containers.RepeatedScalarFieldContainer[float]
@@ -364,7 +387,10 @@ class EvaluateColumns(_message.Message):
     min_transmission_leg: _containers.RepeatedScalarFieldContainer[int]
     violations: _containers.RepeatedCompositeFieldContainer[Violation]
     violation_sample: _containers.RepeatedScalarFieldContainer[int]
-    def __init__(self, t: _Optional[_Iterable[float]] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ..., f_a: _Optional[_Iterable[float]] = ..., f_b: _Optional[_Iterable[float]] = ..., normal: _Optional[_Iterable[float]] = ..., u_moment: _Optional[_Iterable[float]] = ..., friction_slider: _Optional[_Iterable[float]] = ..., friction_u_joint: _Optional[_Iterable[float]] = ..., friction_s_joint: _Optional[_Iterable[float]] = ..., friction_iterations: _Optional[_Iterable[int]] = ..., friction_change: _Optional[_Iterable[float]] = ..., friction_method: _Optional[_Iterable[str]] = ..., slider_inertia: _Optional[_Iterable[float]] = ..., link_inertia: _Optional[_Iterable[float]] = ..., platform: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ..., wrench: _Optional[_Iterable[float]] = ..., slider_friction: _Optional[_Iterable[float]] = ..., u_friction: _Optional[_Iterable[float]] = ..., s_friction: _Optional[_Iterable[float]] = ..., link_direction: _Optional[_Iterable[float]] = ..., link_angular_velocity: _Optional[_Iterable[float]] = ..., link_angular_acceleration: _Optional[_Iterable[float]] = ..., u_angle: _Optional[_Iterable[float]] = ..., s_angle: _Optional[_Iterable[float]] = ..., stroke_margin: _Optional[_Iterable[float]] = ..., t1_condition: _Optional[_Iterable[float]] = ..., min_transmission: _Optional[_Iterable[float]] = ..., min_transmission_leg: _Optional[_Iterable[int]] = ..., violations: _Optional[_Iterable[_Union[Violation, _Mapping]]] = ..., violation_sample: _Optional[_Iterable[int]] = ...) -> None: ...
+    motor_torque: _containers.RepeatedScalarFieldContainer[float]
+    motor_speed: _containers.RepeatedScalarFieldContainer[float]
+    motor_position: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, t: _Optional[_Iterable[float]] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ..., f_a: _Optional[_Iterable[float]] = ..., f_b: _Optional[_Iterable[float]] = ..., normal: _Optional[_Iterable[float]] = ..., u_moment: _Optional[_Iterable[float]] = ..., friction_slider: _Optional[_Iterable[float]] = ..., friction_u_joint: _Optional[_Iterable[float]] = ..., friction_s_joint: _Optional[_Iterable[float]] = ..., friction_iterations: _Optional[_Iterable[int]] = ..., friction_change: _Optional[_Iterable[float]] = ..., friction_method: _Optional[_Iterable[str]] = ..., slider_inertia: _Optional[_Iterable[float]] = ..., link_inertia: _Optional[_Iterable[float]] = ..., platform: _Optional[_Iterable[float]] = ..., gravity: _Optional[_Iterable[float]] = ..., wrench: _Optional[_Iterable[float]] = ..., slider_friction: _Optional[_Iterable[float]] = ..., u_friction: _Optional[_Iterable[float]] = ..., s_friction: _Optional[_Iterable[float]] = ..., link_direction: _Optional[_Iterable[float]] = ..., link_angular_velocity: _Optional[_Iterable[float]] = ..., link_angular_acceleration: _Optional[_Iterable[float]] = ..., u_angle: _Optional[_Iterable[float]] = ..., s_angle: _Optional[_Iterable[float]] = ..., stroke_margin: _Optional[_Iterable[float]] = ..., t1_condition: _Optional[_Iterable[float]] = ..., min_transmission: _Optional[_Iterable[float]] = ..., min_transmission_leg: _Optional[_Iterable[int]] = ..., violations: _Optional[_Iterable[_Union[Violation, _Mapping]]] = ..., violation_sample: _Optional[_Iterable[int]] = ..., motor_torque: _Optional[_Iterable[float]] = ..., motor_speed: _Optional[_Iterable[float]] = ..., motor_position: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class Groups(_message.Message):
     __slots__ = ("groups",)
@@ -407,7 +433,7 @@ class EvaluateResponse(_message.Message):
     def __init__(self, robot: _Optional[str] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., ok: _Optional[bool] = ..., violation_count: _Optional[int] = ..., samples: _Optional[_Iterable[_Union[SampleOut, _Mapping]]] = ..., columns: _Optional[_Union[EvaluateColumns, _Mapping]] = ...) -> None: ...
 
 class SampleOut(_message.Message):
-    __slots__ = ("t", "slider_position", "slider_velocity", "slider_acceleration", "force", "reactions", "friction", "contributions", "links", "u_angle", "s_angle", "stroke_margin", "singularity", "violations")
+    __slots__ = ("t", "slider_position", "slider_velocity", "slider_acceleration", "force", "reactions", "friction", "contributions", "links", "u_angle", "s_angle", "stroke_margin", "singularity", "violations", "motor_torque", "motor_speed", "motor_position")
     T_FIELD_NUMBER: _ClassVar[int]
     SLIDER_POSITION_FIELD_NUMBER: _ClassVar[int]
     SLIDER_VELOCITY_FIELD_NUMBER: _ClassVar[int]
@@ -422,6 +448,9 @@ class SampleOut(_message.Message):
     STROKE_MARGIN_FIELD_NUMBER: _ClassVar[int]
     SINGULARITY_FIELD_NUMBER: _ClassVar[int]
     VIOLATIONS_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_SPEED_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_POSITION_FIELD_NUMBER: _ClassVar[int]
     t: float
     slider_position: _containers.RepeatedScalarFieldContainer[float]
     slider_velocity: _containers.RepeatedScalarFieldContainer[float]
@@ -436,7 +465,10 @@ class SampleOut(_message.Message):
     stroke_margin: _containers.RepeatedScalarFieldContainer[float]
     singularity: Singularity
     violations: _containers.RepeatedCompositeFieldContainer[Violation]
-    def __init__(self, t: _Optional[float] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ..., reactions: _Optional[_Union[Reactions, _Mapping]] = ..., friction: _Optional[_Union[FrictionOut, _Mapping]] = ..., contributions: _Optional[_Union[Contributions, _Mapping]] = ..., links: _Optional[_Union[Links, _Mapping]] = ..., u_angle: _Optional[_Iterable[float]] = ..., s_angle: _Optional[_Iterable[float]] = ..., stroke_margin: _Optional[_Iterable[float]] = ..., singularity: _Optional[_Union[Singularity, _Mapping]] = ..., violations: _Optional[_Iterable[_Union[Violation, _Mapping]]] = ...) -> None: ...
+    motor_torque: _containers.RepeatedScalarFieldContainer[float]
+    motor_speed: _containers.RepeatedScalarFieldContainer[float]
+    motor_position: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, t: _Optional[float] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ..., reactions: _Optional[_Union[Reactions, _Mapping]] = ..., friction: _Optional[_Union[FrictionOut, _Mapping]] = ..., contributions: _Optional[_Union[Contributions, _Mapping]] = ..., links: _Optional[_Union[Links, _Mapping]] = ..., u_angle: _Optional[_Iterable[float]] = ..., s_angle: _Optional[_Iterable[float]] = ..., stroke_margin: _Optional[_Iterable[float]] = ..., singularity: _Optional[_Union[Singularity, _Mapping]] = ..., violations: _Optional[_Iterable[_Union[Violation, _Mapping]]] = ..., motor_torque: _Optional[_Iterable[float]] = ..., motor_speed: _Optional[_Iterable[float]] = ..., motor_position: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class Reactions(_message.Message):
     __slots__ = ("f_a", "f_b", "normal", "u_moment")
@@ -611,7 +643,7 @@ class PlanRequest(_message.Message):
     def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., waypoints: _Optional[_Iterable[_Union[Waypoint, _Mapping]]] = ..., limits: _Optional[_Union[PoseLimits, _Mapping]] = ..., slider_limits: _Optional[_Union[SliderLimits, _Mapping]] = ..., blend_tolerance: _Optional[float] = ..., sample_period: _Optional[float] = ..., on_violation: _Optional[_Union[OnViolation, str]] = ..., link_model: _Optional[_Union[LinkModel, str]] = ..., friction: _Optional[bool] = ..., link_inertia: _Optional[bool] = ..., wrench: _Optional[_Union[Wrench, _Mapping]] = ..., payload: _Optional[_Union[Body, _Mapping]] = ..., chunk_samples: _Optional[int] = ..., friction_tolerance: _Optional[float] = ..., timing: _Optional[_Union[Timing, str]] = ..., gcode: _Optional[str] = ..., gcode_options: _Optional[_Union[GcodeOptions, _Mapping]] = ..., include: _Optional[_Union[Groups, _Mapping]] = ...) -> None: ...
 
 class SampleColumns(_message.Message):
-    __slots__ = ("first_index", "t", "pose", "velocity", "acceleration", "slider_position", "slider_velocity", "slider_acceleration", "force")
+    __slots__ = ("first_index", "t", "pose", "velocity", "acceleration", "slider_position", "slider_velocity", "slider_acceleration", "force", "motor_torque", "motor_speed", "motor_position")
     FIRST_INDEX_FIELD_NUMBER: _ClassVar[int]
     T_FIELD_NUMBER: _ClassVar[int]
     POSE_FIELD_NUMBER: _ClassVar[int]
@@ -621,6 +653,9 @@ class SampleColumns(_message.Message):
     SLIDER_VELOCITY_FIELD_NUMBER: _ClassVar[int]
     SLIDER_ACCELERATION_FIELD_NUMBER: _ClassVar[int]
     FORCE_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_TORQUE_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_SPEED_FIELD_NUMBER: _ClassVar[int]
+    MOTOR_POSITION_FIELD_NUMBER: _ClassVar[int]
     first_index: int
     t: _containers.RepeatedScalarFieldContainer[float]
     pose: _containers.RepeatedScalarFieldContainer[float]
@@ -630,7 +665,10 @@ class SampleColumns(_message.Message):
     slider_velocity: _containers.RepeatedScalarFieldContainer[float]
     slider_acceleration: _containers.RepeatedScalarFieldContainer[float]
     force: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, first_index: _Optional[int] = ..., t: _Optional[_Iterable[float]] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ...) -> None: ...
+    motor_torque: _containers.RepeatedScalarFieldContainer[float]
+    motor_speed: _containers.RepeatedScalarFieldContainer[float]
+    motor_position: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, first_index: _Optional[int] = ..., t: _Optional[_Iterable[float]] = ..., pose: _Optional[_Iterable[float]] = ..., velocity: _Optional[_Iterable[float]] = ..., acceleration: _Optional[_Iterable[float]] = ..., slider_position: _Optional[_Iterable[float]] = ..., slider_velocity: _Optional[_Iterable[float]] = ..., slider_acceleration: _Optional[_Iterable[float]] = ..., force: _Optional[_Iterable[float]] = ..., motor_torque: _Optional[_Iterable[float]] = ..., motor_speed: _Optional[_Iterable[float]] = ..., motor_position: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class PlanViolation(_message.Message):
     __slots__ = ("kind", "leg", "first_time", "worst_time", "worst_value", "limit", "limit_source")

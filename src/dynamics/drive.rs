@@ -1,0 +1,144 @@
+//! From the slider to its servo motor: what a drive takes as setpoints (position in encoder
+//! counts, speed, torque feedforward) for a slider's motion and actuator force. The one place
+//! of this conversion; every answer that carries motor numbers gets them from
+//! [`motor_setpoints`].
+//!
+//! # The equations
+//!
+//! Per leg, with lambda the slider position along its rail (m, + towards A1), `lead` the
+//! ball-screw lead (m per screw revolution), `n` the gear ratio (motor revolutions per screw
+//! revolution), eta the screw efficiency, J_m the rotor inertia and J_s the screw inertia (on
+//! the screw side, so J_s / n² on the motor), F the actuator force on the slider along +a (N,
+//! the dynamics' `force`, the slider's own inertia, gravity and friction included):
+//!
+//! * motor angle `theta_m = 2 pi n lambda / lead` (rad);
+//! * motor speed `omega_m = 2 pi n lambdadot / lead` (rad/s), answered in rpm:
+//!   `60 n lambdadot / lead`;
+//! * motor acceleration `alpha_m = 2 pi n lambdaddot / lead` (rad/s²);
+//! * motor torque `tau_m = F lead / (2 pi eta n) + (J_m + J_s / n²) alpha_m` (N·m);
+//! * position `counts n lambda / lead` (encoder counts from lambda = 0, a number, not rounded).
+//!
+//! Signs: the motor's positive direction is the one that moves the slider towards +lambda
+//! (from A0 to A1); a positive torque pushes the slider that way. The efficiency divides the
+//! screw's share of the torque whatever the direction of the power: the motoring-side
+//! estimate (where the load drives the motor, F lambdadot < 0, the motor needs less, about
+//! F lead eta / (2 pi n), so the answer errs on the side of a larger magnitude).
+
+use std::f64::consts::PI;
+
+use crate::model::{Drive, LEGS};
+
+/// A leg's motor setpoints at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MotorSetpoints {
+    /// tau_m per leg (N·m).
+    pub torque: [f64; LEGS],
+    /// Motor speed per leg (rpm).
+    pub speed_rpm: [f64; LEGS],
+    /// Motor position per leg (encoder counts from lambda = 0).
+    pub position_counts: [f64; LEGS],
+}
+
+impl Drive {
+    /// Motor revolutions per metre of slider travel, n / lead (1/m).
+    fn revolutions_per_metre(&self) -> f64 {
+        self.gear_ratio / self.screw_lead
+    }
+
+    /// theta_m = 2 pi n lambda / lead (rad).
+    pub fn motor_angle(&self, lambda: f64) -> f64 {
+        2.0 * PI * self.revolutions_per_metre() * lambda
+    }
+
+    /// omega_m = 2 pi n lambdadot / lead (rad/s).
+    pub fn motor_speed(&self, lambda_dot: f64) -> f64 {
+        2.0 * PI * self.revolutions_per_metre() * lambda_dot
+    }
+
+    /// 60 n lambdadot / lead (rpm).
+    pub fn motor_speed_rpm(&self, lambda_dot: f64) -> f64 {
+        60.0 * self.revolutions_per_metre() * lambda_dot
+    }
+
+    /// alpha_m = 2 pi n lambdaddot / lead (rad/s²).
+    pub fn motor_acceleration(&self, lambda_ddot: f64) -> f64 {
+        2.0 * PI * self.revolutions_per_metre() * lambda_ddot
+    }
+
+    /// The inertia the motor accelerates besides the slider's load: J_m + J_s / n² (kg·m²).
+    pub fn reflected_inertia(&self) -> f64 {
+        self.motor_inertia + self.screw_inertia / (self.gear_ratio * self.gear_ratio)
+    }
+
+    /// tau_m = F lead / (2 pi eta n) + (J_m + J_s / n²) alpha_m (N·m), for the actuator force
+    /// `force` (N) and the slider acceleration `lambda_ddot` (m/s²).
+    pub fn motor_torque(&self, force: f64, lambda_ddot: f64) -> f64 {
+        force * self.screw_lead / (2.0 * PI * self.efficiency * self.gear_ratio)
+            + self.reflected_inertia() * self.motor_acceleration(lambda_ddot)
+    }
+
+    /// counts n lambda / lead (encoder counts from lambda = 0).
+    pub fn encoder_position(&self, lambda: f64) -> f64 {
+        self.encoder_counts * self.revolutions_per_metre() * lambda
+    }
+}
+
+/// The six motors' setpoints for the slider positions `lambda` (m), velocities `lambda_dot`
+/// (m/s), accelerations `lambda_ddot` (m/s²) and actuator forces `force` (N).
+pub fn motor_setpoints(
+    drives: &[Drive; LEGS],
+    lambda: &[f64; LEGS],
+    lambda_dot: &[f64; LEGS],
+    lambda_ddot: &[f64; LEGS],
+    force: &[f64; LEGS],
+) -> MotorSetpoints {
+    MotorSetpoints {
+        torque: std::array::from_fn(|i| drives[i].motor_torque(force[i], lambda_ddot[i])),
+        speed_rpm: std::array::from_fn(|i| drives[i].motor_speed_rpm(lambda_dot[i])),
+        position_counts: std::array::from_fn(|i| drives[i].encoder_position(lambda[i])),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn drive() -> Drive {
+        Drive {
+            screw_lead: 0.01,
+            efficiency: 0.9,
+            motor_inertia: 5e-5,
+            screw_inertia: 2e-4,
+            gear_ratio: 2.0,
+            encoder_counts: 131_072.0,
+        }
+    }
+
+    #[test]
+    fn speed_is_the_derivative_of_the_angle_and_rpm_its_unit() {
+        let d = drive();
+        let (l, v, h) = (0.3, 0.7, 1e-6);
+        let fd = (d.motor_angle(l + v * h) - d.motor_angle(l - v * h)) / (2.0 * h);
+        assert!((fd - d.motor_speed(v)).abs() < 1e-6 * d.motor_speed(v).abs());
+        assert!((d.motor_speed_rpm(v) - d.motor_speed(v) * 60.0 / (2.0 * PI)).abs() < 1e-9);
+        // One screw revolution is `lead` of travel and n motor revolutions: n counts-per-rev.
+        assert!((d.encoder_position(0.01) - 2.0 * 131_072.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn torque_balances_the_power_at_unit_efficiency() {
+        // With eta = 1 and no inertia, the motor's power tau_m omega_m is the slider's F
+        // lambdadot.
+        let d = Drive { efficiency: 1.0, motor_inertia: 0.0, screw_inertia: 0.0, ..drive() };
+        let (f, v) = (123.0, 0.4);
+        let p = d.motor_torque(f, 5.0) * d.motor_speed(v);
+        assert!((p - f * v).abs() < 1e-9 * (f * v));
+        // The efficiency divides; the screw inertia is reflected by 1/n².
+        let e = drive();
+        let only_load = e.motor_torque(f, 0.0);
+        assert!((only_load - f * 0.01 / (2.0 * PI * 0.9 * 2.0)).abs() < 1e-12);
+        let inertial = e.motor_torque(0.0, 10.0);
+        let alpha = 2.0 * PI * 2.0 * 10.0 / 0.01;
+        assert!((inertial - (5e-5 + 2e-4 / 4.0) * alpha).abs() < 1e-12);
+    }
+}
