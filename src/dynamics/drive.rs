@@ -15,14 +15,18 @@
 //! * motor speed `omega_m = 2 pi n lambdadot / lead` (rad/s), answered in rpm:
 //!   `60 n lambdadot / lead`;
 //! * motor acceleration `alpha_m = 2 pi n lambdaddot / lead` (rad/s²);
-//! * motor torque `tau_m = F lead / (2 pi eta n) + (J_m + J_s / n²) alpha_m` (N·m);
+//! * motor torque `tau_m = F lead / (2 pi n) * k + (J_m + J_s / n²) alpha_m` (N·m), with the
+//!   efficiency factor `k = 1 / eta` when the motor drives the load (F lambdadot >= 0: power
+//!   flows from the motor into the slider; at rest, lambdadot = 0, as driving: the torque
+//!   that starts the load) and `k = eta` when the load back-drives the motor (F lambdadot < 0:
+//!   the slider brakes, the screw's losses help the motor);
 //! * position `counts n lambda / lead` (encoder counts from lambda = 0, a number, not rounded).
 //!
 //! Signs: the motor's positive direction is the one that moves the slider towards +lambda
-//! (from A0 to A1); a positive torque pushes the slider that way. The efficiency divides the
-//! screw's share of the torque whatever the direction of the power: the motoring-side
-//! estimate (where the load drives the motor, F lambdadot < 0, the motor needs less, about
-//! F lead eta / (2 pi n), so the answer errs on the side of a larger magnitude).
+//! (from A0 to A1); a positive torque pushes the slider that way. The efficiency is the
+//! screw's (between the turning screw and the nut); the rotor's and the screw's own inertia
+//! act on the turning side and are not scaled by it. The torque jumps where F lambdadot
+//! changes sign (by the factor eta² on the load's share): a real screw's losses do.
 
 use std::f64::consts::PI;
 
@@ -70,10 +74,17 @@ impl Drive {
         self.motor_inertia + self.screw_inertia / (self.gear_ratio * self.gear_ratio)
     }
 
-    /// tau_m = F lead / (2 pi eta n) + (J_m + J_s / n²) alpha_m (N·m), for the actuator force
-    /// `force` (N) and the slider acceleration `lambda_ddot` (m/s²).
-    pub fn motor_torque(&self, force: f64, lambda_ddot: f64) -> f64 {
-        force * self.screw_lead / (2.0 * PI * self.efficiency * self.gear_ratio)
+    /// The screw's efficiency factor on the load's share of the torque: 1 / eta when the
+    /// motor drives the load (`force * lambda_dot >= 0`), eta when the load back-drives it.
+    pub fn efficiency_factor(&self, force: f64, lambda_dot: f64) -> f64 {
+        if force * lambda_dot < 0.0 { self.efficiency } else { 1.0 / self.efficiency }
+    }
+
+    /// tau_m = F lead / (2 pi n) * k + (J_m + J_s / n²) alpha_m (N·m), for the actuator force
+    /// `force` (N), the slider velocity `lambda_dot` (m/s, for the direction of the power, k
+    /// from [`Drive::efficiency_factor`]) and acceleration `lambda_ddot` (m/s²).
+    pub fn motor_torque(&self, force: f64, lambda_dot: f64, lambda_ddot: f64) -> f64 {
+        force * self.screw_lead / (2.0 * PI * self.gear_ratio) * self.efficiency_factor(force, lambda_dot)
             + self.reflected_inertia() * self.motor_acceleration(lambda_ddot)
     }
 
@@ -93,7 +104,7 @@ pub fn motor_setpoints(
     force: &[f64; LEGS],
 ) -> MotorSetpoints {
     MotorSetpoints {
-        torque: std::array::from_fn(|i| drives[i].motor_torque(force[i], lambda_ddot[i])),
+        torque: std::array::from_fn(|i| drives[i].motor_torque(force[i], lambda_dot[i], lambda_ddot[i])),
         speed_rpm: std::array::from_fn(|i| drives[i].motor_speed_rpm(lambda_dot[i])),
         position_counts: std::array::from_fn(|i| drives[i].encoder_position(lambda[i])),
     }
@@ -128,17 +139,38 @@ mod tests {
     #[test]
     fn torque_balances_the_power_at_unit_efficiency() {
         // With eta = 1 and no inertia, the motor's power tau_m omega_m is the slider's F
-        // lambdadot.
+        // lambdadot, whichever way the power flows.
         let d = Drive { efficiency: 1.0, motor_inertia: 0.0, screw_inertia: 0.0, ..drive() };
-        let (f, v) = (123.0, 0.4);
-        let p = d.motor_torque(f, 5.0) * d.motor_speed(v);
-        assert!((p - f * v).abs() < 1e-9 * (f * v));
-        // The efficiency divides; the screw inertia is reflected by 1/n².
+        for (f, v) in [(123.0, 0.4), (-123.0, 0.4), (50.0, -0.2)] {
+            let p = d.motor_torque(f, v, 5.0) * d.motor_speed(v);
+            assert!((p - f * v).abs() < 1e-9 * (f * v).abs(), "F = {f}, v = {v}");
+        }
+        // The screw inertia is reflected by 1/n², and the efficiency does not scale it.
         let e = drive();
-        let only_load = e.motor_torque(f, 0.0);
-        assert!((only_load - f * 0.01 / (2.0 * PI * 0.9 * 2.0)).abs() < 1e-12);
-        let inertial = e.motor_torque(0.0, 10.0);
         let alpha = 2.0 * PI * 2.0 * 10.0 / 0.01;
-        assert!((inertial - (5e-5 + 2e-4 / 4.0) * alpha).abs() < 1e-12);
+        for v in [0.3, -0.3, 0.0] {
+            let inertial = e.motor_torque(0.0, v, 10.0);
+            assert!((inertial - (5e-5 + 2e-4 / 4.0) * alpha).abs() < 1e-12, "v = {v}");
+        }
+    }
+
+    #[test]
+    fn the_efficiency_divides_when_driving_and_multiplies_when_back_driven() {
+        let d = drive();
+        let (f, ideal) = (123.0, 123.0 * 0.01 / (2.0 * PI * 2.0));
+        let torque = |f: f64, v: f64| d.motor_torque(f, v, 0.0);
+        // Driving (F and lambdadot alike): the motor supplies the losses, |tau| = ideal / eta.
+        assert!((torque(f, 0.4) - ideal / 0.9).abs() < 1e-12);
+        assert!((torque(-f, -0.4) + ideal / 0.9).abs() < 1e-12);
+        // At rest: as driving.
+        assert!((torque(f, 0.0) - ideal / 0.9).abs() < 1e-12);
+        // Back-driven (the load pushes the motor): the losses help, |tau| = ideal eta.
+        assert!((torque(f, -0.4) - ideal * 0.9).abs() < 1e-12);
+        assert!((torque(-f, 0.4) + ideal * 0.9).abs() < 1e-12);
+        // Power: driving, the motor gives more than the slider takes; back-driven, it takes
+        // back less than the slider gives.
+        let p_motor = |f: f64, v: f64| torque(f, v) * d.motor_speed(v);
+        assert!(p_motor(f, 0.4) > f * 0.4 && (p_motor(f, 0.4) * 0.9 - f * 0.4).abs() < 1e-9);
+        assert!(p_motor(f, -0.4) < 0.0 && (p_motor(f, -0.4) - 0.9 * f * -0.4).abs() < 1e-9);
     }
 }

@@ -1,8 +1,9 @@
 //! The drive side (issue 29 part 5): a robot's `[drive]` (and a leg's own) turns every answer's
 //! slider motion and force into motor setpoints. The expected numbers are computed here from
 //! the README's equations, with the answer's own force, acceleration, speed and position:
-//! tau_m = F lead / (2 pi eta n) + (J_m + J_s / n²) 2 pi n lambdaddot / lead,
-//! speed = 60 n lambdadot / lead (rpm), position = counts n lambda / lead.
+//! tau_m = F lead / (2 pi n) k + (J_m + J_s / n²) 2 pi n lambdaddot / lead, with k = 1 / eta
+//! when the motor drives the slider (F lambdadot >= 0) and k = eta when the slider back-drives
+//! the motor (F lambdadot < 0); speed = 60 n lambdadot / lead (rpm), position = counts n lambda / lead.
 //! Bad drive fields are refused naming the field; the section survives TOML and JSON round
 //! trips; CSV columns carry the units and the JSON's numbers.
 
@@ -60,8 +61,29 @@ fn close(got: f64, want: f64, what: &str) {
     assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{what}: got {got}, want {want}");
 }
 
+/// What a checked sample showed: the largest share of the rotor and screw inertia in a
+/// torque, and how many legs the motor drove (F lambdadot >= 0) or was back-driven by.
+#[derive(Debug, Default, Clone, Copy)]
+struct Seen {
+    inertia_share: f64,
+    driving: usize,
+    back_driven: usize,
+}
+
+impl Seen {
+    fn and(self, o: Seen) -> Seen {
+        Seen {
+            inertia_share: self.inertia_share.max(o.inertia_share),
+            driving: self.driving + o.driving,
+            back_driven: self.back_driven + o.back_driven,
+        }
+    }
+}
+
 /// Checks the motor numbers of one sample against the equations, from its own slider motion
-/// and force; returns the largest |alpha_m| term's share for the caller to see it mattered.
+/// and force: the efficiency divides the load's share when the motor drives the slider
+/// (F lambdadot >= 0) and multiplies it when the slider back-drives the motor.
+#[allow(clippy::too_many_arguments)]
 fn check_motor(
     what: &str,
     lambda: &[f64; 6],
@@ -71,22 +93,30 @@ fn check_motor(
     torque: &[f64; 6],
     speed: &[f64; 6],
     position: &[f64; 6],
-) -> f64 {
-    let mut inertia_share = 0.0_f64;
+) -> Seen {
+    let mut seen = Seen::default();
     for i in 0..6 {
         let (lead, eta, jm, js, n, counts) = params(i);
         let alpha = 2.0 * PI * n * lambda_ddot[i] / lead;
         let inertial = (jm + js / (n * n)) * alpha;
-        let want = force[i] * lead / (2.0 * PI * eta * n) + inertial;
+        let ideal = force[i] * lead / (2.0 * PI * n);
+        let back_driven = force[i] * lambda_dot[i] < 0.0;
+        let load = if back_driven { ideal * eta } else { ideal / eta };
+        if back_driven {
+            seen.back_driven += 1;
+        } else {
+            seen.driving += 1;
+        }
+        let want = load + inertial;
         close(torque[i], want, &format!("{what}: motor_torque[{i}]"));
         close(speed[i], 60.0 * n * lambda_dot[i] / lead, &format!("{what}: motor_speed[{i}]"));
         close(position[i], counts * n * lambda[i] / lead, &format!("{what}: motor_position[{i}]"));
-        inertia_share = inertia_share.max(inertial.abs() / want.abs().max(1e-12));
+        seen.inertia_share = seen.inertia_share.max(inertial.abs() / want.abs().max(1e-12));
     }
-    inertia_share
+    seen
 }
 
-fn check_sample(what: &str, s: &Value) -> f64 {
+fn check_sample(what: &str, s: &Value) -> Seen {
     check_motor(
         what,
         &six(&s["slider_position"]),
@@ -136,9 +166,9 @@ async fn evaluate_answers_motor_torque_speed_and_counts_over_http_and_grpc() {
     assert_eq!(reply.status, 200, "{}", String::from_utf8_lossy(&reply.body));
     let body = reply.json();
     let sample = &body["samples"][0];
-    let share = check_sample("HTTP evaluate", sample);
+    let seen = check_sample("HTTP evaluate", sample);
     // The rotor and screw inertia are a real part of the torque at these accelerations.
-    assert!(share > 0.05, "the inertia term is only {share} of the torque");
+    assert!(seen.inertia_share > 0.05, "the inertia term is only {} of the torque", seen.inertia_share);
     // ... and with include [] (only t, slider motion and force) they are still there.
     let bare = format!(r#"{{"robot":{},"include":[],"samples":[{MOVING}]}}"#, serde_json::to_string(&robot).unwrap());
     let b = post(&s.url("/v1/evaluate"), &bare).await.json();
@@ -242,11 +272,13 @@ async fn a_plan_carries_the_motor_setpoints_in_json_csv_ndjson_and_grpc() {
     let plan: Value = serde_json::from_str(&json_text).unwrap();
     let samples = plan["samples"].as_array().unwrap();
     assert!(samples.len() > 20, "{} samples", samples.len());
-    let mut share = 0.0_f64;
+    let mut seen = Seen::default();
     for (k, smp) in samples.iter().enumerate() {
-        share = share.max(check_sample(&format!("plan sample {k}"), smp));
+        seen = seen.and(check_sample(&format!("plan sample {k}"), smp));
     }
-    assert!(share > 0.01, "the plan never accelerates the rotors noticeably ({share})");
+    assert!(seen.inertia_share > 0.01, "the plan never accelerates the rotors noticeably ({seen:?})");
+    // Both sides of the efficiency are exercised: legs pushed by their motor and legs braking.
+    assert!(seen.driving > 0 && seen.back_driven > 0, "{seen:?}");
 
     // CSV: the motor columns with their units, after the force, holding the JSON's numbers.
     let (status, csv) = post_accept(&url, "text/csv", &body).await;
@@ -478,10 +510,10 @@ async fn the_drive_section_round_trips_through_toml_json_the_robot_and_the_servi
     assert_eq!(RobotFile::from_toml_str(&toml_text).unwrap(), file);
     let with_units = file.to_toml_with_units().unwrap();
     for (key, unit) in [
-        ("efficiency = 0.9", "# 1, 0 < efficiency <= 1"),
+        ("efficiency = 0.9", "# 1, 0 < efficiency <= 1 (1/eta driving, eta back-driven)"),
         ("motor_inertia = ", "# kg·m², rotor, on the motor shaft"),
         ("screw_inertia = ", "# kg·m², screw side of the gear"),
-        ("gear_ratio = 3.0", "# motor revolutions per screw revolution"),
+        ("gear_ratio = 3.0", "# motor revolutions per screw revolution (default 1)"),
         ("encoder_counts = 131072.0", "# counts per motor revolution"),
     ] {
         assert!(
@@ -496,7 +528,7 @@ async fn the_drive_section_round_trips_through_toml_json_the_robot_and_the_servi
     let robot = file.to_robot().unwrap();
     assert_eq!(RobotFile::from_spec(robot.spec()), file);
     // A hand-written TOML with an inline per-leg drive reads the same.
-    let hand = toml_text.replacen("[legs.drive]\ngear_ratio = 3.0\nefficiency = 0.8\n", "", 1);
+    let hand = toml_text.replacen("[legs.drive]\nefficiency = 0.8\ngear_ratio = 3.0\n", "", 1);
     assert_ne!(hand, toml_text, "the per-leg table was found:\n{toml_text}");
     let hand = hand.replacen(
         "[[legs]]",
