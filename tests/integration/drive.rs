@@ -300,6 +300,14 @@ async fn a_plan_carries_the_motor_setpoints_in_json_csv_ndjson_and_grpc() {
         }
         assert_eq!(row[force_end..], json_numbers[..], "CSV row and JSON sample differ");
     }
+    // Its times are the multiples of the 1 ms period in decimal (`0.009`), the JSON's `t` the
+    // double k x period (9 x 0.001 = 0.009000000000000001).
+    for (k, line) in csv.lines().skip(1).enumerate().take(samples.len() - 1) {
+        let t = line.split(',').next().unwrap();
+        assert_eq!(t, format!("{}.{:03}", k / 1000, k % 1000), "row {k}");
+        assert_eq!(samples[k]["t"].as_f64().unwrap(), k as f64 * 0.001, "sample {k}");
+        assert!((t.parse::<f64>().unwrap() - k as f64 * 0.001).abs() < 1e-15, "row {k}");
+    }
 
     // NDJSON: the header line, then samples with the same motor numbers.
     let (status, nd) = post_accept(&url, "application/x-ndjson", &body).await;
@@ -370,6 +378,29 @@ fn the_cli_plan_csv_has_the_motor_columns() {
             &get("motor_position", "counts"),
         );
     }
+    // The times: the exact multiple of the 1 ms period each is (`0.009`, never
+    // `0.009000000000000001`), the last the trajectory's end.
+    let times: Vec<&str> = text.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    for (k, t) in times.iter().enumerate().take(times.len() - 1) {
+        assert_eq!(*t, format!("{}.{:03}", k / 1000, k % 1000), "row {k}");
+    }
+    assert_eq!(times.last().unwrap().parse::<f64>().unwrap(), rows.last().unwrap()[0]);
+
+    // `hexaslide robot` prints the drives with their units, and the print reads back as the file.
+    let o = super::cli::run(&["robot", "driven", "--robot-file", robot.to_str().unwrap()], "");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed = String::from_utf8(o.stdout).unwrap();
+    for line in [
+        "[drive]",
+        "efficiency = 0.9  # 1, 0 < efficiency <= 1 (1/eta driving, eta back-driven)",
+        "motor_inertia = 0.00005  # kg·m², rotor, on the motor shaft",
+        "encoder_counts = 131072.0  # counts per motor revolution",
+        "[legs.drive]",
+        "gear_ratio = 3.0  # motor revolutions per screw revolution (default 1)",
+    ] {
+        assert!(printed.lines().any(|l| l == line), "{line:?} not in\n{printed}");
+    }
+    assert_eq!(RobotFile::from_toml_str(&printed).unwrap(), driven());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
