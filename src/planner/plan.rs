@@ -147,12 +147,8 @@ fn plan_uncancelled(robot: &Robot, input: &PathInput, opts: &PlanOptions) -> Res
     } else {
         plan_trajectory(robot, input, &[])?
     };
-    // Refuse a sample count over the cap before any work on the checks.
-    let count = sample_count(trajectory.duration(), opts.sample_period);
-    if count > opts.max_samples {
-        let duration = trajectory.duration();
-        return Err(PlanError::TooManySamples { samples: count, duration, limit: opts.max_samples });
-    }
+    // No sample cap here: a slow-down may stretch the trajectory, and the refusal counts the
+    // samples of the plan as answered ([`sample`] refuses them, after the stretches).
     let checks = check_trajectory(robot, &trajectory, opts, &limits, None)?;
     let done =
         |trajectory: Trajectory, time_scale: Vec<f64>, checks: CheckReport| -> Result<Plan, PlanError> {

@@ -338,7 +338,7 @@ fn base_schemas() -> Value {
         }), true),
         "Drive": object("A servo drive on a ball screw: the robot's `drive` for every leg, a leg's `drive` replacing its fields one by one. After that merge every leg needs efficiency, motor_inertia, screw_inertia and encoder_counts (400 naming the field otherwise); with drives on some legs only and no robot `drive`, 422. screw_lead must equal friction.screw_lead (422 otherwise).", &[], json!({
             "screw_lead": positive("m per screw revolution; default friction.screw_lead"),
-            "efficiency": { "type": "number", "exclusiveMinimum": 0, "maximum": 1, "description": "screw efficiency eta; divides the motor torque" },
+            "efficiency": { "type": "number", "exclusiveMinimum": 0, "maximum": 1, "description": "screw efficiency eta: the load's torque F lead / (2 pi n) is divided by it when the motor drives (F lambdadot >= 0), multiplied by it when back-driven (F lambdadot < 0)" },
             "motor_inertia": non_negative("rotor inertia J_m on the motor shaft (kg·m²)"),
             "screw_inertia": non_negative("screw inertia J_s, screw side of the gear (kg·m²)"),
             "gear_ratio": positive("motor revolutions per screw revolution; default 1"),
@@ -394,7 +394,7 @@ fn base_schemas() -> Value {
             "slider_velocity": numbers(6, "m/s"),
             "slider_acceleration": numbers(6, "m/s²"),
             "force": numbers(6, "actuator forces tau_i (N)"),
-            "motor_torque": numbers(6, "with a drive: motor torque feedforward tau_m = F lead / (2 pi eta n) + (J_m + J_s / n²) 2 pi n lambdaddot / lead (N·m); absent without"),
+            "motor_torque": numbers(6, "with a drive: motor torque feedforward tau_m = k F lead / (2 pi n) + (J_m + J_s / n²) 2 pi n lambdaddot / lead (N·m), k = 1 / eta when the motor drives (F lambdadot >= 0), eta when back-driven; absent without"),
             "motor_speed": numbers(6, "with a drive: motor speed 60 n lambdadot / lead (rpm); absent without"),
             "motor_position": numbers(6, "with a drive: motor position counts n lambda / lead (encoder counts from lambda = 0, not rounded); absent without"),
             "reactions": object("Joint reactions, base frame.", &["f_a", "f_b", "normal", "u_moment"], json!({

@@ -620,5 +620,14 @@ fn the_readme_drive_example_is_this_tests_robot() {
         .expect("a commented per-leg drive line");
     let leg: Section = toml::from_str(&format!("drive = {leg_line}")).unwrap();
     assert_eq!(leg.drive, leg2());
+    // The worked example's numbers (leg 1, F = 200 N, lambdaddot = 10 m/s², driving and
+    // back-driven) are the library's, printed to 4 decimals.
+    let robot = driven().to_robot().unwrap();
+    let d = &robot.drives().unwrap()[0];
+    let flat: String = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    for (v, words) in [(0.5, "N·m in all; with lambdadot < 0"), (-0.5, "N·m in all: at such")] {
+        let text = format!("{:.4} {words}", d.motor_torque(200.0, v, 10.0));
+        assert!(flat.contains(&text), "{text:?} not in the README's example");
+    }
 }
 

@@ -272,3 +272,59 @@ async fn grpc_plan_stream_is_not_capped_by_the_whole_body_limit() {
     assert!(rows > CAP);
     s.stop().await;
 }
+
+/// 60 mm along x, coordinate timing at 0.5 m/s (about 0.17 s), under a request slider speed of
+/// 0.05 m/s that `slow_down` keeps by stretching the move about tenfold.
+fn stretched(policy: &str, period: f64) -> String {
+    format!(
+        r#"{{"waypoints":[{{"pose":[0,0,0.93,0,0,0]}},{{"pose":[0.06,0,0.93,0,0,0]}}],"timing":"coordinate",
+        "limits":{{"velocity":[0.5,0.5,0.5,1,1,1],"acceleration":[10,10,10,100,100,100]}},
+        "slider_limits":{{"velocity":0.05}},"on_violation":"{policy}","sample_period":{period}}}"#
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_413_counts_the_samples_of_the_stretched_plan() {
+    let s = server().await;
+    let url = s.url("/v1/plan");
+    let period = 0.0001;
+    // Unstretched ("report"), the move fits the cap at this period.
+    let report = post(&url, "application/x-ndjson", &stretched("report", period)).await;
+    assert_eq!(report.status, 200, "{}", String::from_utf8_lossy(&report.body));
+    let head: Value = serde_json::from_str(std::str::from_utf8(&report.body).unwrap().lines().next().unwrap()).unwrap();
+    let unstretched = head["sample_count"].as_u64().unwrap() as usize;
+    assert_eq!(unstretched, count(head["duration"].as_f64().unwrap(), period));
+    assert!(unstretched < CAP, "{unstretched} samples unstretched");
+    // Stretched, it does not: the whole answer is refused with the stretched plan's count,
+    // which the streamed answer of the same request has, line for line.
+    let whole = post(&url, "application/json", &stretched("slow_down", period)).await;
+    assert_eq!(whole.status, 413, "{}", String::from_utf8_lossy(&whole.body));
+    let detail = serde_json::from_slice::<Value>(&whole.body).unwrap()["detail"].as_str().unwrap().to_string();
+    let nd = post(&url, "application/x-ndjson", &stretched("slow_down", period)).await;
+    assert_eq!(nd.status, 200);
+    let text = String::from_utf8(nd.body).unwrap();
+    let head: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let duration = head["duration"].as_f64().unwrap();
+    let n = count(duration, period);
+    assert!(n > CAP && duration > 5.0 * unstretched as f64 * period, "{n} samples over {duration} s");
+    assert_eq!(head["sample_count"].as_u64().unwrap() as usize, n);
+    assert_eq!(text.lines().count(), n + 1, "a header line, then one line per sample");
+    assert!(detail.contains(&format!("the plan has {n} samples ({duration} s")), "{n}: {detail}");
+    // The library (the command line's plan) refuses it with the same count.
+    let req = api::from_json(&stretched("slow_down", period)).unwrap();
+    let e = api::plan::run_plan(&Robots::builtin(), &req, CAP).unwrap_err();
+    assert!(e.message.starts_with(&format!("{n} samples over")), "{n}: {}", e.message);
+    // At a period where even the unstretched move is over the cap, both still count the
+    // stretched plan (its duration does not depend on the period), not the unstretched one.
+    let fine = 0.00002;
+    assert!(count(unstretched as f64 * period, fine) > CAP);
+    let n = count(duration, fine);
+    let whole = post(&url, "application/json", &stretched("slow_down", fine)).await;
+    assert_eq!(whole.status, 413);
+    let detail = serde_json::from_slice::<Value>(&whole.body).unwrap()["detail"].as_str().unwrap().to_string();
+    assert!(detail.contains(&format!("the plan has {n} samples ({duration} s")), "{n}: {detail}");
+    let req = api::from_json(&stretched("slow_down", fine)).unwrap();
+    let e = api::plan::run_plan(&Robots::builtin(), &req, CAP).unwrap_err();
+    assert!(e.message.starts_with(&format!("{n} samples over")), "{n}: {}", e.message);
+    s.stop().await;
+}

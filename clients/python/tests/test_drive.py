@@ -37,12 +37,15 @@ def _with_drives(robot: dict) -> dict:
 
 
 def _expected(lam, lam_dot, lam_ddot, force):
-    """tau_m = F lead / (2 pi eta n) + (J_m + J_s / n^2) 2 pi n lambdaddot / lead, rpm and counts."""
+    """tau_m = k F lead / (2 pi n) + (J_m + J_s / n^2) 2 pi n lambdaddot / lead, with k = 1/eta
+    when the motor drives the slider (F lambdadot >= 0) and eta when the slider back-drives
+    the motor; the speed in rpm and the position in counts."""
     lead, jm, js, counts = 0.01, 5e-5, 2e-4, 131072.0
     n = np.array([2.0, 2.0, 3.0, 2.0, 2.0, 2.0])
     eta = np.array([0.9, 0.9, 0.8, 0.9, 0.9, 0.9])
+    k = np.where(force * lam_dot < 0, eta, 1 / eta)
     alpha = 2 * math.pi * n * lam_ddot / lead
-    torque = force * lead / (2 * math.pi * eta * n) + (jm + js / n**2) * alpha
+    torque = k * force * lead / (2 * math.pi * n) + (jm + js / n**2) * alpha
     return torque, 60 * n * lam_dot / lead, counts * n * lam / lead
 
 
@@ -78,6 +81,9 @@ def test_evaluate_and_plan_carry_the_motor_setpoints(server):
     np.testing.assert_allclose(p.motor_torque, torque, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(p.motor_speed, rpm, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(p.motor_position, counts, rtol=1e-9, atol=1e-9)
+    # Both sides of the efficiency occur in the plan: legs driven and legs back-driving.
+    power = p.force * p.slider_velocity
+    assert (power < 0).any() and (power > 0).any()
     jp = http_post(
         server,
         "/v1/plan",
