@@ -143,10 +143,8 @@ pub fn resolve(spec: &DrivesSpec, friction_lead: f64) -> Result<Option<[Drive; L
             (Some(c), None) => c.clone(),
             (None, Some(o)) => o.clone(),
             (None, None) => {
-                let with: Vec<String> = (0..LEGS)
-                    .filter(|&k| spec.legs[k].is_some())
-                    .map(|k| (k + 1).to_string())
-                    .collect();
+                let with: Vec<String> =
+                    (0..LEGS).filter(|&k| spec.legs[k].is_some()).map(|k| (k + 1).to_string()).collect();
                 return Err(ModelError::Invalid {
                     field: leg_path,
                     reason: format!(

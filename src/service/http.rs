@@ -262,8 +262,10 @@ async fn plan_streamed(state: AppState, body: Bytes, format: PlanFormat) -> Resp
             let (header, cursor) = plan_unsampled(state, &req, deadline, Delivery::Streamed)?;
             let mut first = Vec::with_capacity(1024);
             match format {
-                PlanFormat::Csv => api::csv::write_plan_header(&mut first, cursor.pose_state(), cursor.motor())
-                    .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?,
+                PlanFormat::Csv => {
+                    api::csv::write_plan_header(&mut first, cursor.pose_state(), cursor.motor())
+                        .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?
+                }
                 _ => first = to_json(&header, false)?,
             }
             Ok((first, header.sample_count, cursor))

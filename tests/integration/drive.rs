@@ -170,7 +170,10 @@ async fn evaluate_answers_motor_torque_speed_and_counts_over_http_and_grpc() {
     // The rotor and screw inertia are a real part of the torque at these accelerations.
     assert!(seen.inertia_share > 0.05, "the inertia term is only {} of the torque", seen.inertia_share);
     // ... and with include [] (only t, slider motion and force) they are still there.
-    let bare = format!(r#"{{"robot":{},"include":[],"samples":[{MOVING}]}}"#, serde_json::to_string(&robot).unwrap());
+    let bare = format!(
+        r#"{{"robot":{},"include":[],"samples":[{MOVING}]}}"#,
+        serde_json::to_string(&robot).unwrap()
+    );
     let b = post(&s.url("/v1/evaluate"), &bare).await.json();
     assert_eq!(b["samples"][0]["motor_torque"], sample["motor_torque"]);
 
@@ -183,7 +186,11 @@ async fn evaluate_answers_motor_torque_speed_and_counts_over_http_and_grpc() {
     // gRPC: the same numbers in SampleOut, and in the columns of a sample_columns request.
     let client = s.client().await;
     let got = client
-        .evaluate(pb::EvaluateRequest { robot: inline(&robot), samples: vec![moving_pb()], ..Default::default() })
+        .evaluate(pb::EvaluateRequest {
+            robot: inline(&robot),
+            samples: vec![moving_pb()],
+            ..Default::default()
+        })
         .await
         .expect("gRPC evaluate");
     let g = &got.samples[0];
@@ -346,14 +353,18 @@ async fn a_plan_carries_the_motor_setpoints_in_json_csv_ndjson_and_grpc() {
 }
 
 #[test]
-fn the_cli_plan_csv_has_the_motor_columns() {
+fn the_cli_csv_and_robot_print_carry_the_drives() {
     let dir = std::env::temp_dir().join(format!("hexaslide-drive-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let robot = dir.join("driven.toml");
     std::fs::write(&robot, driven().to_toml_with_units().unwrap()).unwrap();
     let input = dir.join("plan.json");
     let v: Value = serde_json::from_str(&plan_body(&driven())).unwrap();
-    std::fs::write(&input, json!({ "robot": "driven", "waypoints": v["waypoints"], "sample_period": 0.001 }).to_string()).unwrap();
+    std::fs::write(
+        &input,
+        json!({ "robot": "driven", "waypoints": v["waypoints"], "sample_period": 0.001 }).to_string(),
+    )
+    .unwrap();
     let o = super::cli::run(
         &["plan", "--input", input.to_str().unwrap(), "--robot-file", robot.to_str().unwrap(), "--csv"],
         "",
@@ -385,6 +396,34 @@ fn the_cli_plan_csv_has_the_motor_columns() {
         assert_eq!(*t, format!("{}.{:03}", k / 1000, k % 1000), "row {k}");
     }
     assert_eq!(times.last().unwrap().parse::<f64>().unwrap(), rows.last().unwrap()[0]);
+
+    // `hexaslide evaluate --csv`: the motor columns after the force, the equations' numbers.
+    let ev = dir.join("evaluate.json");
+    std::fs::write(&ev, format!(r#"{{"robot":"driven","samples":[{MOVING}]}}"#)).unwrap();
+    let o = super::cli::run(
+        &["evaluate", "--input", ev.to_str().unwrap(), "--robot-file", robot.to_str().unwrap(), "--csv"],
+        "",
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let row: Vec<f64> =
+        text.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"));
+    assert_eq!(col("motor_torque_1_Nm"), col("force_6_N") + 1);
+    let get = |q: &str, unit: &str| -> [f64; 6] {
+        std::array::from_fn(|i| row[col(&format!("{q}_{}_{unit}", i + 1))])
+    };
+    check_motor(
+        "CLI evaluate",
+        &get("slider_position", "m"),
+        &get("slider_velocity", "m_per_s"),
+        &get("slider_acceleration", "m_per_s2"),
+        &get("force", "N"),
+        &get("motor_torque", "Nm"),
+        &get("motor_speed", "rpm"),
+        &get("motor_position", "counts"),
+    );
 
     // `hexaslide robot` prints the drives with their units, and the print reads back as the file.
     let o = super::cli::run(&["robot", "driven", "--robot-file", robot.to_str().unwrap()], "");
@@ -471,7 +510,11 @@ async fn bad_drive_fields_are_refused_naming_the_field() {
         if file.drive.as_ref().and_then(|d| d.screw_lead).is_some_and(f64::is_nan) {
             // Not a number JSON can carry (it writes null: absent); gRPC can.
             let st = client
-                .evaluate(pb::EvaluateRequest { robot: inline(file), samples: vec![moving_pb()], ..Default::default() })
+                .evaluate(pb::EvaluateRequest {
+                    robot: inline(file),
+                    samples: vec![moving_pb()],
+                    ..Default::default()
+                })
                 .await
                 .expect_err(field);
             assert_eq!(st.code(), tonic::Code::InvalidArgument, "{st:?}");
@@ -485,10 +528,15 @@ async fn bad_drive_fields_are_refused_naming_the_field() {
         assert_eq!(p["field"], format!("robot.{field}"), "{p}");
         // gRPC: INVALID_ARGUMENT or FAILED_PRECONDITION, naming the field.
         let st = client
-            .evaluate(pb::EvaluateRequest { robot: inline(file), samples: vec![moving_pb()], ..Default::default() })
+            .evaluate(pb::EvaluateRequest {
+                robot: inline(file),
+                samples: vec![moving_pb()],
+                ..Default::default()
+            })
             .await
             .expect_err(field);
-        let code = if *status == 400 { tonic::Code::InvalidArgument } else { tonic::Code::FailedPrecondition };
+        let code =
+            if *status == 400 { tonic::Code::InvalidArgument } else { tonic::Code::FailedPrecondition };
         assert_eq!(st.code(), code, "{field}: {st:?}");
         assert_eq!(hexaslide_client::bad_field(&st).as_deref(), Some(format!("robot.{field}").as_str()));
     }
@@ -523,7 +571,10 @@ fn the_lead_given_once_is_the_lead_of_the_screw_friction_and_the_drives() {
     // A leg's own fields replace the common ones; the gear ratio defaults to 1.
     let r = with(|f| f.drive.as_mut().unwrap().gear_ratio = None).to_robot().unwrap();
     let d = r.drives().unwrap();
-    assert_eq!((d[0].gear_ratio, d[2].gear_ratio, d[2].efficiency, d[2].motor_inertia), (1.0, 3.0, 0.8, 5e-5));
+    assert_eq!(
+        (d[0].gear_ratio, d[2].gear_ratio, d[2].efficiency, d[2].motor_inertia),
+        (1.0, 3.0, 0.8, 5e-5)
+    );
     // No drive anywhere: none.
     assert!(RobotFile::from_spec(Robot::paper().spec()).to_robot().unwrap().drives().is_none());
 }
@@ -561,11 +612,7 @@ async fn the_drive_section_round_trips_through_toml_json_the_robot_and_the_servi
     // A hand-written TOML with an inline per-leg drive reads the same.
     let hand = toml_text.replacen("[legs.drive]\nefficiency = 0.8\ngear_ratio = 3.0\n", "", 1);
     assert_ne!(hand, toml_text, "the per-leg table was found:\n{toml_text}");
-    let hand = hand.replacen(
-        "[[legs]]",
-        "[[legs]]\ndrive = { gear_ratio = 3.0, efficiency = 0.8 }",
-        3,
-    );
+    let hand = hand.replacen("[[legs]]", "[[legs]]\ndrive = { gear_ratio = 3.0, efficiency = 0.8 }", 3);
     let hand = hand.replacen("[[legs]]\ndrive = { gear_ratio = 3.0, efficiency = 0.8 }", "[[legs]]", 2);
     assert_eq!(RobotFile::from_toml_str(&hand).unwrap(), file, "{hand}");
     // An unknown drive field is refused, naming it.
@@ -630,4 +677,3 @@ fn the_readme_drive_example_is_this_tests_robot() {
         assert!(flat.contains(&text), "{text:?} not in the README's example");
     }
 }
-

@@ -291,7 +291,8 @@ async fn the_413_counts_the_samples_of_the_stretched_plan() {
     // Unstretched ("report"), the move fits the cap at this period.
     let report = post(&url, "application/x-ndjson", &stretched("report", period)).await;
     assert_eq!(report.status, 200, "{}", String::from_utf8_lossy(&report.body));
-    let head: Value = serde_json::from_str(std::str::from_utf8(&report.body).unwrap().lines().next().unwrap()).unwrap();
+    let head: Value =
+        serde_json::from_str(std::str::from_utf8(&report.body).unwrap().lines().next().unwrap()).unwrap();
     let unstretched = head["sample_count"].as_u64().unwrap() as usize;
     assert_eq!(unstretched, count(head["duration"].as_f64().unwrap(), period));
     assert!(unstretched < CAP, "{unstretched} samples unstretched");
@@ -299,7 +300,8 @@ async fn the_413_counts_the_samples_of_the_stretched_plan() {
     // which the streamed answer of the same request has, line for line.
     let whole = post(&url, "application/json", &stretched("slow_down", period)).await;
     assert_eq!(whole.status, 413, "{}", String::from_utf8_lossy(&whole.body));
-    let detail = serde_json::from_slice::<Value>(&whole.body).unwrap()["detail"].as_str().unwrap().to_string();
+    let detail =
+        serde_json::from_slice::<Value>(&whole.body).unwrap()["detail"].as_str().unwrap().to_string();
     let nd = post(&url, "application/x-ndjson", &stretched("slow_down", period)).await;
     assert_eq!(nd.status, 200);
     let text = String::from_utf8(nd.body).unwrap();
@@ -321,7 +323,8 @@ async fn the_413_counts_the_samples_of_the_stretched_plan() {
     let n = count(duration, fine);
     let whole = post(&url, "application/json", &stretched("slow_down", fine)).await;
     assert_eq!(whole.status, 413);
-    let detail = serde_json::from_slice::<Value>(&whole.body).unwrap()["detail"].as_str().unwrap().to_string();
+    let detail =
+        serde_json::from_slice::<Value>(&whole.body).unwrap()["detail"].as_str().unwrap().to_string();
     assert!(detail.contains(&format!("the plan has {n} samples ({duration} s")), "{n}: {detail}");
     let req = api::from_json(&stretched("slow_down", fine)).unwrap();
     let e = api::plan::run_plan(&Robots::builtin(), &req, CAP).unwrap_err();
