@@ -439,7 +439,9 @@ fn unit_of(table: &str, key: &str) -> Option<&'static str> {
         ("limits", "u_angle" | "s_angle") => "rad, from the home link direction",
         ("limits", "max_condition") => "1 (largest condition number of T1)",
         ("drive" | "legs.drive", "screw_lead") => "m per screw revolution (default friction.screw_lead)",
-        ("drive" | "legs.drive", "efficiency") => "1, 0 < efficiency <= 1 (1/eta driving, eta back-driven)",
+        ("drive" | "legs.drive", "efficiency") => {
+            "1, 0.01 <= efficiency <= 1 (1/eta driving, eta back-driven)"
+        }
         ("drive" | "legs.drive", "motor_inertia") => "kg·m², rotor, on the motor shaft",
         ("drive" | "legs.drive", "screw_inertia") => "kg·m², screw side of the gear",
         ("drive" | "legs.drive", "gear_ratio") => "motor revolutions per screw revolution (default 1)",

@@ -92,30 +92,56 @@ pub struct Drive {
     pub encoder_counts: f64,
 }
 
+/// The range of each drive field (min, max, inclusive; the efficiency's and the counts' lower
+/// ends exclusive of 0 by [`positive`]): wide enough for any real drive, narrow enough that no
+/// motor number of a finite motion overflows.
+pub const SCREW_LEAD_RANGE: (f64, f64) = (1e-6, 10.0);
+/// 0.01 <= eta <= 1.
+pub const EFFICIENCY_RANGE: (f64, f64) = (0.01, 1.0);
+/// 0 <= J <= 1000 kg·m² (rotor and screw alike).
+pub const INERTIA_RANGE: (f64, f64) = (0.0, 1e3);
+/// 1e-3 <= n <= 1e6.
+pub const GEAR_RATIO_RANGE: (f64, f64) = (1e-3, 1e6);
+/// 0 < counts <= 1e12 per motor revolution.
+pub const ENCODER_COUNTS_MAX: f64 = 1e12;
+
+/// `v` within `(min, max)`, finite, named `field`.
+fn within(field: &str, v: f64, (min, max): (f64, f64)) -> Result<(), ModelError> {
+    finite(field, v)?;
+    if v < min {
+        return Err(ModelError::BelowMin { field: field.into(), value: v, min });
+    }
+    if v > max {
+        return Err(ModelError::AboveMax { field: field.into(), value: v, max });
+    }
+    Ok(())
+}
+
 /// Checks the fields `d` gives, each under `prefix.NAME` (`drive.efficiency`,
 /// `legs[2].drive.gear_ratio`).
 fn check_given(prefix: &str, d: &DriveSpec) -> Result<(), ModelError> {
     let p = |name: &str| format!("{prefix}.{name}");
     if let Some(v) = d.screw_lead {
-        positive(&p("screw_lead"), v)?;
+        within(&p("screw_lead"), v, SCREW_LEAD_RANGE)?;
     }
     if let Some(v) = d.efficiency {
-        positive(&p("efficiency"), v)?;
-        if v > 1.0 {
-            return Err(ModelError::AboveMax { field: p("efficiency"), value: v, max: 1.0 });
-        }
+        within(&p("efficiency"), v, EFFICIENCY_RANGE)?;
     }
     if let Some(v) = d.motor_inertia {
         non_negative(&p("motor_inertia"), v)?;
+        within(&p("motor_inertia"), v, INERTIA_RANGE)?;
     }
     if let Some(v) = d.screw_inertia {
         non_negative(&p("screw_inertia"), v)?;
+        within(&p("screw_inertia"), v, INERTIA_RANGE)?;
     }
     if let Some(v) = d.gear_ratio {
         positive(&p("gear_ratio"), v)?;
+        within(&p("gear_ratio"), v, GEAR_RATIO_RANGE)?;
     }
     if let Some(v) = d.encoder_counts {
         positive(&p("encoder_counts"), v)?;
+        within(&p("encoder_counts"), v, (0.0, ENCODER_COUNTS_MAX))?;
     }
     Ok(())
 }
@@ -135,6 +161,9 @@ pub fn resolve(spec: &DrivesSpec, friction_lead: f64) -> Result<Option<[Drive; L
             check_given(&format!("legs[{i}].drive"), d)?;
         }
     }
+    // The drives turn through the machine's one lead: friction.screw_lead's range is the
+    // drive's when the drives take it from there.
+    within("friction.screw_lead", friction_lead, SCREW_LEAD_RANGE)?;
     let mut out = Vec::with_capacity(LEGS);
     for (i, own) in spec.legs.iter().enumerate() {
         let leg_path = format!("legs[{i}].drive");

@@ -240,6 +240,16 @@ pub enum ModelError {
         /// Smallest eigenvalue (kg·m²).
         min_eigenvalue: f64,
     },
+    /// A number below its smallest allowed value.
+    #[error("{field}: must be >= {min}, got {value}")]
+    BelowMin {
+        /// Field path.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The smallest allowed value.
+        min: f64,
+    },
     /// A number above its largest allowed value.
     #[error("{field}: must be <= {max}, got {value}")]
     AboveMax {
@@ -281,6 +291,7 @@ impl ModelError {
             | Self::NotPositive { .. }
             | Self::Negative { .. }
             | Self::AboveMax { .. }
+            | Self::BelowMin { .. }
             | Self::Missing { .. } => false,
             Self::NotSymmetric { .. } | Self::NotPositiveSemiDefinite { .. } => true,
             Self::Invalid { field, .. } => !matches!(field.as_str(), "name" | "limits.max_condition"),
@@ -296,6 +307,7 @@ impl ModelError {
             | Self::NotSymmetric { field, .. }
             | Self::NotPositiveSemiDefinite { field, .. }
             | Self::AboveMax { field, .. }
+            | Self::BelowMin { field, .. }
             | Self::Missing { field, .. }
             | Self::Invalid { field, .. } => field,
         }

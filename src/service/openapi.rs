@@ -337,12 +337,12 @@ fn base_schemas() -> Value {
             "drive": reference("Drive")
         }), true),
         "Drive": object("A servo drive on a ball screw: the robot's `drive` for every leg, a leg's `drive` replacing its fields one by one. After that merge every leg needs efficiency, motor_inertia, screw_inertia and encoder_counts (400 naming the field otherwise); with drives on some legs only and no robot `drive`, 422. screw_lead must equal friction.screw_lead (422 otherwise).", &[], json!({
-            "screw_lead": positive("m per screw revolution; default friction.screw_lead"),
-            "efficiency": { "type": "number", "exclusiveMinimum": 0, "maximum": 1, "description": "screw efficiency eta: the load's torque F lead / (2 pi n) is divided by it when the motor drives (F lambdadot >= 0), multiplied by it when back-driven (F lambdadot < 0)" },
-            "motor_inertia": non_negative("rotor inertia J_m on the motor shaft (kg·m²)"),
-            "screw_inertia": non_negative("screw inertia J_s, screw side of the gear (kg·m²)"),
-            "gear_ratio": positive("motor revolutions per screw revolution; default 1"),
-            "encoder_counts": positive("counts per motor revolution")
+            "screw_lead": { "type": "number", "minimum": 1e-6, "maximum": 10, "description": "m per screw revolution; default friction.screw_lead (then held to this range)" },
+            "efficiency": { "type": "number", "minimum": 0.01, "maximum": 1, "description": "screw efficiency eta: the load's torque F lead / (2 pi n) is divided by it when the motor drives (F lambdadot >= 0), multiplied by it when back-driven (F lambdadot < 0)" },
+            "motor_inertia": { "type": "number", "minimum": 0, "maximum": 1000, "description": "rotor inertia J_m on the motor shaft (kg·m²)" },
+            "screw_inertia": { "type": "number", "minimum": 0, "maximum": 1000, "description": "screw inertia J_s, screw side of the gear (kg·m²)" },
+            "gear_ratio": { "type": "number", "minimum": 0.001, "maximum": 1e6, "description": "motor revolutions per screw revolution; default 1" },
+            "encoder_counts": { "type": "number", "exclusiveMinimum": 0, "maximum": 1e12, "description": "counts per motor revolution" }
         }), true),
         "Body": object("A rigid body: the platform.", &["mass", "cg", "inertia"], json!({
             "mass": positive("kg"),

@@ -431,7 +431,7 @@ fn the_cli_csv_and_robot_print_carry_the_drives() {
     let printed = String::from_utf8(o.stdout).unwrap();
     for line in [
         "[drive]",
-        "efficiency = 0.9  # 1, 0 < efficiency <= 1 (1/eta driving, eta back-driven)",
+        "efficiency = 0.9  # 1, 0.01 <= efficiency <= 1 (1/eta driving, eta back-driven)",
         "motor_inertia = 0.00005  # kg·m², rotor, on the motor shaft",
         "encoder_counts = 131072.0  # counts per motor revolution",
         "[legs.drive]",
@@ -456,7 +456,40 @@ fn with(edit: impl FnOnce(&mut RobotFile)) -> RobotFile {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_drive_fields_are_refused_naming_the_field() {
     let cases: Vec<(RobotFile, u16, &str, &str)> = vec![
-        (with(|f| f.drive.as_mut().unwrap().efficiency = Some(0.0)), 400, "drive.efficiency", "> 0"),
+        (with(|f| f.drive.as_mut().unwrap().efficiency = Some(0.0)), 400, "drive.efficiency", ">= 0.01"),
+        // The ranges that keep every motor number finite.
+        (with(|f| f.drive.as_mut().unwrap().gear_ratio = Some(1e-4)), 400, "drive.gear_ratio", ">= 0.001"),
+        (with(|f| f.drive.as_mut().unwrap().gear_ratio = Some(1e7)), 400, "drive.gear_ratio", "<= 1000000"),
+        (
+            with(|f| f.drive.as_mut().unwrap().encoder_counts = Some(1e13)),
+            400,
+            "drive.encoder_counts",
+            "<= 1000000000000",
+        ),
+        (
+            with(|f| f.drive.as_mut().unwrap().motor_inertia = Some(1e4)),
+            400,
+            "drive.motor_inertia",
+            "<= 1000",
+        ),
+        (
+            with(|f| {
+                f.drive.as_mut().unwrap().screw_lead = Some(1e-7);
+                f.friction.screw_lead = None;
+            }),
+            400,
+            "drive.screw_lead",
+            ">= 0.000001",
+        ),
+        (
+            with(|f| {
+                f.drive.as_mut().unwrap().screw_lead = None;
+                f.friction.screw_lead = Some(20.0);
+            }),
+            400,
+            "friction.screw_lead",
+            "<= 10",
+        ),
         (with(|f| f.drive.as_mut().unwrap().efficiency = Some(1.5)), 400, "drive.efficiency", "<= 1"),
         (
             with(|f| f.legs[2].drive.as_mut().unwrap().efficiency = Some(1.5)),
@@ -592,7 +625,7 @@ async fn the_drive_section_round_trips_through_toml_json_the_robot_and_the_servi
     assert_eq!(RobotFile::from_toml_str(&toml_text).unwrap(), file);
     let with_units = file.to_toml_with_units().unwrap();
     for (key, unit) in [
-        ("efficiency = 0.9", "# 1, 0 < efficiency <= 1 (1/eta driving, eta back-driven)"),
+        ("efficiency = 0.9", "# 1, 0.01 <= efficiency <= 1 (1/eta driving, eta back-driven)"),
         ("motor_inertia = ", "# kg·m², rotor, on the motor shaft"),
         ("screw_inertia = ", "# kg·m², screw side of the gear"),
         ("gear_ratio = 3.0", "# motor revolutions per screw revolution (default 1)"),
