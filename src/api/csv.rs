@@ -4,8 +4,9 @@
 //! `QUANTITY[_LEG]_UNIT`: the quantity, the leg 1..6 for per-leg numbers, and the SI unit
 //! (`s`, `m`, `rad`, `N`, `m_per_s`, `m_per_s2`, `rad_per_s`, `rad_per_s2`, and for a robot with
 //! drives `Nm`, `rpm`, `counts`), none for a pure number: `t_s`, `x_m`, `vpsi_rad_per_s`,
-//! `slider_position_1_m`, `force_6_N`, `motor_torque_1_Nm`, `t1_condition`. Numbers are written in Rust's shortest form that parses back to the same
-//! double; a plan's times as the exact multiple of the period they are ([`time_text`]).
+//! `slider_position_1_m`, `force_6_N`, `motor_torque_1_Nm`, `t1_condition`. Numbers are
+//! written in Rust's shortest form that parses back to the same double; a plan's times as the
+//! exact multiple of the period they are ([`time_text`]).
 
 use std::io::{self, Write};
 

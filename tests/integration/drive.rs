@@ -233,7 +233,7 @@ async fn evaluate_answers_motor_torque_speed_and_counts_over_http_and_grpc() {
     s.stop().await;
 }
 
-/// A short plan near home: a 30 mm move along x and a tilt, sampled at 4 ms.
+/// A short plan near home: a 30 mm move along x and a tilt, sampled at 1 ms.
 fn plan_body(robot: &RobotFile) -> String {
     format!(
         r#"{{"robot":{},"waypoints":[{{"pose":[0,0,0.930172230640337,0,0,0]}},{{"pose":[0.03,0,0.930172230640337,0.05,0,0]}}],"sample_period":0.001}}"#,
@@ -660,6 +660,13 @@ async fn the_drive_section_round_trips_through_toml_json_the_robot_and_the_servi
     std::fs::write(dir.join("driven.toml"), &with_units).unwrap();
     let s = start(Config { robot_dir: Some(dir.clone()), ..Config::default() }).await;
     let got = super::service::get(&s.url("/v1/robots/driven")).await.json();
+    // The OpenAPI's Drive has exactly the fields of the file's drive, with their ranges.
+    let doc = super::service::get(&s.url("/openapi.json")).await.json();
+    let schema = &doc["components"]["schemas"]["Drive"]["properties"];
+    let documented: Vec<&String> = schema.as_object().unwrap().keys().collect();
+    let given = serde_json::to_value(common()).unwrap();
+    assert_eq!(documented, given.as_object().unwrap().keys().collect::<Vec<_>>());
+    assert_eq!((schema["efficiency"]["minimum"].as_f64(), schema["efficiency"]["maximum"].as_f64()), (Some(0.01), Some(1.0)));
     assert_eq!(got["drive"], serde_json::to_value(common()).unwrap(), "{got}");
     assert_eq!(got["legs"][2]["drive"], json!({ "gear_ratio": 3.0, "efficiency": 0.8 }));
     assert!(got["legs"][0].get("drive").is_none());

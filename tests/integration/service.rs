@@ -1227,11 +1227,12 @@ async fn openapi_documents_exactly_the_served_routes() {
         post(&s.url("/v1/evaluate"), r#"{"samples":[{"pose":[0,0,0.930172230640337,0,0,0]}]}"#).await.json();
     assert_eq!(keys(&schemas["EvaluateResponse"]["properties"]), keys(&answer));
     let sample = &answer["samples"][0];
-    assert_eq!(
-        keys(&schemas["SampleOut"]["properties"]),
-        keys(sample),
-        "SampleOut (friction and contributions on)"
-    );
+    // The motor numbers are in the answers of robots with drives only (tests/integration/drive.rs
+    // checks them against a driven robot's answers).
+    let motor = ["motor_torque", "motor_speed", "motor_position"].map(String::from);
+    let mut sample_keys = keys(sample);
+    sample_keys.extend(motor.clone());
+    assert_eq!(keys(&schemas["SampleOut"]["properties"]), sample_keys, "SampleOut (friction and contributions on)");
     for part in ["reactions", "friction", "contributions", "links"] {
         assert_eq!(
             keys(&schemas["SampleOut"]["properties"][part]["properties"]),
@@ -1246,6 +1247,7 @@ async fn openapi_documents_exactly_the_served_routes() {
     // `tool` is in robot files that carry one only (the paper machine has none).
     let mut robot_keys = keys(&robot);
     robot_keys.insert("tool".into());
+    robot_keys.insert("drive".into());
     assert_eq!(keys(&schemas["RobotFile"]["properties"]), robot_keys);
     let plan = post(&s.url("/v1/plan"), PLAN).await.json();
     // `blocks` is in G-code plans only.
@@ -1270,7 +1272,9 @@ async fn openapi_documents_exactly_the_served_routes() {
         )
     );
     let plan_sample = &schemas["PlanResponse"]["properties"]["samples"]["items"]["properties"];
-    assert_eq!(keys(plan_sample), keys(&plan["samples"][0]));
+    let mut plan_sample_keys = keys(&plan["samples"][0]);
+    plan_sample_keys.extend(motor);
+    assert_eq!(keys(plan_sample), plan_sample_keys);
     assert_eq!(keys(&schemas["PlanResponse"]["properties"]["checks"]["properties"]), keys(&plan["checks"]));
     let piece = &plan["trajectory"]["pieces"][0];
     assert_eq!(keys(&schemas["Piece"]["properties"]), keys(piece));
