@@ -666,7 +666,10 @@ async fn the_drive_section_round_trips_through_toml_json_the_robot_and_the_servi
     let documented: Vec<&String> = schema.as_object().unwrap().keys().collect();
     let given = serde_json::to_value(common()).unwrap();
     assert_eq!(documented, given.as_object().unwrap().keys().collect::<Vec<_>>());
-    assert_eq!((schema["efficiency"]["minimum"].as_f64(), schema["efficiency"]["maximum"].as_f64()), (Some(0.01), Some(1.0)));
+    assert_eq!(
+        (schema["efficiency"]["minimum"].as_f64(), schema["efficiency"]["maximum"].as_f64()),
+        (Some(0.01), Some(1.0))
+    );
     assert_eq!(got["drive"], serde_json::to_value(common()).unwrap(), "{got}");
     assert_eq!(got["legs"][2]["drive"], json!({ "gear_ratio": 3.0, "efficiency": 0.8 }));
     assert!(got["legs"][0].get("drive").is_none());

@@ -1232,7 +1232,11 @@ async fn openapi_documents_exactly_the_served_routes() {
     let motor = ["motor_torque", "motor_speed", "motor_position"].map(String::from);
     let mut sample_keys = keys(sample);
     sample_keys.extend(motor.clone());
-    assert_eq!(keys(&schemas["SampleOut"]["properties"]), sample_keys, "SampleOut (friction and contributions on)");
+    assert_eq!(
+        keys(&schemas["SampleOut"]["properties"]),
+        sample_keys,
+        "SampleOut (friction and contributions on)"
+    );
     for part in ["reactions", "friction", "contributions", "links"] {
         assert_eq!(
             keys(&schemas["SampleOut"]["properties"][part]["properties"]),
