@@ -391,6 +391,8 @@ pub struct EvaluateCursor {
     include: super::evaluate::Include,
     next: usize,
     violations: usize,
+    /// The kind of each violation in the chunks computed since [`Self::take_violation_kinds`].
+    kinds: Vec<String>,
 }
 
 impl EvaluateCursor {
@@ -398,7 +400,7 @@ impl EvaluateCursor {
     /// sample.
     pub fn new(robots: &Robots, req: EvaluateRequest, max_samples: usize) -> Result<Self, ApiError> {
         let (p, include) = prepare_request(robots, &req, max_samples)?;
-        Ok(Self { req, p, include, next: 0, violations: 0 })
+        Ok(Self { req, p, include, next: 0, violations: 0, kinds: Vec::new() })
     }
 
     /// The samples of the request.
@@ -455,30 +457,37 @@ impl EvaluateCursor {
             let start = first + k * share;
             let samples = evaluate_samples(p, include, part, start, &between)?;
             let mut buf = Vec::new();
-            let mut violations = 0;
+            let mut kinds = Vec::new();
             for (j, sample) in samples.iter().enumerate() {
                 if start + j > 0 {
                     buf.push(b',');
                 }
                 encode_sample(&mut buf, sample)?;
-                violations += sample.violations.as_ref().map_or(0, Vec::len);
+                kinds.extend(sample.violations.iter().flatten().map(|v| v.kind.clone()));
             }
-            Ok::<_, E>((buf, violations))
+            Ok::<_, E>((buf, kinds))
         });
         let mut out = Vec::new();
-        let mut violations = 0;
+        let mut kinds = Vec::new();
         for part in parts {
-            let (buf, v) = part?;
+            let (buf, k) = part?;
             if out.is_empty() {
                 out = buf;
             } else {
                 out.extend_from_slice(&buf);
             }
-            violations += v;
+            kinds.extend(k);
         }
         self.next = end;
-        self.violations += violations;
+        self.violations += kinds.len();
+        self.kinds.extend(kinds);
         Ok(out)
+    }
+
+    /// The kind of each limit violation found in the chunks computed since the last call (for
+    /// the service's count of violations by kind).
+    pub fn take_violation_kinds(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.kinds)
     }
 }
 

@@ -204,6 +204,7 @@ async fn evaluate(
             let samples =
                 cursor.next_chunk(n, threads, || deadline.check()).map_err(|e| deadline.or_cancelled(e))?;
             metrics::counter!("hexaslide_samples_total", "call" => "evaluate").increment(n as u64);
+            super::state::count_violations(cursor.take_violation_kinds());
             let pieces = vec![head, samples, cursor.tail()?];
             Ok(Evaluated::Whole(Answer::Pieces(pieces.into_iter().map(Bytes::from).collect()), n))
         })

@@ -251,6 +251,7 @@ impl Chunks for EvaluateChunks {
             .cursor
             .next_chunk(EVALUATE_CHUNK_SAMPLES, loan.threads(), || deadline.check())
             .map_err(|e: ServiceError| deadline.or_cancelled(e))?;
+        super::state::count_violations(self.cursor.take_violation_kinds());
         Ok((chunk.into(), self.cursor.position() - before))
     }
 

@@ -385,9 +385,7 @@ impl AppState {
         let resp = api::bulk::evaluate_parallel(robots, &req, max, threads, || deadline.check())?;
         metrics::counter!("hexaslide_samples_total", "call" => "evaluate")
             .increment(resp.samples.len() as u64);
-        for v in resp.samples.iter().flat_map(|s| s.violations.iter().flatten()) {
-            metrics::counter!("hexaslide_violations_total", "kind" => v.kind.clone()).increment(1);
-        }
+        count_violations(resp.samples.iter().flat_map(|s| s.violations.iter().flatten()).map(|v| &v.kind));
         Ok(resp)
     }
 
@@ -438,6 +436,13 @@ impl AppState {
         let resp = api::forward(&self.robots(), req)?;
         metrics::counter!("hexaslide_samples_total", "call" => "fk").increment(1);
         Ok(resp)
+    }
+}
+
+/// Counts limit violations of the given kinds in `hexaslide_violations_total`.
+pub fn count_violations<S: AsRef<str>>(kinds: impl IntoIterator<Item = S>) {
+    for kind in kinds {
+        metrics::counter!("hexaslide_violations_total", "kind" => kind.as_ref().to_owned()).increment(1);
     }
 }
 

@@ -1165,6 +1165,25 @@ async fn metrics_count_requests_samples_and_violations() {
     at_least_one(r#"hexaslide_samples_total{call="evaluate"}"#);
     at_least_one(r#"hexaslide_samples_total{call="plan"}"#);
     at_least_one(r#"hexaslide_violations_total{kind="force"}"#);
+    // The force violations counted are those the answers carry, whole (the first request) or
+    // computed a chunk at a time as they are sent (over 2,048 samples).
+    let forces = |answer: &Value| {
+        answer["samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|s| s["violations"].as_array().unwrap().clone())
+            .filter(|v| v["kind"] == "force")
+            .count() as f64
+    };
+    let force_metric = |m: &str| metric(m, r#"hexaslide_violations_total{kind="force"}"#).unwrap();
+    let sample = r#"{"pose":[0,0,0.930172230640337,0,0,0],"acceleration":[0,0,100,0,0,0]}"#;
+    let long = format!(r#"{{"samples":[{}]}}"#, vec![sample; 2100].join(","));
+    let streamed = post(&s.url("/v1/evaluate"), &long).await;
+    assert_eq!(streamed.status, 200);
+    let m2 = get(&s.url("/metrics")).await.text();
+    assert!(forces(&streamed.json()) >= 2100.0);
+    assert_eq!(force_metric(&m2) - force_metric(&m), forces(&streamed.json()), "{m2}");
     s.stop().await;
 }
 
