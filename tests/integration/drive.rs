@@ -176,6 +176,22 @@ async fn evaluate_answers_motor_torque_speed_and_counts_over_http_and_grpc() {
     );
     let b = post(&s.url("/v1/evaluate"), &bare).await.json();
     assert_eq!(b["samples"][0]["motor_torque"], sample["motor_torque"]);
+    // A long answer (computed a chunk of 2,048 samples at a time as it is sent, past the 8 MiB
+    // held back): every sample's motor numbers, in every chunk, are the equations' too.
+    let n = 5000;
+    let long = format!(
+        r#"{{"robot":{},"samples":[{}]}}"#,
+        serde_json::to_string(&robot).unwrap(),
+        vec![MOVING; n].join(",")
+    );
+    let reply = post(&s.url("/v1/evaluate"), &long).await;
+    assert_eq!(reply.status, 200);
+    assert!(reply.body.len() > 8 << 20, "the answer streams: {} bytes", reply.body.len());
+    let samples = reply.json()["samples"].as_array().unwrap().clone();
+    assert_eq!(samples.len(), n);
+    for (k, x) in samples.iter().enumerate() {
+        check_sample(&format!("HTTP evaluate, long answer, sample {k}"), x);
+    }
 
     // Without a drive the fields are absent, not zeros.
     let paper = post(&s.url("/v1/evaluate"), &format!(r#"{{"samples":[{MOVING}]}}"#)).await.json();
