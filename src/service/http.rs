@@ -204,6 +204,7 @@ async fn evaluate(
             let samples =
                 cursor.next_chunk(n, threads, || deadline.check()).map_err(|e| deadline.or_cancelled(e))?;
             metrics::counter!("hexaslide_samples_total", "call" => "evaluate").increment(n as u64);
+            super::state::count_violations(cursor.take_violation_kinds());
             let pieces = vec![head, samples, cursor.tail()?];
             Ok(Evaluated::Whole(Answer::Pieces(pieces.into_iter().map(Bytes::from).collect()), n))
         })
@@ -312,8 +313,10 @@ async fn plan_streamed(state: AppState, body: Bytes, format: PlanFormat) -> Resp
             let (header, cursor) = plan_unsampled(state, &req, deadline, Delivery::Streamed)?;
             let mut first = Vec::with_capacity(1024);
             match format {
-                PlanFormat::Csv => api::csv::write_plan_header(&mut first, cursor.pose_state())
-                    .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?,
+                PlanFormat::Csv => {
+                    api::csv::write_plan_header(&mut first, cursor.pose_state(), cursor.motor())
+                        .map_err(|e| ServiceError::Internal(format!("encoding the answer: {e}")))?
+                }
                 _ => first = to_json(&header, false)?,
             }
             Ok((first, header.sample_count, cursor))

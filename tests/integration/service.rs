@@ -1165,6 +1165,25 @@ async fn metrics_count_requests_samples_and_violations() {
     at_least_one(r#"hexaslide_samples_total{call="evaluate"}"#);
     at_least_one(r#"hexaslide_samples_total{call="plan"}"#);
     at_least_one(r#"hexaslide_violations_total{kind="force"}"#);
+    // The force violations counted are those the answers carry, whole (the first request) or
+    // computed a chunk at a time as they are sent (over 2,048 samples).
+    let forces = |answer: &Value| {
+        answer["samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|s| s["violations"].as_array().unwrap().clone())
+            .filter(|v| v["kind"] == "force")
+            .count() as f64
+    };
+    let force_metric = |m: &str| metric(m, r#"hexaslide_violations_total{kind="force"}"#).unwrap();
+    let sample = r#"{"pose":[0,0,0.930172230640337,0,0,0],"acceleration":[0,0,100,0,0,0]}"#;
+    let long = format!(r#"{{"samples":[{}]}}"#, vec![sample; 2100].join(","));
+    let streamed = post(&s.url("/v1/evaluate"), &long).await;
+    assert_eq!(streamed.status, 200);
+    let m2 = get(&s.url("/metrics")).await.text();
+    assert!(forces(&streamed.json()) >= 2100.0);
+    assert_eq!(force_metric(&m2) - force_metric(&m), forces(&streamed.json()), "{m2}");
     s.stop().await;
 }
 
@@ -1227,9 +1246,14 @@ async fn openapi_documents_exactly_the_served_routes() {
         post(&s.url("/v1/evaluate"), r#"{"samples":[{"pose":[0,0,0.930172230640337,0,0,0]}]}"#).await.json();
     assert_eq!(keys(&schemas["EvaluateResponse"]["properties"]), keys(&answer));
     let sample = &answer["samples"][0];
+    // The motor numbers are in the answers of robots with drives only (tests/integration/drive.rs
+    // checks them against a driven robot's answers).
+    let motor = ["motor_torque", "motor_speed", "motor_position"].map(String::from);
+    let mut sample_keys = keys(sample);
+    sample_keys.extend(motor.clone());
     assert_eq!(
         keys(&schemas["SampleOut"]["properties"]),
-        keys(sample),
+        sample_keys,
         "SampleOut (friction and contributions on)"
     );
     for part in ["reactions", "friction", "contributions", "links"] {
@@ -1246,6 +1270,7 @@ async fn openapi_documents_exactly_the_served_routes() {
     // `tool` is in robot files that carry one only (the paper machine has none).
     let mut robot_keys = keys(&robot);
     robot_keys.insert("tool".into());
+    robot_keys.insert("drive".into());
     assert_eq!(keys(&schemas["RobotFile"]["properties"]), robot_keys);
     let plan = post(&s.url("/v1/plan"), PLAN).await.json();
     // `blocks` is in G-code plans only.
@@ -1270,7 +1295,9 @@ async fn openapi_documents_exactly_the_served_routes() {
         )
     );
     let plan_sample = &schemas["PlanResponse"]["properties"]["samples"]["items"]["properties"];
-    assert_eq!(keys(plan_sample), keys(&plan["samples"][0]));
+    let mut plan_sample_keys = keys(&plan["samples"][0]);
+    plan_sample_keys.extend(motor);
+    assert_eq!(keys(plan_sample), plan_sample_keys);
     assert_eq!(keys(&schemas["PlanResponse"]["properties"]["checks"]["properties"]), keys(&plan["checks"]));
     let piece = &plan["trajectory"]["pieces"][0];
     assert_eq!(keys(&schemas["Piece"]["properties"]), keys(piece));
