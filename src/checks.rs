@@ -56,13 +56,12 @@ pub struct Violation {
     pub limit: f64,
 }
 
-/// Distance of each slider to the nearer end of its allowed range [margin, stroke - margin]
-/// (m); negative outside.
+/// Distance of each slider to the nearer end of its allowed range
+/// [`crate::model::Leg::lambda_range`] (m); negative outside.
 pub fn stroke_margins(robot: &Robot, kin: &Kinematics) -> [f64; LEGS] {
     let m = robot.limits().stroke_margin;
     std::array::from_fn(|i| {
-        let l = kin.legs[i].lambda;
-        (l - m).min(robot.legs()[i].stroke - m - l)
+        robot.legs()[i].stroke_margin(m, kin.legs[i].lambda)
     })
 }
 
@@ -79,7 +78,7 @@ pub fn violations(
     let s = kin.s_angles(robot);
     for (i, leg) in robot.legs().iter().enumerate() {
         let k = &kin.legs[i];
-        let (lo, hi) = (lim.stroke_margin, leg.stroke - lim.stroke_margin);
+        let (lo, hi) = leg.lambda_range(lim.stroke_margin);
         if k.lambda < lo {
             out.push(Violation { kind: ViolationKind::Stroke, leg: Some(i), value: k.lambda, limit: lo });
         } else if k.lambda > hi {

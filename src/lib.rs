@@ -20,7 +20,7 @@
 //!
 //! ## Layers
 //!
-//! The math core ([`frames`], [`model`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`], [`capacity`],
+//! The math core ([`frames`], [`model`], [`calibration`], [`kinematics`], [`dynamics`], [`planner`], [`gcode`], [`capacity`],
 //! [`trajectories`], [`cancel`], `linalg`) does no I/O, has no async code and knows no wire format. [`api`] holds the JSON
 //! and TOML data-transfer types and their conversion to the core; [`plot`] draws an answer as an
 //! SVG figure (pure, on top of `api`'s answer types); the binary (`src/main.rs`) holds the command
@@ -31,6 +31,7 @@
 
 pub mod allocator;
 pub mod api;
+pub mod calibration;
 pub mod cancel;
 pub mod capacity;
 pub mod checks;

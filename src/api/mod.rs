@@ -3,6 +3,7 @@
 //! and the robot files.
 
 pub mod bulk;
+pub mod calibration;
 pub mod capacity;
 pub mod csv;
 pub mod error;

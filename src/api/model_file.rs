@@ -68,6 +68,17 @@ pub struct LegFile {
     /// Universal joint's fixed axis (base frame); default unit(a x n) at the home pose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u_axis: Option<[f64; 3]>,
+    /// Encoder zero: where lambda = 0 lies along the rail, m from `rail_start` towards
+    /// `rail_end` (default 0). The stroke keeps its ends: lambda in [-zero, |A1 - A0| - zero].
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub zero: f64,
+    /// This leg's link length (m); default `[link] length`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_length: Option<f64>,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// The links.
@@ -262,6 +273,8 @@ impl RobotFile {
                     rail_end: l.rail_end.into(),
                     platform_joint: l.platform_joint.into(),
                     u_axis: l.u_axis.map(Into::into),
+                    zero: l.zero,
+                    link_length: l.link_length,
                 })
                 .collect(),
             link: LinkFile {
@@ -304,6 +317,8 @@ impl RobotFile {
             legs: legs.map(|l| LegSpec {
                 rail_start: l.rail_start.into(),
                 rail_end: l.rail_end.into(),
+                zero: l.zero,
+                link_length: l.link_length,
                 platform_joint: l.platform_joint.into(),
                 u_axis: l.u_axis.map(Into::into),
             }),
@@ -343,7 +358,9 @@ fn unit_of(table: &str, key: &str) -> Option<&'static str> {
     Some(match (table, key) {
         ("", "gravity") => "m/s², base frame",
         ("", "home") => "x, y, z (m) of C in the base frame; psi, theta, phi (rad)",
-        ("legs", "rail_start") => "m, base frame: A0 (lambda = 0)",
+        ("legs", "rail_start") => "m, base frame: A0 (the stroke's start)",
+        ("legs", "zero") => "m from rail_start along the rail: where lambda = 0",
+        ("legs", "link_length") => "m, this leg's link",
         ("legs", "rail_end") => "m, base frame: A1 (the stroke is |A1 - A0|)",
         ("legs", "platform_joint") => "m, platform frame, from C",
         ("legs", "u_axis") => "direction, base frame",

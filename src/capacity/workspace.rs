@@ -277,7 +277,7 @@ fn leg_position(
     c: &Vector3<f64>,
     rcb: &Vector3<f64>,
 ) -> Option<(f64, Vector3<f64>)> {
-    let d = c + rcb - leg.rail_start;
+    let d = c + rcb - leg.lambda_origin;
     let ad = leg.rail_axis.dot(&d);
     let k = ad * ad - d.dot(&d) + leg.link_length * leg.link_length;
     if !(k > MIN_DISCRIMINANT) {
@@ -318,7 +318,7 @@ pub fn grid_point_reachability(robot: &Robot, pose: &Pose, o: &Oriented) -> Grid
     }
     let lim = robot.limits();
     let m = lim.stroke_margin;
-    let margins: [f64; LEGS] = std::array::from_fn(|i| (lambda[i] - m).min(legs[i].stroke - m - lambda[i]));
+    let margins: [f64; LEGS] = std::array::from_fn(|i| legs[i].stroke_margin(m, lambda[i]));
     p.stroke_margin = Some(margins.iter().fold(f64::INFINITY, |a, &b| a.min(b)));
     if let Some(i) = (0..LEGS).find(|&i| !(margins[i] >= 0.0)) {
         p.binding = Some(Binding { limit: Limit::Stroke, leg: Some(i) });
@@ -574,7 +574,7 @@ impl<'a> ReachCheck<'a> {
             let ok = match leg_position(leg, c, &self.o.rcb[i]) {
                 Some((lambda, u)) => {
                     n[i] = u;
-                    (lambda - m).min(leg.stroke - m - lambda) >= 0.0
+                    leg.stroke_margin(m, lambda) >= 0.0
                         && u.cross(&leg.u_axis).norm_squared() > MIN_U_JOINT_SINE * MIN_U_JOINT_SINE
                         && u.dot(&leg.home_dir) >= self.cu
                         && u.dot(&self.o.home_s[i]) >= self.cs

@@ -73,7 +73,7 @@ fn describe(legs: &[UnreachableLeg]) -> String {
 /// The motion of one leg.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LegMotion {
-    /// lambda: slider position along the rail from A0 (m).
+    /// lambda: slider position along the rail from the encoder zero A0 + zero a (m).
     pub lambda: f64,
     /// dlambda/dt (m/s), Eq. 9.
     pub lambda_dot: f64,
@@ -81,7 +81,7 @@ pub struct LegMotion {
     pub lambda_ddot: f64,
     /// Discriminant k of Eq. 8 (m²); sqrt(k) = l (n·a), the transmission of the leg.
     pub discriminant: f64,
-    /// Universal-joint centre A = A0 + lambda a (Eq. 11).
+    /// Universal-joint centre A = A0 + (zero + lambda) a (Eq. 11).
     pub a: Vector3<f64>,
     /// Spherical-joint centre B and its motion (Eq. 4).
     pub b: PointMotion,
@@ -180,7 +180,7 @@ pub fn inverse_kinematics_position(
     let mut bad = Vec::new();
     for (i, leg) in robot.legs().iter().enumerate() {
         let b = pm.c + pm.r * leg.platform_joint;
-        let d = b - leg.rail_start;
+        let d = b - leg.lambda_origin;
         let ad = leg.rail_axis.dot(&d);
         let k = ad * ad - d.dot(&d) + leg.link_length * leg.link_length;
         if !(k > MIN_DISCRIMINANT) {
@@ -257,7 +257,7 @@ fn legs_motion(
     // Stage 1, Eqs. 4 and 8: B and the discriminant k = (a·d)² - d·d + l² with d = B - A0.
     for (leg, o) in legs.iter().zip(out.iter_mut()) {
         o.b = pm.point(&leg.platform_joint);
-        let d = o.b.pos - leg.rail_start;
+        let d = o.b.pos - leg.lambda_origin;
         let ad = leg.rail_axis.dot(&d);
         o.discriminant = ad * ad - d.dot(&d) + leg.link_length * leg.link_length;
     }
@@ -278,8 +278,8 @@ fn legs_motion(
         let (leg, o) = (&legs[i], &mut out[i]);
         let a = &leg.rail_axis;
         let l = leg.link_length;
-        // The rail start is fixed, so ddot = Bdot and dddot = Bddot.
-        let d = o.b.pos - leg.rail_start;
+        // The lambda origin is fixed, so ddot = Bdot and dddot = Bddot.
+        let d = o.b.pos - leg.lambda_origin;
         let (dd, ddd) = (o.b.vel, o.b.acc);
         let ad = a.dot(&d);
         let a_dd = a.dot(&dd);
@@ -297,7 +297,7 @@ fn legs_motion(
         o.lambda = lambda;
         o.lambda_dot = lambda_dot;
         o.lambda_ddot = lambda_ddot;
-        o.a = leg.rail_start + lambda * a;
+        o.a = leg.lambda_origin + lambda * a;
         o.n = (d - lambda * a) * inv_l;
         o.n_dot = (dd - lambda_dot * a) * inv_l;
         o.n_ddot = (ddd - lambda_ddot * a) * inv_l;

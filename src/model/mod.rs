@@ -35,10 +35,16 @@ const MIN_U_AXIS_SINE: f64 = 1e-3;
 /// One leg's geometry, as the user gives it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LegSpec {
-    /// Rail start A0 (base frame, m). lambda = 0 here.
+    /// Rail start A0 (base frame, m): the physical start of the stroke.
     pub rail_start: Vector3<f64>,
-    /// Rail end A1 (base frame, m). lambda = |A1 - A0| here.
+    /// Rail end A1 (base frame, m): the physical end of the stroke.
     pub rail_end: Vector3<f64>,
+    /// Encoder zero (m): where lambda = 0 lies along the rail, measured from A0 towards A1.
+    /// lambda is measured from A0 + zero a, so the stroke A0..A1 is lambda in
+    /// [-zero, |A1 - A0| - zero]. 0 for a machine whose encoders read 0 at A0.
+    pub zero: f64,
+    /// This leg's link length (m); `None`: [`LinkSpec::length`].
+    pub link_length: Option<f64>,
     /// Spherical-joint centre CB' in the platform frame (m, from C).
     pub platform_joint: Vector3<f64>,
     /// First axis alpha of the universal joint, fixed on the slider (base frame; normalised on
@@ -157,6 +163,11 @@ pub struct Leg {
     pub rail_axis: Vector3<f64>,
     /// Stroke |A1 - A0| (m).
     pub stroke: f64,
+    /// Encoder zero (m from A0 along a), see [`LegSpec::zero`].
+    pub zero: f64,
+    /// The point where lambda = 0: A0 + zero a (base frame, m). The IK measures lambda from
+    /// here.
+    pub lambda_origin: Vector3<f64>,
     /// CB' (platform frame, m).
     pub platform_joint: Vector3<f64>,
     /// Link length l (m).
@@ -177,6 +188,20 @@ pub struct Leg {
     pub home_dir: Vector3<f64>,
     /// Link direction n at the home pose, platform frame.
     pub home_dir_platform: Vector3<f64>,
+}
+
+impl Leg {
+    /// The allowed slider range `(lo, hi)` (m) with `margin` kept clear at both physical ends
+    /// of the rail: [margin - zero, stroke - zero - margin]. Every stroke check uses this.
+    pub fn lambda_range(&self, margin: f64) -> (f64, f64) {
+        (margin - self.zero, self.stroke - self.zero - margin)
+    }
+
+    /// Signed distance (m) of `lambda` inside [`Leg::lambda_range`]: negative outside.
+    pub fn stroke_margin(&self, margin: f64, lambda: f64) -> f64 {
+        let (lo, hi) = self.lambda_range(margin);
+        (lambda - lo).min(hi - lambda)
+    }
 }
 
 /// A validated machine.
@@ -353,7 +378,7 @@ impl Robot {
         if spec.name.trim().is_empty() {
             return Err(ModelError::Invalid { field: "name".into(), reason: "must not be empty".into() });
         }
-        let l = positive("link.length", spec.link.length)?;
+        let link_length = positive("link.length", spec.link.length)?;
         positive("link.mass", spec.link.mass)?;
         inertia("link.inertia", &spec.link.inertia)?;
         positive("slider_mass", spec.slider_mass)?;
@@ -398,6 +423,11 @@ impl Robot {
             finite_vec(&p("rail_start"), &ls.rail_start)?;
             finite_vec(&p("rail_end"), &ls.rail_end)?;
             finite_vec(&p("platform_joint"), &ls.platform_joint)?;
+            let zero = finite(&p("zero"), ls.zero)?;
+            let l = match ls.link_length {
+                Some(v) => positive(&p("link_length"), v)?,
+                None => link_length,
+            };
             let rail = ls.rail_end - ls.rail_start;
             let stroke = rail.norm();
             if !(stroke > 1e-9) {
@@ -417,9 +447,10 @@ impl Robot {
                 });
             }
             let a = rail / stroke;
+            let lambda_origin = ls.rail_start + zero * a;
             // Home link direction from the closed-form IK (Eq. 8), needed for alpha and limits.
             let b = c_home + r_home * ls.platform_joint;
-            let d = b - ls.rail_start;
+            let d = b - lambda_origin;
             let ad = a.dot(&d);
             let k = ad * ad - d.dot(&d) + l * l;
             if !(k > 0.0) {
@@ -466,6 +497,8 @@ impl Robot {
                 rail_start: ls.rail_start,
                 rail_axis: a,
                 stroke,
+                zero,
+                lambda_origin,
                 platform_joint: ls.platform_joint,
                 link_length: l,
                 u_axis: alpha,

@@ -41,6 +41,8 @@ pub fn paper_spec() -> RobotSpec {
     let legs = std::array::from_fn(|i| LegSpec {
         rail_start: v(A0[i]),
         rail_end: v(A1[i]),
+        zero: 0.0,
+        link_length: None,
         platform_joint: v(CB[i]),
         u_axis: None,
     });

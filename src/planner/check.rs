@@ -201,7 +201,7 @@ impl Norm {
         match kind {
             ViolationKind::Stroke => {
                 // 1 at either end of the allowed range, 0 in its middle.
-                let (lo, hi) = (lim.stroke_margin, robot.legs()[leg].stroke - lim.stroke_margin);
+                let (lo, hi) = robot.legs()[leg].lambda_range(lim.stroke_margin);
                 Norm { offset: 0.5 * (lo + hi), scale: 0.5 * (hi - lo), limit: hi, lower: lo }
             }
             ViolationKind::SliderSpeed => plain(limits.slider_speed.value, limits.slider_speed.value),
@@ -442,9 +442,9 @@ pub(crate) fn pose_beyond_limits(
     let lambda = kin.lambda();
     let (uj, sj) = joint_channels(robot, &kin);
     for (i, leg) in robot.legs().iter().enumerate() {
-        let (lo, hi) = (lim.stroke_margin, leg.stroke - lim.stroke_margin);
+        let (lo, hi) = leg.lambda_range(lim.stroke_margin);
         let x = lambda[i];
-        if x < lo * (1.0 - LIMIT_TOLERANCE) - LIMIT_TOLERANCE || x > hi * (1.0 + LIMIT_TOLERANCE) {
+        if x < lo - LIMIT_TOLERANCE * (lo.abs() + 1.0) || x > hi + LIMIT_TOLERANCE * hi.abs() {
             let (end, by) = if x < lo { ("start", lo - x) } else { ("end", x - hi) };
             return Some(format!(
                 "beyond the stroke of leg {}: slider position {x:.6} m, {by:.6} m past the {end} of the allowed range [{lo}, {hi:.6}] m",
@@ -604,8 +604,7 @@ pub(crate) fn check(
                 ViolationKind::Force => peak_force[l] = peak_force[l].max(v_best.abs()),
                 ViolationKind::Stroke => {
                     let lim = robot.limits();
-                    let margin =
-                        (v_best - lim.stroke_margin).min(robot.legs()[l].stroke - lim.stroke_margin - v_best);
+                    let margin = robot.legs()[l].stroke_margin(lim.stroke_margin, v_best);
                     min_stroke_margin[l] = min_stroke_margin[l].min(margin);
                 }
                 ViolationKind::Singularity => max_condition = max_condition.max(v_best),

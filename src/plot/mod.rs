@@ -57,7 +57,7 @@ impl PlotLimits {
     pub fn of(robot: &Robot) -> Self {
         let lim = robot.limits();
         Self {
-            stroke: std::array::from_fn(|i| (lim.stroke_margin, robot.legs()[i].stroke - lim.stroke_margin)),
+            stroke: std::array::from_fn(|i| robot.legs()[i].lambda_range(lim.stroke_margin)),
             speed: lim.slider_speed,
             acceleration: lim.slider_acceleration,
             force: lim.force,

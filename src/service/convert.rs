@@ -99,6 +99,8 @@ pub fn robot_file(r: &pb::Robot, field: &str) -> Result<RobotFile, ApiError> {
                 rail_end: fixed(&l.rail_end, &join(&f, "rail_end"))?,
                 platform_joint: fixed(&l.platform_joint, &join(&f, "platform_joint"))?,
                 u_axis: if l.u_axis.is_empty() { None } else { Some(fixed(&l.u_axis, &join(&f, "u_axis"))?) },
+                zero: l.zero.unwrap_or(0.0),
+                link_length: l.link_length,
             })
         })
         .collect::<Result<Vec<_>, ApiError>>()?;
@@ -168,6 +170,8 @@ pub fn robot_out(f: &RobotFile) -> pb::Robot {
                 rail_end: l.rail_end.to_vec(),
                 platform_joint: l.platform_joint.to_vec(),
                 u_axis: l.u_axis.map(|a| a.to_vec()).unwrap_or_default(),
+                zero: (l.zero != 0.0).then_some(l.zero),
+                link_length: l.link_length,
             })
             .collect(),
         link: Some(pb::Link {

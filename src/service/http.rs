@@ -53,6 +53,7 @@ fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
         ("POST", "/v1/gcode/translate") => post(translate_gcode),
         ("POST", "/v1/capacity") => post(capacity),
         ("POST", "/v1/workspace") => post(workspace),
+        ("POST", "/v1/calibrate") => post(calibrate),
         ("GET", "/v1/robots") => get(list_robots),
         ("GET", "/v1/robots/{name}") => get(get_robot),
         ("GET", "/openapi.json") => get(openapi),
@@ -533,6 +534,26 @@ async fn workspace(State(state): State<AppState>, body: Result<Bytes, BytesRejec
             let req: api::capacity::WorkspaceRequest = parse(&body)?;
             let resp = state.workspace(&req, deadline)?;
             Ok((to_json(&resp, false)?, resp.points.len()))
+        })
+        .await;
+    match answer {
+        Ok((json, n)) => json_response(json, Some(n)),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// POST /v1/calibrate: the `hexaslide calibrate` JSON.
+async fn calibrate(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, deadline| {
+            let req: api::calibration::CalibrateRequest = parse(&body)?;
+            let resp = api::calibration::calibrate(&state.robots(), &req, deadline.cancel())
+                .map_err(|e| deadline.or_cancelled(e))?;
+            Ok((to_json(&resp, false)?, req.measurements.len()))
         })
         .await;
     match answer {

@@ -329,10 +329,12 @@ fn base_schemas() -> Value {
             }), true)
         }), true),
         "Leg": object("One leg.", &["rail_start", "rail_end", "platform_joint"], json!({
-            "rail_start": numbers(3, "A0, base frame (m)"),
+            "rail_start": numbers(3, "A0, base frame (m): the stroke's start"),
             "rail_end": numbers(3, "A1, base frame (m)"),
             "platform_joint": numbers(3, "CB', platform frame (m)"),
-            "u_axis": numbers(3, "universal joint's fixed axis; default unit(a x n) at home")
+            "u_axis": numbers(3, "universal joint's fixed axis; default unit(a x n) at home"),
+            "zero": number("encoder zero: where lambda = 0 lies, m from rail_start towards rail_end (default 0); the allowed lambda range is [margin - zero, |A1 - A0| - zero - margin]"),
+            "link_length": positive("m, this leg's link length (default link.length)")
         }), true),
         "Body": object("A rigid body: the platform.", &["mass", "cg", "inertia"], json!({
             "mass": positive("kg"),

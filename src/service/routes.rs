@@ -10,6 +10,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/gcode/translate"),
     ("POST", "/v1/capacity"),
     ("POST", "/v1/workspace"),
+    ("POST", "/v1/calibrate"),
     ("GET", "/v1/robots"),
     ("GET", "/v1/robots/{name}"),
     ("GET", "/openapi.json"),

@@ -12,6 +12,7 @@ const CORE: &[&str] = &[
     "src/planner",
     "src/gcode",
     "src/capacity",
+    "src/calibration",
     "src/frames.rs",
     "src/linalg.rs",
     "src/checks.rs",

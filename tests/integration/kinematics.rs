@@ -718,6 +718,8 @@ fn exactly_symmetric_machine_permutes_lambda_under_rotation() {
     let img = |l: &hexaslide::model::LegSpec, r: &Matrix3<f64>| hexaslide::model::LegSpec {
         rail_start: r * l.rail_start,
         rail_end: r * l.rail_end,
+        zero: 0.0,
+        link_length: None,
         platform_joint: r * l.platform_joint,
         u_axis: None,
     };

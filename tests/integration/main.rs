@@ -5,6 +5,7 @@
 mod abuse;
 mod architecture;
 mod bulk;
+mod calibration;
 mod cancel;
 mod capacity;
 mod checks;
@@ -16,6 +17,7 @@ mod fuzz;
 mod gcode;
 mod gcode_frame;
 mod kinematics;
+mod leg_geometry;
 mod machine;
 mod machine_friction;
 mod model;
