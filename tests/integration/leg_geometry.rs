@@ -67,13 +67,14 @@ fn the_allowed_range_follows_the_zero_and_the_stroke_check_uses_it() {
     let paper = Robot::paper();
     let mut z = PAPER_HOME_Z;
     let broken = loop {
-        z += 0.005;
+        // The rails climb towards the platform: lowering C moves the sliders down.
+        z -= 0.005;
         let pose = [0.0, 0.0, z, 0.0, 0.0, 0.0];
         let k0 = inverse_kinematics(&paper, &PoseState::at_rest(pose), LinkModel::Slender).unwrap();
         if k0.legs[4].lambda < 0.01 {
             break pose;
         }
-        assert!(z < 1.5, "no pose found");
+        assert!(z > 0.2, "no pose found");
     };
     let kin = inverse_kinematics(&robot, &PoseState::at_rest(broken), LinkModel::Slender).unwrap();
     let v = violations(&robot, &kin, None, None);
