@@ -128,6 +128,24 @@ enum Command {
         #[arg(long, value_enum, value_name = "MEASURE", conflicts_with = "pretty")]
         svg: Option<Heat>,
     },
+    /// Fit the robot's geometry to measurements of the real machine (tracker poses, target
+    /// points, ball-bar lengths): JSON request in, JSON answer (the calibrated robot file, the
+    /// parameters with their uncertainties, the errors before and after) out.
+    Calibrate {
+        /// Request file (JSON), or `-` for standard input.
+        #[arg(long, short)]
+        input: PathBuf,
+        /// Extra robot files (TOML or JSON) to make known by name, besides the built-in "paper".
+        #[arg(long = "robot-file", value_name = "FILE")]
+        robot_files: Vec<PathBuf>,
+        /// Indent the JSON output.
+        #[arg(long)]
+        pretty: bool,
+        /// Also write the calibrated robot file here: TOML with units as comments, or JSON for
+        /// a name ending in `.json`. Written only when the fit succeeds.
+        #[arg(long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
     /// Print a robot's description (the built-in "paper" by default) as a robot file.
     Robot {
         /// Robot name.
@@ -607,6 +625,34 @@ fn workspace_command(
     Ok(ExitCode::SUCCESS)
 }
 
+/// `hexaslide calibrate`: the answer as JSON; with `output`, the calibrated robot file too.
+fn calibrate_command(
+    input: &Path,
+    robot_files: &[PathBuf],
+    pretty: bool,
+    output: Option<&Path>,
+) -> anyhow::Result<ExitCode> {
+    use api::calibration::{CalibrateRequest, CalibrateResponse, calibrate};
+    let f = |robots: &Robots, req: CalibrateRequest| calibrate(robots, &req, &hexaslide::cancel::Cancel::default());
+    output_command(input, robot_files, f, |out, resp: &CalibrateResponse| {
+        if let Some(path) = output {
+            let text = if path.extension().is_some_and(|e| e == "json") {
+                serde_json::to_string_pretty(&resp.robot)? + "\n"
+            } else {
+                resp.robot.to_toml_with_units()?
+            };
+            std::fs::write(path, text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        }
+        if pretty {
+            serde_json::to_writer_pretty(&mut *out, resp)?;
+        } else {
+            serde_json::to_writer(&mut *out, resp)?;
+        }
+        writeln!(out)?;
+        Ok(())
+    })
+}
+
 /// The built-in robots plus the robot files; a bad file, or one whose name is already known
 /// (built in or an earlier file), is reported and its exit code returned.
 fn load_robots(robot_files: &[PathBuf]) -> anyhow::Result<Result<Robots, ExitCode>> {
@@ -645,6 +691,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Workspace { input, robot_files, pretty, csv, svg } => {
             workspace_command(&input, &robot_files, pretty, csv, svg)
+        }
+        Command::Calibrate { input, robot_files, pretty, output } => {
+            calibrate_command(&input, &robot_files, pretty, output.as_deref())
         }
         Command::Robot { name, robot_files, format } => {
             let robots = match load_robots(&robot_files)? {

@@ -16,7 +16,7 @@ use crate::cancel::Cancel;
 use crate::model::LEGS;
 
 /// Most measurements a request may hold, in `measurements` and in `validation` each.
-pub const MAX_MEASUREMENTS: usize = 20_000;
+pub const MAX_MEASUREMENTS: usize = 5_000;
 /// Most target points one measurement may list.
 pub const MAX_POINTS: usize = 64;
 /// Largest iteration budget a request may ask for.

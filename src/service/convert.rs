@@ -26,7 +26,7 @@ fn join(parent: &str, field: &str) -> String {
 }
 
 /// Exactly `N` numbers.
-fn fixed<const N: usize>(v: &[f64], field: &str) -> Result<[f64; N], ApiError> {
+pub(super) fn fixed<const N: usize>(v: &[f64], field: &str) -> Result<[f64; N], ApiError> {
     v.try_into().map_err(|_| {
         ApiError::invalid(field, format!("invalid length {}, expected an array of length {N}", v.len()))
     })

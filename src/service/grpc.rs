@@ -197,6 +197,22 @@ impl Hexaslide for GrpcService {
             .await?;
         Ok(Response::new(resp))
     }
+
+    async fn calibrate(
+        &self,
+        req: Request<pb::CalibrateRequest>,
+    ) -> Result<Response<pb::CalibrateResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let resp = self
+            .state
+            .run(deadline, move |state, deadline| {
+                let req = super::convert_calibration::calibrate_request(&req)?;
+                Ok(super::convert_calibration::calibrate_response(&state.calibrate(&req, deadline)?))
+            })
+            .await?;
+        Ok(Response::new(resp))
+    }
 }
 
 /// The messages of a PlanStream: the pieces of `super::planstream::produce`, a failed chunk as

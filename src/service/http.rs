@@ -551,8 +551,7 @@ async fn calibrate(State(state): State<AppState>, body: Result<Bytes, BytesRejec
     let answer = state
         .run(state.deadline(), move |state, deadline| {
             let req: api::calibration::CalibrateRequest = parse(&body)?;
-            let resp = api::calibration::calibrate(&state.robots(), &req, deadline.cancel())
-                .map_err(|e| deadline.or_cancelled(e))?;
+            let resp = state.calibrate(&req, deadline)?;
             Ok((to_json(&resp, false)?, req.measurements.len()))
         })
         .await;

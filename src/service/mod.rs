@@ -19,12 +19,14 @@
 pub mod auth;
 pub mod config;
 pub mod convert;
+pub mod convert_calibration;
 pub mod error;
 pub mod grpc;
 pub mod guard;
 pub mod http;
 pub mod listen;
 pub mod openapi;
+mod openapi_calibration;
 pub mod page;
 pub mod planstream;
 pub mod ratelimit;

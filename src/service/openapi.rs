@@ -20,12 +20,12 @@ const GCODE_WARNINGS: [&str; 7] = [
     "after_program_end",
 ];
 
-fn number(description: &str) -> Value {
+pub(super) fn number(description: &str) -> Value {
     json!({ "type": "number", "description": description })
 }
 
 /// A number > 0.
-fn positive(description: &str) -> Value {
+pub(super) fn positive(description: &str) -> Value {
     json!({ "type": "number", "exclusiveMinimum": 0, "description": description })
 }
 
@@ -55,7 +55,7 @@ fn coordinates(n: usize, description: &str) -> Value {
     json!({ "type": "array", "items": { "type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE }, "minItems": n, "maxItems": n, "description": description })
 }
 
-fn numbers(n: usize, description: &str) -> Value {
+pub(super) fn numbers(n: usize, description: &str) -> Value {
     json!({ "type": "array", "items": { "type": "number" }, "minItems": n, "maxItems": n, "description": description })
 }
 
@@ -67,11 +67,11 @@ fn per_leg_vectors(description: &str) -> Value {
     })
 }
 
-fn reference(name: &str) -> Value {
+pub(super) fn reference(name: &str) -> Value {
     json!({ "$ref": format!("#/components/schemas/{name}") })
 }
 
-fn object(description: &str, required: &[&str], properties: Value, closed: bool) -> Value {
+pub(super) fn object(description: &str, required: &[&str], properties: Value, closed: bool) -> Value {
     let mut o = json!({ "type": "object", "description": description, "required": required, "properties": properties });
     if closed {
         o["additionalProperties"] = json!(false);
@@ -270,6 +270,9 @@ fn schemas() -> Value {
         all.extend(more);
     }
     if let (Some(all), Value::Object(more)) = (all.as_object_mut(), capacity_schemas()) {
+        all.extend(more);
+    }
+    if let (Some(all), Value::Object(more)) = (all.as_object_mut(), super::openapi_calibration::schemas()) {
         all.extend(more);
     }
     cross_field_rules(&mut all);
@@ -663,6 +666,11 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "A workspace map over a slice, a box or a grid of tilts, with per-point limit measures and summaries (the JSON of `hexaslide workspace`)",
             "WorkspaceRequest",
             "WorkspaceResponse",
+        ),
+        ("POST", "/v1/calibrate") => post(
+            "The robot's geometry fitted to measurements of the real machine: tracker poses, target points or ball-bar lengths with the encoder readings (the JSON of `hexaslide calibrate`). 422: a measurement the nominal robot cannot reach or explain, fewer measurement equations than parameters, a fit that does not converge",
+            "CalibrateRequest",
+            "CalibrateResponse",
         ),
         ("GET", "/v1/robots") => json!({
             "summary": "The names of the robots the server knows",

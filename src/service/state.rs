@@ -412,6 +412,20 @@ impl AppState {
         Ok(resp)
     }
 
+    /// `api::calibration::calibrate`; the deadline's token is asked every iteration.
+    pub fn calibrate(
+        &self,
+        req: &api::calibration::CalibrateRequest,
+        deadline: &Deadline,
+    ) -> Result<api::calibration::CalibrateResponse, ServiceError> {
+        deadline.check()?;
+        let resp = api::calibration::calibrate(&self.robots(), req, deadline.cancel())
+            .map_err(|e| deadline.or_cancelled(e))?;
+        metrics::counter!("hexaslide_samples_total", "call" => "calibrate")
+            .increment(req.measurements.len() as u64);
+        Ok(resp)
+    }
+
     /// `api::forward`.
     pub fn forward(&self, req: &FkRequest) -> Result<FkResponse, ServiceError> {
         let resp = api::forward(&self.robots(), req)?;

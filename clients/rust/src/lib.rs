@@ -298,6 +298,11 @@ impl Client {
         Ok(self.inner.clone().workspace(req).await?.into_inner())
     }
 
+    /// The robot's geometry fitted to measurements of the real machine (`POST /v1/calibrate`).
+    pub async fn calibrate(&self, req: pb::CalibrateRequest) -> Result<pb::CalibrateResponse, Status> {
+        Ok(self.inner.clone().calibrate(req).await?.into_inner())
+    }
+
     /// Plans a trajectory, answered as a stream: a [`pb::PlanHeader`], then chunks of samples.
     /// [`collect_plan`] joins them.
     pub async fn plan_stream(&self, req: pb::PlanRequest) -> Result<tonic::Streaming<pb::PlanChunk>, Status> {

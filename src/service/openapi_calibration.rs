@@ -1,0 +1,105 @@
+//! The OpenAPI schemas of `POST /v1/calibrate` (issue 22), written from
+//! `crate::api::calibration`'s types (see [`super::openapi`]).
+
+use serde_json::{Value, json};
+
+use super::openapi::{number, numbers, object, positive, reference};
+use crate::api::calibration::{MAX_CALIBRATION_ITERATIONS, MAX_MEASUREMENTS, MAX_POINTS};
+
+fn measurements(description: &str, min: usize) -> Value {
+    json!({ "type": "array", "items": reference("CalibrationMeasurement"), "minItems": min, "maxItems": MAX_MEASUREMENTS, "description": description })
+}
+
+fn stats() -> Value {
+    object("RMS and largest of an error.", &["rms", "max", "count"], json!({
+        "rms": number("root mean square (m or rad)"),
+        "max": number("largest (m or rad)"),
+        "count": { "type": "integer", "minimum": 1 }
+    }), false)
+}
+
+/// The schemas, by name.
+pub(super) fn schemas() -> Value {
+    json!({
+        "CalibrationMeasurement": {
+            "type": "object",
+            "description": "Six encoder readings and exactly one of pose, points or ball_bar (400 otherwise). A pose the nominal robot cannot reach, or a reading more than 0.05 m from what it predicts: 422.",
+            "required": ["slider_position"],
+            "additionalProperties": false,
+            "properties": {
+                "slider_position": numbers(6, "the six slider positions the encoders read (m)"),
+                "pose": numbers(6, "the measured pose of C, [x, y, z, psi, theta, phi] (m, rad): a tracker with a 6-DOF probe"),
+                "points": { "type": "array", "minItems": 1, "maxItems": MAX_POINTS, "description": "reflectors on the platform", "items": object("A target point.", &["target", "position"], json!({
+                    "target": numbers(3, "platform frame (m, from C); at most the machine's reach from C"),
+                    "position": numbers(3, "where it was measured, base frame (m)")
+                }), true) },
+                "ball_bar": object("A telescopic ball bar between a base point and a platform point.", &["base", "platform", "length"], json!({
+                    "base": numbers(3, "base-side ball, base frame (m)"),
+                    "platform": numbers(3, "platform-side ball, platform frame (m, from C)"),
+                    "length": positive("measured distance of the ball centres (m)")
+                }), true)
+            },
+            "oneOf": [
+                { "required": ["pose"] },
+                { "required": ["points"] },
+                { "required": ["ball_bar"] }
+            ]
+        },
+        "CalibrationNoise": object("Standard deviations of the noise: they weight the fit and scale the reported std.", &[], json!({
+            "position": positive("tracker position, per axis (m); default 1e-5"),
+            "orientation": positive("tracker orientation, per axis (rad); default 2e-5"),
+            "length": positive("ball-bar length (m); default 1e-6"),
+            "slider": positive("encoders, per slider (m); default 1e-6")
+        }), true),
+        "CalibrateRequest": object("A calibration request (the input of `hexaslide calibrate`). Fewer measurement equations (6 per pose, 3 per point, 1 per ball bar) than fitted parameters: 422.", &["measurements"], json!({
+            "robot": reference("RobotRef"),
+            "measurements": measurements("the measurements the fit uses", 1),
+            "noise": reference("CalibrationNoise"),
+            "validation": measurements("held-out measurements, never used in the fit: their errors before and after", 0),
+            "parameters": { "type": "array", "minItems": 1, "uniqueItems": true, "description": "the parameter groups to fit; default all four", "items": { "type": "string", "enum": ["rails", "zeros", "platform_joints", "link_lengths"] } },
+            "name": { "type": "string", "pattern": "\\S", "description": "the calibrated robot's name; default NOMINAL-calibrated" },
+            "max_iterations": { "type": "integer", "minimum": 1, "maximum": MAX_CALIBRATION_ITERATIONS, "description": "iteration budget; default 50" }
+        }), true),
+        "CalibrationStats": stats(),
+        "CalibrationErrors": object("Errors of a set per kind, as the instruments see them (a kind absent from the set is absent).", &["per_measurement"], json!({
+            "position": reference("CalibrationStats"),
+            "orientation": reference("CalibrationStats"),
+            "point": reference("CalibrationStats"),
+            "ball_bar": reference("CalibrationStats"),
+            "per_measurement": { "type": "array", "items": { "type": "number" }, "description": "per measurement, in order: a pose's position error, a point set's RMS point error, a ball bar's length error (m)" }
+        }), false),
+        "CalibrationBeforeAfter": object("With the nominal and with the calibrated robot.", &["before", "after"], json!({
+            "before": reference("CalibrationErrors"),
+            "after": reference("CalibrationErrors")
+        }), false),
+        "CalibrateResponse": object("A calibration (the output of `hexaslide calibrate`).", &["robot", "parameters", "residual", "rank", "condition", "iterations", "unidentifiable", "weighted_rms"], json!({
+            "robot": reference("RobotFile"),
+            "parameters": { "type": "array", "minItems": 54, "maxItems": 54, "description": "the 54 geometric parameters, 9 per leg", "items": object("One parameter.", &["name", "unit", "nominal", "calibrated", "std", "identifiable", "fitted"], json!({
+                "name": { "type": "string", "description": "e.g. legs[2].platform_joint[1]" },
+                "unit": { "type": "string", "enum": ["m", "rad"] },
+                "nominal": number("nominal value"),
+                "calibrated": number("calibrated value"),
+                "std": { "type": ["number", "null"], "description": "standard deviation from the covariance; null: not identifiable or not fitted" },
+                "identifiable": { "type": "boolean" },
+                "fitted": { "type": "boolean", "description": "its group was fitted" }
+            }), false) },
+            "residual": object("Errors before and after.", &["fit", "validation"], json!({
+                "fit": reference("CalibrationBeforeAfter"),
+                "validation": { "oneOf": [reference("CalibrationBeforeAfter"), { "type": "null" }], "description": "null without validation measurements" }
+            }), false),
+            "rank": { "type": "integer", "minimum": 0, "description": "numerical rank of the scaled weighted identification Jacobian" },
+            "condition": number("its condition number on the identifiable part"),
+            "iterations": { "type": "integer", "minimum": 0 },
+            "unidentifiable": { "type": "array", "description": "parameter combinations the data cannot determine, kept at their nominal values", "items": object("A combination.", &["terms"], json!({
+                "terms": { "type": "array", "items": object("A term.", &["name", "coefficient"], json!({
+                    "name": { "type": "string" },
+                    "coefficient": number("largest 1")
+                }), false) }
+            }), false) },
+            "weighted_rms": object("RMS of the noise-weighted residuals (1: the noise level).", &["before", "after"], json!({
+                "before": number("nominal robot"),
+                "after": number("calibrated robot")
+            }), false)
+        }), false)
+    })
+}
