@@ -60,9 +60,7 @@ pub struct Violation {
 /// [`crate::model::Leg::lambda_range`] (m); negative outside.
 pub fn stroke_margins(robot: &Robot, kin: &Kinematics) -> [f64; LEGS] {
     let m = robot.limits().stroke_margin;
-    std::array::from_fn(|i| {
-        robot.legs()[i].stroke_margin(m, kin.legs[i].lambda)
-    })
+    std::array::from_fn(|i| robot.legs()[i].stroke_margin(m, kin.legs[i].lambda))
 }
 
 /// Every limit broken at this instant. `force` is checked when given; `singularity` likewise.

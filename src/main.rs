@@ -633,7 +633,9 @@ fn calibrate_command(
     output: Option<&Path>,
 ) -> anyhow::Result<ExitCode> {
     use api::calibration::{CalibrateRequest, CalibrateResponse, calibrate};
-    let f = |robots: &Robots, req: CalibrateRequest| calibrate(robots, &req, &hexaslide::cancel::Cancel::default());
+    let f = |robots: &Robots, req: CalibrateRequest| {
+        calibrate(robots, &req, &hexaslide::cancel::Cancel::default())
+    };
     output_command(input, robot_files, f, |out, resp: &CalibrateResponse| {
         if let Some(path) = output {
             let text = if path.extension().is_some_and(|e| e == "json") {

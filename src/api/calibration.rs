@@ -9,8 +9,8 @@ use super::error::ApiError;
 use super::model_file::RobotFile;
 use super::robots::{RobotRef, Robots};
 use crate::calibration::{
-    self, BallBar, Calibration, CalibrationError, ErrorStats, Groups, KindErrors, Measurement, Noise, Observation,
-    Options, PointObservation,
+    self, BallBar, Calibration, CalibrationError, ErrorStats, Groups, KindErrors, Measurement, Noise,
+    Observation, Options, PointObservation,
 };
 use crate::cancel::Cancel;
 use crate::model::LEGS;
@@ -256,11 +256,14 @@ fn measurements(set: &str, ms: &[MeasurementIn]) -> Result<Vec<Measurement>, Api
         .enumerate()
         .map(|(i, m)| {
             let at = format!("{set}[{i}]");
-            let given = [m.pose.is_some(), m.points.is_some(), m.ball_bar.is_some()].iter().filter(|b| **b).count();
+            let given =
+                [m.pose.is_some(), m.points.is_some(), m.ball_bar.is_some()].iter().filter(|b| **b).count();
             if given != 1 {
                 return Err(ApiError::invalid(
                     at,
-                    format!("a measurement has exactly one of pose, points or ball_bar; this one has {given}"),
+                    format!(
+                        "a measurement has exactly one of pose, points or ball_bar; this one has {given}"
+                    ),
                 ));
             }
             let observation = if let Some(p) = m.pose {
@@ -280,7 +283,11 @@ fn measurements(set: &str, ms: &[MeasurementIn]) -> Result<Vec<Measurement>, Api
                 )
             } else {
                 let b = m.ball_bar.expect("one of the three");
-                Observation::BallBar(BallBar { base: v3(&b.base), platform: v3(&b.platform), length: b.length })
+                Observation::BallBar(BallBar {
+                    base: v3(&b.base),
+                    platform: v3(&b.platform),
+                    length: b.length,
+                })
             };
             Ok(Measurement { slider_position: m.slider_position, observation })
         })
@@ -325,7 +332,11 @@ pub fn calibration_error(e: CalibrationError) -> ApiError {
 }
 
 /// Runs a calibration request; `cancel` is asked every iteration.
-pub fn calibrate(robots: &Robots, req: &CalibrateRequest, cancel: &Cancel) -> Result<CalibrateResponse, ApiError> {
+pub fn calibrate(
+    robots: &Robots,
+    req: &CalibrateRequest,
+    cancel: &Cancel,
+) -> Result<CalibrateResponse, ApiError> {
     let nominal = robots.resolve(&req.robot)?;
     let fit = measurements("measurements", &req.measurements)?;
     let validation = measurements("validation", &req.validation)?;
@@ -349,8 +360,8 @@ pub fn calibrate(robots: &Robots, req: &CalibrateRequest, cancel: &Cancel) -> Re
         None => format!("{}-calibrated", nominal.name()),
     };
     let opts = Options { noise, groups: groups(&req.parameters)?, max_iterations, ..Options::default() };
-    let c: Calibration =
-        calibration::calibrate(nominal.spec(), &fit, &validation, &opts, cancel).map_err(calibration_error)?;
+    let c: Calibration = calibration::calibrate(nominal.spec(), &fit, &validation, &opts, cancel)
+        .map_err(calibration_error)?;
     let mut spec = c.spec;
     spec.name = name;
     let robot = RobotFile::from_spec(&spec);

@@ -86,9 +86,9 @@ impl CalibrationError {
     /// The path of the offending field ("" for a cancelled request).
     pub fn field(&self) -> String {
         match self {
-            Self::Invalid { field, .. } | Self::Implausible { field, .. } | Self::Unreachable { field, .. } => {
-                field.clone()
-            }
+            Self::Invalid { field, .. }
+            | Self::Implausible { field, .. }
+            | Self::Unreachable { field, .. } => field.clone(),
             Self::TooFewEquations { .. } | Self::NotConverged { .. } => "measurements".into(),
             Self::Robot(e) => format!("robot.{}", e.field()),
             Self::Cancelled(_) => String::new(),

@@ -22,7 +22,9 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Rotation3, Vector3};
 
 use super::CalibrationError;
-use super::params::{COUNT, LINK_LENGTH, PER_LEG, PLATFORM_JOINT, Parameters, RAIL_DIRECTION, RAIL_POINT, ZERO};
+use super::params::{
+    COUNT, LINK_LENGTH, PER_LEG, PLATFORM_JOINT, Parameters, RAIL_DIRECTION, RAIL_POINT, ZERO,
+};
 use crate::frames::rotation;
 use crate::kinematics::{FkOptions, forward_kinematics, inverse_kinematics_position};
 use crate::model::{LEGS, Pose, Robot};
@@ -123,7 +125,11 @@ struct LegRow {
 }
 
 /// The six legs at `pose` for the machine `params` (whose spec built `robot`).
-fn leg_rows(robot: &Robot, params: &Parameters, pose: &Pose) -> Result<[LegRow; LEGS], crate::kinematics::IkError> {
+fn leg_rows(
+    robot: &Robot,
+    params: &Parameters,
+    pose: &Pose,
+) -> Result<[LegRow; LEGS], crate::kinematics::IkError> {
     let (lambda, n) = inverse_kinematics_position(robot, pose)?;
     let r = rotation(pose[3], pose[4], pose[5]);
     Ok(std::array::from_fn(|i| {
@@ -149,11 +155,7 @@ fn leg_rows(robot: &Robot, params: &Parameters, pose: &Pose) -> Result<[LegRow; 
             p[PLATFORM_JOINT + c] = rtg[c];
         }
         p[LINK_LENGTH] = -l / s;
-        LegRow {
-            lambda: lambda[i],
-            pose: [grad[0], grad[1], grad[2], ang[0], ang[1], ang[2]],
-            params: p,
-        }
+        LegRow { lambda: lambda[i], pose: [grad[0], grad[1], grad[2], ang[0], ang[1], ang[2]], params: p }
     }))
 }
 
@@ -188,8 +190,10 @@ pub(crate) fn linearize(
     noise: &Noise,
 ) -> Result<Block, CalibrationError> {
     let legs_at = |pose: &Pose, field: &str| {
-        leg_rows(robot, params, pose)
-            .map_err(|e| CalibrationError::Unreachable { field: format!("{set}[{index}].{field}"), reason: e.to_string() })
+        leg_rows(robot, params, pose).map_err(|e| CalibrationError::Unreachable {
+            field: format!("{set}[{index}].{field}"),
+            reason: e.to_string(),
+        })
     };
     if let Observation::Pose(pose) = &m.observation {
         let rows = legs_at(pose, "pose")?;
@@ -213,9 +217,11 @@ pub(crate) fn linearize(
         return Ok(Block { residual, jacobian, covariance, pose: *pose });
     }
     let opts = FkOptions { initial: guess, tolerance: FK_TOLERANCE, ..FkOptions::default() };
-    let fk = forward_kinematics(robot, &m.slider_position, &opts).map_err(|e| {
-        CalibrationError::Unreachable { field: format!("{set}[{index}].slider_position"), reason: e.to_string() }
-    })?;
+    let fk =
+        forward_kinematics(robot, &m.slider_position, &opts).map_err(|e| CalibrationError::Unreachable {
+            field: format!("{set}[{index}].slider_position"),
+            reason: e.to_string(),
+        })?;
     let pose = fk.pose;
     let rows = legs_at(&pose, "slider_position")?;
     let a = Matrix6::from_fn(|i, c| rows[i].pose[c]);
@@ -304,7 +310,11 @@ pub fn residuals(
 /// pose, (position error |dC| (m), orientation error (rad)) between forward kinematics of the
 /// encoder readings and the measured pose; for points, each point's distance error (m); for a
 /// ball bar, |measured - predicted length| (m).
-pub(crate) fn errors(robot: &Robot, m: &Measurement, guess: Option<Pose>) -> Result<(Vec<f64>, Vec<f64>), String> {
+pub(crate) fn errors(
+    robot: &Robot,
+    m: &Measurement,
+    guess: Option<Pose>,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
     let opts = FkOptions { initial: guess, tolerance: FK_TOLERANCE, ..FkOptions::default() };
     let fk = forward_kinematics(robot, &m.slider_position, &opts).map_err(|e| e.to_string())?;
     let x = fk.pose;
@@ -317,7 +327,9 @@ pub(crate) fn errors(robot: &Robot, m: &Measurement, guess: Option<Pose>) -> Res
             let angle = Rotation3::from_matrix_unchecked(r * rm.transpose()).angle();
             (vec![dc], vec![angle])
         }
-        Observation::Points(points) => (points.iter().map(|p| (c + r * p.target - p.position).norm()).collect(), vec![]),
+        Observation::Points(points) => {
+            (points.iter().map(|p| (c + r * p.target - p.position).norm()).collect(), vec![])
+        }
         Observation::BallBar(b) => (vec![((c + r * b.platform - b.base).norm() - b.length).abs()], vec![]),
     })
 }

@@ -172,7 +172,11 @@ fn finite(field: impl FnOnce() -> String, v: f64) -> Result<(), CalibrationError
 }
 
 /// Checks every number of a measurement set and its plausibility against the nominal machine.
-pub(crate) fn check_measurements(robot: &Robot, set: &str, ms: &[Measurement]) -> Result<(), CalibrationError> {
+pub(crate) fn check_measurements(
+    robot: &Robot,
+    set: &str,
+    ms: &[Measurement],
+) -> Result<(), CalibrationError> {
     // The reach of the machine: no platform point lies further from C than this.
     let reach = robot.legs().iter().map(|l| l.platform_joint.norm() + l.link_length).fold(0.0_f64, f64::max)
         + robot.legs().iter().map(|l| l.stroke).fold(0.0_f64, f64::max);
@@ -192,11 +196,13 @@ pub(crate) fn check_measurements(robot: &Robot, set: &str, ms: &[Measurement]) -
                 for (k, v) in p.iter().enumerate() {
                     finite(|| at(&format!("pose[{k}]")), *v)?;
                 }
-                let (lambda, _) = inverse_kinematics_position(robot, p).map_err(|e| {
-                    CalibrationError::Unreachable { field: at("pose"), reason: format!("the nominal robot: {e}") }
-                })?;
-                for k in 0..LEGS {
-                    let dev = (m.slider_position[k] - lambda[k]).abs();
+                let (lambda, _) =
+                    inverse_kinematics_position(robot, p).map_err(|e| CalibrationError::Unreachable {
+                        field: at("pose"),
+                        reason: format!("the nominal robot: {e}"),
+                    })?;
+                for (k, (read, want)) in m.slider_position.iter().zip(lambda).enumerate() {
+                    let dev = (read - want).abs();
                     if dev > PLAUSIBLE_DEVIATION {
                         return Err(CalibrationError::Implausible {
                             field: at(&format!("slider_position[{k}]")),
@@ -266,10 +272,14 @@ pub(crate) fn check_measurements(robot: &Robot, set: &str, ms: &[Measurement]) -
 }
 
 fn check_noise(n: &Noise) -> Result<(), CalibrationError> {
-    for (name, v) in [("position", n.position), ("orientation", n.orientation), ("length", n.length), ("slider", n.slider)]
+    for (name, v) in
+        [("position", n.position), ("orientation", n.orientation), ("length", n.length), ("slider", n.slider)]
     {
         if !(v.is_finite() && v > 0.0) {
-            return Err(invalid(format!("noise.{name}"), format!("a standard deviation must be finite and > 0, got {v}")));
+            return Err(invalid(
+                format!("noise.{name}"),
+                format!("a standard deviation must be finite and > 0, got {v}"),
+            ));
         }
     }
     Ok(())
@@ -424,10 +434,12 @@ pub fn calibrate(
         let js = DMatrix::from_fn(j.nrows(), j.ncols(), |a, b| j[(a, b)] * scale[b]);
         let (u, sigma, v) = sorted_svd(js);
         let rank = sigma.iter().filter(|s| **s > opts.rank_tolerance * sigma[0]).count();
-        let delta: DVector<f64> =
-            DVector::from_iterator(sel.len(), sel.iter().enumerate().map(|(c, &p)| (params.get(p) - start.get(p)) / scale[c]));
+        let delta: DVector<f64> = DVector::from_iterator(
+            sel.len(),
+            sel.iter().enumerate().map(|(c, &p)| (params.get(p) - start.get(p)) / scale[c]),
+        );
         let vn = v.columns(rank, sigma.len() - rank);
-        let gauge = &vn * (vn.transpose() * &delta);
+        let gauge = vn * (vn.transpose() * &delta);
         let coef: Vec<f64> = (0..rank).map(|k| u.column(k).dot(&r)).collect();
         for _ in 0..40 {
             let mut step = -gauge.clone();
@@ -468,7 +480,11 @@ pub fn calibrate(
     }
     let m_rows = equations as f64;
     if !converged {
-        return Err(CalibrationError::NotConverged { iterations, rms: (cost / m_rows).sqrt(), step: last_step });
+        return Err(CalibrationError::NotConverged {
+            iterations,
+            rms: (cost / m_rows).sqrt(),
+            step: last_step,
+        });
     }
 
     // The answer's identification: at the calibrated machine.
@@ -518,7 +534,10 @@ pub fn calibrate(
     let (validation_before, validation_after) = if validation.is_empty() {
         (None, None)
     } else {
-        (Some(kind_errors(&robot0, "validation", validation)?), Some(kind_errors(&robot, "validation", validation)?))
+        (
+            Some(kind_errors(&robot0, "validation", validation)?),
+            Some(kind_errors(&robot, "validation", validation)?),
+        )
     };
     Ok(Calibration {
         spec,

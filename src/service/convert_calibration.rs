@@ -55,7 +55,9 @@ pub fn calibrate_request(r: &pb::CalibrateRequest) -> Result<CalibrateRequest, A
             Ok(pb::CalibrationGroup::LinkLengths) => Ok(GroupIn::LinkLengths),
             _ => Err(ApiError::invalid(
                 format!("parameters[{k}]"),
-                format!("unknown parameter group {g}; expected rails, zeros, platform_joints or link_lengths"),
+                format!(
+                    "unknown parameter group {g}; expected rails, zeros, platform_joints or link_lengths"
+                ),
             )),
         });
         Some(list.collect::<Result<Vec<_>, ApiError>>()?)

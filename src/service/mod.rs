@@ -26,7 +26,6 @@ pub mod guard;
 pub mod http;
 pub mod listen;
 pub mod openapi;
-mod openapi_calibration;
 pub mod page;
 pub mod planstream;
 pub mod ratelimit;

@@ -31,8 +31,8 @@ pub(crate) fn truth(seed: u64) -> Parameters {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut p = Parameters::nominal(&paper_spec());
     for j in 0..COUNT {
-        let scale = if matches!(j % PER_LEG, 2 | 3) { 5e-4 } else { 5e-4 };
-        p.set(j, p.get(j) + scale * gauss(&mut rng));
+        // 0.5 mm, and 0.5 mrad for the rail directions: the same number.
+        p.set(j, p.get(j) + 5e-4 * gauss(&mut rng));
     }
     p
 }
@@ -221,7 +221,10 @@ fn noise_free_poses_recover_a_known_perturbation_to_a_nanometre() {
     // The calibrated machine's IK is the truth's.
     let (rt, rc) = (Robot::new(truth.spec()).unwrap(), Robot::new(c.spec.clone()).unwrap());
     for p in random_poses(&mut rng, 5) {
-        let (a, b) = (inverse_kinematics_position(&rt, &p).unwrap().0, inverse_kinematics_position(&rc, &p).unwrap().0);
+        let (a, b) = (
+            inverse_kinematics_position(&rt, &p).unwrap().0,
+            inverse_kinematics_position(&rc, &p).unwrap().0,
+        );
         for k in 0..LEGS {
             assert!((a[k] - b[k]).abs() < 1e-9);
         }
@@ -247,7 +250,10 @@ fn a_hand_perturbed_robot_file_is_recovered_in_what_the_ik_sees() {
     let c = fit(&ms, &[]);
     let (rt, rc) = (Robot::new(spec.clone()).unwrap(), Robot::new(c.spec.clone()).unwrap());
     for p in random_poses(&mut rng, 10) {
-        let (a, b) = (inverse_kinematics_position(&rt, &p).unwrap().0, inverse_kinematics_position(&rc, &p).unwrap().0);
+        let (a, b) = (
+            inverse_kinematics_position(&rt, &p).unwrap().0,
+            inverse_kinematics_position(&rc, &p).unwrap().0,
+        );
         for k in 0..LEGS {
             assert!((a[k] - b[k]).abs() < 1e-9, "leg {k}: {} vs {}", a[k], b[k]);
         }
@@ -312,7 +318,10 @@ fn ball_bars_alone_are_reported_rank_deficient_with_the_combinations_kept_nomina
             let (lambda, _) = inverse_kinematics_position(&robot, x).unwrap();
             let c = Vector3::new(x[0], x[1], x[2]);
             let length = (c + rotation(x[3], x[4], x[5]) * ball - base).norm();
-            Measurement { slider_position: lambda, observation: Observation::BallBar(BallBar { base, platform: ball, length }) }
+            Measurement {
+                slider_position: lambda,
+                observation: Observation::BallBar(BallBar { base, platform: ball, length }),
+            }
         })
         .collect();
     let c = fit(&ms, &[]);
@@ -336,7 +345,10 @@ fn ball_bars_alone_are_reported_rank_deficient_with_the_combinations_kept_nomina
             moved.set(j, cal.get(j) + 1e-5 * w);
         }
         let (r1, _) = residuals(&moved, &ms).unwrap();
-        assert!((r1 - &r0).amax() < 1e-8, "a 10 µm step along an unidentifiable combination moved a residual");
+        assert!(
+            (r1 - &r0).amax() < 1e-8,
+            "a 10 µm step along an unidentifiable combination moved a residual"
+        );
     }
 }
 
@@ -345,12 +357,14 @@ fn poses_that_only_translate_cannot_tell_a_platform_joint_from_a_rail_point() {
     // With R = 1 throughout, lambda depends on CB' - A0 - zero a only: 3 combinations per leg.
     let truth = truth(50);
     let mut rng = StdRng::seed_from_u64(51);
-    let poses: Vec<Pose> = random_poses(&mut rng, 30).into_iter().map(|p| [p[0], p[1], p[2], 0.0, 0.0, 0.0]).collect();
+    let poses: Vec<Pose> =
+        random_poses(&mut rng, 30).into_iter().map(|p| [p[0], p[1], p[2], 0.0, 0.0, 0.0]).collect();
     let c = fit(&simulate(&truth.spec(), &poses, |_| Kind::Pose, None), &[]);
     assert_eq!(c.rank, COUNT - 3 * LEGS);
     assert_eq!(c.unidentifiable.len(), 3 * LEGS);
     for p in &c.parameters {
-        let joint_or_point = p.name.contains("platform_joint") || p.name.contains("rail_point") || p.name.ends_with("zero");
+        let joint_or_point =
+            p.name.contains("platform_joint") || p.name.contains("rail_point") || p.name.ends_with("zero");
         assert_eq!(p.identifiable, !joint_or_point, "{}", p.name);
     }
     // The unseen combinations keep the nominal: the platform joints moved only as much as the
@@ -411,11 +425,15 @@ fn the_calibrated_file_round_trips_through_toml_and_json_with_the_same_ik() {
     let file = RobotFile::from_spec(&c.spec);
     let robot = Robot::new(c.spec.clone()).unwrap();
     let from_toml = RobotFile::from_toml_str(&toml::to_string(&file).unwrap()).unwrap().to_robot().unwrap();
-    let from_json = RobotFile::from_json_str(&serde_json::to_string(&file).unwrap()).unwrap().to_robot().unwrap();
+    let from_json =
+        RobotFile::from_json_str(&serde_json::to_string(&file).unwrap()).unwrap().to_robot().unwrap();
     for back in [from_toml, from_json] {
         assert_eq!(back.spec(), robot.spec());
         for p in random_poses(&mut rng, 5) {
-            assert_eq!(inverse_kinematics_position(&back, &p).unwrap().0, inverse_kinematics_position(&robot, &p).unwrap().0);
+            assert_eq!(
+                inverse_kinematics_position(&back, &p).unwrap().0,
+                inverse_kinematics_position(&robot, &p).unwrap().0
+            );
         }
     }
 }
@@ -425,7 +443,10 @@ fn only_the_chosen_groups_move() {
     let truth = truth(70);
     let mut rng = StdRng::seed_from_u64(71);
     let ms = simulate(&truth.spec(), &random_poses(&mut rng, 20), |_| Kind::Pose, None);
-    let opts = Options { groups: Groups { rails: false, platform_joints: false, ..Groups::default() }, ..Options::default() };
+    let opts = Options {
+        groups: Groups { rails: false, platform_joints: false, ..Groups::default() },
+        ..Options::default()
+    };
     let c = calibrate(&paper_spec(), &ms, &[], &opts, &Cancel::default()).unwrap();
     for p in &c.parameters {
         let fitted = p.name.ends_with("zero") || p.name.ends_with("link_length");
@@ -452,7 +473,16 @@ fn bad_inputs_are_refused_naming_their_field() {
     let good = simulate(&paper_spec(), &poses, |i| if i % 2 == 0 { Kind::Pose } else { Kind::Points }, None);
     let o = Options::default();
     // Too few equations: 8 poses give 48 < 54.
-    let e = err(&good.iter().filter(|m| matches!(m.observation, Observation::Pose(_))).take(4).cloned().collect::<Vec<_>>(), &[], &o);
+    let e = err(
+        &good
+            .iter()
+            .filter(|m| matches!(m.observation, Observation::Pose(_)))
+            .take(4)
+            .cloned()
+            .collect::<Vec<_>>(),
+        &[],
+        &o,
+    );
     assert!(matches!(e, CalibrationError::TooFewEquations { equations: 24, parameters: 54 }), "{e}");
     assert_eq!(e.field(), "measurements");
     let mut bad = good.clone();
@@ -486,7 +516,11 @@ fn bad_inputs_are_refused_naming_their_field() {
     assert_eq!(err(&good, &[], &o2).field(), "noise.slider");
     let bar = Measurement {
         slider_position: good[0].slider_position,
-        observation: Observation::BallBar(BallBar { base: Vector3::zeros(), platform: Vector3::zeros(), length: -1.0 }),
+        observation: Observation::BallBar(BallBar {
+            base: Vector3::zeros(),
+            platform: Vector3::zeros(),
+            length: -1.0,
+        }),
     };
     let mut bad = good.clone();
     bad.push(bar);

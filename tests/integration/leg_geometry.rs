@@ -134,7 +134,8 @@ fn zero_and_link_length_round_trip_through_toml_json_and_grpc() {
     let toml_text = toml::to_string(&file).unwrap();
     assert!(toml_text.contains("zero = 0.25") && toml_text.contains("link_length = 0.9004"), "{toml_text}");
     let back_toml = RobotFile::from_toml_str(&toml_text).unwrap().to_robot().unwrap();
-    let back_json = RobotFile::from_json_str(&serde_json::to_string(&file).unwrap()).unwrap().to_robot().unwrap();
+    let back_json =
+        RobotFile::from_json_str(&serde_json::to_string(&file).unwrap()).unwrap().to_robot().unwrap();
     let pb = hexaslide::service::convert::robot_out(&file);
     let back_pb = hexaslide::service::convert::robot_file(&pb, "robot").unwrap().to_robot().unwrap();
     for back in [&back_toml, &back_json, &back_pb] {
@@ -150,9 +151,11 @@ fn zero_and_link_length_round_trip_through_toml_json_and_grpc() {
     let plain = toml::to_string(&RobotFile::from_spec(&paper_spec())).unwrap();
     assert!(!plain.contains("zero") && !plain.contains("link_length"), "{plain}");
     let e = RobotFile::from_json_str(
-        &serde_json::to_string(&RobotFile::from_spec(&paper_spec()))
-            .unwrap()
-            .replacen("\"platform_joint\"", "\"link_length\":0,\"platform_joint\"", 1),
+        &serde_json::to_string(&RobotFile::from_spec(&paper_spec())).unwrap().replacen(
+            "\"platform_joint\"",
+            "\"link_length\":0,\"platform_joint\"",
+            1,
+        ),
     )
     .unwrap()
     .to_robot()

@@ -235,6 +235,7 @@ async fn call_every_method(c: &Client) -> Vec<(&'static str, Code)> {
                 .map(|_| ()),
             ),
         ),
+        ("Calibrate", code(c.calibrate(crate::calibration_service::nominal_request(10)).await.map(|_| ()))),
     ]
 }
 
@@ -434,6 +435,7 @@ async fn tokens_on_every_route_and_method() {
     let wrong = "hxs_this-is-not-a-token-of-this-server-0000000";
 
     // HTTP: every route of ROUTES, with the token it needs and the body it takes.
+    let calibrate = crate::calibration_service::nominal_body(10);
     for (method, template) in hexaslide::service::http::ROUTES {
         let path = template.replace("{name}", "paper");
         let body = match *template {
@@ -442,6 +444,7 @@ async fn tokens_on_every_route_and_method() {
             "/v1/plan" => PLAN,
             "/v1/gcode/translate" => r#"{"gcode":"G21 G0 X1\nM2"}"#,
             "/v1/capacity" => "{}",
+            "/v1/calibrate" => calibrate.as_str(),
             "/v1/workspace" => {
                 r#"{"grid":{"x":{"min":0,"max":0.1,"step":0.1},"y":{"min":0,"max":0.1,"step":0.1}}}"#
             }
@@ -501,7 +504,7 @@ async fn tokens_on_every_route_and_method() {
     let robots = call_every_method(&client(s.grpc, None, Some(&secrets["robots"])).await.unwrap()).await;
     let compute = call_every_method(&client(s.grpc, None, Some(&secrets["compute"])).await.unwrap()).await;
     let all = call_every_method(&client(s.grpc, None, Some(&secrets["all"])).await.unwrap()).await;
-    assert_eq!(anonymous.len(), 7);
+    assert_eq!(anonymous.len(), 8);
     for i in 0..anonymous.len() {
         let m = anonymous[i].0;
         assert_eq!(anonymous[i].1, Code::Unauthenticated, "{m} without a token");

@@ -1,9 +1,9 @@
 //! The OpenAPI schemas of `POST /v1/calibrate` (issue 22), written from
-//! `crate::api::calibration`'s types (see [`super::openapi`]).
+//! `crate::api::calibration`'s types (see [`super`]).
 
 use serde_json::{Value, json};
 
-use super::openapi::{number, numbers, object, positive, reference};
+use super::{number, numbers, object, positive, reference};
 use crate::api::calibration::{MAX_CALIBRATION_ITERATIONS, MAX_MEASUREMENTS, MAX_POINTS};
 
 fn measurements(description: &str, min: usize) -> Value {
@@ -11,11 +11,16 @@ fn measurements(description: &str, min: usize) -> Value {
 }
 
 fn stats() -> Value {
-    object("RMS and largest of an error.", &["rms", "max", "count"], json!({
-        "rms": number("root mean square (m or rad)"),
-        "max": number("largest (m or rad)"),
-        "count": { "type": "integer", "minimum": 1 }
-    }), false)
+    object(
+        "RMS and largest of an error.",
+        &["rms", "max", "count"],
+        json!({
+            "rms": number("root mean square (m or rad)"),
+            "max": number("largest (m or rad)"),
+            "count": { "type": "integer", "minimum": 1 }
+        }),
+        false,
+    )
 }
 
 /// The schemas, by name.

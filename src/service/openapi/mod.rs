@@ -6,6 +6,8 @@
 
 use serde_json::{Map, Value, json};
 
+mod calibration;
+
 use super::routes::ROUTES;
 use crate::planner::types::{MAX_COORDINATE, MAX_DWELL, MAX_LIMIT};
 
@@ -20,12 +22,12 @@ const GCODE_WARNINGS: [&str; 7] = [
     "after_program_end",
 ];
 
-pub(super) fn number(description: &str) -> Value {
+fn number(description: &str) -> Value {
     json!({ "type": "number", "description": description })
 }
 
 /// A number > 0.
-pub(super) fn positive(description: &str) -> Value {
+fn positive(description: &str) -> Value {
     json!({ "type": "number", "exclusiveMinimum": 0, "description": description })
 }
 
@@ -55,7 +57,7 @@ fn coordinates(n: usize, description: &str) -> Value {
     json!({ "type": "array", "items": { "type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE }, "minItems": n, "maxItems": n, "description": description })
 }
 
-pub(super) fn numbers(n: usize, description: &str) -> Value {
+fn numbers(n: usize, description: &str) -> Value {
     json!({ "type": "array", "items": { "type": "number" }, "minItems": n, "maxItems": n, "description": description })
 }
 
@@ -67,11 +69,11 @@ fn per_leg_vectors(description: &str) -> Value {
     })
 }
 
-pub(super) fn reference(name: &str) -> Value {
+fn reference(name: &str) -> Value {
     json!({ "$ref": format!("#/components/schemas/{name}") })
 }
 
-pub(super) fn object(description: &str, required: &[&str], properties: Value, closed: bool) -> Value {
+fn object(description: &str, required: &[&str], properties: Value, closed: bool) -> Value {
     let mut o = json!({ "type": "object", "description": description, "required": required, "properties": properties });
     if closed {
         o["additionalProperties"] = json!(false);
@@ -272,7 +274,7 @@ fn schemas() -> Value {
     if let (Some(all), Value::Object(more)) = (all.as_object_mut(), capacity_schemas()) {
         all.extend(more);
     }
-    if let (Some(all), Value::Object(more)) = (all.as_object_mut(), super::openapi_calibration::schemas()) {
+    if let (Some(all), Value::Object(more)) = (all.as_object_mut(), calibration::schemas()) {
         all.extend(more);
     }
     cross_field_rules(&mut all);
