@@ -6,6 +6,7 @@
 //! - [`params`]: the parameters, their names, and the robot spec they describe;
 //! - [`residual`]: the residuals and their analytic Jacobian (inverse calibration for full
 //!   poses; forward kinematics and the implicit function theorem for points and ball bars);
+//! - [`poses`]: pose selection (greedy D-optimal among random poses that keep every limit);
 //! - [`solve`]: the weighted Levenberg-Marquardt fit, identifiability (SVD of the column-scaled
 //!   weighted Jacobian), the minimum-norm gauge and the covariance;
 //!
@@ -13,10 +14,12 @@
 //! [`Options`].
 
 pub mod params;
+pub mod poses;
 pub mod residual;
 pub mod solve;
 
 pub use params::{Groups, Parameters};
+pub use poses::{Probe, Region, SelectOptions, Selection, select_poses};
 pub use residual::{BallBar, Measurement, Noise, Observation, PointObservation, residuals};
 pub use solve::{Calibration, Combination, ErrorStats, KindErrors, Options, ParameterReport, calibrate};
 
