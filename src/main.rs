@@ -146,6 +146,10 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         output: Option<PathBuf>,
     },
+    /// Choose poses to measure for a calibration: within every limit, well conditioned.
+    /// JSON request in (robot, count, kind, region), JSON answer (poses, condition,
+    /// random_condition) out.
+    CalibrationPoses(#[command(flatten)] JsonIo),
     /// Print a robot's description (the built-in "paper" by default) as a robot file.
     Robot {
         /// Robot name.
@@ -696,6 +700,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Calibrate { input, robot_files, pretty, output } => {
             calibrate_command(&input, &robot_files, pretty, output.as_deref())
+        }
+        Command::CalibrationPoses(JsonIo { input, robot_files, pretty }) => {
+            json_command(&input, &robot_files, pretty, |robots, req: api::calibration_poses::PosesRequest| {
+                api::calibration_poses::calibration_poses(robots, &req, &hexaslide::cancel::Cancel::default())
+            })
         }
         Command::Robot { name, robot_files, format } => {
             let robots = match load_robots(&robot_files)? {

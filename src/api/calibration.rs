@@ -105,6 +105,19 @@ pub struct NoiseIn {
     pub slider: Option<f64>,
 }
 
+impl NoiseIn {
+    /// The noise with [`Noise::default`] for each absent value.
+    pub fn resolve(&self) -> Noise {
+        let d = Noise::default();
+        Noise {
+            position: self.position.unwrap_or(d.position),
+            orientation: self.orientation.unwrap_or(d.orientation),
+            length: self.length.unwrap_or(d.length),
+            slider: self.slider.unwrap_or(d.slider),
+        }
+    }
+}
+
 /// A parameter group.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -294,7 +307,7 @@ fn measurements(set: &str, ms: &[MeasurementIn]) -> Result<Vec<Measurement>, Api
         .collect()
 }
 
-fn groups(list: &Option<Vec<GroupIn>>) -> Result<Groups, ApiError> {
+pub(crate) fn groups(list: &Option<Vec<GroupIn>>) -> Result<Groups, ApiError> {
     let Some(list) = list else { return Ok(Groups::default()) };
     let mut g = Groups { rails: false, zeros: false, platform_joints: false, link_lengths: false };
     for (k, item) in list.iter().enumerate() {
@@ -340,13 +353,7 @@ pub fn calibrate(
     let nominal = robots.resolve(&req.robot)?;
     let fit = measurements("measurements", &req.measurements)?;
     let validation = measurements("validation", &req.validation)?;
-    let d = Noise::default();
-    let noise = Noise {
-        position: req.noise.position.unwrap_or(d.position),
-        orientation: req.noise.orientation.unwrap_or(d.orientation),
-        length: req.noise.length.unwrap_or(d.length),
-        slider: req.noise.slider.unwrap_or(d.slider),
-    };
+    let noise = req.noise.resolve();
     let max_iterations = req.max_iterations.unwrap_or(calibration::solve::MAX_ITERATIONS);
     if !(1..=MAX_CALIBRATION_ITERATIONS).contains(&max_iterations) {
         return Err(ApiError::invalid(

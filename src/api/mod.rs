@@ -4,6 +4,7 @@
 
 pub mod bulk;
 pub mod calibration;
+pub mod calibration_poses;
 pub mod capacity;
 pub mod csv;
 pub mod error;

@@ -272,6 +272,7 @@ pub fn select_poses(
     opts: &SelectOptions,
     cancel: &Cancel,
 ) -> Result<Selection, CalibrationError> {
+    super::solve::check_noise(&opts.noise)?;
     let robot = Robot::new(spec.clone()).map_err(CalibrationError::Robot)?;
     let params = Parameters::nominal(spec);
     let sel = opts.groups.indices();
@@ -288,12 +289,12 @@ pub fn select_poses(
         ));
     }
     let names = ["x", "y", "z", "psi", "theta", "phi"];
-    for k in 0..6 {
+    for (k, name) in names.iter().enumerate() {
         let (lo, hi) = (opts.region.min[k], opts.region.max[k]);
         if !lo.is_finite() || !hi.is_finite() || lo > hi {
             return Err(invalid(
                 &format!("region.min[{k}]"),
-                format!("the region's {} range [{lo}, {hi}] must be finite with min <= max", names[k]),
+                format!("the region's {name} range [{lo}, {hi}] must be finite with min <= max"),
             ));
         }
     }

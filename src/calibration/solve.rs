@@ -271,7 +271,7 @@ pub(crate) fn check_measurements(
     Ok(())
 }
 
-fn check_noise(n: &Noise) -> Result<(), CalibrationError> {
+pub(crate) fn check_noise(n: &Noise) -> Result<(), CalibrationError> {
     for (name, v) in
         [("position", n.position), ("orientation", n.orientation), ("length", n.length), ("slider", n.slider)]
     {

@@ -213,6 +213,22 @@ impl Hexaslide for GrpcService {
             .await?;
         Ok(Response::new(resp))
     }
+
+    async fn calibration_poses(
+        &self,
+        req: Request<pb::CalibrationPosesRequest>,
+    ) -> Result<Response<pb::CalibrationPosesResponse>, Status> {
+        let deadline = self.state.deadline().min(client_deadline(&req));
+        let req = req.into_inner();
+        let resp = self
+            .state
+            .run(deadline, move |state, deadline| {
+                let req = super::convert_calibration::poses_request(&req)?;
+                Ok(super::convert_calibration::poses_response(&state.calibration_poses(&req, deadline)?))
+            })
+            .await?;
+        Ok(Response::new(resp))
+    }
 }
 
 /// The messages of a PlanStream: the pieces of `super::planstream::produce`, a failed chunk as

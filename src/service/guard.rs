@@ -155,7 +155,8 @@ impl Guard {
             | "/v1/gcode/translate"
             | "/v1/capacity"
             | "/v1/workspace"
-            | "/v1/calibrate" => Access::Scope(Scope::Compute),
+            | "/v1/calibrate"
+            | "/v1/calibration/poses" => Access::Scope(Scope::Compute),
             // The API description and paths that do not exist: any valid token.
             _ => Access::Authenticated,
         }
@@ -175,7 +176,8 @@ impl Guard {
             | "/hexaslide.v1.Hexaslide/TranslateGcode"
             | "/hexaslide.v1.Hexaslide/Capacity"
             | "/hexaslide.v1.Hexaslide/Workspace"
-            | "/hexaslide.v1.Hexaslide/Calibrate" => Access::Scope(Scope::Compute),
+            | "/hexaslide.v1.Hexaslide/Calibrate"
+            | "/hexaslide.v1.Hexaslide/CalibrationPoses" => Access::Scope(Scope::Compute),
             // Reflection and unknown methods: any valid token.
             _ => Access::Authenticated,
         }

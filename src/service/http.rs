@@ -54,6 +54,7 @@ fn handler(method: &str, path: &str) -> MethodRouter<AppState> {
         ("POST", "/v1/capacity") => post(capacity),
         ("POST", "/v1/workspace") => post(workspace),
         ("POST", "/v1/calibrate") => post(calibrate),
+        ("POST", "/v1/calibration/poses") => post(calibration_poses),
         ("GET", "/v1/robots") => get(list_robots),
         ("GET", "/v1/robots/{name}") => get(get_robot),
         ("GET", "/openapi.json") => get(openapi),
@@ -553,6 +554,25 @@ async fn calibrate(State(state): State<AppState>, body: Result<Bytes, BytesRejec
             let req: api::calibration::CalibrateRequest = parse(&body)?;
             let resp = state.calibrate(&req, deadline)?;
             Ok((to_json(&resp, false)?, req.measurements.len()))
+        })
+        .await;
+    match answer {
+        Ok((json, n)) => json_response(json, Some(n)),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// POST /v1/calibration/poses: the `hexaslide calibration-poses` JSON.
+async fn calibration_poses(State(state): State<AppState>, body: Result<Bytes, BytesRejection>) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => return body_error(e, state.limits().body_bytes).into_response(),
+    };
+    let answer = state
+        .run(state.deadline(), move |state, deadline| {
+            let req: api::calibration_poses::PosesRequest = parse(&body)?;
+            let resp = state.calibration_poses(&req, deadline)?;
+            Ok((to_json(&resp, false)?, req.count))
         })
         .await;
     match answer {

@@ -11,6 +11,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/capacity"),
     ("POST", "/v1/workspace"),
     ("POST", "/v1/calibrate"),
+    ("POST", "/v1/calibration/poses"),
     ("GET", "/v1/robots"),
     ("GET", "/v1/robots/{name}"),
     ("GET", "/openapi.json"),

@@ -426,6 +426,20 @@ impl AppState {
         Ok(resp)
     }
 
+    /// `api::calibration_poses::calibration_poses`; the token is asked at every step.
+    pub fn calibration_poses(
+        &self,
+        req: &api::calibration_poses::PosesRequest,
+        deadline: &Deadline,
+    ) -> Result<api::calibration_poses::PosesResponse, ServiceError> {
+        deadline.check()?;
+        let resp = api::calibration_poses::calibration_poses(&self.robots(), req, deadline.cancel())
+            .map_err(|e| deadline.or_cancelled(e))?;
+        metrics::counter!("hexaslide_samples_total", "call" => "calibration_poses")
+            .increment(req.count as u64);
+        Ok(resp)
+    }
+
     /// `api::forward`.
     pub fn forward(&self, req: &FkRequest) -> Result<FkResponse, ServiceError> {
         let resp = api::forward(&self.robots(), req)?;

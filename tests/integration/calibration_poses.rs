@@ -37,8 +37,8 @@ fn selected_tracker_poses_keep_every_limit_and_beat_random_ones() {
     assert!(s.condition < s.random_condition, "{} vs {}", s.condition, s.random_condition);
     let robot = Robot::paper();
     for p in &s.poses {
-        for k in 0..6 {
-            assert!(p[k] >= o.region.min[k] && p[k] <= o.region.max[k]);
+        for (k, v) in p.iter().enumerate() {
+            assert!(*v >= o.region.min[k] && *v <= o.region.max[k]);
         }
         // Every limit, checked here by hand on the stroke: inside the allowed range.
         let kin = inverse_kinematics(&robot, &PoseState::at_rest(*p), LinkModel::Slender).unwrap();
@@ -83,4 +83,103 @@ fn a_region_out_of_reach_is_refused_naming_it() {
     o.region.min[4] = 0.2;
     o.region.max[4] = 0.1;
     assert_eq!(select_poses(&paper_spec(), &o, &Cancel::default()).unwrap_err().field(), "region.min[4]");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The wires: POST /v1/calibration/poses, gRPC CalibrationPoses, hexaslide calibration-poses
+// ---------------------------------------------------------------------------------------------
+
+mod wires {
+    use hexaslide::api::Robots;
+    use hexaslide::api::calibration_poses::{PosesRequest, calibration_poses};
+    use hexaslide::cancel::Cancel;
+    use hexaslide_client::{Code, pb};
+
+    use crate::service::{post, start_default};
+
+    const REQ: &str = r#"{"count": 12, "kind": "points", "candidates": 60, "seed": 3}"#;
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn calibration_poses_on_http_grpc_and_the_cli_agree() {
+        let s = start_default().await;
+        let req: PosesRequest = hexaslide::api::from_json(REQ).unwrap();
+        let want = calibration_poses(&Robots::builtin(), &req, &Cancel::default()).unwrap();
+        let r = post(&s.url("/v1/calibration/poses"), REQ).await;
+        assert_eq!(r.status, 200, "{}", String::from_utf8_lossy(&r.body));
+        let json = serde_json::to_string(&want).unwrap() + "\n";
+        assert_eq!(String::from_utf8(r.body.clone()).unwrap(), json);
+        let v = r.json();
+        assert_eq!(v["poses"].as_array().unwrap().len(), 12);
+        assert_eq!(v["kind"], "points");
+        assert!(want.condition < want.random_condition);
+        let o = crate::cli::run(&["calibration-poses", "--input", "-"], REQ);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(String::from_utf8(o.stdout).unwrap(), json);
+        let c = s.client().await;
+        let g = c
+            .calibration_poses(pb::CalibrationPosesRequest {
+                count: 12,
+                kind: pb::CalibrationKind::Points as i32,
+                candidates: Some(60),
+                seed: Some(3),
+                ..Default::default()
+            })
+            .await
+            .unwrap();
+        assert_eq!(g.poses, want.poses.iter().flatten().copied().collect::<Vec<_>>());
+        assert_eq!((g.condition, g.random_condition), (want.condition, want.random_condition));
+        assert_eq!(g.kind, pb::CalibrationKind::Points as i32);
+        // Errors name the field.
+        for (body, status, field) in [
+            (r#"{"count": 0}"#, 400, "count"),
+            (r#"{"count": 5, "candidates": 4}"#, 400, "candidates"),
+            (r#"{"count": 5, "targets": [[0, 0, 0]]}"#, 400, "targets"),
+            (r#"{"count": 5, "kind": "ball_bar", "targets": [[0, 0, 0]]}"#, 400, "targets"),
+            (
+                r#"{"count": 5, "kind": "points", "ball_bar": {"base": [0, 0, 0], "platform": [0, 0, 0]}}"#,
+                400,
+                "ball_bar",
+            ),
+            (
+                r#"{"count": 5, "region": {"min": [0, 0, 2, 0, 0, 0], "max": [0, 0, 2.1, 0, 0, 0]}, "candidates": 5}"#,
+                422,
+                "region",
+            ),
+            (
+                r#"{"count": 5, "region": {"min": [0, 0, 1, 0, 0, 0], "max": [0, 0, 0.9, 0, 0, 0]}}"#,
+                400,
+                "region.min[2]",
+            ),
+            (r#"{"count": 5, "noise": {"slider": 0}}"#, 400, "noise.slider"),
+            (r#"{"count": 5, "kind": "laser"}"#, 400, "kind"),
+        ] {
+            let r = post(&s.url("/v1/calibration/poses"), body).await;
+            assert_eq!(r.status, status, "{body}: {}", String::from_utf8_lossy(&r.body));
+            assert_eq!(r.problem().field, field, "{body}");
+        }
+        let e = c
+            .calibration_poses(pb::CalibrationPosesRequest {
+                count: 5,
+                region_min: vec![0.0; 6],
+                ..Default::default()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument);
+        assert_eq!(hexaslide_client::bad_field(&e).as_deref(), Some("region.max"));
+        let e = c
+            .calibration_poses(pb::CalibrationPosesRequest {
+                count: 5,
+                targets: vec![0.0; 4],
+                kind: 2,
+                ..Default::default()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(hexaslide_client::bad_field(&e).as_deref(), Some("targets"));
+        let o = crate::cli::run(&["calibration-poses", "--input", "-"], r#"{"count": 0}"#);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("count"));
+        s.stop().await;
+    }
 }

@@ -236,6 +236,18 @@ async fn call_every_method(c: &Client) -> Vec<(&'static str, Code)> {
             ),
         ),
         ("Calibrate", code(c.calibrate(crate::calibration_service::nominal_request(10)).await.map(|_| ()))),
+        (
+            "CalibrationPoses",
+            code(
+                c.calibration_poses(pb::CalibrationPosesRequest {
+                    count: 3,
+                    candidates: Some(10),
+                    ..Default::default()
+                })
+                .await
+                .map(|_| ()),
+            ),
+        ),
     ]
 }
 
@@ -445,6 +457,7 @@ async fn tokens_on_every_route_and_method() {
             "/v1/gcode/translate" => r#"{"gcode":"G21 G0 X1\nM2"}"#,
             "/v1/capacity" => "{}",
             "/v1/calibrate" => calibrate.as_str(),
+            "/v1/calibration/poses" => r#"{"count":3,"candidates":10}"#,
             "/v1/workspace" => {
                 r#"{"grid":{"x":{"min":0,"max":0.1,"step":0.1},"y":{"min":0,"max":0.1,"step":0.1}}}"#
             }
@@ -504,7 +517,7 @@ async fn tokens_on_every_route_and_method() {
     let robots = call_every_method(&client(s.grpc, None, Some(&secrets["robots"])).await.unwrap()).await;
     let compute = call_every_method(&client(s.grpc, None, Some(&secrets["compute"])).await.unwrap()).await;
     let all = call_every_method(&client(s.grpc, None, Some(&secrets["all"])).await.unwrap()).await;
-    assert_eq!(anonymous.len(), 8);
+    assert_eq!(anonymous.len(), 9);
     for i in 0..anonymous.len() {
         let m = anonymous[i].0;
         assert_eq!(anonymous[i].1, Code::Unauthenticated, "{m} without a token");

@@ -303,6 +303,14 @@ impl Client {
         Ok(self.inner.clone().calibrate(req).await?.into_inner())
     }
 
+    /// Poses to measure for a calibration (`POST /v1/calibration/poses`).
+    pub async fn calibration_poses(
+        &self,
+        req: pb::CalibrationPosesRequest,
+    ) -> Result<pb::CalibrationPosesResponse, Status> {
+        Ok(self.inner.clone().calibration_poses(req).await?.into_inner())
+    }
+
     /// Plans a trajectory, answered as a stream: a [`pb::PlanHeader`], then chunks of samples.
     /// [`collect_plan`] joins them.
     pub async fn plan_stream(&self, req: pb::PlanRequest) -> Result<tonic::Streaming<pb::PlanChunk>, Status> {

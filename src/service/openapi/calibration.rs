@@ -5,6 +5,7 @@ use serde_json::{Value, json};
 
 use super::{number, numbers, object, positive, reference};
 use crate::api::calibration::{MAX_CALIBRATION_ITERATIONS, MAX_MEASUREMENTS, MAX_POINTS};
+use crate::api::calibration_poses::{MAX_CANDIDATES, MAX_POSE_COUNT};
 
 fn measurements(description: &str, min: usize) -> Value {
     json!({ "type": "array", "items": reference("CalibrationMeasurement"), "minItems": min, "maxItems": MAX_MEASUREMENTS, "description": description })
@@ -25,6 +26,46 @@ fn stats() -> Value {
 
 /// The schemas, by name.
 pub(super) fn schemas() -> Value {
+    let mut all = calibrate_schemas();
+    if let (Some(all), Value::Object(more)) = (all.as_object_mut(), poses_schemas()) {
+        all.extend(more);
+    }
+    all
+}
+
+fn poses_schemas() -> Value {
+    json!({
+        "PosesRequest": object("A pose-selection request (the input of `hexaslide calibration-poses`). targets belongs to kind points, ball_bar to kind ball_bar (400 otherwise).", &["count"], json!({
+            "robot": reference("RobotRef"),
+            "count": { "type": "integer", "minimum": 1, "maximum": MAX_POSE_COUNT, "description": "poses wanted" },
+            "kind": { "type": "string", "enum": ["pose", "points", "ball_bar"], "default": "pose", "description": "what will be measured at each pose" },
+            "region": object("A box of the six pose coordinates; default the home pose ± [0.08, 0.08, 0.04, 0.12, 0.12, 0.12]. Too few random poses in it within every limit: 422.", &["min", "max"], json!({
+                "min": numbers(6, "lower corner [x, y, z, psi, theta, phi]"),
+                "max": numbers(6, "upper corner, >= min")
+            }), true),
+            "targets": { "type": "array", "minItems": 1, "items": numbers(3, "platform frame (m)"), "description": "kind points: the targets; default the platform joints of legs 1, 3 and 5" },
+            "ball_bar": object("Kind ball_bar: the bar; default base 0.4 m below home's C, platform ball at C.", &["base", "platform"], json!({
+                "base": numbers(3, "base frame (m)"),
+                "platform": numbers(3, "platform frame (m)")
+            }), true),
+            "noise": reference("CalibrationNoise"),
+            "parameters": { "type": "array", "minItems": 1, "uniqueItems": true, "description": "the groups the calibration will fit; default all four", "items": { "type": "string", "enum": ["rails", "zeros", "platform_joints", "link_lengths"] } },
+            "candidates": { "type": "integer", "minimum": 1, "maximum": MAX_CANDIDATES, "description": "random candidates within every limit to choose from, at least count; default max(300, count)" },
+            "seed": { "type": "integer", "minimum": 0, "description": "seed of the candidates; default 0" }
+        }), true),
+        "PosesResponse": object("The chosen poses (the output of `hexaslide calibration-poses`).", &["robot", "kind", "poses", "condition", "rank", "random_condition", "random_rank"], json!({
+            "robot": { "type": "string" },
+            "kind": { "type": "string", "enum": ["pose", "points", "ball_bar"] },
+            "poses": { "type": "array", "items": numbers(6, "[x, y, z, psi, theta, phi]") },
+            "condition": number("condition number of the identification with these poses (what calibrate reports for them)"),
+            "rank": { "type": "integer", "minimum": 0 },
+            "random_condition": number("the same with count random poses of the region within every limit"),
+            "random_rank": { "type": "integer", "minimum": 0 }
+        }), false)
+    })
+}
+
+fn calibrate_schemas() -> Value {
     json!({
         "CalibrationMeasurement": {
             "type": "object",

@@ -674,6 +674,11 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "CalibrateRequest",
             "CalibrateResponse",
         ),
+        ("POST", "/v1/calibration/poses") => post(
+            "Poses to measure for a calibration: count poses of a region that keep every limit and make the identification well conditioned, with the condition number reached and that of random poses (the JSON of `hexaslide calibration-poses`). 422: a region where too few random poses keep every limit",
+            "PosesRequest",
+            "PosesResponse",
+        ),
         ("GET", "/v1/robots") => json!({
             "summary": "The names of the robots the server knows",
             "responses": { "200": ok("sorted names", "RobotList") }
