@@ -324,7 +324,7 @@ pub(crate) fn errors(
         Observation::Pose(p) => {
             let rm = rotation(p[3], p[4], p[5]);
             let dc = (c - Vector3::new(p[0], p[1], p[2])).norm();
-            let angle = Rotation3::from_matrix_unchecked(r * rm.transpose()).angle();
+            let angle = rotation_angle(&(r * rm.transpose()));
             (vec![dc], vec![angle])
         }
         Observation::Points(points) => {
@@ -332,6 +332,14 @@ pub(crate) fn errors(
         }
         Observation::BallBar(b) => (vec![((c + r * b.platform - b.base).norm() - b.length).abs()], vec![]),
     })
+}
+
+/// The angle of a rotation matrix, atan2(sin, cos) with sin from its skew part: exact near
+/// zero, where acos((trace - 1) / 2) loses half the digits and turns NaN once rounding puts
+/// its argument above 1.
+pub fn rotation_angle(m: &Matrix3<f64>) -> f64 {
+    let v = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
+    (0.5 * v.norm()).atan2(0.5 * (m.trace() - 1.0))
 }
 
 /// A small rotation vector applied to a pose's orientation (base frame), as the Euler angles of

@@ -5,7 +5,7 @@
 
 use hexaslide::api::RobotFile;
 use hexaslide::calibration::params::{COUNT, PER_LEG};
-use hexaslide::calibration::residual::rotate_pose;
+use hexaslide::calibration::residual::{rotate_pose, rotation_angle};
 use hexaslide::calibration::{
     BallBar, Calibration, CalibrationError, Groups, Measurement, Noise, Observation, Options, Parameters,
     PointObservation, calibrate, residuals,
@@ -553,4 +553,20 @@ fn a_cancelled_token_stops_the_fit() {
     cancel.cancel();
     let e = calibrate(&paper_spec(), &ms, &[], &Options::default(), &cancel).unwrap_err();
     assert!(matches!(e, CalibrationError::Cancelled(_)), "{e}");
+}
+
+#[test]
+fn the_orientation_error_is_the_rotation_angle_and_never_nan() {
+    // Against nalgebra's axis-angle constructor, down to angles where acos loses every digit.
+    for a in [0.0, 1e-14, 1e-12, 1e-9, 1e-6, 0.1, 1.0, 3.0] {
+        let m = nalgebra::Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.8).normalize() * a);
+        let got = rotation_angle(m.matrix());
+        assert!((got - a).abs() <= 1e-15 + 1e-12 * a, "{a:e}: {got:e}");
+    }
+    // A noise-free fit: every orientation error is finite (tiny), their RMS too.
+    let truth = truth(70);
+    let mut rng = StdRng::seed_from_u64(71);
+    let ms = simulate(&truth.spec(), &random_poses(&mut rng, 30), |_| Kind::Pose, None);
+    let o = fit(&ms, &[]).fit_after.orientation.unwrap();
+    assert!(o.rms.is_finite() && o.rms < 1e-8 && o.max < 1e-8, "{o:?}");
 }

@@ -105,6 +105,7 @@ async fn calibrate_over_http_gives_a_robot_file_that_places_the_platform_where_t
     let val = &v["residual"]["validation"];
     assert!(val["before"]["position"]["max"].as_f64().unwrap() > 2e-4, "{val}");
     assert!(val["after"]["position"]["max"].as_f64().unwrap() < 1e-9, "{val}");
+    assert!(val["after"]["orientation"]["rms"].as_f64().unwrap() < 1e-8, "no NaN (null): {val}");
     // The calibrated file as an inline robot: FK of the true encoder readings gives the true
     // pose (the nominal robot is off by a fraction of a millimetre).
     for (m, pose) in held.iter().zip(&held_poses) {

@@ -456,6 +456,57 @@ class Client:
             req.payload.CopyFrom(_body(payload))
         return _capacity(self._call(self._stub.Capacity, req))
 
+    def calibrate(
+        self,
+        measurements: Sequence[Mapping[str, Any]],
+        *,
+        robot: Union[str, Mapping[str, Any]] = "paper",
+        noise: Optional[Mapping[str, float]] = None,
+        validation: Optional[Sequence[Mapping[str, Any]]] = None,
+        parameters: Optional[Sequence[str]] = None,
+        name: Optional[str] = None,
+        max_iterations: Optional[int] = None,
+    ) -> dict:
+        """The robot's geometry fitted to `measurements` (README "Calibration"): each a dict
+        ``slider_position`` (6) with one of ``pose`` (6), ``points`` (list of ``{"target",
+        "position"}``) or ``ball_bar`` (``{"base", "platform", "length"}``), as the JSON.
+
+        A dict shaped as the HTTP JSON answer (``POST /v1/calibrate``): ``parameters``,
+        ``residual``, ``rank``, ``condition``, ``iterations``, ``unidentifiable``,
+        ``weighted_rms``; ``robot`` is the calibrated robot in the gRPC form of
+        :meth:`robot` (pass it back as ``robot=``).
+        """
+        from . import _calibration as cal
+
+        req = cal.calibrate_request(
+            _robot(robot), measurements, noise, validation, parameters, name, max_iterations
+        )
+        return cal.calibrate_answer(self._call(self._stub.Calibrate, req), _dict)
+
+    def calibration_poses(
+        self,
+        count: int,
+        *,
+        kind: str = "pose",
+        region: Optional[Mapping[str, ArrayLike]] = None,
+        targets: Optional[ArrayLike] = None,
+        ball_bar: Optional[Mapping[str, ArrayLike]] = None,
+        robot: Union[str, Mapping[str, Any]] = "paper",
+        noise: Optional[Mapping[str, float]] = None,
+        parameters: Optional[Sequence[str]] = None,
+        candidates: Optional[int] = None,
+        seed: Optional[int] = None,
+    ) -> dict:
+        """`count` poses to measure for a calibration (``POST /v1/calibration/poses``):
+        ``poses`` an (N, 6) array, ``condition`` reached, ``random_condition`` of random
+        poses, their ranks."""
+        from . import _calibration as cal
+
+        req = cal.poses_request(
+            _robot(robot), count, kind, region, targets, ball_bar, noise, parameters, candidates, seed
+        )
+        return cal.poses_answer(self._call(self._stub.CalibrationPoses, req))
+
     def workspace(
         self,
         grid: Mapping[str, Any],

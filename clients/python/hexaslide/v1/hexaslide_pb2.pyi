@@ -66,6 +66,21 @@ class HeatValue(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     HEAT_VALUE_JOINT_ANGLE: _ClassVar[HeatValue]
     HEAT_VALUE_T1_CONDITION: _ClassVar[HeatValue]
     HEAT_VALUE_FORCE_RATIO: _ClassVar[HeatValue]
+
+class CalibrationGroup(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    CALIBRATION_GROUP_UNSPECIFIED: _ClassVar[CalibrationGroup]
+    CALIBRATION_GROUP_RAILS: _ClassVar[CalibrationGroup]
+    CALIBRATION_GROUP_ZEROS: _ClassVar[CalibrationGroup]
+    CALIBRATION_GROUP_PLATFORM_JOINTS: _ClassVar[CalibrationGroup]
+    CALIBRATION_GROUP_LINK_LENGTHS: _ClassVar[CalibrationGroup]
+
+class CalibrationKind(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    CALIBRATION_KIND_UNSPECIFIED: _ClassVar[CalibrationKind]
+    CALIBRATION_KIND_POSE: _ClassVar[CalibrationKind]
+    CALIBRATION_KIND_POINTS: _ClassVar[CalibrationKind]
+    CALIBRATION_KIND_BALL_BAR: _ClassVar[CalibrationKind]
 LINK_MODEL_UNSPECIFIED: LinkModel
 LINK_MODEL_SLENDER: LinkModel
 LINK_MODEL_EXACT: LinkModel
@@ -99,6 +114,15 @@ HEAT_VALUE_STROKE_MARGIN: HeatValue
 HEAT_VALUE_JOINT_ANGLE: HeatValue
 HEAT_VALUE_T1_CONDITION: HeatValue
 HEAT_VALUE_FORCE_RATIO: HeatValue
+CALIBRATION_GROUP_UNSPECIFIED: CalibrationGroup
+CALIBRATION_GROUP_RAILS: CalibrationGroup
+CALIBRATION_GROUP_ZEROS: CalibrationGroup
+CALIBRATION_GROUP_PLATFORM_JOINTS: CalibrationGroup
+CALIBRATION_GROUP_LINK_LENGTHS: CalibrationGroup
+CALIBRATION_KIND_UNSPECIFIED: CalibrationKind
+CALIBRATION_KIND_POSE: CalibrationKind
+CALIBRATION_KIND_POINTS: CalibrationKind
+CALIBRATION_KIND_BALL_BAR: CalibrationKind
 
 class RobotRef(_message.Message):
     __slots__ = ("name", "inline")
@@ -173,16 +197,20 @@ class Robot(_message.Message):
     def __init__(self, name: _Optional[str] = ..., legs: _Optional[_Iterable[_Union[Leg, _Mapping]]] = ..., link: _Optional[_Union[Link, _Mapping]] = ..., slider: _Optional[_Union[Slider, _Mapping]] = ..., platform: _Optional[_Union[Body, _Mapping]] = ..., gravity: _Optional[_Iterable[float]] = ..., home: _Optional[_Iterable[float]] = ..., friction: _Optional[_Union[Friction, _Mapping]] = ..., limits: _Optional[_Union[Limits, _Mapping]] = ..., tool: _Optional[_Union[Body, _Mapping]] = ...) -> None: ...
 
 class Leg(_message.Message):
-    __slots__ = ("rail_start", "rail_end", "platform_joint", "u_axis")
+    __slots__ = ("rail_start", "rail_end", "platform_joint", "u_axis", "zero", "link_length")
     RAIL_START_FIELD_NUMBER: _ClassVar[int]
     RAIL_END_FIELD_NUMBER: _ClassVar[int]
     PLATFORM_JOINT_FIELD_NUMBER: _ClassVar[int]
     U_AXIS_FIELD_NUMBER: _ClassVar[int]
+    ZERO_FIELD_NUMBER: _ClassVar[int]
+    LINK_LENGTH_FIELD_NUMBER: _ClassVar[int]
     rail_start: _containers.RepeatedScalarFieldContainer[float]
     rail_end: _containers.RepeatedScalarFieldContainer[float]
     platform_joint: _containers.RepeatedScalarFieldContainer[float]
     u_axis: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, rail_start: _Optional[_Iterable[float]] = ..., rail_end: _Optional[_Iterable[float]] = ..., platform_joint: _Optional[_Iterable[float]] = ..., u_axis: _Optional[_Iterable[float]] = ...) -> None: ...
+    zero: float
+    link_length: float
+    def __init__(self, rail_start: _Optional[_Iterable[float]] = ..., rail_end: _Optional[_Iterable[float]] = ..., platform_joint: _Optional[_Iterable[float]] = ..., u_axis: _Optional[_Iterable[float]] = ..., zero: _Optional[float] = ..., link_length: _Optional[float] = ...) -> None: ...
 
 class Link(_message.Message):
     __slots__ = ("length", "mass", "inertia")
@@ -999,3 +1027,193 @@ class WorkspaceResponse(_message.Message):
     points: WorkspacePoints
     svg: str
     def __init__(self, robot: _Optional[str] = ..., reference: _Optional[_Iterable[float]] = ..., kind: _Optional[_Union[GridKind, str]] = ..., dims: _Optional[_Iterable[int]] = ..., summary: _Optional[_Union[WorkspaceSummary, _Mapping]] = ..., points: _Optional[_Union[WorkspacePoints, _Mapping]] = ..., svg: _Optional[str] = ...) -> None: ...
+
+class CalibrationPoint(_message.Message):
+    __slots__ = ("target", "position")
+    TARGET_FIELD_NUMBER: _ClassVar[int]
+    POSITION_FIELD_NUMBER: _ClassVar[int]
+    target: _containers.RepeatedScalarFieldContainer[float]
+    position: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, target: _Optional[_Iterable[float]] = ..., position: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class BallBar(_message.Message):
+    __slots__ = ("base", "platform", "length")
+    BASE_FIELD_NUMBER: _ClassVar[int]
+    PLATFORM_FIELD_NUMBER: _ClassVar[int]
+    LENGTH_FIELD_NUMBER: _ClassVar[int]
+    base: _containers.RepeatedScalarFieldContainer[float]
+    platform: _containers.RepeatedScalarFieldContainer[float]
+    length: float
+    def __init__(self, base: _Optional[_Iterable[float]] = ..., platform: _Optional[_Iterable[float]] = ..., length: _Optional[float] = ...) -> None: ...
+
+class CalibrationMeasurement(_message.Message):
+    __slots__ = ("slider_position", "pose", "points", "ball_bar")
+    SLIDER_POSITION_FIELD_NUMBER: _ClassVar[int]
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    POINTS_FIELD_NUMBER: _ClassVar[int]
+    BALL_BAR_FIELD_NUMBER: _ClassVar[int]
+    slider_position: _containers.RepeatedScalarFieldContainer[float]
+    pose: _containers.RepeatedScalarFieldContainer[float]
+    points: _containers.RepeatedCompositeFieldContainer[CalibrationPoint]
+    ball_bar: BallBar
+    def __init__(self, slider_position: _Optional[_Iterable[float]] = ..., pose: _Optional[_Iterable[float]] = ..., points: _Optional[_Iterable[_Union[CalibrationPoint, _Mapping]]] = ..., ball_bar: _Optional[_Union[BallBar, _Mapping]] = ...) -> None: ...
+
+class CalibrationNoise(_message.Message):
+    __slots__ = ("position", "orientation", "length", "slider")
+    POSITION_FIELD_NUMBER: _ClassVar[int]
+    ORIENTATION_FIELD_NUMBER: _ClassVar[int]
+    LENGTH_FIELD_NUMBER: _ClassVar[int]
+    SLIDER_FIELD_NUMBER: _ClassVar[int]
+    position: float
+    orientation: float
+    length: float
+    slider: float
+    def __init__(self, position: _Optional[float] = ..., orientation: _Optional[float] = ..., length: _Optional[float] = ..., slider: _Optional[float] = ...) -> None: ...
+
+class CalibrateRequest(_message.Message):
+    __slots__ = ("robot", "measurements", "noise", "validation", "parameters", "name", "max_iterations")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    MEASUREMENTS_FIELD_NUMBER: _ClassVar[int]
+    NOISE_FIELD_NUMBER: _ClassVar[int]
+    VALIDATION_FIELD_NUMBER: _ClassVar[int]
+    PARAMETERS_FIELD_NUMBER: _ClassVar[int]
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    MAX_ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    measurements: _containers.RepeatedCompositeFieldContainer[CalibrationMeasurement]
+    noise: CalibrationNoise
+    validation: _containers.RepeatedCompositeFieldContainer[CalibrationMeasurement]
+    parameters: _containers.RepeatedScalarFieldContainer[CalibrationGroup]
+    name: str
+    max_iterations: int
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., measurements: _Optional[_Iterable[_Union[CalibrationMeasurement, _Mapping]]] = ..., noise: _Optional[_Union[CalibrationNoise, _Mapping]] = ..., validation: _Optional[_Iterable[_Union[CalibrationMeasurement, _Mapping]]] = ..., parameters: _Optional[_Iterable[_Union[CalibrationGroup, str]]] = ..., name: _Optional[str] = ..., max_iterations: _Optional[int] = ...) -> None: ...
+
+class CalibrationParameter(_message.Message):
+    __slots__ = ("name", "unit", "nominal", "calibrated", "std", "identifiable", "fitted")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    UNIT_FIELD_NUMBER: _ClassVar[int]
+    NOMINAL_FIELD_NUMBER: _ClassVar[int]
+    CALIBRATED_FIELD_NUMBER: _ClassVar[int]
+    STD_FIELD_NUMBER: _ClassVar[int]
+    IDENTIFIABLE_FIELD_NUMBER: _ClassVar[int]
+    FITTED_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    unit: str
+    nominal: float
+    calibrated: float
+    std: float
+    identifiable: bool
+    fitted: bool
+    def __init__(self, name: _Optional[str] = ..., unit: _Optional[str] = ..., nominal: _Optional[float] = ..., calibrated: _Optional[float] = ..., std: _Optional[float] = ..., identifiable: _Optional[bool] = ..., fitted: _Optional[bool] = ...) -> None: ...
+
+class ErrorStats(_message.Message):
+    __slots__ = ("rms", "max", "count")
+    RMS_FIELD_NUMBER: _ClassVar[int]
+    MAX_FIELD_NUMBER: _ClassVar[int]
+    COUNT_FIELD_NUMBER: _ClassVar[int]
+    rms: float
+    max: float
+    count: int
+    def __init__(self, rms: _Optional[float] = ..., max: _Optional[float] = ..., count: _Optional[int] = ...) -> None: ...
+
+class CalibrationErrors(_message.Message):
+    __slots__ = ("position", "orientation", "point", "ball_bar", "per_measurement")
+    POSITION_FIELD_NUMBER: _ClassVar[int]
+    ORIENTATION_FIELD_NUMBER: _ClassVar[int]
+    POINT_FIELD_NUMBER: _ClassVar[int]
+    BALL_BAR_FIELD_NUMBER: _ClassVar[int]
+    PER_MEASUREMENT_FIELD_NUMBER: _ClassVar[int]
+    position: ErrorStats
+    orientation: ErrorStats
+    point: ErrorStats
+    ball_bar: ErrorStats
+    per_measurement: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, position: _Optional[_Union[ErrorStats, _Mapping]] = ..., orientation: _Optional[_Union[ErrorStats, _Mapping]] = ..., point: _Optional[_Union[ErrorStats, _Mapping]] = ..., ball_bar: _Optional[_Union[ErrorStats, _Mapping]] = ..., per_measurement: _Optional[_Iterable[float]] = ...) -> None: ...
+
+class CalibrationTerm(_message.Message):
+    __slots__ = ("name", "coefficient")
+    NAME_FIELD_NUMBER: _ClassVar[int]
+    COEFFICIENT_FIELD_NUMBER: _ClassVar[int]
+    name: str
+    coefficient: float
+    def __init__(self, name: _Optional[str] = ..., coefficient: _Optional[float] = ...) -> None: ...
+
+class CalibrationCombination(_message.Message):
+    __slots__ = ("terms",)
+    TERMS_FIELD_NUMBER: _ClassVar[int]
+    terms: _containers.RepeatedCompositeFieldContainer[CalibrationTerm]
+    def __init__(self, terms: _Optional[_Iterable[_Union[CalibrationTerm, _Mapping]]] = ...) -> None: ...
+
+class CalibrateResponse(_message.Message):
+    __slots__ = ("robot", "parameters", "fit_before", "fit_after", "validation_before", "validation_after", "rank", "condition", "iterations", "unidentifiable", "weighted_rms_before", "weighted_rms_after")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    PARAMETERS_FIELD_NUMBER: _ClassVar[int]
+    FIT_BEFORE_FIELD_NUMBER: _ClassVar[int]
+    FIT_AFTER_FIELD_NUMBER: _ClassVar[int]
+    VALIDATION_BEFORE_FIELD_NUMBER: _ClassVar[int]
+    VALIDATION_AFTER_FIELD_NUMBER: _ClassVar[int]
+    RANK_FIELD_NUMBER: _ClassVar[int]
+    CONDITION_FIELD_NUMBER: _ClassVar[int]
+    ITERATIONS_FIELD_NUMBER: _ClassVar[int]
+    UNIDENTIFIABLE_FIELD_NUMBER: _ClassVar[int]
+    WEIGHTED_RMS_BEFORE_FIELD_NUMBER: _ClassVar[int]
+    WEIGHTED_RMS_AFTER_FIELD_NUMBER: _ClassVar[int]
+    robot: Robot
+    parameters: _containers.RepeatedCompositeFieldContainer[CalibrationParameter]
+    fit_before: CalibrationErrors
+    fit_after: CalibrationErrors
+    validation_before: CalibrationErrors
+    validation_after: CalibrationErrors
+    rank: int
+    condition: float
+    iterations: int
+    unidentifiable: _containers.RepeatedCompositeFieldContainer[CalibrationCombination]
+    weighted_rms_before: float
+    weighted_rms_after: float
+    def __init__(self, robot: _Optional[_Union[Robot, _Mapping]] = ..., parameters: _Optional[_Iterable[_Union[CalibrationParameter, _Mapping]]] = ..., fit_before: _Optional[_Union[CalibrationErrors, _Mapping]] = ..., fit_after: _Optional[_Union[CalibrationErrors, _Mapping]] = ..., validation_before: _Optional[_Union[CalibrationErrors, _Mapping]] = ..., validation_after: _Optional[_Union[CalibrationErrors, _Mapping]] = ..., rank: _Optional[int] = ..., condition: _Optional[float] = ..., iterations: _Optional[int] = ..., unidentifiable: _Optional[_Iterable[_Union[CalibrationCombination, _Mapping]]] = ..., weighted_rms_before: _Optional[float] = ..., weighted_rms_after: _Optional[float] = ...) -> None: ...
+
+class CalibrationPosesRequest(_message.Message):
+    __slots__ = ("robot", "count", "kind", "region_min", "region_max", "targets", "ball_bar_base", "ball_bar_platform", "noise", "parameters", "candidates", "seed")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    COUNT_FIELD_NUMBER: _ClassVar[int]
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    REGION_MIN_FIELD_NUMBER: _ClassVar[int]
+    REGION_MAX_FIELD_NUMBER: _ClassVar[int]
+    TARGETS_FIELD_NUMBER: _ClassVar[int]
+    BALL_BAR_BASE_FIELD_NUMBER: _ClassVar[int]
+    BALL_BAR_PLATFORM_FIELD_NUMBER: _ClassVar[int]
+    NOISE_FIELD_NUMBER: _ClassVar[int]
+    PARAMETERS_FIELD_NUMBER: _ClassVar[int]
+    CANDIDATES_FIELD_NUMBER: _ClassVar[int]
+    SEED_FIELD_NUMBER: _ClassVar[int]
+    robot: RobotRef
+    count: int
+    kind: CalibrationKind
+    region_min: _containers.RepeatedScalarFieldContainer[float]
+    region_max: _containers.RepeatedScalarFieldContainer[float]
+    targets: _containers.RepeatedScalarFieldContainer[float]
+    ball_bar_base: _containers.RepeatedScalarFieldContainer[float]
+    ball_bar_platform: _containers.RepeatedScalarFieldContainer[float]
+    noise: CalibrationNoise
+    parameters: _containers.RepeatedScalarFieldContainer[CalibrationGroup]
+    candidates: int
+    seed: int
+    def __init__(self, robot: _Optional[_Union[RobotRef, _Mapping]] = ..., count: _Optional[int] = ..., kind: _Optional[_Union[CalibrationKind, str]] = ..., region_min: _Optional[_Iterable[float]] = ..., region_max: _Optional[_Iterable[float]] = ..., targets: _Optional[_Iterable[float]] = ..., ball_bar_base: _Optional[_Iterable[float]] = ..., ball_bar_platform: _Optional[_Iterable[float]] = ..., noise: _Optional[_Union[CalibrationNoise, _Mapping]] = ..., parameters: _Optional[_Iterable[_Union[CalibrationGroup, str]]] = ..., candidates: _Optional[int] = ..., seed: _Optional[int] = ...) -> None: ...
+
+class CalibrationPosesResponse(_message.Message):
+    __slots__ = ("robot", "kind", "poses", "condition", "rank", "random_condition", "random_rank")
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
+    KIND_FIELD_NUMBER: _ClassVar[int]
+    POSES_FIELD_NUMBER: _ClassVar[int]
+    CONDITION_FIELD_NUMBER: _ClassVar[int]
+    RANK_FIELD_NUMBER: _ClassVar[int]
+    RANDOM_CONDITION_FIELD_NUMBER: _ClassVar[int]
+    RANDOM_RANK_FIELD_NUMBER: _ClassVar[int]
+    robot: str
+    kind: CalibrationKind
+    poses: _containers.RepeatedScalarFieldContainer[float]
+    condition: float
+    rank: int
+    random_condition: float
+    random_rank: int
+    def __init__(self, robot: _Optional[str] = ..., kind: _Optional[_Union[CalibrationKind, str]] = ..., poses: _Optional[_Iterable[float]] = ..., condition: _Optional[float] = ..., rank: _Optional[int] = ..., random_condition: _Optional[float] = ..., random_rank: _Optional[int] = ...) -> None: ...

@@ -79,6 +79,16 @@ class HexaslideStub:
                 request_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceRequest.SerializeToString,
                 response_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceResponse.FromString,
                 _registered_method=True)
+        self.Calibrate = channel.unary_unary(
+                '/hexaslide.v1.Hexaslide/Calibrate',
+                request_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrateRequest.SerializeToString,
+                response_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrateResponse.FromString,
+                _registered_method=True)
+        self.CalibrationPoses = channel.unary_unary(
+                '/hexaslide.v1.Hexaslide/CalibrationPoses',
+                request_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrationPosesRequest.SerializeToString,
+                response_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrationPosesResponse.FromString,
+                _registered_method=True)
 
 
 class HexaslideServicer:
@@ -154,6 +164,20 @@ class HexaslideServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def Calibrate(self, request, context):
+        """The robot's geometry fitted to measurements of the real machine (`POST /v1/calibrate`).
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def CalibrationPoses(self, request, context):
+        """Poses to measure for a calibration (`POST /v1/calibration/poses`).
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_HexaslideServicer_to_server(servicer, server):
     rpc_method_handlers = {
@@ -201,6 +225,16 @@ def add_HexaslideServicer_to_server(servicer, server):
                     servicer.Workspace,
                     request_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceRequest.FromString,
                     response_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceResponse.SerializeToString,
+            ),
+            'Calibrate': grpc.unary_unary_rpc_method_handler(
+                    servicer.Calibrate,
+                    request_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrateRequest.FromString,
+                    response_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrateResponse.SerializeToString,
+            ),
+            'CalibrationPoses': grpc.unary_unary_rpc_method_handler(
+                    servicer.CalibrationPoses,
+                    request_deserializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrationPosesRequest.FromString,
+                    response_serializer=hexaslide_dot_v1_dot_hexaslide__pb2.CalibrationPosesResponse.SerializeToString,
             ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
@@ -446,6 +480,60 @@ class Hexaslide:
             '/hexaslide.v1.Hexaslide/Workspace',
             hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceRequest.SerializeToString,
             hexaslide_dot_v1_dot_hexaslide__pb2.WorkspaceResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def Calibrate(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/hexaslide.v1.Hexaslide/Calibrate',
+            hexaslide_dot_v1_dot_hexaslide__pb2.CalibrateRequest.SerializeToString,
+            hexaslide_dot_v1_dot_hexaslide__pb2.CalibrateResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def CalibrationPoses(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/hexaslide.v1.Hexaslide/CalibrationPoses',
+            hexaslide_dot_v1_dot_hexaslide__pb2.CalibrationPosesRequest.SerializeToString,
+            hexaslide_dot_v1_dot_hexaslide__pb2.CalibrationPosesResponse.FromString,
             options,
             channel_credentials,
             insecure,
