@@ -145,6 +145,10 @@ enum Command {
         /// a name ending in `.json`. Written only when the fit succeeds.
         #[arg(long, value_name = "FILE")]
         output: Option<PathBuf>,
+        /// Also write the picture of each measurement's error before and after here (SVG).
+        /// Written only when the fit succeeds.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
     },
     /// Choose poses to measure for a calibration: within every limit, well conditioned.
     /// JSON request in (robot, count, kind, region), JSON answer (poses, condition,
@@ -635,6 +639,7 @@ fn calibrate_command(
     robot_files: &[PathBuf],
     pretty: bool,
     output: Option<&Path>,
+    svg: Option<&Path>,
 ) -> anyhow::Result<ExitCode> {
     use api::calibration::{CalibrateRequest, CalibrateResponse, calibrate};
     let f = |robots: &Robots, req: CalibrateRequest| {
@@ -648,6 +653,10 @@ fn calibrate_command(
                 resp.robot.to_toml_with_units()?
             };
             std::fs::write(path, text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        }
+        if let Some(path) = svg {
+            std::fs::write(path, hexaslide::plot::calibration_svg(resp))
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         }
         if pretty {
             serde_json::to_writer_pretty(&mut *out, resp)?;
@@ -698,8 +707,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Workspace { input, robot_files, pretty, csv, svg } => {
             workspace_command(&input, &robot_files, pretty, csv, svg)
         }
-        Command::Calibrate { input, robot_files, pretty, output } => {
-            calibrate_command(&input, &robot_files, pretty, output.as_deref())
+        Command::Calibrate { input, robot_files, pretty, output, svg } => {
+            calibrate_command(&input, &robot_files, pretty, output.as_deref(), svg.as_deref())
         }
         Command::CalibrationPoses(JsonIo { input, robot_files, pretty }) => {
             json_command(&input, &robot_files, pretty, |robots, req: api::calibration_poses::PosesRequest| {

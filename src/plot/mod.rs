@@ -25,12 +25,14 @@
 //!   and last violating sample of a span; `data-refined` when the planner found the violation
 //!   between samples only).
 
+mod calibration;
 mod decimate;
 #[cfg(feature = "png")]
 pub mod png;
 mod svg;
 pub mod ticks;
 
+pub use calibration::calibration_svg;
 pub use decimate::decimate;
 
 use crate::api::evaluate::EvaluateResponse;

@@ -16,7 +16,7 @@ pub const COLOURS: [&str; LEGS] = ["#000000", "#E69F00", "#56B4E9", "#009E73", "
 pub const DASHES: [&str; LEGS] = ["", "7 3", "2 2", "8 3 2 3", "12 4", "3 3 1 3"];
 
 const WIDTH: f64 = 800.0;
-const FONT: &str = "DejaVu Sans, Liberation Sans, Arial, sans-serif";
+pub(super) const FONT: &str = "DejaVu Sans, Liberation Sans, Arial, sans-serif";
 const FONT_SIZE: f64 = 12.0;
 const HEADER: f64 = 48.0;
 const AREA_HEIGHT: f64 = 140.0;
@@ -27,14 +27,14 @@ const BAND_COLOUR: &str = "#D55E00";
 const MIN_BAND_WIDTH: f64 = 2.0;
 
 /// A pixel coordinate rounded to 0.1 px ("12.3", "12", never "-0").
-fn px(x: f64) -> String {
+pub(super) fn px(x: f64) -> String {
     let s = format!("{x:.1}");
     let s = s.strip_suffix(".0").unwrap_or(&s).to_string();
     if s == "-0" { "0".into() } else { s }
 }
 
 /// Text and attribute escaping.
-fn esc(s: &str) -> String {
+pub(super) fn esc(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {

@@ -6,6 +6,7 @@ mod abuse;
 mod architecture;
 mod bulk;
 mod calibration;
+mod calibration_example;
 mod calibration_poses;
 mod calibration_service;
 mod cancel;
