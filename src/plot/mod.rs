@@ -4,7 +4,8 @@
 //!
 //! Pure: no I/O, no async, no serialisation. It reads the answer types of [`crate::api`] (their
 //! fields, not their JSON) and the robot's limits, and returns a `String`. The same input gives
-//! the same bytes (a golden file pins them).
+//! the same bytes (a golden file pins them). A calibration's picture (each measurement's error
+//! before and after, [`calibration_svg`]) has its own small layout in `calibration.rs`.
 //!
 //! A figure is a column of panels on one time axis: slider position, speed, acceleration and
 //! actuator force, six legs each, in the Okabe-Ito colours with a dash pattern per leg (so a
