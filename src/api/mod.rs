@@ -3,6 +3,8 @@
 //! and the robot files.
 
 pub mod bulk;
+pub mod calibration;
+pub mod calibration_poses;
 pub mod capacity;
 pub mod csv;
 pub mod error;

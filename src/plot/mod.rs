@@ -4,7 +4,8 @@
 //!
 //! Pure: no I/O, no async, no serialisation. It reads the answer types of [`crate::api`] (their
 //! fields, not their JSON) and the robot's limits, and returns a `String`. The same input gives
-//! the same bytes (a golden file pins them).
+//! the same bytes (a golden file pins them). A calibration's picture (each measurement's error
+//! before and after, [`calibration_svg`]) has its own small layout in `calibration.rs`.
 //!
 //! A figure is a column of panels on one time axis: slider position, speed, acceleration and
 //! actuator force, six legs each, in the Okabe-Ito colours with a dash pattern per leg (so a
@@ -25,12 +26,14 @@
 //!   and last violating sample of a span; `data-refined` when the planner found the violation
 //!   between samples only).
 
+mod calibration;
 mod decimate;
 #[cfg(feature = "png")]
 pub mod png;
 mod svg;
 pub mod ticks;
 
+pub use calibration::calibration_svg;
 pub use decimate::decimate;
 
 use crate::api::evaluate::EvaluateResponse;
@@ -57,7 +60,7 @@ impl PlotLimits {
     pub fn of(robot: &Robot) -> Self {
         let lim = robot.limits();
         Self {
-            stroke: std::array::from_fn(|i| (lim.stroke_margin, robot.legs()[i].stroke - lim.stroke_margin)),
+            stroke: std::array::from_fn(|i| robot.legs()[i].lambda_range(lim.stroke_margin)),
             speed: lim.slider_speed,
             acceleration: lim.slider_acceleration,
             force: lim.force,

@@ -19,6 +19,7 @@
 pub mod auth;
 pub mod config;
 pub mod convert;
+pub mod convert_calibration;
 pub mod error;
 pub mod grpc;
 pub mod guard;

@@ -5,6 +5,10 @@
 mod abuse;
 mod architecture;
 mod bulk;
+mod calibration;
+mod calibration_example;
+mod calibration_poses;
+mod calibration_service;
 mod cancel;
 mod capacity;
 mod checks;
@@ -17,6 +21,7 @@ mod fuzz;
 mod gcode;
 mod gcode_frame;
 mod kinematics;
+mod leg_geometry;
 mod machine;
 mod machine_friction;
 mod memory;

@@ -6,6 +6,8 @@
 
 use serde_json::{Map, Value, json};
 
+mod calibration;
+
 use super::routes::ROUTES;
 use crate::planner::types::{MAX_COORDINATE, MAX_DWELL, MAX_LIMIT};
 
@@ -272,6 +274,9 @@ fn schemas() -> Value {
     if let (Some(all), Value::Object(more)) = (all.as_object_mut(), capacity_schemas()) {
         all.extend(more);
     }
+    if let (Some(all), Value::Object(more)) = (all.as_object_mut(), calibration::schemas()) {
+        all.extend(more);
+    }
     cross_field_rules(&mut all);
     all
 }
@@ -330,10 +335,12 @@ fn base_schemas() -> Value {
             }), true)
         }), true),
         "Leg": object("One leg.", &["rail_start", "rail_end", "platform_joint"], json!({
-            "rail_start": numbers(3, "A0, base frame (m)"),
+            "rail_start": numbers(3, "A0, base frame (m): the stroke's start"),
             "rail_end": numbers(3, "A1, base frame (m)"),
             "platform_joint": numbers(3, "CB', platform frame (m)"),
             "u_axis": numbers(3, "universal joint's fixed axis; default unit(a x n) at home"),
+            "zero": number("encoder zero: where lambda = 0 lies, m from rail_start towards rail_end (default 0); the allowed lambda range is [margin - zero, |A1 - A0| - zero - margin]"),
+            "link_length": positive("m, this leg's link length (default link.length)"),
             "drive": reference("Drive")
         }), true),
         "Drive": object("A servo drive on a ball screw: the robot's `drive` for every leg, a leg's `drive` replacing its fields one by one. After that merge every leg needs efficiency, motor_inertia, screw_inertia and encoder_counts (400 naming the field otherwise); with drives on some legs only and no robot `drive`, 422. screw_lead must equal friction.screw_lead (422 otherwise).", &[], json!({
@@ -680,6 +687,16 @@ fn operation(method: &str, path: &str) -> Option<Value> {
             "A workspace map over a slice, a box or a grid of tilts, with per-point limit measures and summaries (the JSON of `hexaslide workspace`)",
             "WorkspaceRequest",
             "WorkspaceResponse",
+        ),
+        ("POST", "/v1/calibrate") => post(
+            "The robot's geometry fitted to measurements of the real machine: tracker poses, target points or ball-bar lengths with the encoder readings (the JSON of `hexaslide calibrate`). 422: a measurement the nominal robot cannot reach or explain, fewer measurement equations than parameters, a fit that does not converge",
+            "CalibrateRequest",
+            "CalibrateResponse",
+        ),
+        ("POST", "/v1/calibration/poses") => post(
+            "Poses to measure for a calibration: count poses of a region that keep every limit and make the identification well conditioned, with the condition number reached and that of random poses (the JSON of `hexaslide calibration-poses`). 422: a region where too few random poses keep every limit",
+            "PosesRequest",
+            "PosesResponse",
         ),
         ("GET", "/v1/robots") => json!({
             "summary": "The names of the robots the server knows",
