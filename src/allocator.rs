@@ -1,4 +1,4 @@
-//! The allocator of the `hexaslide` binary and of the bulk benchmark: [`jemalloc!`] makes
+//! The allocator of the `hexaslide` binary and of the bulk benchmark: `jemalloc!` makes
 //! jemalloc, with [`MALLOC_CONF`], the global allocator of the program it is written in. The
 //! library itself leaves its user's allocator alone.
 

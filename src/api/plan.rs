@@ -286,7 +286,7 @@ pub struct ChecksOut {
 pub struct WarningOut {
     /// Machine-readable: "duplicate_waypoint", "not_jerk_limited", or a G-code warning's code.
     pub code: String,
-    /// The field it concerns, e.g. "waypoints[3]", or "gcode".
+    /// The field it concerns, e.g. `"waypoints[3]"`, or `"gcode"`.
     pub field: String,
     /// What happened.
     pub message: String,

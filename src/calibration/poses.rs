@@ -8,7 +8,7 @@
 //! greedy D-optimal: each step adds the candidate that most increases log det of the
 //! information matrix (columns scaled to unit mean information per candidate; a small ridge
 //! makes the first steps well posed), i.e. maximises log det(I + A M⁻¹ Aᵀ); then exchange
-//! passes lower the condition number itself (see [`exchange`]). The reported
+//! passes lower the condition number itself (see `exchange`). The reported
 //! `condition` is the one [`super::calibrate`] reports for measurements at these poses (the
 //! column-scaled weighted Jacobian, its identifiable part); `random_condition` is that of the
 //! first `count` random candidates, for comparison.

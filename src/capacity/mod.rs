@@ -6,14 +6,14 @@
 //! mass properties and limits by inverse kinematics ([`crate::kinematics`]) and the inverse
 //! dynamics at rest ([`crate::dynamics`]).
 //!
-//! * [`travel`]: the largest excursion from the reference pose along each coordinate, the other
+//! * [`travel`](fn@travel): the largest excursion from the reference pose along each coordinate, the other
 //!   five held: a scan outward, then a bisection on the first limit met (stroke, joint angle,
 //!   singularity, reach).
 //! * [`load`]: speed (slider speed limit through the Jacobian), acceleration from rest, payload
 //!   mass and tool force or moment, all within the actuator force limit. At rest every one of
 //!   these is affine in its unknown (the Coulomb friction terms vanish at zero speed), so each
 //!   figure is the exact root of one affine bound per leg.
-//! * [`workspace`]: reachability and limit measures on a grid of positions or tilts, summaries.
+//! * [`workspace`](fn@workspace): reachability and limit measures on a grid of positions or tilts, summaries.
 //! * [`heatmap`]: an SVG picture of a two-dimensional map.
 
 pub mod heatmap;

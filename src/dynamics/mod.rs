@@ -25,7 +25,7 @@
 //!
 //! Everything is linear in the sources (inertia, gravity, wrench, friction) once the Coulomb
 //! friction magnitudes are fixed. The joints' depend on |F_A| and |F_B| and are found in
-//! [`friction`] (a fixed point, with Newton and a continuation where it stalls, to
+//! `friction` (a fixed point, with Newton and a continuation where it stalls, to
 //! [`DynamicsOptions::friction_tolerance`], or the verdict that the joints lock); the
 //! slider's depends on |N| and moves no reaction, so it is evaluated once, from the final N.
 //! Linearity gives the contributions

@@ -1,7 +1,7 @@
 //! G-code (RS274/NGC, LinuxCNC's dialect) programs into planner waypoints.
 //!
-//! [`translate`] turns program text plus [`Options`] into the planner's
-//! [`Waypoint`](crate::planner::Waypoint)s (per-waypoint feed, corner tolerance, dwell, arc
+//! [`translate`](fn@translate) turns program text plus [`Options`] into the planner's
+//! [`Waypoint`]s (per-waypoint feed, corner tolerance, dwell, arc
 //! radius tolerance), [`GcodeWarning`]s and a source map (waypoint → program line and N
 //! number). Pure: no I/O, no wire types. Layers: [`lex`] (lines, comments, words), [`parse`]
 //! (one block: codes, values, modal groups, refusals), [`translate`](mod@translate) (the modal

@@ -18,7 +18,7 @@
 use super::{LEGS, ModelError, finite, non_negative, positive};
 
 /// A drive as the user writes it: every field optional, merged with the common drive and
-/// checked by [`resolve`].
+/// checked by `resolve`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DriveSpec {
     /// Ball-screw lead: slider travel per screw revolution (m/rev). Default

@@ -28,7 +28,7 @@ pub enum ViolationPolicy {
     SlowDown,
 }
 
-/// Options of [`plan`].
+/// Options of [`plan`](crate::planner::plan::plan).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanOptions {
     /// Link model of the inverse kinematics and dynamics.

@@ -178,7 +178,7 @@ impl PathLimits {
     }
 }
 
-/// Everything [`plan_trajectory`] needs.
+/// Everything [`plan_trajectory`](crate::planner::trajectory::plan_trajectory) needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathInput {
     /// At least two waypoints.
@@ -305,7 +305,7 @@ pub struct Phase {
 /// One independently timed piece: starts and ends at rest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Piece {
-    /// Position in [`Trajectory::pieces`].
+    /// Position in [`Trajectory::pieces`](crate::planner::trajectory::Trajectory::pieces).
     pub index: usize,
     /// Start time (s).
     pub t_start: f64,

@@ -2,7 +2,7 @@
 //!
 //! Metrics (Prometheus text at `GET /metrics`; with tokens it needs the scope `metrics`, and
 //! the open `metrics` listener shows them without the `token` label, see
-//! [`without_token_label`]):
+//! `without_token_label`):
 //!
 //! | metric | labels | what |
 //! |---|---|---|

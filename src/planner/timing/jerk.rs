@@ -17,7 +17,7 @@
 //! duration, as for arcs ([`crate::planner::path`]). `λ'''` is a central difference of `λ''`;
 //! the friction `Φ` is evaluated with the full inverse dynamics at the corners of the bounds
 //! (`ṡ² ∈ {creep, ω²}`, `s̈ = ±α`) and the search repeated with it ([`FRICTION_PASSES`]). The
-//! limits are lowered by [`MARGIN`](super::machine::MARGIN), the grid is machine timing's.
+//! limits are lowered by [`MARGIN`], the grid is machine timing's.
 //!
 //! This is not time-optimal: one set of bounds holds for the whole piece (a long path is timed
 //! at the bounds of its worst point), but it is smooth (continuous `s̈`, bounded `s⃛`) and keeps

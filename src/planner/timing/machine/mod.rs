@@ -14,7 +14,7 @@
 //! the slider accelerations of the same two states. `Φ` is the joint friction (Coulomb terms
 //! that depend on the reaction magnitudes, viscous terms ∝ ṡ): it is not affine in (u, x), so it
 //! enters linearised on the previous profile (linearise, solve, verify, repeat): at each end of
-//! each interval `Φᵢ ≈ cᵢ + duᵢ u + dxᵢ x` ([`Lin`]), from the full inverse dynamics at the
+//! each interval `Φᵢ ≈ cᵢ + duᵢ u + dxᵢ x` (`Lin`), from the full inverse dynamics at the
 //! profile's (x, u), at the opposite `u` (a secant across both signs of the path acceleration:
 //! a switch of the profile that moves by an interval puts braking where accelerating was) and
 //! at 95% of x. A slider's Coulomb force jumps where it reverses (`λ'ᵢ = 0`): knots sit at
@@ -31,7 +31,7 @@
 //! replaced by new ones made on it; an interval whose middle comes within half the margin of a
 //! limit is split in two, and an interval inside which the profile switches (from a limited
 //! acceleration to a cruise or a braking, or back) is split where the switch is
-//! ([`switch_point`]: where the neighbours' acceleration arcs meet; exact when the rows do not
+//! (`switch_point`: where the neighbours' acceleration arcs meet; exact when the rows do not
 //! change along the interval), or halved while it lasts more than [`SWITCH_TIME`] when that
 //! point is not found. An interval beside a step of the speed cap (a feed change at a segment
 //! junction) that follows the cap with x linear in s, well below the cap inside it, is split
@@ -73,7 +73,7 @@ pub const GRID_TURN: f64 = 0.02;
 pub const MIN_INTERVALS: usize = 8;
 /// Largest number of linearise-solve-verify rounds.
 pub const MAX_ROUNDS: usize = 8;
-/// Intervals at a switch of the profile that [`switch_point`] cannot locate are halved while
+/// Intervals at a switch of the profile that `switch_point` cannot locate are halved while
 /// they last longer than this (s).
 pub const SWITCH_TIME: f64 = 2e-3;
 /// Largest number of grid intervals of one piece (splitting stops there).
