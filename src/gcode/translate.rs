@@ -190,12 +190,13 @@ impl State<'_> {
     fn feed_mps(&mut self, line: usize, column: usize) -> Result<f64, GcodeError> {
         match self.feed {
             None => Err(err(line, column, "feed move with zero feed rate (no F yet)")),
-            Some(Feed::Mps(f)) => Ok(f),
+            Some(Feed::Mps(f)) if f > 0.0 => Ok(f),
+            Some(Feed::Mps(_)) => Err(err(line, column, "feed move with zero feed rate (F0 in force)")),
             Some(Feed::Pending(raw)) => {
                 let u = self.unit(line, column)?;
                 let f = raw * u / 60.0;
                 self.feed = Some(Feed::Mps(f));
-                Ok(f)
+                self.feed_mps(line, column)
             }
         }
     }
@@ -335,8 +336,9 @@ fn execute(st: &mut State, line: usize, b: &Block) -> Result<bool, GcodeError> {
     }
     // Feed mode (G94 is the only one), F.
     if let Some(f) = b.get(b'F') {
-        if !(f.value > 0.0) {
-            return Err(err(line, f.column, format!("the feed rate must be > 0, got F{}", f.value)));
+        // F0 is a feed (LinuxCNC's rule): refused only by a feed move that would run at it.
+        if !(f.value >= 0.0) {
+            return Err(err(line, f.column, format!("the feed rate must be >= 0, got F{}", f.value)));
         }
         st.feed = Some(match st.units {
             Some(u) => Feed::Mps(f.value * u.metres() / 60.0),
@@ -652,6 +654,9 @@ fn arc(st: &mut State, line: usize, column: usize, b: &Block, ccw: bool) -> Resu
                 ));
             }
             let rr = r.value.abs();
+            if rr == 0.0 {
+                return Err(err(line, r.column, "radius-format arc: R must not be 0"));
+            }
             let mut h = 0.5 * chord;
             if rr < h - min_r {
                 return Err(err(
@@ -676,13 +681,7 @@ fn arc(st: &mut State, line: usize, column: usize, b: &Block, ccw: bool) -> Resu
             let cw = !ccw;
             let right_side = (cw && r.value > 0.0) || (!cw && r.value < 0.0);
             let sign = if right_side { -1.0 } else { 1.0 };
-            if rr < min_r {
-                return Err(err(
-                    line,
-                    column,
-                    format!("zero-radius arc: R{} is under {} {}", num(r.value), min_r, units.name()),
-                ));
-            }
+            // Any positive radius (LinuxCNC's zero-radius check is the centre format's).
             [mid[0] + sign * dist * left[0], mid[1] + sign * dist * left[1]]
         }
         None => {

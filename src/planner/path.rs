@@ -130,12 +130,12 @@ impl ArcPath {
         let (rho_s, rho_e) = (norm(&ps), norm(&pe));
         if !(rho_s > ARC_TOLERANCE) {
             return Err(format!(
-                "the start point is on the arc's axis (radius {rho_s:.3e} m): no circle is defined"
+                "the start point is on the arc's axis (radius {rho_s:.3e} m, the smallest planned is {ARC_TOLERANCE:.0e} m): no circle is defined"
             ));
         }
         if !(rho_e > ARC_TOLERANCE) {
             return Err(format!(
-                "the end point is on the arc's axis (radius {rho_e:.3e} m): no circle is defined"
+                "the end point is on the arc's axis (radius {rho_e:.3e} m, the smallest planned is {ARC_TOLERANCE:.0e} m): no circle is defined"
             ));
         }
         if !radius_mismatch_accepted(rho_s, rho_e, spec.radius_tolerance) {

@@ -219,8 +219,8 @@ fn refused_characters_and_letters_at_their_column() {
         ("G21 G0 X1 P2", "gcode:1:11: a P word needs G4, G64 or an arc"),
         ("G21 G1 X1 I2 F1", "gcode:1:11: I word with no arc (G2 or G3) in force"),
         ("G21 G0 X1 R2", "gcode:1:11: R word with no arc"),
-        ("G21 G1 X1 F0", "gcode:1:11: the feed rate must be > 0, got F0"),
-        ("G21 G1 X1 F-5", "gcode:1:11: the feed rate must be > 0"),
+        ("G21 G1 X1 F0", "gcode:1:5: feed move with zero feed rate (F0 in force)"),
+        ("G21 G1 X1 F-5", "gcode:1:11: the feed rate must be >= 0, got F-5"),
         ("G21 G64 P-1", "gcode:1:9: the G64 tolerance must be >= 0"),
     ] {
         assert_error(text, want);
@@ -328,7 +328,10 @@ fn axis_words_need_a_motion_mode_and_units() {
     let t = tr_with("G21 G0 X1\nM2", &o);
     assert_eq!(t.waypoints[1].pose[0], 0.001);
     assert_error("G21 G1 X1", "gcode:1:5: feed move with zero feed rate (no F yet)");
-    assert_error("G21 G1 F100\nX1\nG0 X0\nG1\nX2 F0", "gcode:5:4: the feed rate must be > 0");
+    assert_error(
+        "G21 G1 F100\nX1\nG0 X0\nG1\nX2 F0",
+        "gcode:5:1: feed move with zero feed rate (F0 in force)",
+    );
 }
 
 #[test]

@@ -20,6 +20,7 @@ mod friction;
 mod fuzz;
 mod gcode;
 mod gcode_frame;
+mod gcode_rules;
 mod kinematics;
 mod leg_geometry;
 mod machine;
