@@ -117,7 +117,10 @@ impl Guard {
                 )));
             }
         }
-        if req.method() == http::Method::POST {
+        // Only a body a route takes (a POST elsewhere is answered 405 or 404 by the router).
+        let route = super::routes::route_label(req.uri().path());
+        let takes_post = super::routes::ROUTES.contains(&("POST", route));
+        if req.method() == http::Method::POST && takes_post {
             let media = req
                 .headers()
                 .get(header::CONTENT_TYPE)
@@ -138,6 +141,11 @@ impl Guard {
     /// Whether tokens are checked.
     pub fn has_tokens(&self) -> bool {
         self.0.tokens.is_some()
+    }
+
+    /// Whether requests are rate limited (`limits.rate_per_s`).
+    pub fn has_rate_limit(&self) -> bool {
+        self.0.limiter.is_some()
     }
 
     /// What an HTTP route (a template of [`super::routes::ROUTES`], or "unmatched") needs.

@@ -707,10 +707,13 @@ pub(crate) fn robot_file(state: &AppState, name: &str) -> Result<RobotFile, Serv
     Ok(RobotFile::from_spec(robot.spec()))
 }
 
-/// GET /openapi.json.
-async fn openapi() -> Response {
-    static DOC: OnceLock<Vec<u8>> = OnceLock::new();
-    let body = DOC.get_or_init(|| to_json(&super::openapi::document(), true).unwrap_or_default());
+/// GET /openapi.json: the document of this server's guard (tokens on or off, rate limited or
+/// not), each of the four kinds built once.
+async fn openapi(State(state): State<AppState>) -> Response {
+    static DOCS: [OnceLock<Vec<u8>>; 4] = [const { OnceLock::new() }; 4];
+    let guard = state.guard();
+    let kind = usize::from(guard.has_tokens()) * 2 + usize::from(guard.has_rate_limit());
+    let body = DOCS[kind].get_or_init(|| to_json(&super::openapi::document(guard), true).unwrap_or_default());
     json_response(body.clone(), None)
 }
 

@@ -519,6 +519,18 @@ async fn tokenless_mode_serves_loopback_hosts_and_json_bodies_only() {
         }
         let r = call(h2, "POST", "localhost", Some("Application/JSON; charset=utf-8")).await;
         assert_eq!(r.status, 200, "{}", r.text());
+        // A POST to a route that takes none is the router's 405 whatever its content type
+        // (as /openapi.json says: no POST there), and to no route a 404.
+        for (path, status) in [("/", 405), ("/metrics", 405), ("/v1/robots/paper", 405), ("/nope", 404)] {
+            let io = TcpStream::connect(s.http).await.unwrap();
+            let (uri, h): (String, Vec<(&str, &str)>) = if h2 {
+                (format!("http://localhost{path}"), vec![("content-type", "text/plain")])
+            } else {
+                (path.to_string(), vec![("host", "localhost"), ("content-type", "text/plain")])
+            };
+            let r = send(io, h2, request("POST", &uri, &h, "x")).await.unwrap();
+            assert_eq!(r.status, status, "POST {path}: {}", r.text());
+        }
         // Probes are served whatever the Host (a kubelet sends the pod's address).
         for path in ["/healthz", "/readyz"] {
             let io = TcpStream::connect(s.http).await.unwrap();

@@ -445,6 +445,9 @@ async fn tokens_on_every_route_and_method() {
     config.auth.tokens_file = Some(path);
     let s = start(config).await;
     let wrong = "hxs_this-is-not-a-token-of-this-server-0000000";
+    let doc = http(s.http, None, Some(&secrets["robots"]), "GET", "/openapi.json", "").await.unwrap();
+    let doc: serde_json::Value = serde_json::from_slice(&doc.body).unwrap();
+    assert_eq!(doc["components"]["securitySchemes"]["bearer"]["scheme"], "bearer", "{}", doc["components"]);
 
     // HTTP: every route of ROUTES, with the token it needs and the body it takes.
     let calibrate = crate::calibration_service::nominal_body(10);
@@ -474,6 +477,27 @@ async fn tokens_on_every_route_and_method() {
             let path = path.clone();
             async move { http(s.http, None, token.as_deref(), method, &path, body).await.unwrap() }
         };
+        // The served document states what this loop finds (issue 26): open routes without
+        // security, the others bearer with the scope whose token is let through.
+        let op = &doc["paths"][*template][method.to_ascii_lowercase()];
+        let documented = |status: &str| op["responses"].get(status).is_some();
+        match right {
+            None => {
+                assert_eq!(op["security"], serde_json::json!([]), "{method} {template} is open: {op}");
+                assert!(op.get("x-hexaslide-scope").is_none() && !documented("401"), "{template}: {op}");
+            }
+            Some(right) => {
+                let scope = match *template {
+                    "/openapi.json" => "any",
+                    "/metrics" => "metrics",
+                    _ => right,
+                };
+                assert_eq!(op["security"], serde_json::json!([{ "bearer": [] }]), "{template}: {op}");
+                assert_eq!(op["x-hexaslide-scope"], scope, "{method} {template}");
+                assert!(documented("401"), "{template}: {op}");
+                assert_eq!(documented("403"), under.is_some(), "{template}: {op}");
+            }
+        }
         let Some(right) = right else {
             let r = call(None).await;
             assert_eq!(r.status, 200, "{method} {template} is open: {}", r.text());
@@ -1129,4 +1153,23 @@ async fn a_client_that_stalls_the_tls_handshake_is_disconnected() {
     assert_eq!(http(s.http, Some(&tls), None, "GET", "/healthz", "").await.unwrap().status, 200);
     s.stop().await;
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_rate_limited_server_documents_429_and_no_security_without_tokens() {
+    let mut config = Config::default();
+    config.limits.rate_per_s = 0.5;
+    config.limits.burst = 2;
+    let s = start(config).await;
+    let r = http(s.http, None, None, "GET", "/openapi.json", "").await.unwrap();
+    assert_eq!(r.status, 200, "{}", r.text());
+    let doc: serde_json::Value = serde_json::from_slice(&r.body).unwrap();
+    let plan = &doc["paths"]["/v1/plan"]["post"];
+    assert!(plan["responses"].get("429").is_some() && plan.get("security").is_none(), "{plan}");
+    assert!(plan["responses"].get("401").is_none(), "{plan}");
+    // What the document says: the second request after the burst of 2 is refused with 429.
+    http(s.http, None, None, "GET", "/v1/robots", "").await.unwrap();
+    let r = http(s.http, None, None, "GET", "/v1/robots", "").await.unwrap();
+    assert_eq!(r.status, 429, "{}", r.text());
+    s.stop().await;
 }

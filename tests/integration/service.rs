@@ -1206,6 +1206,7 @@ async fn openapi_documents_exactly_the_served_routes() {
     let routed: BTreeSet<(String, String)> =
         hexaslide::service::http::ROUTES.iter().map(|(m, p)| (m.to_string(), p.to_string())).collect();
     assert_eq!(documented, routed, "the OpenAPI paths are the router's");
+    assert!(doc["components"].get("securitySchemes").is_none() && doc.get("security").is_none());
     // The issue's endpoints are all there.
     for want in [
         ("POST", "/v1/plan"),
@@ -1224,6 +1225,18 @@ async fn openapi_documents_exactly_the_served_routes() {
         let path = path.replace("{name}", "paper");
         let body = (method == "POST").then(|| b"{}".to_vec());
         let reply = http(method, &s.url(&path), body).await;
+        // Tokens off (the default): no token is asked for, and the document asks for none,
+        // nor documents a 401, 403 or 429 (issue 26).
+        assert!(
+            !matches!(reply.status, 401 | 403 | 429),
+            "{method} {path} without a token: {}",
+            reply.status
+        );
+        let op = &doc["paths"][path.replace("paper", "{name}")][method.to_lowercase()];
+        assert!(op.get("security").is_none() && op.get("x-hexaslide-scope").is_none(), "{op}");
+        for status in ["401", "403", "429"] {
+            assert!(op["responses"].get(status).is_none(), "{method} {path} documents {status}");
+        }
         if reply.status >= 400 {
             let kind = reply.problem().kind;
             assert!(

@@ -739,15 +739,27 @@ fn operation(method: &str, path: &str) -> Option<Value> {
     })
 }
 
-/// The OpenAPI document. Panics if a route has no documented operation (a test calls it).
-pub fn document() -> Value {
+/// The OpenAPI document of a server with this guard: its security (bearer with the scope per
+/// operation when tokens are on, none when off) and its 429 answers (when rate limited) are
+/// the guard's. Panics if a route has no documented operation (a test calls it).
+pub fn document(guard: &super::guard::Guard) -> Value {
     let mut paths = Map::new();
     for &(method, path) in ROUTES {
         let op =
             operation(method, path).unwrap_or_else(|| panic!("{method} {path} is served but not documented"));
-        let op = secure(op, path);
+        let op = secure(op, path, guard);
         let entry = paths.entry(path.to_string()).or_insert_with(|| json!({}));
         entry[method.to_ascii_lowercase()] = op;
+    }
+    let mut components = json!({ "schemas": schemas() });
+    if guard.has_tokens() {
+        components["securitySchemes"] = json!({
+            "bearer": {
+                "type": "http",
+                "scheme": "bearer",
+                "description": "An access token of the server's [auth] tokens_file (`hexaslide token` mints one); `x-hexaslide-scope` of an operation names the scope it needs"
+            }
+        });
     }
     json!({
         "openapi": "3.1.0",
@@ -757,25 +769,24 @@ pub fn document() -> Value {
             "description": "Kinematics and Newton-Euler inverse dynamics of 6-DOF PUS HexaSlide machines over HTTP/JSON. The same calls are on gRPC (hexaslide.v1.Hexaslide). SI units throughout; poses are [x, y, z, psi, theta, phi]."
         },
         "paths": paths,
-        "components": {
-            "schemas": schemas(),
-            "securitySchemes": {
-                "bearer": {
-                    "type": "http",
-                    "scheme": "bearer",
-                    "description": "An access token of the server's [auth] tokens_file (`hexaslide token` mints one), when the server has one; `x-hexaslide-scope` of an operation names the scope it needs"
-                }
-            }
-        }
+        "components": components
     })
 }
 
-/// An operation with what it needs under `[auth]` (the guard's table): `security` (empty for
-/// open routes), `x-hexaslide-scope`, and the 401 / 403 / 429 answers.
-fn secure(mut op: Value, path: &str) -> Value {
+/// An operation with what this guard enforces (its table): with tokens, `security` (empty for
+/// open routes), `x-hexaslide-scope` and the 401 / 403 answers; without, no security at all;
+/// the 429 answer when rate limited.
+fn secure(mut op: Value, path: &str, guard: &super::guard::Guard) -> Value {
     use super::auth::Access;
-    let access = super::guard::Guard::open(1).http_access(path);
-    let scope = match access {
+    let responses = op["responses"].as_object_mut().expect("every operation has responses");
+    if guard.has_rate_limit() {
+        responses
+            .insert("429".into(), problem("over the rate limit (limits.rate_per_s); Retry-After: seconds"));
+    }
+    if !guard.has_tokens() {
+        return op;
+    }
+    let scope = match guard.http_access(path) {
         Access::Open => {
             op["security"] = json!([]);
             return op;
@@ -783,16 +794,12 @@ fn secure(mut op: Value, path: &str) -> Value {
         Access::Authenticated => "any",
         Access::Scope(s) => s.as_str(),
     };
-    op["security"] = json!([{ "bearer": [] }]);
-    op["x-hexaslide-scope"] = json!(scope);
     let responses = op["responses"].as_object_mut().expect("every operation has responses");
-    responses.insert(
-        "401".into(),
-        problem("no token, or an unknown one (with tokens configured); WWW-Authenticate: Bearer"),
-    );
+    responses.insert("401".into(), problem("no token, or an unknown one; WWW-Authenticate: Bearer"));
     if scope != "any" {
         responses.insert("403".into(), problem("the token does not have the scope in x-hexaslide-scope"));
     }
-    responses.insert("429".into(), problem("over the rate limit (limits.rate_per_s); Retry-After: seconds"));
+    op["security"] = json!([{ "bearer": [] }]);
+    op["x-hexaslide-scope"] = json!(scope);
     op
 }
