@@ -222,7 +222,7 @@ fn capacity_schemas() -> Value {
             }), false)
         }), false),
         "GridAxis": axis("Evenly spaced values min, min + step, ... <= max."),
-        "WorkspaceGrid": object("What is gridded: slice (x, y; height), box (x, y, z) or tilt (tilt, azimuth). Fields of another kind are refused (400).", &[], json!({
+        "WorkspaceGrid": object("What is gridded: slice (the default kind; needs x, y; height optional), box (needs x, y, z) or tilt (needs tilt; azimuth optional). A missing field or a field of another kind is refused (400).", &[], json!({
             "kind": { "type": "string", "enum": ["slice", "box", "tilt"], "default": "slice" },
             "x": reference("GridAxis"),
             "y": reference("GridAxis"),
@@ -295,6 +295,19 @@ fn cross_field_rules(all: &mut Value) {
     p["dependentRequired"] = json!({ "gcode_options": ["gcode"] });
     p["if"] = json!({ "required": ["timing"], "properties": { "timing": { "const": "coordinate" } } });
     p["then"] = json!({ "required": ["limits"], "properties": { "limits": { "required": ["velocity", "acceleration"] } } });
+    // A grid's fields by kind (the default kind is slice): what it needs, what it refuses.
+    let none_of = |fields: &[&str]| json!({ "not": { "anyOf": fields.iter().map(|f| json!({ "required": [f] })).collect::<Vec<_>>() } });
+    let kind = |k: &str, required: &[&str], refused: &[&str]| {
+        let mut b = none_of(refused);
+        b["properties"] = json!({ "kind": { "const": k } });
+        b["required"] = json!(required);
+        b
+    };
+    all["WorkspaceGrid"]["oneOf"] = json!([
+        kind("slice", &["x", "y"], &["z", "tilt", "azimuth"]),
+        kind("box", &["kind", "x", "y", "z"], &["height", "tilt", "azimuth"]),
+        kind("tilt", &["kind", "tilt"], &["x", "y", "z", "height"])
+    ]);
 }
 
 fn base_schemas() -> Value {
@@ -459,7 +472,7 @@ fn base_schemas() -> Value {
         }), false),
         "PlanRequest": object("Waypoints to plan through, or a G-code program (exactly one of waypoints and gcode; the input of `hexaslide plan`).", &[], json!({
             "robot": reference("RobotRef"),
-            "gcode": { "type": "string", "description": "a G-code program (RS274/NGC, LinuxCNC dialect; README \"G-code\") in place of waypoints; an error in it is 400 with field \"gcode\", line and column. limits.feed then caps every F (a feed move runs at min(F, limits.feed)) and no G0" },
+            "gcode": { "type": "string", "minLength": 1, "description": "a G-code program (RS274/NGC, LinuxCNC dialect; README \"G-code\") in place of waypoints; an error in it is 400 with field \"gcode\", line and column. limits.feed then caps every F (a feed move runs at min(F, limits.feed)) and no G0" },
             "gcode_options": reference("GcodeOptions"),
             "waypoints": { "type": "array", "minItems": 2, "description": "exactly one of waypoints and gcode", "items": reference("Waypoint") },
             "timing": {
