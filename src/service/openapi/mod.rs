@@ -308,6 +308,13 @@ fn cross_field_rules(all: &mut Value) {
         kind("box", &["kind", "x", "y", "z"], &["height", "tilt", "azimuth"]),
         kind("tilt", &["kind", "tilt"], &["x", "y", "z", "height"])
     ]);
+    // A tilt grid's tilts lie in [0, pi].
+    all["WorkspaceGrid"]["oneOf"][2]["properties"]["tilt"] = json!({
+        "properties": { "min": { "minimum": 0 }, "max": { "maximum": std::f64::consts::PI } }
+    });
+    // A pose selection's targets belong to kind points, its ball bar to kind ball_bar.
+    let only = |field: &str, k: &str| json!({ "if": { "required": [field] }, "then": { "required": ["kind"], "properties": { "kind": { "const": k } } } });
+    all["PosesRequest"]["allOf"] = json!([only("targets", "points"), only("ball_bar", "ball_bar")]);
 }
 
 fn base_schemas() -> Value {
