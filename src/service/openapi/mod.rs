@@ -222,7 +222,7 @@ fn capacity_schemas() -> Value {
             }), false)
         }), false),
         "GridAxis": axis("Evenly spaced values min, min + step, ... <= max."),
-        "WorkspaceGrid": object("What is gridded: slice (x, y; height), box (x, y, z) or tilt (tilt, azimuth). Fields of another kind are refused (400).", &[], json!({
+        "WorkspaceGrid": object("What is gridded: slice (the default kind; needs x, y; height optional), box (needs x, y, z) or tilt (needs tilt; azimuth optional). A missing field or a field of another kind is refused (400).", &[], json!({
             "kind": { "type": "string", "enum": ["slice", "box", "tilt"], "default": "slice" },
             "x": reference("GridAxis"),
             "y": reference("GridAxis"),
@@ -295,6 +295,26 @@ fn cross_field_rules(all: &mut Value) {
     p["dependentRequired"] = json!({ "gcode_options": ["gcode"] });
     p["if"] = json!({ "required": ["timing"], "properties": { "timing": { "const": "coordinate" } } });
     p["then"] = json!({ "required": ["limits"], "properties": { "limits": { "required": ["velocity", "acceleration"] } } });
+    // A grid's fields by kind (the default kind is slice): what it needs, what it refuses.
+    let none_of = |fields: &[&str]| json!({ "not": { "anyOf": fields.iter().map(|f| json!({ "required": [f] })).collect::<Vec<_>>() } });
+    let kind = |k: &str, required: &[&str], refused: &[&str]| {
+        let mut b = none_of(refused);
+        b["properties"] = json!({ "kind": { "const": k } });
+        b["required"] = json!(required);
+        b
+    };
+    all["WorkspaceGrid"]["oneOf"] = json!([
+        kind("slice", &["x", "y"], &["z", "tilt", "azimuth"]),
+        kind("box", &["kind", "x", "y", "z"], &["height", "tilt", "azimuth"]),
+        kind("tilt", &["kind", "tilt"], &["x", "y", "z", "height"])
+    ]);
+    // A tilt grid's tilts lie in [0, pi].
+    all["WorkspaceGrid"]["oneOf"][2]["properties"]["tilt"] = json!({
+        "properties": { "min": { "minimum": 0 }, "max": { "maximum": std::f64::consts::PI } }
+    });
+    // A pose selection's targets belong to kind points, its ball bar to kind ball_bar.
+    let only = |field: &str, k: &str| json!({ "if": { "required": [field] }, "then": { "required": ["kind"], "properties": { "kind": { "const": k } } } });
+    all["PosesRequest"]["allOf"] = json!([only("targets", "points"), only("ball_bar", "ball_bar")]);
 }
 
 fn base_schemas() -> Value {
@@ -459,7 +479,7 @@ fn base_schemas() -> Value {
         }), false),
         "PlanRequest": object("Waypoints to plan through, or a G-code program (exactly one of waypoints and gcode; the input of `hexaslide plan`).", &[], json!({
             "robot": reference("RobotRef"),
-            "gcode": { "type": "string", "description": "a G-code program (RS274/NGC, LinuxCNC dialect; README \"G-code\") in place of waypoints; an error in it is 400 with field \"gcode\", line and column. limits.feed then caps every F (a feed move runs at min(F, limits.feed)) and no G0" },
+            "gcode": { "type": "string", "minLength": 1, "description": "a G-code program (RS274/NGC, LinuxCNC dialect; README \"G-code\") in place of waypoints; an error in it is 400 with field \"gcode\", line and column. limits.feed then caps every F (a feed move runs at min(F, limits.feed)) and no G0" },
             "gcode_options": reference("GcodeOptions"),
             "waypoints": { "type": "array", "minItems": 2, "description": "exactly one of waypoints and gcode", "items": reference("Waypoint") },
             "timing": {
@@ -739,15 +759,27 @@ fn operation(method: &str, path: &str) -> Option<Value> {
     })
 }
 
-/// The OpenAPI document. Panics if a route has no documented operation (a test calls it).
-pub fn document() -> Value {
+/// The OpenAPI document of a server with this guard: its security (bearer with the scope per
+/// operation when tokens are on, none when off) and its 429 answers (when rate limited) are
+/// the guard's. Panics if a route has no documented operation (a test calls it).
+pub fn document(guard: &super::guard::Guard) -> Value {
     let mut paths = Map::new();
     for &(method, path) in ROUTES {
         let op =
             operation(method, path).unwrap_or_else(|| panic!("{method} {path} is served but not documented"));
-        let op = secure(op, path);
+        let op = secure(op, path, guard);
         let entry = paths.entry(path.to_string()).or_insert_with(|| json!({}));
         entry[method.to_ascii_lowercase()] = op;
+    }
+    let mut components = json!({ "schemas": schemas() });
+    if guard.has_tokens() {
+        components["securitySchemes"] = json!({
+            "bearer": {
+                "type": "http",
+                "scheme": "bearer",
+                "description": "An access token of the server's [auth] tokens_file (`hexaslide token` mints one); `x-hexaslide-scope` of an operation names the scope it needs"
+            }
+        });
     }
     json!({
         "openapi": "3.1.0",
@@ -757,25 +789,24 @@ pub fn document() -> Value {
             "description": "Kinematics and Newton-Euler inverse dynamics of 6-DOF PUS HexaSlide machines over HTTP/JSON. The same calls are on gRPC (hexaslide.v1.Hexaslide). SI units throughout; poses are [x, y, z, psi, theta, phi]."
         },
         "paths": paths,
-        "components": {
-            "schemas": schemas(),
-            "securitySchemes": {
-                "bearer": {
-                    "type": "http",
-                    "scheme": "bearer",
-                    "description": "An access token of the server's [auth] tokens_file (`hexaslide token` mints one), when the server has one; `x-hexaslide-scope` of an operation names the scope it needs"
-                }
-            }
-        }
+        "components": components
     })
 }
 
-/// An operation with what it needs under `[auth]` (the guard's table): `security` (empty for
-/// open routes), `x-hexaslide-scope`, and the 401 / 403 / 429 answers.
-fn secure(mut op: Value, path: &str) -> Value {
+/// An operation with what this guard enforces (its table): with tokens, `security` (empty for
+/// open routes), `x-hexaslide-scope` and the 401 / 403 answers; without, no security at all;
+/// the 429 answer when rate limited.
+fn secure(mut op: Value, path: &str, guard: &super::guard::Guard) -> Value {
     use super::auth::Access;
-    let access = super::guard::Guard::open(1).http_access(path);
-    let scope = match access {
+    let responses = op["responses"].as_object_mut().expect("every operation has responses");
+    if guard.has_rate_limit() {
+        responses
+            .insert("429".into(), problem("over the rate limit (limits.rate_per_s); Retry-After: seconds"));
+    }
+    if !guard.has_tokens() {
+        return op;
+    }
+    let scope = match guard.http_access(path) {
         Access::Open => {
             op["security"] = json!([]);
             return op;
@@ -783,16 +814,12 @@ fn secure(mut op: Value, path: &str) -> Value {
         Access::Authenticated => "any",
         Access::Scope(s) => s.as_str(),
     };
-    op["security"] = json!([{ "bearer": [] }]);
-    op["x-hexaslide-scope"] = json!(scope);
     let responses = op["responses"].as_object_mut().expect("every operation has responses");
-    responses.insert(
-        "401".into(),
-        problem("no token, or an unknown one (with tokens configured); WWW-Authenticate: Bearer"),
-    );
+    responses.insert("401".into(), problem("no token, or an unknown one; WWW-Authenticate: Bearer"));
     if scope != "any" {
         responses.insert("403".into(), problem("the token does not have the scope in x-hexaslide-scope"));
     }
-    responses.insert("429".into(), problem("over the rate limit (limits.rate_per_s); Retry-After: seconds"));
+    op["security"] = json!([{ "bearer": [] }]);
+    op["x-hexaslide-scope"] = json!(scope);
     op
 }
