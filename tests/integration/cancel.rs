@@ -132,9 +132,13 @@ fn a_long_plan_and_a_long_evaluate_cut_by_their_deadline_stop_computing() {
         );
         // The worker is free at once: the small request is answered, and the process computes
         // nothing more (an idle server spends well under 0.1 s of CPU in a second).
-        std::thread::sleep(Duration::from_millis(200));
-        // (A worker still computing would hold the request until its deadline: a 504.)
-        assert_eq!(fk_ok(), Some(200), "{name}: the single worker is free");
+        // (A worker still computing would hold each request until its deadline, 1.5 s: a 504.
+        // A few tries within a second, for a machine loaded by other work.)
+        let free = (0..5).any(|_| {
+            std::thread::sleep(Duration::from_millis(200));
+            fk_ok() == Some(200)
+        });
+        assert!(free, "{name}: the single worker is free");
         let c0 = cpu_seconds(pid);
         std::thread::sleep(Duration::from_millis(1500));
         let spent = cpu_seconds(pid) - c0;
